@@ -1,0 +1,1 @@
+vmst_module(NAME core DEPENDS HDF5::HDF5)

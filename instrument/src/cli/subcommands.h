@@ -1,0 +1,12 @@
+// Entry points of the subcommands listed in commands.cpp; each takes the arguments after
+// its name and returns the process exit status.
+#pragma once
+
+#include <span>
+#include <string>
+
+namespace vmst::cli {
+
+int run_version(std::span<const std::string> args);
+
+}  // namespace vmst::cli

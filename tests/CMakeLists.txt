@@ -1,0 +1,39 @@
+include(GoogleTest)
+
+# One test program per module, from tests/<module>/*_test.cpp. Tests may use lower modules
+# to make their data (analysis tests render volumes with xray/, for instance).
+function(vmst_module_tests module)
+  file(GLOB sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp")
+  if(NOT sources)
+    return()
+  endif()
+  set(target vmst_${module}_tests)
+  add_executable(${target} ${sources})
+  target_link_libraries(${target} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main vmst_warnings)
+  target_compile_definitions(${target} PRIVATE VMST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS ${module})
+endfunction()
+
+vmst_module_tests(core vmst::core)
+vmst_module_tests(dem vmst::dem)
+vmst_module_tests(xray vmst::xray)
+vmst_module_tests(analysis vmst::analysis vmst::xray vmst::dem)
+vmst_module_tests(instrument vmst::instrument)
+
+# The architecture rule is enforced by include paths: each file here includes a module its
+# module may not see, and building it must fail (DESIGN.md section 2).
+foreach(rule dem_includes_xray xray_includes_dem analysis_includes_dem analysis_includes_xray)
+  string(REGEX MATCH "^[a-z]+" module ${rule})
+  add_library(architecture_${rule} OBJECT EXCLUDE_FROM_ALL architecture/${rule}.cpp)
+  target_link_libraries(architecture_${rule} PRIVATE vmst::${module})
+  add_test(NAME architecture.${rule}_does_not_build
+           COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target architecture_${rule})
+  set_tests_properties(architecture.${rule}_does_not_build PROPERTIES WILL_FAIL TRUE LABELS architecture)
+endforeach()
+# The control: the same mechanism builds an allowed include, so a failure above is the rule.
+add_library(architecture_instrument_includes_all OBJECT EXCLUDE_FROM_ALL architecture/instrument_includes_all.cpp)
+target_link_libraries(architecture_instrument_includes_all PRIVATE vmst::instrument)
+add_test(NAME architecture.instrument_includes_all_builds
+         COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target architecture_instrument_includes_all)
+set_tests_properties(architecture.instrument_includes_all_builds PROPERTIES LABELS architecture)

@@ -1,0 +1,87 @@
+#include "vmst/core/h5.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+namespace vmst::h5 {
+namespace {
+
+std::string temp_file(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("vmst_h5_test_" + name)).string();
+}
+
+TEST(H5, DatasetsRoundTripWithShapeAndUnits) {
+  const std::string file_name = temp_file("roundtrip.h5");
+  std::vector<float> volume(4 * 5 * 6);
+  for (std::size_t i = 0; i < volume.size(); ++i) volume[i] = 0.5f * static_cast<float>(i);
+  {
+    File file(file_name, Mode::create_truncate);
+    Object entry = file.create_group("entry/sample");
+    entry.set_attribute("NX_class", "NXsample");
+    entry.write<float>("volume", volume, {4, 5, 6}, {.units = "1/m", .chunk = {1, 5, 6}});
+    entry.write_scalar<double>("temperature", 296.5, "K");
+    entry.write_string("name", "glass beads");
+    std::vector<std::int64_t> ids{7, 3, 9};
+    entry.write("id", ids);
+  }
+  File file(file_name, Mode::read_only);
+  Object entry = file.group("entry/sample");
+  EXPECT_EQ(entry.attribute_string("NX_class"), "NXsample");
+  Array<float> read = entry.read<float>("volume");
+  EXPECT_EQ(read.dims, (std::vector<hsize_t>{4, 5, 6}));
+  EXPECT_EQ(read.data, volume);
+  EXPECT_EQ(entry.dataset("volume").attribute_string("units"), "1/m");
+  EXPECT_DOUBLE_EQ(entry.read_scalar<double>("temperature"), 296.5);
+  EXPECT_EQ(entry.read_string("name"), "glass beads");
+  EXPECT_EQ(entry.read<std::int64_t>("id").data, (std::vector<std::int64_t>{7, 3, 9}));
+  EXPECT_TRUE(file.exists("entry/sample/volume"));
+  EXPECT_FALSE(file.exists("entry/missing/volume"));
+  std::filesystem::remove(file_name);
+}
+
+TEST(H5, LargeDataIsChunkedAndCompressed) {
+  const std::string file_name = temp_file("compressed.h5");
+  std::vector<std::uint16_t> zeros(256 * 256 * 16, 0);
+  {
+    File file(file_name, Mode::create_truncate);
+    file.write<std::uint16_t>("zeros", zeros, {16, 256, 256});
+  }
+  // Two MiB of zeros must compress to a small fraction when chunking and deflate are on.
+  EXPECT_LT(std::filesystem::file_size(file_name), zeros.size() * sizeof(std::uint16_t) / 20);
+  std::filesystem::remove(file_name);
+}
+
+TEST(H5, ErrorsNameTheFileAndObject) {
+  const std::string file_name = temp_file("errors.h5");
+  { File file(file_name, Mode::create_truncate); }
+  File file(file_name, Mode::read_only);
+  try {
+    file.read<double>("entry/none");
+    FAIL() << "reading a missing dataset must throw";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find(file_name + ":/entry/none"), std::string::npos) << error.what();
+  }
+  std::filesystem::remove(file_name);
+}
+
+TEST(H5, RejectsAFileThatIsNotHdf5) {
+  const std::string file_name = temp_file("not_hdf5.txt");
+  std::ofstream(file_name) << "just text\n";
+  EXPECT_FALSE(is_hdf5(file_name));
+  EXPECT_THROW(File(file_name, Mode::read_only), Error);
+  std::filesystem::remove(file_name);
+}
+
+TEST(H5, ShapeMismatchIsAnError) {
+  const std::string file_name = temp_file("shape.h5");
+  File file(file_name, Mode::create_truncate);
+  std::vector<double> values(5);
+  EXPECT_THROW(file.write<double>("x", values, {2, 3}), Error);
+  std::filesystem::remove(file_name);
+}
+
+}  // namespace
+}  // namespace vmst::h5

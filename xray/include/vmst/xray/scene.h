@@ -1,0 +1,54 @@
+// What the virtual CT sees, as plain data: spheres (solid or hollow), the capillary wall and
+// the pistons, each with a material. Lengths in metres, in the lab frame of the sample
+// (z along the cell axis). xray/ knows nothing of where a scene comes from.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace vmst::xray {
+
+struct Sphere {
+  double x = 0, y = 0, z = 0;  // centre [m]
+  double radius = 0;           // outer radius [m]
+  double inner_radius = 0;     // > 0 for a hollow sphere (a shell) [m]
+  std::int32_t material = 0;   // index into Scene::materials
+};
+
+// A cylindrical shell about the z axis through (x, y), e.g. the glass capillary.
+struct Tube {
+  double x = 0, y = 0;
+  double inner_radius = 0, outer_radius = 0;
+  double z_min = 0, z_max = 0;
+  std::int32_t material = 0;
+};
+
+// A solid cylinder about the z axis through (x, y) with radial vanes on its face towards the
+// sample (vanes extend from z_face by vane_height, towards +z if faces_up).
+struct Piston {
+  double x = 0, y = 0;
+  double radius = 0;
+  double z_min = 0, z_max = 0;
+  bool faces_up = true;
+  int vane_count = 0;
+  double vane_height = 0, vane_thickness = 0;
+  double angle = 0;  // rotation of the vane pattern about z [rad]
+  std::int32_t material = 0;
+};
+
+struct Material {
+  std::string name;        // e.g. "borosilicate", "KCl", "PEEK", "soda-lime glass"
+  std::string formula;     // compound for xraylib, e.g. "KCl"
+  double density = 0;      // [kg/m^3]
+  double mu_effective = 0; // linear attenuation at the effective energy [1/m]
+};
+
+struct Scene {
+  std::vector<Material> materials;
+  std::vector<Sphere> spheres;
+  std::vector<Tube> tubes;
+  std::vector<Piston> pistons;
+};
+
+}  // namespace vmst::xray
