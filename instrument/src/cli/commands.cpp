@@ -12,6 +12,7 @@ namespace vmst::cli {
 std::span<const Command> commands() {
   // One line per subcommand; the functions live in src/cli/<name>.cpp.
   static const Command table[] = {
+      {"bench", "measure a module's speed against its peer code", run_bench},
       {"version", "print the version and build type", run_version},
   };
   return table;
