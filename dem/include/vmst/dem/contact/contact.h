@@ -42,12 +42,27 @@ struct History {
   bool is_touching = false;  // false: a fresh record (no contact formed yet)
 };
 
+// The same record seen with i and j exchanged: the tangential spring is a displacement of i
+// relative to j and changes sign; the rolling and twisting springs are invariant (their
+// velocities are). The pair loop applies this if it ever presents a pair in the other order.
+inline History swapped(const History& h) {
+  History s = h;
+  s.tangential_spring = -h.tangential_spring;
+  return s;
+}
+
 // The normal part of a law: the force along n and the adhesion that sets the friction
 // thresholds |F_n + F_adh| and decides when a cohesive contact opens for good.
 struct NormalForce {
   double f_n = 0;      // force along n on i [N]; positive pushes i away from j
   double f_adh = 0;    // current adhesion strength F_adh >= 0 [N]
   bool is_closed = true;  // false: the contact has broken and its history is to be dropped
+};
+
+// Size scales of the packing that some laws normalise by (from the size distribution).
+struct PackingScales {
+  double mean_diameter = 30e-6;  // <d> [m]
+  double mean_r_eff = 7.5e-6;    // <r_eff> over contacts [m]; <d>/4 for a monodisperse packing
 };
 
 // Everything the pair loop applies to particle i (j gets the counterparts, see above).
