@@ -1,0 +1,135 @@
+// Model 2 (linear spring-dashpot with age-dependent adhesion, chapter eq. 4): the contact
+// persists at negative overlap until F_n < -F_adh(t_k), and F_adh(t_k) follows
+// 1 - exp(-t_k/t_c); the limits t_c = 0 and t_c = infinity; the collision time.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "contact_testing.h"
+#include "vmst/dem/contact/registry.h"
+
+namespace vmst::dem::contact {
+namespace {
+
+// Chapter table 1 in natural units (P = <d> = rho = 1).
+constexpr PackingScales kScales{.mean_diameter = 1, .mean_r_eff = 0.25};
+constexpr double kK = 1e5, kFMax = 10, kTc = 1;
+constexpr double kREff = 0.3;
+
+PairModel<LinearAging> model(double t_c) {
+  FrictionParams f;
+  f.k_t = f.k_r = f.k_o = kK / 2;
+  return {LinearAging({.k_n = kK, .damping = 1, .f_adh_max = kFMax, .t_c = t_c}, kScales), Friction(f)};
+}
+
+PairKinematics at_rest(double xi, double dt) {
+  PairKinematics k;
+  k.n = {0, 0, 1};
+  k.xi = xi;
+  k.r_eff = kREff;
+  k.m_eff = 0.1;
+  k.lever_i = k.lever_j = 0.5;
+  k.v_t.setZero();
+  k.v_roll.setZero();
+  k.dt = dt;
+  return k;
+}
+
+struct Pull {
+  double min_force = 0;      // most tensile force while the contact lasted [N]
+  double xi_at_break = 0;    // overlap at the step the contact opened [m]
+  double age_at_break = 0;   // [s]
+};
+
+// Forms a contact at xi = 1e-4, holds it for `hold` seconds, then pulls the spheres apart in
+// steps of d_xi, quasi-statically and at a negligible time per step.
+Pull hold_then_pull(const PairModel<LinearAging>& m, double hold, double d_xi) {
+  History h;
+  const double x0 = 1e-4;
+  const int hold_steps = 1000;
+  interact(m, at_rest(x0, 0), h);
+  for (int s = 0; s < hold_steps; ++s) interact(m, at_rest(x0, hold / hold_steps), h);
+  Pull p;
+  for (double xi = x0; xi > -1; xi -= d_xi) {
+    const double age = h.age;
+    const ContactForce c = interact(m, at_rest(xi, 1e-12), h);
+    if (!c.is_closed) {
+      p.xi_at_break = xi;
+      p.age_at_break = age;
+      return p;
+    }
+    p.min_force = std::min(p.min_force, c.f_n);
+  }
+  ADD_FAILURE() << "the contact never opened";
+  return p;
+}
+
+double saturated() { return kFMax * 4 * kREff / kScales.mean_diameter; }
+
+TEST(LinearAging, PersistsAtNegativeOverlapUntilTheForceDropsBelowMinusFadh) {
+  const double d_xi = 1e-8;
+  const Pull p = hold_then_pull(model(kTc), 2 * kTc, d_xi);
+  const double f_adh = saturated() * (1 - std::exp(-p.age_at_break / kTc));
+  EXPECT_LT(p.xi_at_break, -0.5 * f_adh / kK) << "the contact must last into negative overlap";
+  EXPECT_NEAR(p.xi_at_break, -f_adh / kK, 2 * d_xi);
+  EXPECT_NEAR(p.min_force, -f_adh, 2 * kK * d_xi);
+}
+
+TEST(LinearAging, AdhesionGrowsAsOneMinusExpOfAgeOverTc) {
+  const double d_xi = 1e-9;
+  for (const double age : {0.1, 0.5, 1.0, 2.0, 5.0}) {
+    const Pull p = hold_then_pull(model(kTc), age * kTc, d_xi);
+    EXPECT_NEAR(-p.min_force / saturated(), 1 - std::exp(-age), 1e-4) << "age " << age << " t_c";
+  }
+}
+
+TEST(LinearAging, TcZeroIsFullyAccommodatedAndInfiniteTcNeverAdheres) {
+  // t_c = 0: the saturated adhesion from the first step on.
+  const Pull instant = hold_then_pull(model(0), 1e-9, 1e-9);
+  EXPECT_NEAR(-instant.min_force, saturated(), kK * 2e-9);
+  // t_c = infinity: no adhesion; the contact opens as the overlap vanishes.
+  const Pull never = hold_then_pull(model(std::numeric_limits<double>::infinity()), 100, 1e-9);
+  EXPECT_GE(never.min_force, 0);
+  EXPECT_LE(never.xi_at_break, 0);
+  EXPECT_GT(never.xi_at_break, -2e-9);
+}
+
+// While the spheres overlap, a fast separation cannot pull harder than F_adh: the dashpot's
+// tension is capped there (and a non-adhesive contact is never attractive).
+TEST(LinearAging, TensionIsCappedAtFadhWhileOverlapping) {
+  const auto m = model(kTc);
+  History h;
+  interact(m, at_rest(1e-4, 0), h);
+  for (int s = 0; s < 100; ++s) interact(m, at_rest(1e-4, 0.01 * kTc), h);
+  PairKinematics k = at_rest(1e-5, 1e-9);
+  k.xi_dot = -1e3;  // separating fast: k xi + gamma xi_dot is far below -F_adh
+  const ContactForce c = interact(m, k, h);
+  EXPECT_TRUE(c.is_closed);
+  EXPECT_NEAR(c.f_n, -saturated() * (1 - std::exp(-h.age / kTc)), 1e-9 * saturated());
+}
+
+TEST(LinearAging, CollisionTimeIsHalfAPeriodOfTheSpring) {
+  testing::TwoBody<LinearAging> tb;
+  FrictionParams f;
+  f.mu = f.mu_r = f.mu_r_load = f.mu_o = 0;
+  tb.model = {LinearAging({.k_n = kK, .damping = 0, .f_adh_max = 0, .t_c = 0}, kScales), Friction(f)};
+  tb.i = testing::sphere(0.5, 1);
+  tb.j = testing::sphere(0.4, 1);
+  tb.i.x = {0.9, 0, 0};
+  tb.i.v = {-1, 0, 0};
+  const PairKinematics k0 = testing::kinematics(tb.i, tb.j, 0);
+  const double t = tb.model.normal.collision_time(k0.r_eff, k0.m_eff, 1);
+  EXPECT_NEAR(t, M_PI * std::sqrt(k0.m_eff / kK), 1e-12 * t);
+  tb.dt = t / 1000;
+  int steps = 0;
+  for (int s = 0; s < 3000; ++s) {
+    tb.step();
+    if (tb.history.is_touching) ++steps;
+  }
+  EXPECT_NEAR(steps * tb.dt, t, 2e-3 * t);
+  EXPECT_NEAR((tb.i.v - tb.j.v).x(), 1, 1e-3);  // undamped: elastic
+}
+
+}  // namespace
+}  // namespace vmst::dem::contact
