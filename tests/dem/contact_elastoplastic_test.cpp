@@ -105,18 +105,22 @@ double pull_off(const ElastoplasticCementParams& p, double age) {
   for (int s = 1; s <= 100; ++s) interact(m, at_rest(kXMax * s / 100, 0), h);
   const int hold_steps = 200;
   for (int s = 0; s < hold_steps; ++s) interact(m, at_rest(kXMax, age / hold_steps), h);
-  double min_force = 0;
-  const double d_xi = 1e-13;
-  for (double xi = kXMax; xi > -kXMax; xi -= d_xi * 1000) {
-    // Fine steps near the end: step size d_xi relative to the force resolution k_2 d_xi.
-    for (int s = 0; s < 1000; ++s) {
-      const ContactForce c = interact(m, at_rest(xi - s * d_xi, 0), h);
-      if (!c.is_closed) return -min_force;
+  // Steps of 1e-10 m until the bond opens, then again from the last closed state in 1e-13 m.
+  double min_force = 0, xi = kXMax;
+  for (const double step : {1e-10, 1e-13}) {
+    for (; xi > -kXMax; xi -= step) {
+      const History before = h;
+      const ContactForce c = interact(m, at_rest(xi, 0), h);
+      if (!c.is_closed) {
+        h = before;
+        xi += step;
+        break;
+      }
       min_force = std::min(min_force, c.f_n);
     }
   }
-  ADD_FAILURE() << "the contact never opened";
-  return 0;
+  if (xi <= -kXMax) ADD_FAILURE() << "the contact never opened";
+  return -min_force;
 }
 
 TEST(ElastoplasticCement, TensileThresholdTurnsFromAdhesionIntoCementation) {

@@ -89,8 +89,9 @@ TEST(HertzAdhesive, HeadOnImpactMatchesTheAnalyticHertzSolution) {
     const double duration = 2 * xi_max / v * hertz_integral();
 
     const HeadOn h = head_on(0, v, 1000);
-    EXPECT_NEAR(h.max_overlap, xi_max, 1e-3 * xi_max) << "v = " << v;
-    EXPECT_NEAR(h.duration, duration, 1e-3 * duration) << "v = " << v;
+    // Measured 5e-7 at 1000 steps per collision; the issue asks for 1 %.
+    EXPECT_NEAR(h.max_overlap, xi_max, 1e-5 * xi_max) << "v = " << v;
+    EXPECT_NEAR(h.duration, duration, 1e-5 * duration) << "v = " << v;
     EXPECT_NEAR(h.restitution, 1, 1e-4) << "v = " << v;
 
     const HertzAdhesive law({.e_el = kE, .damping = 0, .f_adh = 0}, kScales);
@@ -133,7 +134,7 @@ TEST(HertzAdhesive, RestitutionFallsMonotonicallyWithDampingAndMatchesAFineStepR
   std::vector<double> e;
   for (const double damping : {0.0, 0.05, 0.1, 0.2, 0.5, 1.0}) {
     e.push_back(head_on(damping, v, 2000).restitution);
-    EXPECT_NEAR(e.back(), restitution_reference(damping, v), 1e-3) << "damping " << damping;
+    EXPECT_NEAR(e.back(), restitution_reference(damping, v), 1e-4) << "damping " << damping;  // measured <= 1.4e-5
   }
   EXPECT_NEAR(e.front(), 1, 1e-4);
   for (std::size_t k = 1; k < e.size(); ++k) EXPECT_LT(e[k], e[k - 1]) << "damping step " << k;
@@ -157,9 +158,9 @@ TEST(HertzAdhesive, PullOffForceEqualsTheScaledAdhesion) {
     const double m_eff = tb.i.mass * tb.j.mass / (tb.i.mass + tb.j.mass);
     tb.dt = tb.model.normal.collision_time(r_eff, m_eff, 1e-3) / 500;
     tb.evaluate();
-    const double ramp_steps = 2e5;  // a slow ramp: many contact periods to reach the pull-off
+    const double ramp_steps = 1e5;  // a slow ramp: many contact periods to reach the pull-off
     double f_at_opening = -1;
-    for (int s = 0; s < 3e5; ++s) {
+    for (int s = 0; s < 1.5e5; ++s) {
       tb.external_i = {1.5 * pull_off * s / ramp_steps, 0, 0};
       tb.step();
       if (!tb.history.is_touching) {

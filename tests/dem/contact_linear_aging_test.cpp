@@ -42,8 +42,9 @@ struct Pull {
   double age_at_break = 0;   // [s]
 };
 
-// Forms a contact at xi = 1e-4, holds it for `hold` seconds, then pulls the spheres apart in
-// steps of d_xi, quasi-statically and at a negligible time per step.
+// Forms a contact at xi = 1e-4, holds it for `hold` seconds, then pulls the spheres apart
+// quasi-statically at a negligible time per step: in steps of 1000 d_xi until the contact
+// opens, then again from the last closed state in steps of d_xi.
 Pull hold_then_pull(const PairModel<LinearAging>& m, double hold, double d_xi) {
   History h;
   const double x0 = 1e-4;
@@ -51,17 +52,22 @@ Pull hold_then_pull(const PairModel<LinearAging>& m, double hold, double d_xi) {
   interact(m, at_rest(x0, 0), h);
   for (int s = 0; s < hold_steps; ++s) interact(m, at_rest(x0, hold / hold_steps), h);
   Pull p;
-  for (double xi = x0; xi > -1; xi -= d_xi) {
-    const double age = h.age;
-    const ContactForce c = interact(m, at_rest(xi, 1e-12), h);
-    if (!c.is_closed) {
-      p.xi_at_break = xi;
-      p.age_at_break = age;
-      return p;
+  double xi = x0;
+  for (const double step : {1000 * d_xi, d_xi}) {
+    for (; xi > -1; xi -= step) {
+      const History before = h;
+      const ContactForce c = interact(m, at_rest(xi, 1e-12), h);
+      if (!c.is_closed) {
+        p.xi_at_break = xi;
+        p.age_at_break = before.age;
+        h = before;
+        xi += step;
+        break;
+      }
+      p.min_force = std::min(p.min_force, c.f_n);
     }
-    p.min_force = std::min(p.min_force, c.f_n);
   }
-  ADD_FAILURE() << "the contact never opened";
+  if (xi <= -1) ADD_FAILURE() << "the contact never opened";
   return p;
 }
 
