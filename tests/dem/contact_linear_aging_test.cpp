@@ -115,6 +115,21 @@ TEST(LinearAging, TensionIsCappedAtFadhWhileOverlapping) {
   EXPECT_NEAR(c.f_n, -saturated() * (1 - std::exp(-h.age / kTc)), 1e-9 * saturated());
 }
 
+TEST(LinearAging, ContactsOlderThanTcHaveCaked) {
+  const auto m = model(kTc);
+  History h;
+  EXPECT_FALSE(m.normal.has_caked(h));
+  interact(m, at_rest(1e-4, 0), h);
+  for (int s = 0; s < 99; ++s) interact(m, at_rest(1e-4, 0.01 * kTc), h);
+  EXPECT_FALSE(m.normal.has_caked(h)) << "age " << h.age;
+  interact(m, at_rest(1e-4, 0.02 * kTc), h);
+  EXPECT_TRUE(m.normal.has_caked(h)) << "age " << h.age;
+  const auto never = model(std::numeric_limits<double>::infinity());
+  History g;
+  for (int s = 0; s < 100; ++s) interact(never, at_rest(1e-4, 1e3), g);
+  EXPECT_FALSE(never.normal.has_caked(g));
+}
+
 TEST(LinearAging, CollisionTimeIsHalfAPeriodOfTheSpring) {
   testing::TwoBody<LinearAging> tb;
   FrictionParams f;

@@ -22,12 +22,16 @@ inline NormalForce cohesive_limit(double f_n, double f_adh, double xi) {
 class AgeDecay {
  public:
   AgeDecay() = default;
-  explicit AgeDecay(double t_c) : is_instant_(t_c == 0), inv_t_c_(t_c > 0 ? 1 / t_c : 0) {}
+  explicit AgeDecay(double t_c) : is_instant_(t_c == 0), inv_t_c_(t_c > 0 ? 1 / t_c : 0), t_c_(t_c) {}
   double operator()(double age) const { return is_instant_ ? 0.0 : std::exp(-age * inv_t_c_); }
+
+  // A contact is "caked" once it has lasted longer than t_c (chapter section 3).
+  bool has_caked(double age) const { return age > t_c_; }
 
  private:
   bool is_instant_ = false;
   double inv_t_c_ = 0;
+  double t_c_ = 0;
 };
 
 }  // namespace vmst::dem::contact

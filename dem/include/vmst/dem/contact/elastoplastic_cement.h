@@ -90,6 +90,9 @@ class ElastoplasticCement {
     return adh_ * r_eff * (r_eff + xi_max) * e + cem_ * r_eff * xi_max * (1 - e);
   }
 
+  // Older than t_c (for the caked fraction of the diagnostics).
+  bool has_caked(const History& h) const { return h.is_touching && decay_.has_caked(h.age); }
+
   // k_2 for a given xi_max [N/m].
   double unloading_stiffness(double r_eff, double xi_max) const {
     return unloading_stiffness(k1_per_r_ * r_eff, r_eff, xi_max);

@@ -54,6 +54,9 @@ class HertzAdhesive {
     return {f_n, f_adh, true};
   }
 
+  // Glass beads do not age: their adhesion is there at once and stays constant.
+  bool has_caked(const History&) const { return false; }
+
   // dF_n/dxi at rest [N/m].
   double normal_stiffness(const PairKinematics& kin, const History&) const {
     return kin.xi > 0 ? 1.5 * k_ * std::sqrt(kin.r_eff * kin.xi) : 0;

@@ -59,6 +59,9 @@ class LinearAging {
   // Adhesion F_adh(t_k) of a pair of effective radius r_eff at age t_k [N].
   double adhesion(double r_eff, double age) const { return f_adh_per_r_ * r_eff * (1 - decay_(age)); }
 
+  // Older than t_c (for the caked fraction of the diagnostics).
+  bool has_caked(const History& h) const { return h.is_touching && decay_.has_caked(h.age); }
+
   double normal_stiffness(const PairKinematics&, const History&) const { return k_; }
 
   // 1/2 k_n xi^2, also in tension at negative overlap [J].

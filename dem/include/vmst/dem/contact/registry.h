@@ -113,8 +113,8 @@ inline ContactForce interact(const PairModel<Law>& pair, const PairKinematics& k
 }
 
 // A particle-wall contact: kin is filled with r_eff = r_i, m_eff = m_i, lever_j = 0 and the
-// wall's velocities. torque_j is the torque about the contact point's mirror (ignore it; the
-// wall's torque about its axis follows from the force and the contact point).
+// wall's velocities. torque_j is then the rolling and twisting reaction on the wall; the wall's
+// torque about its axis adds the moment of -force at the contact point.
 inline ContactForce interact_wall(const PairModel<HertzAdhesive>& wall, const PairKinematics& kin, History& h) {
   return interact(wall, kin, h);
 }
