@@ -197,5 +197,34 @@ TEST(Friction, BackAndForthCycleDissipates) {
   EXPECT_NEAR(work, 0.5 * threshold * slid, 0.02 * 0.5 * threshold * slid);
 }
 
+// The presets give the DESIGN.md choices: the rolling arm sqrt(2 r_eff xi) and twisting arm
+// r_eff mu for glass beads, the arm 0.1 r_eff of table 1.
+TEST(Friction, PresetsGiveTheDesignArms) {
+  const FrictionParams glass = glass_bead_friction(14.8e9, 30e-6, 0.4);
+  EXPECT_TRUE(glass.validate().empty());
+  EXPECT_DOUBLE_EQ(glass.k_t, 2.0 / 7.0 * 4.0 / 3.0 * 14.8e9 * 15e-6);
+  EXPECT_DOUBLE_EQ(FrictionParams{}.k_t, glass.k_t);  // the defaults are the glass beads at x50 = 30 um
+  const double threshold = 1e-3;
+  PairKinematics k = kinematics();
+  k.v_roll = {1, 0, 0};
+  History h;
+  ContactForce c = apply(Friction(glass), k, threshold, h);
+  EXPECT_NEAR(c.torque_i.norm(), std::sqrt(2 * kREff * k.xi) * threshold, 1e-12 * kREff * threshold);
+  k.v_roll.setZero();
+  k.v_twist = 1;
+  h = History{};
+  c = apply(Friction(glass), k, threshold, h);
+  EXPECT_NEAR(std::abs(c.torque_i.dot(k.n)), kREff * 0.4 * threshold, 1e-12 * kREff * threshold);
+
+  const FrictionParams table1 = caking_2d_friction(1e5);
+  EXPECT_TRUE(table1.validate().empty());
+  EXPECT_DOUBLE_EQ(table1.k_t, 5e4);
+  k.v_twist = 0;
+  k.v_roll = {1, 0, 0};
+  h = History{};
+  c = apply(Friction(table1), k, threshold, h);
+  EXPECT_NEAR(c.torque_i.norm(), 0.1 * kREff * threshold, 1e-12 * kREff * threshold);
+}
+
 }  // namespace
 }  // namespace vmst::dem::contact

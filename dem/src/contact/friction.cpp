@@ -19,6 +19,18 @@ std::vector<std::string> FrictionParams::validate() const {
   return p;
 }
 
+FrictionParams glass_bead_friction(double e_el, double x50, double mu) {
+  const double k = 2.0 / 7.0 * (4.0 / 3.0 * e_el * x50 / 2);
+  return {.k_t = k, .gamma_t_ratio = 2, .mu = mu, .k_r = k, .gamma_r_ratio = 2, .mu_r = 0, .mu_r_load = 1,
+          .k_o = k, .gamma_o_ratio = 2, .mu_o = mu};
+}
+
+FrictionParams caking_2d_friction(double k_n) {
+  const double k = k_n / 2;
+  return {.k_t = k, .gamma_t_ratio = 2, .mu = 0.5, .k_r = k, .gamma_r_ratio = 2, .mu_r = 0.1, .mu_r_load = 0,
+          .k_o = k, .gamma_o_ratio = 2, .mu_o = 0.5};
+}
+
 FrictionParams mix(const FrictionParams& a, const FrictionParams& b) {
   using detail::arithmetic_mean;
   using detail::harmonic_mean;

@@ -56,6 +56,15 @@ struct FrictionParams {
   std::vector<std::string> validate() const;
 };
 
+// The glass-bead choices of DESIGN.md section 3 for a Hertz modulus e_el [Pa], median diameter
+// x50 [m] and sliding coefficient mu: k_n = 4/3 e_el x50/2, k_t = k_r = k_o = 2/7 k_n, critical
+// damping 2 sqrt(k m_eff), rolling arm sqrt(2 r_eff xi), twisting arm r_eff mu.
+FrictionParams glass_bead_friction(double e_el, double x50, double mu);
+
+// Chapter table 1 (2D caking study) for a normal stiffness k_n [N/m]: k_t = k_r = k_n/2,
+// gamma/sqrt(k m_eff) = 2, mu = 0.5, rolling arm 0.1 r_eff; twisting as sliding.
+FrictionParams caking_2d_friction(double k_n);
+
 // Mixing rule for two materials: springs in series (harmonic mean, so that a-a gives a),
 // damping ratios and coefficients arithmetic means.
 FrictionParams mix(const FrictionParams& a, const FrictionParams& b);
