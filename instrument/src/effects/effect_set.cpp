@@ -1,0 +1,67 @@
+#include <cmath>
+
+#include "vmst/instrument/effects.h"
+
+namespace vmst::instrument {
+
+const EffectType* find_effect_type(std::string_view name) {
+  for (const EffectType& type : effect_types())
+    if (type.name == name) return &type;
+  return nullptr;
+}
+
+bool EffectSetting::is_off() const {
+  const EffectType* type = find_effect_type(name);
+  if (!type) return true;
+  for (std::size_t i = 0; i < values.size() && i < type->parameters.size(); ++i)
+    if (values[i] != type->parameters[i].off) return false;
+  return true;
+}
+
+void EffectSet::set(const EffectSetting& setting) {
+  std::erase_if(settings_, [&](const EffectSetting& s) { return s.name == setting.name; });
+  if (!setting.is_off()) settings_.push_back(setting);
+  rebuild();
+}
+
+void EffectSet::rebuild() {
+  // Registry order, so that the result does not depend on the order a protocol names them.
+  active_.clear();
+  for (const EffectType& type : effect_types())
+    for (const EffectSetting& setting : settings_)
+      if (setting.name == type.name) active_.push_back(type.make(setting.values));
+}
+
+ShearIncrement EffectSet::shear_increment(double commanded) const {
+  ShearIncrement increment{commanded, commanded, 0.0};
+  for (const auto& effect : active_) effect->shear_increment(increment);
+  return increment;
+}
+
+RotationAxis EffectSet::rotation_axis() const {
+  RotationAxis axis;
+  for (const auto& effect : active_) effect->rotation_axis(axis);
+  return axis;
+}
+
+double EffectSet::sensor_offset(SensorId sensor, double instrument_time) const {
+  double offset = 0;
+  for (const auto& effect : active_) offset += effect->sensor_offset(sensor, instrument_time);
+  return offset;
+}
+
+Point3 rotate_about_axis(const RotationAxis& axis, Point3 p, double angle) {
+  // Unit axis direction, tilted by `tilt` towards azimuth `tilt_azimuth`.
+  const double ux = std::sin(axis.tilt) * std::cos(axis.tilt_azimuth);
+  const double uy = std::sin(axis.tilt) * std::sin(axis.tilt_azimuth);
+  const double uz = std::cos(axis.tilt);
+  // Rodrigues' formula about the line through (offset_x, offset_y, 0).
+  const double rx = p.x - axis.offset_x, ry = p.y - axis.offset_y, rz = p.z;
+  const double c = std::cos(angle), s = std::sin(angle);
+  const double dot = ux * rx + uy * ry + uz * rz;
+  const double cx = uy * rz - uz * ry, cy = uz * rx - ux * rz, cz = ux * ry - uy * rx;
+  return {axis.offset_x + rx * c + cx * s + ux * dot * (1 - c), axis.offset_y + ry * c + cy * s + uy * dot * (1 - c),
+          rz * c + cz * s + uz * dot * (1 - c)};
+}
+
+}  // namespace vmst::instrument
