@@ -1,0 +1,65 @@
+#include "vmst/instrument/preset.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace vmst::instrument {
+namespace {
+
+constexpr double kPackingFraction = 0.6;
+constexpr double kVolumeMargin = 1.15;  // the volume covers the cell plus the wall and some air
+
+constexpr Preset kPresets[] = {
+    {"quick", "a scaled cell of ~3000 particles, ~256^3 voxels, 15 % of the projections", 3000, 0.15, false},
+    {"standard", "a scaled cell of ~30 000 particles, 40 % of the projections", 30000, 0.4, false},
+    {"full", "the protocol's cell as written (~300 000 particles for 2 mm) and every projection", 0, 1.0, true},
+};
+
+// Mean particle volume over the number distribution.
+double mean_particle_volume(const SizeDistribution& size) {
+  if (size.is_uniform) {
+    // <d^3> for diameters uniform in [a, b] = (b^4 - a^4) / (4 (b - a)).
+    const double a = size.min, b = size.max;
+    return std::numbers::pi / 6 * (std::pow(b, 4) - std::pow(a, 4)) / (4 * (b - a));
+  }
+  // Log-normal Q3 with median x50 and ln-width from x10/x90 (z(0.9) = 1.2816); the number
+  // distribution is log-normal with ln-median shifted by -3 sigma^2, hence <V> below.
+  const double sigma = std::log(size.x90 / size.x10) / (2 * 1.2815516);
+  return std::numbers::pi / 6 * std::pow(size.x50, 3) * std::exp(-4.5 * sigma * sigma);
+}
+
+}  // namespace
+
+std::span<const Preset> presets() { return kPresets; }
+
+const Preset* find_preset(std::string_view name) {
+  for (const Preset& preset : kPresets)
+    if (preset.name == name) return &preset;
+  return nullptr;
+}
+
+double estimate_particle_count(const SizeDistribution& size, double cell_diameter, double fill_height) {
+  const double volume = std::numbers::pi / 4 * cell_diameter * cell_diameter * fill_height;
+  return kPackingFraction * volume / mean_particle_volume(size);
+}
+
+ScaledExperiment scale_experiment(const Protocol& protocol, const ScanSettings& scan, const Preset& preset) {
+  const Sample& sample = protocol.sample;
+  ScaledExperiment scaled;
+  const double as_written = estimate_particle_count(sample.size, sample.cell_diameter, sample.fill_height);
+  // Same particles, a geometrically similar smaller cell: N scales with the cube of lengths.
+  if (preset.particles > 0 && preset.particles < as_written)
+    scaled.cell_scale = std::cbrt(preset.particles / as_written);
+  scaled.cell_diameter = sample.cell_diameter * scaled.cell_scale;
+  scaled.fill_height = sample.fill_height * scaled.cell_scale;
+  scaled.particles = estimate_particle_count(sample.size, scaled.cell_diameter, scaled.fill_height);
+  scaled.projections =
+      std::max<std::int64_t>(16, std::llround(static_cast<double>(scan.projections) * preset.projection_fraction));
+  scaled.voxel_size = scan.voxel_size;
+  scaled.voxels_x = std::llround(std::ceil(kVolumeMargin * scaled.cell_diameter / scaled.voxel_size));
+  scaled.voxels_z = std::llround(std::ceil(kVolumeMargin * scaled.fill_height / scaled.voxel_size));
+  return scaled;
+}
+
+}  // namespace vmst::instrument
