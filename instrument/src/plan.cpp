@@ -15,6 +15,10 @@ class Expander {
 
   void steps(const std::vector<Step>& steps) {
     for (const Step& step : steps) {
+      if (!step.is_valid) {
+        aborted_ = true;
+        return;
+      }
       if (timeline_.actions.size() > kMaxActions) {
         problem(step.line, "steps", "expands to more than " + std::to_string(kMaxActions) + " actions");
         return;

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
@@ -52,6 +53,14 @@ std::string join(std::initializer_list<std::string_view> words) {
     text += word;
   }
   return text;
+}
+
+double parse_quantity_or_nan(const std::string& text) {
+  try {
+    return parse_quantity(text, Dimension::angle);
+  } catch (const UnitError&) {
+    return std::nan("");
+  }
 }
 
 // Reads YAML nodes into protocol structs, collecting problems instead of stopping.
@@ -315,7 +324,11 @@ class Reader {
     }
     for (std::size_t i = 0; i < node.size(); ++i) {
       const std::string step_field = field + "[" + std::to_string(i) + "]";
-      if (auto step = this->step(node[i], step_field, scan_defaults, depth)) result.push_back(std::move(*step));
+      const std::size_t before = problems_.size();
+      if (auto step = this->step(node[i], step_field, scan_defaults, depth)) {
+        step->is_valid = problems_.size() == before;
+        result.push_back(std::move(*step));
+      }
     }
     return result;
   }
@@ -380,7 +393,9 @@ class Reader {
                     3600 * kDeg);
       read_quantity(shear.angular_velocity, fields, "velocity", f, Dimension::angular_velocity, 1e-4 * kDeg,
                     10 * kDeg, true);
-      if (shear.is_relative && has_by && shear.angle == 0) problem(fields["by"], f + ".by", "a shear by 0 does nothing");
+      if (shear.is_relative && has_by && fields["by"].IsScalar() && shear.angle == 0 &&
+          parse_quantity_or_nan(fields["by"].Scalar()) == 0)
+        problem(fields["by"], f + ".by", "a shear by 0 does nothing");
       return make(shear);
     }
     if (op == "torsion_series") {
@@ -496,7 +511,11 @@ ProtocolResult parse_protocol(const std::string& text, const std::string& file_n
     result.problems.push_back({file_name, error.mark.line + 1, "", "cannot read: " + error.msg});
     return result;
   }
-  if (result.problems.empty()) expand(result.protocol, result.problems);
+  // The timeline checks (limits, whole steps, load before shear) run up to the first step with
+  // a bad field, so that every problem is reported and none is a consequence of another.
+  expand(result.protocol, result.problems);
+  std::stable_sort(result.problems.begin(), result.problems.end(),
+                   [](const Problem& a, const Problem& b) { return a.line < b.line; });
   return result;
 }
 

@@ -129,7 +129,8 @@ using StepAction = std::variant<SetLoad, Hold, Shear, TorsionSeries, Scan, Check
 
 struct Step {
   StepAction action;
-  int line = 0;  // where it is written, for messages
+  int line = 0;           // where it is written, for messages
+  bool is_valid = true;   // false: a field of it was reported; the expansion stops there
 };
 
 struct Protocol {
