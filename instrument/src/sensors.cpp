@@ -90,7 +90,7 @@ std::array<Sensor, kSensorCount> make_sensors(const SensorSuiteParams& params, s
 }
 }  // namespace
 
-SensorSuite::SensorSuite(const SensorSuiteParams& params, std::uint64_t seed) : sensors_(make_sensors(params, seed)) {}
+SensorSuite::SensorSuite(const SensorSuiteParams& params, std::uint64_t seed) : params_(params), sensors_(make_sensors(params, seed)) {}
 
 void SensorSuite::observe(const SensorTruth& truth, double instrument_time, const EffectSet& effects) {
   for (int i = 0; i < kSensorCount; ++i) {

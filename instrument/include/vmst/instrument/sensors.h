@@ -81,8 +81,10 @@ class SensorSuite {
   double latest(SensorId id) const { return latest_[static_cast<int>(id)]; }
   // Hands over the series recorded so far and starts new ones (one set per step).
   std::array<SensorSeries, kSensorCount> take_series();
+  const SensorSuiteParams& params() const { return params_; }
 
  private:
+  SensorSuiteParams params_;
   std::array<Sensor, kSensorCount> sensors_;
   std::array<std::int64_t, kSensorCount> samples_taken_{};  // sample k is at k / sample_rate
   std::array<double, kSensorCount> latest_{};
