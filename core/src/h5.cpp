@@ -164,6 +164,16 @@ std::vector<std::string> Object::children() const {
   return names;
 }
 
+void Object::link_external(std::string_view name, std::string_view target_file,
+                           std::string_view target_path) const {
+  const std::string link(name), file(target_file), path(target_path);
+  if (exists(name)) check_status(H5Ldelete(id(), link.c_str(), H5P_DEFAULT), "replace " + where(name));
+  Handle links(check(H5Pcreate(H5P_LINK_CREATE), "link property list"));
+  H5Pset_create_intermediate_group(links.id(), 1);
+  check_status(H5Lcreate_external(file.c_str(), path.c_str(), id(), link.c_str(), links.id(), H5P_DEFAULT),
+               "create external link " + where(name) + " -> " + file + ":" + path);
+}
+
 template <typename T>
 Object Object::write(std::string_view name, std::span<const T> values, std::vector<hsize_t> dims,
                      const WriteOptions& options) const {
@@ -329,6 +339,15 @@ File::File(const std::string& file_name, Mode mode)
              file_name, "/") {}
 
 void File::flush() const { check_status(H5Fflush(id(), H5F_SCOPE_GLOBAL), "flush " + file_); }
+
+void File::close() {
+  if (!handle_.is_valid()) return;
+  // Flush first: with groups or datasets of this file still open, H5Fclose only schedules the
+  // close, and its write errors would be lost.
+  const herr_t flushed = H5Fflush(handle_.id(), H5F_SCOPE_GLOBAL);
+  const herr_t closed = H5Fclose(handle_.release());  // released: never closed twice
+  check_status(flushed < 0 ? flushed : closed, "write and close " + file_);
+}
 
 bool is_hdf5(const std::string& file_name) { return H5Fis_hdf5(file_name.c_str()) > 0; }
 

@@ -85,3 +85,31 @@ TEST(H5, ShapeMismatchIsAnError) {
 
 }  // namespace
 }  // namespace vmst::h5
+
+namespace vmst::h5 {
+namespace {
+
+TEST(H5, ExternalLinksResolveRelativeToTheLinkingFile) {
+  const auto dir = std::filesystem::temp_directory_path() / "vmst_h5_test_links";
+  std::filesystem::create_directories(dir / "parts");
+  {
+    File part((dir / "parts" / "one.h5").string(), Mode::create_truncate);
+    part.create_group("step").write_scalar<double>("angle", 0.5, "deg");
+    part.close();
+    EXPECT_THROW(part.flush(), Error);  // closed: nothing left to flush
+  }
+  {
+    File main((dir / "main.h5").string(), Mode::create_truncate);
+    main.link_external("entry/steps/one", "parts/one.h5", "/step");
+    main.close();
+  }
+  // Opened from another working directory: the link is found next to main.h5.
+  File main((dir / "main.h5").string(), Mode::read_only);
+  EXPECT_TRUE(main.exists("entry/steps/one"));
+  EXPECT_DOUBLE_EQ(main.group("entry/steps").group("one").read_scalar<double>("angle"), 0.5);
+  EXPECT_EQ(main.group("entry/steps").children(), std::vector<std::string>{"one"});
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace vmst::h5

@@ -33,6 +33,11 @@ class Handle {
   hid_t id() const { return id_; }
   bool is_valid() const { return id_ >= 0; }
   void reset();  // closes the identifier now
+  hid_t release() {  // gives up ownership without closing
+    hid_t id = id_;
+    id_ = H5I_INVALID_HID;
+    return id;
+  }
 
  private:
   hid_t id_ = H5I_INVALID_HID;
@@ -70,6 +75,9 @@ class Object {
   Object create_group(std::string_view relative_path) const;  // creates missing parents too
   Object dataset(std::string_view relative_path) const;       // opens a dataset (for attributes)
   std::vector<std::string> children() const;                  // names of direct members
+  // A link `name` to object `target_path` in another file (a path relative to this file's
+  // directory resolves there); readers follow it like a group, h5py and HDFView included.
+  void link_external(std::string_view name, std::string_view target_file, std::string_view target_path) const;
 
   template <typename T>
   Object write(std::string_view name, std::span<const T> values, std::vector<hsize_t> dims,
@@ -114,6 +122,9 @@ class File : public Object {
  public:
   File(const std::string& file_name, Mode mode);
   void flush() const;  // pushes everything written so far to disk
+  // Closes now and reports a failure (a full disk often shows only here); the destructor
+  // closes silently.
+  void close();
 };
 
 // True if the path is an HDF5 file (by signature), without throwing.
