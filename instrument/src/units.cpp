@@ -118,7 +118,7 @@ double parse_quantity(std::string_view text, Dimension expected) {
                   (expected == Dimension::dimensionless ? " without a unit" : " in " + accepted_units(expected)));
 }
 
-std::string format_quantity(double si_value, Dimension dimension) {
+std::string format_quantity(double value, Dimension dimension) {
   // The largest unit in which the value is still >= 1, else the smallest one; only the
   // plain-ASCII symbols that people write in reports.
   const Unit* largest_fit = nullptr;
@@ -127,15 +127,15 @@ std::string format_quantity(double si_value, Dimension dimension) {
     if (unit.dimension != dimension || static_cast<unsigned char>(unit.symbol.front()) >= 0x80) continue;
     if (unit.symbol == "N*m" || unit.symbol == "cm" || unit.symbol.ends_with("/min")) continue;
     if (!smallest || unit.to_si < smallest->to_si) smallest = &unit;
-    if (std::fabs(si_value) >= unit.to_si * (1 - 1e-9) && (!largest_fit || unit.to_si > largest_fit->to_si))
+    if (std::fabs(value) >= unit.to_si * (1 - 1e-9) && (!largest_fit || unit.to_si > largest_fit->to_si))
       largest_fit = &unit;
   }
   const Unit* unit = largest_fit ? largest_fit : smallest;
   char buffer[64];
   if (!unit)
-    std::snprintf(buffer, sizeof buffer, "%g", si_value);
+    std::snprintf(buffer, sizeof buffer, "%g", value);
   else
-    std::snprintf(buffer, sizeof buffer, "%g %s", si_value / unit->to_si, std::string(unit->symbol).c_str());
+    std::snprintf(buffer, sizeof buffer, "%g %s", value / unit->to_si, std::string(unit->symbol).c_str());
   return buffer;
 }
 

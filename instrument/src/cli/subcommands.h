@@ -10,5 +10,6 @@ namespace vmst::cli {
 int run_version(std::span<const std::string> args);
 int run_bench(std::span<const std::string> args);
 int run_plan(std::span<const std::string> args);
+int run_info(std::span<const std::string> args);
 
 }  // namespace vmst::cli

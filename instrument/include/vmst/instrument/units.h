@@ -41,6 +41,6 @@ class UnitError : public std::invalid_argument {
 double parse_quantity(std::string_view text, Dimension expected);
 
 // Formats an SI value in a readable unit of its dimension, e.g. 500 Pa -> "0.5 kPa".
-std::string format_quantity(double si_value, Dimension dimension);
+std::string format_quantity(double value, Dimension dimension);
 
 }  // namespace vmst::instrument
