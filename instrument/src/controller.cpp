@@ -42,7 +42,7 @@ const char* state_name(ControllerState state) {
 Controller::Controller(const ControllerParams& params, Plant& plant, Clock& clock, SensorSuite& sensors,
                        const EffectSet& effects)
     : params_(params), plant_(plant), clock_(clock), sensors_(sensors), effects_(effects) {
-  angle_ = plant_.upper_angle();
+  m_.angle = plant_.upper_angle();
   observe();
 }
 
@@ -57,8 +57,8 @@ double Controller::measured_stress() const {
 }
 
 std::string Controller::set_load(const SetLoad& load) {
-  switch (state_) {
-    case ControllerState::fault: return "in fault (" + fault_ + "); reset first";
+  switch (m_.state) {
+    case ControllerState::fault: return "in fault (" + m_.fault + "); reset first";
     case ControllerState::shearing: return "shearing; wait until the step is done";
     case ControllerState::scanning: return "scanning; wait until the scan is done";
     case ControllerState::loading:
@@ -66,67 +66,67 @@ std::string Controller::set_load(const SetLoad& load) {
     case ControllerState::holding: break;
   }
   if (load.mode == LoadMode::strain) {
-    if (state_ != ControllerState::holding) return "strain control holds a position; load the sample first";
-    mode_ = LoadMode::strain;
-    held_gap_ = plant_.piston_gap();
+    if (m_.state != ControllerState::holding) return "strain control holds a position; load the sample first";
+    m_.mode = LoadMode::strain;
+    m_.held_gap = plant_.piston_gap();
     return "";
   }
   if (!(load.target > 0) || !(load.rate > 0) || !(load.tolerance > 0)) return "target, rate and tolerance must be > 0";
-  if (state_ == ControllerState::idle) setpoint_ = measured_stress() > 0 ? measured_stress() : 0;
-  mode_ = LoadMode::stress;
-  load_ = load;
-  state_ = ControllerState::loading;
-  settled_since_ = -1;
-  load_deadline_ =
-      clock_.instrument_time() + std::fabs(load.target - setpoint_) / load.rate + load.settle_time + params_.load_timeout;
+  if (m_.state == ControllerState::idle) m_.setpoint = measured_stress() > 0 ? measured_stress() : 0;
+  m_.mode = LoadMode::stress;
+  m_.load = load;
+  m_.state = ControllerState::loading;
+  m_.settled_since = -1;
+  m_.load_deadline =
+      clock_.instrument_time() + std::fabs(load.target - m_.setpoint) / load.rate + load.settle_time + params_.load_timeout;
   return "";
 }
 
 std::string Controller::shear(double target_angle, double angular_velocity) {
-  switch (state_) {
+  switch (m_.state) {
     case ControllerState::holding: break;
     case ControllerState::idle: return "not under load; set a load first";
     case ControllerState::loading: return "the load has not settled yet";
     case ControllerState::shearing: return "already shearing";
     case ControllerState::scanning: return "scanning; wait until the scan is done";
-    case ControllerState::fault: return "in fault (" + fault_ + "); reset first";
+    case ControllerState::fault: return "in fault (" + m_.fault + "); reset first";
   }
   if (!(angular_velocity > 0)) return "angular velocity must be > 0";
-  if (target_angle == angle_) return "";
-  target_angle_ = target_angle;
-  angular_velocity_ = angular_velocity;
-  state_ = ControllerState::shearing;
+  if (target_angle == m_.angle) return "";
+  m_.target_angle = target_angle;
+  m_.angular_velocity = angular_velocity;
+  m_.state = ControllerState::shearing;
   return "";
 }
 
 std::string Controller::scan(double duration) {
-  if (state_ != ControllerState::holding)
-    return std::string("a scan needs a held load; the instrument is ") + state_name(state_);
+  if (m_.state != ControllerState::holding)
+    return std::string("a scan needs a held load; the instrument is ") + state_name(m_.state);
   if (!(duration >= 0)) return "scan duration must be >= 0";
-  scan_duration_ = duration;
-  state_ = ControllerState::scanning;
+  m_.scan_duration = duration;
+  m_.state = ControllerState::scanning;
   return "";
 }
 
 std::string Controller::hold(double duration) {
-  if (state_ != ControllerState::holding)
-    return std::string("a hold needs a held load; the instrument is ") + state_name(state_);
+  if (m_.state != ControllerState::holding)
+    return std::string("a hold needs a held load; the instrument is ") + state_name(m_.state);
   if (!(duration >= 0)) return "hold duration must be >= 0";
   rest(duration);
   return "";
 }
 
 void Controller::reset() {
-  state_ = ControllerState::idle;
-  fault_.clear();
-  setpoint_ = 0;
+  m_.state = ControllerState::idle;
+  m_.fault.clear();
+  m_.setpoint = 0;
   plant_.set_piston_velocity(0);
   plant_.set_angular_velocities(0, 0);
 }
 
 void Controller::enter_fault(std::string reason) {
-  state_ = ControllerState::fault;
-  fault_ = std::move(reason);
+  m_.state = ControllerState::fault;
+  m_.fault = std::move(reason);
   plant_.set_piston_velocity(0);
   plant_.set_angular_velocities(0, 0);
 }
@@ -160,7 +160,7 @@ void Controller::check_limits() {
 
 void Controller::cycle() {
   const double dt = params_.cycle;
-  if (state_ == ControllerState::idle || state_ == ControllerState::fault) {
+  if (m_.state == ControllerState::idle || m_.state == ControllerState::fault) {
     plant_.set_piston_velocity(0);
     plant_.set_angular_velocities(0, 0);
     plant_.advance(dt);
@@ -168,39 +168,39 @@ void Controller::cycle() {
     observe();
     return;
   }
-  if (state_ == ControllerState::scanning) {
-    rest(scan_duration_);
-    state_ = ControllerState::holding;
+  if (m_.state == ControllerState::scanning) {
+    rest(m_.scan_duration);
+    m_.state = ControllerState::holding;
     return;
   }
 
   // Vertical: the stress servo (ramping setpoint) or the held position.
-  if (mode_ == LoadMode::stress) {
-    if (state_ == ControllerState::loading) {
-      const double step = clock_.simulated_rate(load_.rate) * dt;
-      setpoint_ = setpoint_ < load_.target ? std::min(load_.target, setpoint_ + step)
-                                           : std::max(load_.target, setpoint_ - step);
+  if (m_.mode == LoadMode::stress) {
+    if (m_.state == ControllerState::loading) {
+      const double step = clock_.simulated_rate(m_.load.rate) * dt;
+      m_.setpoint = m_.setpoint < m_.load.target ? std::min(m_.load.target, m_.setpoint + step)
+                                           : std::max(m_.load.target, m_.setpoint - step);
     }
     // The ramp starts above zero after the first cycle; until the pistons touch the sample
     // the relative error is large and the servo closes at max_speed.
-    plant_.set_piston_velocity(servo_velocity(params_.servo, measured_stress(), setpoint_, plant_.piston_gap()));
+    plant_.set_piston_velocity(servo_velocity(params_.servo, measured_stress(), m_.setpoint, plant_.piston_gap()));
   } else {
-    plant_.set_piston_velocity((held_gap_ - plant_.piston_gap()) / dt);
+    plant_.set_piston_velocity((m_.held_gap - plant_.piston_gap()) / dt);
   }
 
   // Rotation: the commanded increment of this cycle, as the effects let the pistons follow it.
   double upper_rate = 0, lower_rate = 0;
-  if (state_ == ControllerState::shearing) {
-    const double remaining = target_angle_ - angle_;
+  if (m_.state == ControllerState::shearing) {
+    const double remaining = m_.target_angle - m_.angle;
     const double increment =
-        std::copysign(std::min(std::fabs(remaining), clock_.simulated_rate(angular_velocity_) * dt), remaining);
+        std::copysign(std::min(std::fabs(remaining), clock_.simulated_rate(m_.angular_velocity) * dt), remaining);
     const ShearIncrement actual = effects_.shear_increment(increment);
     upper_rate = actual.upper / dt;
     lower_rate = actual.lower / dt;
-    angle_ += increment;
-    if (std::fabs(target_angle_ - angle_) <= 1e-12 * std::max(1.0, std::fabs(target_angle_))) {
-      angle_ = target_angle_;
-      state_ = ControllerState::holding;
+    m_.angle += increment;
+    if (std::fabs(m_.target_angle - m_.angle) <= 1e-12 * std::max(1.0, std::fabs(m_.target_angle))) {
+      m_.angle = m_.target_angle;
+      m_.state = ControllerState::holding;
     }
   }
   plant_.set_angular_velocities(upper_rate, lower_rate);
@@ -208,17 +208,17 @@ void Controller::cycle() {
   clock_.advance_simulated(dt);
   observe();
 
-  if (state_ == ControllerState::loading) {
+  if (m_.state == ControllerState::loading) {
     const double now = clock_.instrument_time();
-    const bool in_band = setpoint_ == load_.target && std::fabs(measured_stress() - load_.target) < load_.tolerance;
+    const bool in_band = m_.setpoint == m_.load.target && std::fabs(measured_stress() - m_.load.target) < m_.load.tolerance;
     if (!in_band)
-      settled_since_ = -1;
-    else if (settled_since_ < 0)
-      settled_since_ = now;
-    if (in_band && now - settled_since_ >= load_.settle_time)
-      state_ = ControllerState::holding;
-    else if (now > load_deadline_)
-      enter_fault("normal load " + format_quantity(load_.target, Dimension::stress) + " not reached in time (at " +
+      m_.settled_since = -1;
+    else if (m_.settled_since < 0)
+      m_.settled_since = now;
+    if (in_band && now - m_.settled_since >= m_.load.settle_time)
+      m_.state = ControllerState::holding;
+    else if (now > m_.load_deadline)
+      enter_fault("normal load " + format_quantity(m_.load.target, Dimension::stress) + " not reached in time (at " +
                   format_quantity(measured_stress(), Dimension::stress) + ")");
   }
   check_limits();
@@ -226,11 +226,11 @@ void Controller::cycle() {
 
 ControllerState Controller::run_until_done(std::int64_t max_cycles) {
   for (std::int64_t i = 0; i < max_cycles; ++i) {
-    if (state_ == ControllerState::idle || state_ == ControllerState::holding || state_ == ControllerState::fault)
+    if (m_.state == ControllerState::idle || m_.state == ControllerState::holding || m_.state == ControllerState::fault)
       break;
     cycle();
   }
-  return state_;
+  return m_.state;
 }
 
 }  // namespace vmst::instrument

@@ -113,6 +113,21 @@ std::array<SensorSeries, kSensorCount> SensorSuite::take_series() {
   return taken;
 }
 
+SensorMemory SensorSuite::memory() const {
+  SensorMemory memory;
+  for (int i = 0; i < kSensorCount; ++i) memory.noise[i] = sensors_[i].noise().memory();
+  memory.samples_taken = samples_taken_;
+  memory.latest = latest_;
+  return memory;
+}
+
+void SensorSuite::restore(const SensorMemory& memory) {
+  for (int i = 0; i < kSensorCount; ++i) sensors_[i].noise().restore(memory.noise[i]);
+  samples_taken_ = memory.samples_taken;
+  latest_ = memory.latest;
+  for (auto& series : series_) series = {};
+}
+
 double normal_stress(double force, double radius) { return force / (std::numbers::pi * radius * radius); }
 double shear_stress(double torque, double radius) { return 3 * torque / (2 * std::numbers::pi * std::pow(radius, 3)); }
 

@@ -188,7 +188,7 @@ SessionWriter SessionWriter::create(const std::string& directory, const SessionM
   }
 }
 
-SessionWriter SessionWriter::resume(const std::string& path) {
+SessionWriter SessionWriter::resume(const std::string& path, std::int64_t keep_steps) {
   const std::string directory = session_directory(path);
   SessionMetadata metadata;
   std::int64_t completed = 0;
@@ -201,7 +201,16 @@ SessionWriter SessionWriter::resume(const std::string& path) {
     throw SessionError(path + ": cannot read the session: " + failure.what());
   }
   remove_leftovers(directory);
-  return SessionWriter(directory, std::move(metadata), completed);
+  SessionWriter writer(directory, std::move(metadata), completed);
+  if (keep_steps >= 0 && keep_steps < completed) {
+    try {
+      writer.write_master(keep_steps);
+    } catch (const std::exception& failure) {
+      throw SessionError("cannot rewind session " + directory + ": " + failure.what() + write_hint(directory));
+    }
+    writer.completed_ = keep_steps;
+  }
+  return writer;
 }
 
 void SessionWriter::write_master(std::int64_t steps) const {

@@ -10,7 +10,8 @@
 
 namespace vmst::instrument::testing {
 
-class SpringPlant : public Plant {
+template <typename Interface>
+class SpringModel : public Interface {
  public:
   double stiffness = 785;        // k: F = k (h0 - h)^exponent [N/m^exponent]
   double exponent = 1;
@@ -43,5 +44,7 @@ class SpringPlant : public Plant {
  private:
   double velocity_ = 0, upper_rate_ = 0, lower_rate_ = 0;
 };
+
+using SpringPlant = SpringModel<Plant>;
 
 }  // namespace vmst::instrument::testing

@@ -49,6 +49,10 @@ class Clock {
     rested_ += duration / factor_;
     return duration / factor_;
   }
+  // For checkpoints: the three times, restored as they were.
+  void restore(double instrument, double simulated, double rested) {
+    instrument_ = instrument, simulated_ = simulated, rested_ = rested;
+  }
   // A material time as the DEM must use it [s, simulated].
   double simulated_material_time(double instrument_duration) const { return instrument_duration / factor_; }
   // A rate in instrument units as the DEM applies it (angular velocity, stress ramp).

@@ -50,16 +50,33 @@ struct ControllerParams {
 enum class ControllerState { idle, loading, holding, shearing, scanning, fault };
 const char* state_name(ControllerState state);
 
+// Everything the controller remembers between cycles: what a checkpoint stores.
+struct ControllerMemory {
+  ControllerState state = ControllerState::idle;
+  std::string fault;
+  LoadMode mode = LoadMode::stress;
+  SetLoad load;                  // the last accepted load command
+  double setpoint = 0;           // ramping towards load.target [Pa]
+  double load_deadline = 0;      // instrument time by which loading must have settled [s]
+  double settled_since = -1;     // instrument time the stress entered the tolerance band; -1: outside
+  double held_gap = 0;           // strain control holds this gap [m]
+  double angle = 0;              // commanded upper-piston angle [rad]
+  double target_angle = 0, angular_velocity = 0;
+  double scan_duration = 0;
+};
+
 class Controller {
  public:
   Controller(const ControllerParams& params, Plant& plant, Clock& clock, SensorSuite& sensors,
              const EffectSet& effects);
 
-  ControllerState state() const { return state_; }
-  const std::string& fault_reason() const { return fault_; }
-  LoadMode mode() const { return mode_; }
-  double stress_setpoint() const { return setpoint_; }   // current (ramping) setpoint [Pa]
-  double commanded_angle() const { return angle_; }      // [rad]
+  ControllerState state() const { return m_.state; }
+  const std::string& fault_reason() const { return m_.fault; }
+  LoadMode mode() const { return m_.mode; }
+  double stress_setpoint() const { return m_.setpoint; }   // current (ramping) setpoint [Pa]
+  double commanded_angle() const { return m_.angle; }      // [rad]
+  const ControllerMemory& memory() const { return m_; }
+  void restore(const ControllerMemory& memory) { m_ = memory; }
   // Normal stress as the servo sees it: the load cell with its bias and effects, no noise [Pa].
   double measured_stress() const;
 
@@ -87,17 +104,7 @@ class Controller {
   SensorSuite& sensors_;
   const EffectSet& effects_;
 
-  ControllerState state_ = ControllerState::idle;
-  std::string fault_;
-  LoadMode mode_ = LoadMode::stress;
-  SetLoad load_;                 // the last accepted load command
-  double setpoint_ = 0;          // ramping towards load_.target [Pa]
-  double load_deadline_ = 0;     // instrument time by which loading must have settled [s]
-  double settled_since_ = -1;    // instrument time the stress entered the tolerance band; -1: outside
-  double held_gap_ = 0;          // strain control holds this gap [m]
-  double angle_ = 0;             // commanded upper-piston angle [rad]
-  double target_angle_ = 0, angular_velocity_ = 0;
-  double scan_duration_ = 0;
+  ControllerMemory m_;
 };
 
 }  // namespace vmst::instrument

@@ -41,6 +41,13 @@ class NormalStream {
  public:
   explicit NormalStream(std::uint64_t seed) : state_(seed) {}
   double next();
+  struct Memory {
+    std::uint64_t state = 0;
+    double spare = 0;
+    bool has_spare = false;
+  };
+  Memory memory() const { return {state_, spare_, has_spare_}; }
+  void restore(const Memory& m) { state_ = m.state, spare_ = m.spare, has_spare_ = m.has_spare; }
 
  private:
   std::uint64_t next_bits();
@@ -55,6 +62,8 @@ class Sensor {
   // One reading of `truth` at instrument time t, plus an external offset (effects).
   double read(double truth, double time, double offset = 0);
   const SensorParams& params() const { return params_; }
+  NormalStream& noise() { return noise_; }
+  const NormalStream& noise() const { return noise_; }
 
  private:
   SensorParams params_;
@@ -71,6 +80,13 @@ struct SensorTruth {
   std::array<double, kSensorCount> value{};  // indexed by SensorId
 };
 
+// What the sensors remember between samples: what a checkpoint stores.
+struct SensorMemory {
+  std::array<NormalStream::Memory, kSensorCount> noise{};
+  std::array<std::int64_t, kSensorCount> samples_taken{};
+  std::array<double, kSensorCount> latest{};
+};
+
 // All five sensors, each sampled at its own rate: observe() is called every controller cycle
 // with the truth of that moment and records a reading for every sample time passed since.
 class SensorSuite {
@@ -82,6 +98,9 @@ class SensorSuite {
   // Hands over the series recorded so far and starts new ones (one set per step).
   std::array<SensorSeries, kSensorCount> take_series();
   const SensorSuiteParams& params() const { return params_; }
+  // The series in progress are not part of it: a checkpoint is taken between steps.
+  SensorMemory memory() const;
+  void restore(const SensorMemory& memory);
 
  private:
   SensorSuiteParams params_;

@@ -82,9 +82,10 @@ class SessionWriter {
  public:
   // A new session in `directory`, which must not exist or be empty.
   static SessionWriter create(const std::string& directory, const SessionMetadata& metadata);
-  // An existing session, to continue after its last completed step. Leftovers of a step that
-  // was interrupted are removed.
-  static SessionWriter resume(const std::string& directory);
+  // An existing session, to continue after its last completed step, or after `keep_steps`
+  // of them (a resume from an earlier checkpoint drops the steps after it; they are written
+  // again). Leftovers of a step that was interrupted are removed.
+  static SessionWriter resume(const std::string& directory, std::int64_t keep_steps = -1);
 
   const SessionMetadata& metadata() const { return metadata_; }
   std::int64_t completed_steps() const { return completed_; }

@@ -1,0 +1,81 @@
+// A protocol run: the timeline executed by the controller on a cell, a tomogram at every
+// scan, one session step per action, checkpoints that a resume continues from with the same
+// result as an uninterrupted run. Written against two narrow interfaces so that joining the
+// DEM cell (dem/) and the virtual CT (xray/) is an adapter each.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <stdexcept>
+#include <vector>
+
+#include "vmst/analysis/particles.h"
+#include "vmst/instrument/controller.h"
+#include "vmst/instrument/plan.h"
+#include "vmst/instrument/session.h"
+
+namespace vmst::instrument {
+
+// The cell as a run needs it: a Plant whose ground truth can be read and whose whole state
+// can be saved and restored bit for bit.
+class Cell : public Plant {
+ public:
+  virtual analysis::ParticleTable particles() const = 0;
+  virtual std::vector<std::uint8_t> save() const = 0;
+  virtual void restore(std::span<const std::uint8_t> bytes) = 0;
+};
+
+// The virtual CT: a tomogram of the particles as they are now, rotating about `axis`.
+class Scanner {
+ public:
+  virtual ~Scanner() = default;
+  virtual Volume scan(const analysis::ParticleTable& particles, const ScanSettings& settings, std::int64_t projections,
+                      const RotationAxis& axis) = 0;
+};
+
+// The protocol could not be carried out (a refused command, a fault); the steps up to and
+// including the failing one are in the session.
+class RunError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct RunConfig {
+  ControllerParams controller;
+  SensorSuiteParams sensors;
+  double time_compression = 1;       // instrument time per simulated time
+  std::int64_t projections = 0;      // per scan as the preset scales them; 0: the protocol's
+  std::int64_t max_cycles_per_action = 100000000;
+};
+
+class ProtocolRun {
+ public:
+  ProtocolRun(const Protocol& protocol, const Timeline& timeline, const RunConfig& config, Cell& cell, Scanner& scanner);
+
+  // Executes the actions from session.completed_steps() on, one session step each.
+  void execute(SessionWriter& session);
+  // Restores cell and instrument from the last checkpoint of `session_path` and returns the
+  // number of steps to keep (the checkpoint step and those before); 0 and a fresh start when
+  // the session has no checkpoint.
+  std::int64_t restore_from(const std::string& session_path);
+
+  const Clock& clock() const { return clock_; }
+  const Controller& controller() const { return controller_; }
+
+ private:
+  std::vector<std::uint8_t> save() const;
+  void restore(std::span<const std::uint8_t> bytes);
+  void wait(const PlannedAction& planned, std::int64_t index);
+
+  const Protocol& protocol_;
+  const Timeline& timeline_;
+  RunConfig config_;
+  Cell& cell_;
+  Scanner& scanner_;
+  Clock clock_;
+  EffectSet effects_;
+  SensorSuite sensors_;
+  Controller controller_;
+};
+
+}  // namespace vmst::instrument

@@ -1,0 +1,183 @@
+#include "vmst/instrument/run.h"
+
+#include <cstring>
+#include <type_traits>
+
+namespace vmst::instrument {
+namespace {
+
+// Checkpoint bytes: plain values appended in a fixed order (same machine, same build: a
+// checkpoint is for resuming a run, not an exchange format).
+class Bytes {
+ public:
+  template <typename T>
+  void put(const T& value) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const auto* p = reinterpret_cast<const std::uint8_t*>(&value);
+    data.insert(data.end(), p, p + sizeof(T));
+  }
+  void put(const std::string& text) {
+    put<std::uint64_t>(text.size());
+    data.insert(data.end(), text.begin(), text.end());
+  }
+  std::vector<std::uint8_t> data;
+};
+
+class Reader {
+ public:
+  explicit Reader(std::span<const std::uint8_t> bytes) : bytes_(bytes) {}
+  template <typename T>
+  T get() {
+    static_assert(std::is_trivially_copyable_v<T>);
+    T value;
+    need(sizeof(T));
+    std::memcpy(&value, bytes_.data() + at_, sizeof(T));
+    at_ += sizeof(T);
+    return value;
+  }
+  std::string get_string() {
+    const auto size = get<std::uint64_t>();
+    need(size);
+    std::string text(reinterpret_cast<const char*>(bytes_.data() + at_), size);
+    at_ += size;
+    return text;
+  }
+  std::span<const std::uint8_t> rest() const { return bytes_.subspan(at_); }
+
+ private:
+  void need(std::size_t size) const {
+    if (at_ + size > bytes_.size()) throw RunError("checkpoint is truncated");
+  }
+  std::span<const std::uint8_t> bytes_;
+  std::size_t at_ = 0;
+};
+
+constexpr std::uint64_t kCheckpointMagic = 0x766d73742d636b31ull;  // "vmst-ck1"
+
+}  // namespace
+
+ProtocolRun::ProtocolRun(const Protocol& protocol, const Timeline& timeline, const RunConfig& config, Cell& cell, Scanner& scanner)
+    : protocol_(protocol),
+      timeline_(timeline),
+      config_(config),
+      cell_(cell),
+      scanner_(scanner),
+      clock_(config.time_compression),
+      sensors_(config.sensors, protocol.seed),
+      controller_(config.controller, cell, clock_, sensors_, effects_) {
+  for (const EffectSetting& setting : protocol.effects) effects_.set(setting);
+}
+
+std::vector<std::uint8_t> ProtocolRun::save() const {
+  Bytes out;
+  out.put(kCheckpointMagic);
+  out.put(clock_.instrument_time());
+  out.put(clock_.simulated_time());
+  out.put(clock_.rest_ageing());
+  const ControllerMemory& m = controller_.memory();
+  out.put(m.state);
+  out.put(m.fault);
+  out.put(m.mode);
+  out.put(m.load);
+  for (double v : {m.setpoint, m.load_deadline, m.settled_since, m.held_gap, m.angle, m.target_angle,
+                   m.angular_velocity, m.scan_duration})
+    out.put(v);
+  out.put(sensors_.memory());
+  out.put<std::uint64_t>(effects_.settings().size());
+  for (const EffectSetting& setting : effects_.settings()) {
+    out.put(setting.name);
+    out.put<std::uint64_t>(setting.values.size());
+    for (double v : setting.values) out.put(v);
+  }
+  const std::vector<std::uint8_t> cell = cell_.save();
+  out.data.insert(out.data.end(), cell.begin(), cell.end());
+  return std::move(out.data);
+}
+
+void ProtocolRun::restore(std::span<const std::uint8_t> bytes) {
+  Reader in(bytes);
+  if (in.get<std::uint64_t>() != kCheckpointMagic) throw RunError("not a vmst run checkpoint");
+  const double instrument = in.get<double>(), simulated = in.get<double>(), rested = in.get<double>();
+  clock_.restore(instrument, simulated, rested);
+  ControllerMemory m;
+  m.state = in.get<ControllerState>();
+  m.fault = in.get_string();
+  m.mode = in.get<LoadMode>();
+  m.load = in.get<SetLoad>();
+  for (double* v : {&m.setpoint, &m.load_deadline, &m.settled_since, &m.held_gap, &m.angle, &m.target_angle,
+                    &m.angular_velocity, &m.scan_duration})
+    *v = in.get<double>();
+  controller_.restore(m);
+  sensors_.restore(in.get<SensorMemory>());
+  effects_ = EffectSet();
+  const auto count = in.get<std::uint64_t>();
+  for (std::uint64_t i = 0; i < count; ++i) {
+    EffectSetting setting{in.get_string(), {}};
+    const auto values = in.get<std::uint64_t>();
+    for (std::uint64_t k = 0; k < values; ++k) setting.values.push_back(in.get<double>());
+    effects_.set(setting);
+  }
+  cell_.restore(in.rest());
+}
+
+std::int64_t ProtocolRun::restore_from(const std::string& session_path) {
+  const SessionInfo info = read_session_info(session_path);
+  if (info.last_checkpoint < 0) return 0;
+  restore(read_truth(session_path, info.last_checkpoint).checkpoint);
+  return info.last_checkpoint + 1;
+}
+
+void ProtocolRun::wait(const PlannedAction& planned, std::int64_t index) {
+  const ControllerState state = controller_.run_until_done(config_.max_cycles_per_action);
+  if (state == ControllerState::fault)
+    throw RunError("step " + std::to_string(index) + " (" + action_name(planned.action) + ", line " +
+                   std::to_string(planned.line) + "): fault: " + controller_.fault_reason());
+  if (state != ControllerState::holding && state != ControllerState::idle)
+    throw RunError("step " + std::to_string(index) + " (" + action_name(planned.action) + ", line " +
+                   std::to_string(planned.line) + "): not done after " +
+                   std::to_string(config_.max_cycles_per_action) + " cycles");
+}
+
+void ProtocolRun::execute(SessionWriter& session) {
+  const auto total = static_cast<std::int64_t>(timeline_.actions.size());
+  for (std::int64_t index = session.completed_steps(); index < total; ++index) {
+    const PlannedAction& planned = timeline_.actions[static_cast<std::size_t>(index)];
+    StepRecord step;
+    StepTruth truth;
+    step.action = action_name(planned.action);
+    step.instrument_start = clock_.instrument_time();
+    std::string refused;
+    if (const auto* load = std::get_if<SetLoad>(&planned.action)) {
+      refused = controller_.set_load(*load);
+      if (refused.empty()) wait(planned, index);
+    } else if (const auto* hold = std::get_if<Hold>(&planned.action)) {
+      refused = controller_.hold(hold->duration);
+    } else if (const auto* move = std::get_if<ShearMove>(&planned.action)) {
+      refused = controller_.shear(move->to, move->angular_velocity);
+      if (refused.empty()) wait(planned, index);
+    } else if (const auto* scan = std::get_if<Scan>(&planned.action)) {
+      // The radiographs see the sample as it is when the scan starts; the scan time is a rest.
+      truth.particles = cell_.particles();
+      const std::int64_t projections = config_.projections > 0 ? config_.projections : scan->settings.projections;
+      step.tomogram = scanner_.scan(truth.particles, scan->settings, projections, effects_.rotation_axis());
+      refused = controller_.scan(scan->settings.duration());
+      if (refused.empty()) wait(planned, index);
+    } else if (std::holds_alternative<Checkpoint>(planned.action)) {
+      truth.particles = cell_.particles();
+      truth.checkpoint = save();
+    } else if (const auto* change = std::get_if<ChangeEffects>(&planned.action)) {
+      for (const EffectSetting& setting : change->settings) effects_.set(setting);
+    }
+    step.instrument_end = clock_.instrument_time();
+    step.simulated_time = clock_.simulated_time();
+    step.angle = controller_.commanded_angle();
+    step.stress_setpoint = controller_.stress_setpoint();
+    step.sensors = sensors_.take_series();
+    session.write_step(std::move(step), truth);
+    if (!refused.empty())
+      throw RunError("step " + std::to_string(index) + " (" + action_name(planned.action) + ", line " +
+                     std::to_string(planned.line) + ") refused: " + refused);
+  }
+}
+
+}  // namespace vmst::instrument
