@@ -5,6 +5,14 @@
 
 namespace vmst::instrument {
 
+std::vector<std::string> TimeCompressionParams::validate() const {
+  std::vector<std::string> problems;
+  if (!(max_inertial_number > 0 && max_inertial_number <= 0.1))
+    problems.push_back("max_inertial_number must be in (0, 0.1] (quasi-static flow)");
+  if (!(band_width_in_d50 >= 1)) problems.push_back("band_width_in_d50 must be >= 1");
+  return problems;
+}
+
 double inertial_number(double shear_rate, double diameter, double pressure, double density) {
   return shear_rate * diameter / std::sqrt(pressure / density);
 }

@@ -55,14 +55,6 @@ std::string join(std::initializer_list<std::string_view> words) {
   return text;
 }
 
-double parse_quantity_or_nan(const std::string& text) {
-  try {
-    return parse_quantity(text, Dimension::angle);
-  } catch (const UnitError&) {
-    return std::nan("");
-  }
-}
-
 // Reads YAML nodes into protocol structs, collecting problems instead of stopping.
 class Reader {
  public:
@@ -389,13 +381,12 @@ class Reader {
       const bool has_by = fields["by"].IsDefined(), has_to = fields["to"].IsDefined();
       if (has_by == has_to) problem(fields, f, "give exactly one of by (relative) or to (absolute angle)");
       shear.is_relative = has_by || !has_to;
-      read_quantity(shear.angle, fields, shear.is_relative ? "by" : "to", f, Dimension::angle, -3600 * kDeg,
-                    3600 * kDeg);
+      const auto angle = quantity(fields, shear.is_relative ? "by" : "to", f, Dimension::angle, -3600 * kDeg,
+                                  3600 * kDeg);
+      if (angle) shear.angle = *angle;
       read_quantity(shear.angular_velocity, fields, "velocity", f, Dimension::angular_velocity, 1e-4 * kDeg,
                     10 * kDeg, true);
-      if (shear.is_relative && has_by && fields["by"].IsScalar() && shear.angle == 0 &&
-          parse_quantity_or_nan(fields["by"].Scalar()) == 0)
-        problem(fields["by"], f + ".by", "a shear by 0 does nothing");
+      if (shear.is_relative && angle && *angle == 0) problem(fields["by"], f + ".by", "a shear by 0 does nothing");
       return make(shear);
     }
     if (op == "torsion_series") {

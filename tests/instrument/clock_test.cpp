@@ -36,6 +36,11 @@ TEST(Clock, CompressionKeepsTheInertialNumberAtItsBound) {
   EXPECT_DOUBLE_EQ(choose_time_compression(params, 1e4, radius, d50, pressure, density).factor, 1.0);
 }
 
+TEST(Clock, ParamsValidateEveryProblem) {
+  EXPECT_TRUE(TimeCompressionParams{}.validate().empty());
+  EXPECT_EQ((TimeCompressionParams{.max_inertial_number = 0.5, .band_width_in_d50 = 0}).validate().size(), 2u);
+}
+
 TEST(Clock, InstrumentAndSimulatedTimeStayApartAndRestsAgeContacts) {
   Clock clock(2000);
   for (int i = 0; i < 1000; ++i) clock.advance_simulated(1e-6);

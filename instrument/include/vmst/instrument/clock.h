@@ -6,6 +6,9 @@
 // the rest time, in simulated units.
 #pragma once
 
+#include <string>
+#include <vector>
+
 namespace vmst::instrument {
 
 // I = gamma_dot d / sqrt(P / rho).
@@ -14,6 +17,7 @@ double inertial_number(double shear_rate, double diameter, double pressure, doub
 struct TimeCompressionParams {
   double max_inertial_number = 1e-3;  // quasi-static bound
   double band_width_in_d50 = 8;       // shear band 2 w_sb ~ 8 d50 (chapter): gamma_dot = omega R / (8 d50)
+  std::vector<std::string> validate() const;
 };
 
 struct TimeCompression {
