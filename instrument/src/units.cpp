@@ -131,6 +131,13 @@ std::string format_quantity(double value, Dimension dimension) {
       largest_fit = &unit;
   }
   const Unit* unit = largest_fit ? largest_fit : smallest;
+  // Angles read best in degrees whatever their size; zero reads best in the SI unit.
+  for (const Unit& u : kUnits) {
+    if (u.dimension != dimension) continue;
+    const bool is_degrees = u.symbol == "deg" || u.symbol == "deg/s";
+    const bool wants_degrees = dimension == Dimension::angle || dimension == Dimension::angular_velocity;
+    if (wants_degrees ? is_degrees : (value == 0 && u.to_si == 1.0)) unit = &u;
+  }
   char buffer[64];
   if (!unit)
     std::snprintf(buffer, sizeof buffer, "%g", value);

@@ -76,6 +76,10 @@ TEST(Units, FormatsInAReadableUnitAndRoundTrips) {
   EXPECT_EQ(format_quantity(30e-6, Dimension::length), "30 um");
   EXPECT_EQ(format_quantity(900, Dimension::time), "15 min");
   EXPECT_EQ(format_quantity(7200, Dimension::time), "2 h");
+  EXPECT_EQ(format_quantity(std::numbers::pi, Dimension::angle), "180 deg");
+  EXPECT_EQ(format_quantity(0, Dimension::angle), "0 deg");
+  EXPECT_EQ(format_quantity(0, Dimension::length), "0 m");
+  EXPECT_EQ(format_quantity(std::numbers::pi / 1800, Dimension::angular_velocity), "0.1 deg/s");
   for (double value : {2.2e-6, 1.78e-3, 4e-10})
     EXPECT_NEAR(parse_quantity(format_quantity(value, Dimension::length), Dimension::length), value, 1e-5 * value);
 }

@@ -13,6 +13,7 @@ std::span<const Command> commands() {
   // One line per subcommand; the functions live in src/cli/<name>.cpp.
   static const Command table[] = {
       {"bench", "measure a module's speed against its peer code", run_bench},
+      {"effects", "list the imperfections a protocol can switch on", run_effects},
       {"info", "print what a session file holds", run_info},
       {"plan", "expand a protocol and estimate its cost, without running it", run_plan},
       {"version", "print the version and build type", run_version},

@@ -11,5 +11,6 @@ int run_version(std::span<const std::string> args);
 int run_bench(std::span<const std::string> args);
 int run_plan(std::span<const std::string> args);
 int run_info(std::span<const std::string> args);
+int run_effects(std::span<const std::string> args);
 
 }  // namespace vmst::cli
