@@ -15,7 +15,8 @@ namespace {
 using namespace vmst::instrument;
 namespace fs = std::filesystem;
 
-const std::string kReference = (fs::path(__FILE__).parent_path().parent_path() / "protocols/reference.yaml").string();
+const std::string kReference =
+    (fs::path(__FILE__).parent_path().parent_path() / "protocols/reference.yaml").string();
 
 void BM_LoadAndExpandReferenceProtocol(benchmark::State& state) {
   for (auto _ : state) {

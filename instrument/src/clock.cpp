@@ -17,8 +17,8 @@ double inertial_number(double shear_rate, double diameter, double pressure, doub
   return shear_rate * diameter / std::sqrt(pressure / density);
 }
 
-TimeCompression choose_time_compression(const TimeCompressionParams& params, double angular_velocity, double radius,
-                                        double d50, double pressure, double density) {
+TimeCompression choose_time_compression(const TimeCompressionParams& params, double angular_velocity,
+                                        double radius, double d50, double pressure, double density) {
   const double band = params.band_width_in_d50 * d50;
   const double instrument_rate = angular_velocity * radius / band;
   // I is linear in the shear rate: the bound gives the largest simulated rate directly.

@@ -29,12 +29,18 @@ std::vector<std::string> ControllerParams::validate() const {
 
 const char* state_name(ControllerState state) {
   switch (state) {
-    case ControllerState::idle: return "idle";
-    case ControllerState::loading: return "loading";
-    case ControllerState::holding: return "holding";
-    case ControllerState::shearing: return "shearing";
-    case ControllerState::scanning: return "scanning";
-    case ControllerState::fault: return "fault";
+    case ControllerState::idle:
+      return "idle";
+    case ControllerState::loading:
+      return "loading";
+    case ControllerState::holding:
+      return "holding";
+    case ControllerState::shearing:
+      return "shearing";
+    case ControllerState::scanning:
+      return "scanning";
+    case ControllerState::fault:
+      return "fault";
   }
   return "?";
 }
@@ -58,12 +64,16 @@ double Controller::measured_stress() const {
 
 std::string Controller::set_load(const SetLoad& load) {
   switch (m_.state) {
-    case ControllerState::fault: return "in fault (" + m_.fault + "); reset first";
-    case ControllerState::shearing: return "shearing; wait until the step is done";
-    case ControllerState::scanning: return "scanning; wait until the scan is done";
+    case ControllerState::fault:
+      return "in fault (" + m_.fault + "); reset first";
+    case ControllerState::shearing:
+      return "shearing; wait until the step is done";
+    case ControllerState::scanning:
+      return "scanning; wait until the scan is done";
     case ControllerState::loading:
     case ControllerState::idle:
-    case ControllerState::holding: break;
+    case ControllerState::holding:
+      break;
   }
   if (load.mode == LoadMode::strain) {
     if (m_.state != ControllerState::holding) return "strain control holds a position; load the sample first";
@@ -71,25 +81,32 @@ std::string Controller::set_load(const SetLoad& load) {
     m_.held_gap = plant_.piston_gap();
     return "";
   }
-  if (!(load.target > 0) || !(load.rate > 0) || !(load.tolerance > 0)) return "target, rate and tolerance must be > 0";
+  if (!(load.target > 0) || !(load.rate > 0) || !(load.tolerance > 0))
+    return "target, rate and tolerance must be > 0";
   if (m_.state == ControllerState::idle) m_.setpoint = measured_stress() > 0 ? measured_stress() : 0;
   m_.mode = LoadMode::stress;
   m_.load = load;
   m_.state = ControllerState::loading;
   m_.settled_since = -1;
-  m_.load_deadline =
-      clock_.instrument_time() + std::fabs(load.target - m_.setpoint) / load.rate + load.settle_time + params_.load_timeout;
+  m_.load_deadline = clock_.instrument_time() + std::fabs(load.target - m_.setpoint) / load.rate +
+                     load.settle_time + params_.load_timeout;
   return "";
 }
 
 std::string Controller::shear(double target_angle, double angular_velocity) {
   switch (m_.state) {
-    case ControllerState::holding: break;
-    case ControllerState::idle: return "not under load; set a load first";
-    case ControllerState::loading: return "the load has not settled yet";
-    case ControllerState::shearing: return "already shearing";
-    case ControllerState::scanning: return "scanning; wait until the scan is done";
-    case ControllerState::fault: return "in fault (" + m_.fault + "); reset first";
+    case ControllerState::holding:
+      break;
+    case ControllerState::idle:
+      return "not under load; set a load first";
+    case ControllerState::loading:
+      return "the load has not settled yet";
+    case ControllerState::shearing:
+      return "already shearing";
+    case ControllerState::scanning:
+      return "scanning; wait until the scan is done";
+    case ControllerState::fault:
+      return "in fault (" + m_.fault + "); reset first";
   }
   if (!(angular_velocity > 0)) return "angular velocity must be > 0";
   if (target_angle == m_.angle) return "";
@@ -179,11 +196,12 @@ void Controller::cycle() {
     if (m_.state == ControllerState::loading) {
       const double step = clock_.simulated_rate(m_.load.rate) * dt;
       m_.setpoint = m_.setpoint < m_.load.target ? std::min(m_.load.target, m_.setpoint + step)
-                                           : std::max(m_.load.target, m_.setpoint - step);
+                                                 : std::max(m_.load.target, m_.setpoint - step);
     }
     // The ramp starts above zero after the first cycle; until the pistons touch the sample
     // the relative error is large and the servo closes at max_speed.
-    plant_.set_piston_velocity(servo_velocity(params_.servo, measured_stress(), m_.setpoint, plant_.piston_gap()));
+    plant_.set_piston_velocity(
+        servo_velocity(params_.servo, measured_stress(), m_.setpoint, plant_.piston_gap()));
   } else {
     plant_.set_piston_velocity((m_.held_gap - plant_.piston_gap()) / dt);
   }
@@ -192,8 +210,8 @@ void Controller::cycle() {
   double upper_rate = 0, lower_rate = 0;
   if (m_.state == ControllerState::shearing) {
     const double remaining = m_.target_angle - m_.angle;
-    const double increment =
-        std::copysign(std::min(std::fabs(remaining), clock_.simulated_rate(m_.angular_velocity) * dt), remaining);
+    const double increment = std::copysign(
+        std::min(std::fabs(remaining), clock_.simulated_rate(m_.angular_velocity) * dt), remaining);
     const ShearIncrement actual = effects_.shear_increment(increment);
     upper_rate = actual.upper / dt;
     lower_rate = actual.lower / dt;
@@ -210,7 +228,8 @@ void Controller::cycle() {
 
   if (m_.state == ControllerState::loading) {
     const double now = clock_.instrument_time();
-    const bool in_band = m_.setpoint == m_.load.target && std::fabs(measured_stress() - m_.load.target) < m_.load.tolerance;
+    const bool in_band =
+        m_.setpoint == m_.load.target && std::fabs(measured_stress() - m_.load.target) < m_.load.tolerance;
     if (!in_band)
       m_.settled_since = -1;
     else if (m_.settled_since < 0)
@@ -218,15 +237,16 @@ void Controller::cycle() {
     if (in_band && now - m_.settled_since >= m_.load.settle_time)
       m_.state = ControllerState::holding;
     else if (now > m_.load_deadline)
-      enter_fault("normal load " + format_quantity(m_.load.target, Dimension::stress) + " not reached in time (at " +
-                  format_quantity(measured_stress(), Dimension::stress) + ")");
+      enter_fault("normal load " + format_quantity(m_.load.target, Dimension::stress) +
+                  " not reached in time (at " + format_quantity(measured_stress(), Dimension::stress) + ")");
   }
   check_limits();
 }
 
 ControllerState Controller::run_until_done(std::int64_t max_cycles) {
   for (std::int64_t i = 0; i < max_cycles; ++i) {
-    if (m_.state == ControllerState::idle || m_.state == ControllerState::holding || m_.state == ControllerState::fault)
+    if (m_.state == ControllerState::idle || m_.state == ControllerState::holding ||
+        m_.state == ControllerState::fault)
       break;
     cycle();
   }

@@ -6,7 +6,8 @@
 
 namespace vmst::instrument {
 
-DemEstimate estimate_dem_time_step(const Material& material, const SizeDistribution& size, double normal_stress) {
+DemEstimate estimate_dem_time_step(const Material& material, const SizeDistribution& size,
+                                   double normal_stress) {
   constexpr double kMaxStiffnessRatio = 1e5;  // chapter table 1
   constexpr double kStepsPerCollision = 20;
   const double d50 = size.median();

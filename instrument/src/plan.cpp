@@ -11,7 +11,8 @@ constexpr std::size_t kMaxActions = 200000;  // a runaway repeat is a mistake, n
 
 class Expander {
  public:
-  Expander(const Protocol& protocol, std::vector<Problem>& problems) : protocol_(protocol), problems_(problems) {}
+  Expander(const Protocol& protocol, std::vector<Problem>& problems)
+      : protocol_(protocol), problems_(problems) {}
 
   void steps(const std::vector<Step>& steps) {
     for (const Step& step : steps) {
@@ -62,7 +63,8 @@ class Expander {
       is_loaded_ = true;
       add(load, line, ramp + load.settle_time);
     } else {
-      if (!is_loaded_) problem(line, "set_load.mode", "strain control holds a position; load the sample first");
+      if (!is_loaded_)
+        problem(line, "set_load.mode", "strain control holds a position; load the sample first");
       add(load, line, 0.0);
     }
   }
@@ -107,8 +109,8 @@ class Expander {
       const double start = angle_;
       for (int k = 1; k <= static_cast<int>(whole); ++k) {
         // From the segment start, so that 19 steps of 0.5 deg end on 9.5 deg exactly.
-        move(k == static_cast<int>(whole) ? segment.to : start + k * segment.step, series.angular_velocity, line,
-             "torsion_series");
+        move(k == static_cast<int>(whole) ? segment.to : start + k * segment.step, series.angular_velocity,
+             line, "torsion_series");
         if (aborted_) return;
         steps(series.after_each);
         if (aborted_) return;

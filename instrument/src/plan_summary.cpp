@@ -22,23 +22,25 @@ PlanSummary summarize(const Protocol& protocol, const Timeline& timeline, const 
   // The most demanding moment sets the compression: the fastest rotation at the lowest load.
   double fastest = 0, lowest = std::numeric_limits<double>::infinity();
   for (const PlannedAction& planned : timeline.actions) {
-    if (const auto* move = std::get_if<ShearMove>(&planned.action)) fastest = std::max(fastest, move->angular_velocity);
+    if (const auto* move = std::get_if<ShearMove>(&planned.action))
+      fastest = std::max(fastest, move->angular_velocity);
     if (const auto* load = std::get_if<SetLoad>(&planned.action); load && load->mode == LoadMode::stress)
       lowest = std::min(lowest, load->target);
   }
   if (!std::isfinite(lowest)) lowest = protocol.limits.min_stress;
   const Material& material = protocol.sample.material;
   summary.dem = estimate_dem_time_step(material, protocol.sample.size, lowest);
-  summary.compression = choose_time_compression(compression_params, fastest, 0.5 * summary.scaled.cell_diameter,
-                                                protocol.sample.size.median(), lowest, material.density);
+  summary.compression =
+      choose_time_compression(compression_params, fastest, 0.5 * summary.scaled.cell_diameter,
+                              protocol.sample.size.median(), lowest, material.density);
 
   const ScaledExperiment& scaled = summary.scaled;
   const double voxels = static_cast<double>(scaled.voxels_x * scaled.voxels_x * scaled.voxels_z);
   double ct_voxel_updates = 0;
   for (const PlannedAction& planned : timeline.actions) {
     ActionCost cost;
-    const bool is_driven = std::holds_alternative<ShearMove>(planned.action) ||
-                           std::holds_alternative<SetLoad>(planned.action);
+    const bool is_driven =
+        std::holds_alternative<ShearMove>(planned.action) || std::holds_alternative<SetLoad>(planned.action);
     if (is_driven) {
       cost.simulated_time = planned.duration / summary.compression.factor;
       cost.dem_steps = std::ceil(cost.simulated_time / summary.dem.time_step);
@@ -52,7 +54,8 @@ PlanSummary summarize(const Protocol& protocol, const Timeline& timeline, const 
       // Forward projection (rays through the volume) and back projection, each ~voxels per view.
       ct_voxel_updates += 2 * voxels * static_cast<double>(cost.projections);
     }
-    if (std::holds_alternative<Checkpoint>(planned.action)) cost.bytes += kCheckpointBytesPerParticle * scaled.particles;
+    if (std::holds_alternative<Checkpoint>(planned.action))
+      cost.bytes += kCheckpointBytesPerParticle * scaled.particles;
     cost.bytes += kSensorBytesPerSecond * planned.duration;
     summary.simulated_time += cost.simulated_time;
     summary.dem_steps += cost.dem_steps;

@@ -13,7 +13,8 @@ constexpr double kVolumeMargin = 1.15;  // the volume covers the cell plus the w
 constexpr Preset kPresets[] = {
     {"quick", "a scaled cell of ~3000 particles, ~256^3 voxels, 15 % of the projections", 3000, 0.15, false},
     {"standard", "a scaled cell of ~30 000 particles, 40 % of the projections", 30000, 0.4, false},
-    {"full", "the protocol's cell as written (~300 000 particles for 2 mm) and every projection", 0, 1.0, true},
+    {"full", "the protocol's cell as written (~300 000 particles for 2 mm) and every projection", 0, 1.0,
+     true},
 };
 
 // Mean particle volume over the number distribution.
@@ -31,7 +32,9 @@ double mean_particle_volume(const SizeDistribution& size) {
 
 }  // namespace
 
-std::span<const Preset> presets() { return kPresets; }
+std::span<const Preset> presets() {
+  return kPresets;
+}
 
 const Preset* find_preset(std::string_view name) {
   for (const Preset& preset : kPresets)
@@ -54,8 +57,8 @@ ScaledExperiment scale_experiment(const Protocol& protocol, const ScanSettings& 
   scaled.cell_diameter = sample.cell_diameter * scaled.cell_scale;
   scaled.fill_height = sample.fill_height * scaled.cell_scale;
   scaled.particles = estimate_particle_count(sample.size, scaled.cell_diameter, scaled.fill_height);
-  scaled.projections =
-      std::max<std::int64_t>(16, std::llround(static_cast<double>(scan.projections) * preset.projection_fraction));
+  scaled.projections = std::max<std::int64_t>(
+      16, std::llround(static_cast<double>(scan.projections) * preset.projection_fraction));
   scaled.voxel_size = scan.voxel_size;
   scaled.voxels_x = std::llround(std::ceil(kVolumeMargin * scaled.cell_diameter / scaled.voxel_size));
   scaled.voxels_z = std::llround(std::ceil(kVolumeMargin * scaled.fill_height / scaled.voxel_size));

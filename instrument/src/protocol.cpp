@@ -35,7 +35,9 @@ Material material_defaults(MaterialKind kind) {
   return material;
 }
 
-const char* material_name(MaterialKind kind) { return kind == MaterialKind::kcl ? "kcl" : "glass_beads"; }
+const char* material_name(MaterialKind kind) {
+  return kind == MaterialKind::kcl ? "kcl" : "glass_beads";
+}
 
 double ScanSettings::duration() const {
   // Projections plus 10 % for flats, darks and stage moves.
@@ -71,7 +73,8 @@ class Reader {
   }
 
   // Reports every key of `node` not in `allowed`.
-  void only_keys(const YAML::Node& node, const std::string& field, std::initializer_list<std::string_view> allowed) {
+  void only_keys(const YAML::Node& node, const std::string& field,
+                 std::initializer_list<std::string_view> allowed) {
     for (auto it = node.begin(); it != node.end(); ++it) {
       const std::string key = it->first.Scalar();
       bool known = false;
@@ -109,9 +112,10 @@ class Reader {
       return std::nullopt;
     }
     if ((min && result < *min) || (max && result > *max)) {
-      std::string range = min && max ? "between " + format_quantity(*min, dimension) + " and " + format_quantity(*max, dimension)
-                          : min    ? "at least " + format_quantity(*min, dimension)
-                                   : "at most " + format_quantity(*max, dimension);
+      std::string range = min && max ? "between " + format_quantity(*min, dimension) + " and " +
+                                           format_quantity(*max, dimension)
+                          : min ? "at least " + format_quantity(*min, dimension)
+                                : "at most " + format_quantity(*max, dimension);
       problem(node, name, node.Scalar() + " is out of range; must be " + range);
       return std::nullopt;
     }
@@ -120,11 +124,13 @@ class Reader {
 
   // The quantity `map[key]`; nullopt if absent (reported when required) or invalid.
   std::optional<double> quantity(const YAML::Node& map, std::string_view key, const std::string& field,
-                                 Dimension dimension, std::optional<double> min = {}, std::optional<double> max = {},
-                                 bool required = false) {
+                                 Dimension dimension, std::optional<double> min = {},
+                                 std::optional<double> max = {}, bool required = false) {
     YAML::Node node = map[std::string(key)];
     if (!node.IsDefined() || node.IsNull()) {
-      if (required) problem(node.IsDefined() ? node : map, sub(field, key), "missing; expected " + std::string(dimension_name(dimension)));
+      if (required)
+        problem(node.IsDefined() ? node : map, sub(field, key),
+                "missing; expected " + std::string(dimension_name(dimension)));
       return std::nullopt;
     }
     return value(node, sub(field, key), dimension, min, max);
@@ -140,7 +146,8 @@ class Reader {
                                       std::int64_t min, std::int64_t max) {
     auto value = quantity(map, key, field, Dimension::dimensionless);
     if (!value) return std::nullopt;
-    if (*value != std::floor(*value) || *value < static_cast<double>(min) || *value > static_cast<double>(max)) {
+    if (*value != std::floor(*value) || *value < static_cast<double>(min) ||
+        *value > static_cast<double>(max)) {
       problem(map[std::string(key)], sub(field, key),
               "expected a whole number from " + std::to_string(min) + " to " + std::to_string(max));
       return std::nullopt;
@@ -181,16 +188,20 @@ class Reader {
     }
     if (!is_map(node, field)) return;
     only_keys(node, field,
-              {"kind", "density", "youngs_modulus", "contact_stiffness", "caking_time", "friction", "cohesion_number"});
+              {"kind", "density", "youngs_modulus", "contact_stiffness", "caking_time", "friction",
+               "cohesion_number"});
     auto kind = choice(node, "kind", field, {"glass_beads", "kcl"});
-    if (!kind && !node["kind"].IsDefined()) problem(node, sub(field, "kind"), "missing; expected glass_beads or kcl");
+    if (!kind && !node["kind"].IsDefined())
+      problem(node, sub(field, "kind"), "missing; expected glass_beads or kcl");
     if (kind) material = material_defaults(static_cast<MaterialKind>(*kind));
     read_quantity(material.density, node, "density", field, Dimension::density, 100.0, 20000.0);
     read_quantity(material.youngs_modulus, node, "youngs_modulus", field, Dimension::stress, 1e6, 1e12);
-    read_quantity(material.contact_stiffness, node, "contact_stiffness", field, Dimension::stiffness, 1.0, 1e9);
+    read_quantity(material.contact_stiffness, node, "contact_stiffness", field, Dimension::stiffness, 1.0,
+                  1e9);
     read_quantity(material.caking_time, node, "caking_time", field, Dimension::time, 0.0, 1e6);
     read_quantity(material.friction, node, "friction", field, Dimension::dimensionless, 0.0, 2.0);
-    read_quantity(material.cohesion_number, node, "cohesion_number", field, Dimension::dimensionless, 0.0, 100.0);
+    read_quantity(material.cohesion_number, node, "cohesion_number", field, Dimension::dimensionless, 0.0,
+                  100.0);
   }
 
   void size(const YAML::Node& node, SizeDistribution& size, const std::string& field) {
@@ -232,7 +243,8 @@ class Reader {
     const double across = sample.cell_diameter / sample.size.largest();
     if (across < 8)
       problem(node, "sample.cell_diameter",
-              "the cell is only " + std::to_string(static_cast<int>(across)) + " large particles wide (need >= 8)");
+              "the cell is only " + std::to_string(static_cast<int>(across)) +
+                  " large particles wide (need >= 8)");
   }
 
   void scan_settings(const YAML::Node& node, ScanSettings& scan, const std::string& field) {
@@ -252,7 +264,8 @@ class Reader {
     read_quantity(scan.voxel_size, node, "voxel", field, Dimension::length, 0.1e-6, 100e-6);
     read_quantity(scan.arc, node, "arc", field, Dimension::angle, 1 * kDeg, 360 * kDeg);
     read_quantity(scan.exposure, node, "exposure", field, Dimension::time, 1e-3, 600.0);
-    if (auto geometry = choice(node, "geometry", field, {"parallel", "cone"})) scan.is_cone_beam = *geometry == 1;
+    if (auto geometry = choice(node, "geometry", field, {"parallel", "cone"}))
+      scan.is_cone_beam = *geometry == 1;
     read_quantity(scan.source_distance, node, "source_distance", field, Dimension::length, 1e-3, 10.0);
     read_quantity(scan.detector_distance, node, "detector_distance", field, Dimension::length, 1e-3, 10.0);
     if (auto keep = boolean(node, "keep_projections", field)) scan.keep_projections = *keep;
@@ -292,7 +305,8 @@ class Reader {
           const EffectParameter& parameter = type->parameters[i];
           if (parameter.name != key) continue;
           known = true;
-          if (auto value = quantity(values, key, effect_field, parameter.dimension, parameter.min, parameter.max))
+          if (auto value =
+                  quantity(values, key, effect_field, parameter.dimension, parameter.min, parameter.max))
             setting.values[i] = *value;
         }
         if (!known) {
@@ -325,8 +339,8 @@ class Reader {
     return result;
   }
 
-  std::optional<Step> step(const YAML::Node& node, const std::string& field, const ScanSettings& scan_defaults,
-                           int depth) {
+  std::optional<Step> step(const YAML::Node& node, const std::string& field,
+                           const ScanSettings& scan_defaults, int depth) {
     // A step is `op` alone or a one-entry map `op: {fields}`.
     std::string op;
     YAML::Node body;
@@ -352,7 +366,8 @@ class Reader {
     if (op == "set_load") {
       only_keys(fields, f, {"mode", "target", "rate", "tolerance", "settle"});
       SetLoad load;
-      if (auto mode = choice(fields, "mode", f, {"stress", "strain"})) load.mode = static_cast<LoadMode>(*mode);
+      if (auto mode = choice(fields, "mode", f, {"stress", "strain"}))
+        load.mode = static_cast<LoadMode>(*mode);
       if (load.mode == LoadMode::stress) {
         // The range against the limits is checked by the expansion (the limits may be overridden).
         read_quantity(load.target, fields, "target", f, Dimension::stress, 0.0, {}, true);
@@ -381,12 +396,13 @@ class Reader {
       const bool has_by = fields["by"].IsDefined(), has_to = fields["to"].IsDefined();
       if (has_by == has_to) problem(fields, f, "give exactly one of by (relative) or to (absolute angle)");
       shear.is_relative = has_by || !has_to;
-      const auto angle = quantity(fields, shear.is_relative ? "by" : "to", f, Dimension::angle, -3600 * kDeg,
-                                  3600 * kDeg);
+      const auto angle =
+          quantity(fields, shear.is_relative ? "by" : "to", f, Dimension::angle, -3600 * kDeg, 3600 * kDeg);
       if (angle) shear.angle = *angle;
       read_quantity(shear.angular_velocity, fields, "velocity", f, Dimension::angular_velocity, 1e-4 * kDeg,
                     10 * kDeg, true);
-      if (shear.is_relative && angle && *angle == 0) problem(fields["by"], f + ".by", "a shear by 0 does nothing");
+      if (shear.is_relative && angle && *angle == 0)
+        problem(fields["by"], f + ".by", "a shear by 0 does nothing");
       return make(shear);
     }
     if (op == "torsion_series") {
@@ -404,7 +420,8 @@ class Reader {
           if (!is_map(segments[i], sf)) continue;
           only_keys(segments[i], sf, {"step", "to"});
           TorsionSegment segment;
-          read_quantity(segment.step, segments[i], "step", sf, Dimension::angle, 1e-3 * kDeg, 360 * kDeg, true);
+          read_quantity(segment.step, segments[i], "step", sf, Dimension::angle, 1e-3 * kDeg, 360 * kDeg,
+                        true);
           read_quantity(segment.to, segments[i], "to", sf, Dimension::angle, -3600 * kDeg, 3600 * kDeg, true);
           series.segments.push_back(segment);
         }
@@ -442,9 +459,10 @@ class Reader {
         problem(fields, f + ".steps", "missing; expected a list of steps");
       return make(std::move(repeat));
     }
-    problem(node, field, "unknown operation '" + op +
-                             "'; expected one of: set_load, hold, shear, torsion_series, scan, checkpoint, effects, "
-                             "repeat");
+    problem(node, field,
+            "unknown operation '" + op +
+                "'; expected one of: set_load, hold, shear, torsion_series, scan, checkpoint, effects, "
+                "repeat");
     return std::nullopt;
   }
 
@@ -456,7 +474,8 @@ class Reader {
     only_keys(root, "", {"name", "description", "seed", "sample", "limits", "scan", "effects", "steps"});
     if (auto name = scalar(root, "name", "")) protocol.name = *name;
     if (auto text = scalar(root, "description", "")) protocol.description = *text;
-    if (auto seed = integer(root, "seed", "", 0, std::int64_t{1} << 53)) protocol.seed = static_cast<std::uint64_t>(*seed);
+    if (auto seed = integer(root, "seed", "", 0, std::int64_t{1} << 53))
+      protocol.seed = static_cast<std::uint64_t>(*seed);
     if (root["sample"].IsDefined())
       sample(root["sample"], protocol.sample);
     else

@@ -56,7 +56,8 @@ constexpr std::uint64_t kCheckpointMagic = 0x766d73742d636b31ull;  // "vmst-ck1"
 
 }  // namespace
 
-ProtocolRun::ProtocolRun(const Protocol& protocol, const Timeline& timeline, const RunConfig& config, Cell& cell, Scanner& scanner)
+ProtocolRun::ProtocolRun(const Protocol& protocol, const Timeline& timeline, const RunConfig& config,
+                         Cell& cell, Scanner& scanner)
     : protocol_(protocol),
       timeline_(timeline),
       config_(config),
@@ -158,7 +159,8 @@ void ProtocolRun::execute(SessionWriter& session) {
     } else if (const auto* scan = std::get_if<Scan>(&planned.action)) {
       // The radiographs see the sample as it is when the scan starts; the scan time is a rest.
       truth.particles = cell_.particles();
-      const std::int64_t projections = config_.projections > 0 ? config_.projections : scan->settings.projections;
+      const std::int64_t projections =
+          config_.projections > 0 ? config_.projections : scan->settings.projections;
       step.tomogram = scanner_.scan(truth.particles, scan->settings, projections, effects_.rotation_axis());
       refused = controller_.scan(scan->settings.duration());
       if (refused.empty()) wait(planned, index);

@@ -7,11 +7,16 @@ namespace vmst::instrument {
 
 const SensorParams& SensorSuiteParams::of(SensorId id) const {
   switch (id) {
-    case SensorId::normal_force: return normal_force;
-    case SensorId::torque: return torque;
-    case SensorId::axial_position: return axial_position;
-    case SensorId::upper_angle: return upper_angle;
-    case SensorId::lower_angle: return lower_angle;
+    case SensorId::normal_force:
+      return normal_force;
+    case SensorId::torque:
+      return torque;
+    case SensorId::axial_position:
+      return axial_position;
+    case SensorId::upper_angle:
+      return upper_angle;
+    case SensorId::lower_angle:
+      return lower_angle;
   }
   return normal_force;
 }
@@ -25,29 +30,39 @@ std::vector<std::string> SensorSuiteParams::validate() const {
     if (!(p.noise_sd >= 0)) problems.push_back(name + ": noise_sd must be >= 0");
     if (!(p.resolution >= 0)) problems.push_back(name + ": resolution must be >= 0");
     if (!(p.sample_rate > 0)) problems.push_back(name + ": sample_rate must be > 0");
-    if (!std::isfinite(p.bias) || !std::isfinite(p.drift_rate)) problems.push_back(name + ": bias and drift must be finite");
+    if (!std::isfinite(p.bias) || !std::isfinite(p.drift_rate))
+      problems.push_back(name + ": bias and drift must be finite");
   }
   return problems;
 }
 
 const char* sensor_name(SensorId id) {
   switch (id) {
-    case SensorId::normal_force: return "normal_force";
-    case SensorId::torque: return "torque";
-    case SensorId::axial_position: return "axial_position";
-    case SensorId::upper_angle: return "upper_angle";
-    case SensorId::lower_angle: return "lower_angle";
+    case SensorId::normal_force:
+      return "normal_force";
+    case SensorId::torque:
+      return "torque";
+    case SensorId::axial_position:
+      return "axial_position";
+    case SensorId::upper_angle:
+      return "upper_angle";
+    case SensorId::lower_angle:
+      return "lower_angle";
   }
   return "?";
 }
 
 const char* sensor_units(SensorId id) {
   switch (id) {
-    case SensorId::normal_force: return "N";
-    case SensorId::torque: return "N m";
-    case SensorId::axial_position: return "m";
+    case SensorId::normal_force:
+      return "N";
+    case SensorId::torque:
+      return "N m";
+    case SensorId::axial_position:
+      return "m";
     case SensorId::upper_angle:
-    case SensorId::lower_angle: return "rad";
+    case SensorId::lower_angle:
+      return "rad";
   }
   return "";
 }
@@ -90,7 +105,8 @@ std::array<Sensor, kSensorCount> make_sensors(const SensorSuiteParams& params, s
 }
 }  // namespace
 
-SensorSuite::SensorSuite(const SensorSuiteParams& params, std::uint64_t seed) : params_(params), sensors_(make_sensors(params, seed)) {}
+SensorSuite::SensorSuite(const SensorSuiteParams& params, std::uint64_t seed)
+    : params_(params), sensors_(make_sensors(params, seed)) {}
 
 void SensorSuite::observe(const SensorTruth& truth, double instrument_time, const EffectSet& effects) {
   for (int i = 0; i < kSensorCount; ++i) {
@@ -128,7 +144,11 @@ void SensorSuite::restore(const SensorMemory& memory) {
   for (auto& series : series_) series = {};
 }
 
-double normal_stress(double force, double radius) { return force / (std::numbers::pi * radius * radius); }
-double shear_stress(double torque, double radius) { return 3 * torque / (2 * std::numbers::pi * std::pow(radius, 3)); }
+double normal_stress(double force, double radius) {
+  return force / (std::numbers::pi * radius * radius);
+}
+double shear_stress(double torque, double radius) {
+  return 3 * torque / (2 * std::numbers::pi * std::pow(radius, 3));
+}
 
 }  // namespace vmst::instrument

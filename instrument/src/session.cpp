@@ -153,7 +153,8 @@ h5::File open_master(const std::string& directory) {
   const std::string master = (fs::path(directory) / kMaster).string();
   h5::File file(master, h5::Mode::read_only);
   if (!file.exists("entry/vmst/format") || file.read_string("entry/vmst/format") != kFormat)
-    throw SessionError(master + " is an HDF5 file but not a vmst session (no /entry/vmst/format = " + kFormat + ")");
+    throw SessionError(master +
+                       " is an HDF5 file but not a vmst session (no /entry/vmst/format = " + kFormat + ")");
   return file;
 }
 
@@ -206,7 +207,8 @@ SessionWriter SessionWriter::resume(const std::string& path, std::int64_t keep_s
     try {
       writer.write_master(keep_steps);
     } catch (const std::exception& failure) {
-      throw SessionError("cannot rewind session " + directory + ": " + failure.what() + write_hint(directory));
+      throw SessionError("cannot rewind session " + directory + ": " + failure.what() +
+                         write_hint(directory));
     }
     writer.completed_ = keep_steps;
   }
@@ -315,9 +317,11 @@ SessionInfo read_session_info(const std::string& path) {
         const auto dims = step.dims("data/tomogram");
         s.tomogram_dims.assign(dims.begin(), dims.end());
       }
-      if (step.exists("tomo/instrument/detector/data")) s.projection_frames = step.dims("tomo/instrument/detector/data")[0];
+      if (step.exists("tomo/instrument/detector/data"))
+        s.projection_frames = step.dims("tomo/instrument/detector/data")[0];
       for (int k = 0; k < kSensorCount; ++k)
-        s.sensor_samples += step.dims(std::string("instrument/sensors/") + sensor_name(static_cast<SensorId>(k)) + "/time")[0];
+        s.sensor_samples += step.dims(std::string("instrument/sensors/") +
+                                      sensor_name(static_cast<SensorId>(k)) + "/time")[0];
       if (s.has_checkpoint) info.last_checkpoint = i;
       info.steps.push_back(std::move(s));
     }

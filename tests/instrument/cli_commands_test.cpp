@@ -44,7 +44,8 @@ TEST(CliPlan, BadProtocolIsStatusTwoWithEveryProblemAndNothingWritten) {
   EXPECT_EQ(run_with({"plan", file.string()}), kExitUsage);
   const std::string err = testing::internal::GetCapturedStderr();
   EXPECT_EQ(testing::internal::GetCapturedStdout(), "");
-  EXPECT_NE(err.find(file.string() + ":5: steps[1].shear.velocity: '0.1 kPa' is a stress"), std::string::npos) << err;
+  EXPECT_NE(err.find(file.string() + ":5: steps[1].shear.velocity: '0.1 kPa' is a stress"), std::string::npos)
+      << err;
   EXPECT_NE(err.find(file.string() + ":4: set_load.target: 45 kPa is outside"), std::string::npos) << err;
   EXPECT_NE(err.find("2 problems in"), std::string::npos) << err;
   EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);  // only bad.yaml

@@ -38,7 +38,8 @@ TEST(Clock, CompressionKeepsTheInertialNumberAtItsBound) {
 
 TEST(Clock, ParamsValidateEveryProblem) {
   EXPECT_TRUE(TimeCompressionParams{}.validate().empty());
-  EXPECT_EQ((TimeCompressionParams{.max_inertial_number = 0.5, .band_width_in_d50 = 0}).validate().size(), 2u);
+  EXPECT_EQ((TimeCompressionParams{.max_inertial_number = 0.5, .band_width_in_d50 = 0}).validate().size(),
+            2u);
 }
 
 TEST(Clock, InstrumentAndSimulatedTimeStayApartAndRestsAgeContacts) {

@@ -25,9 +25,9 @@ SensorSuiteParams quiet_sensors() {
 SetLoad load_of(double target) {
   SetLoad load;
   load.target = target;
-  load.rate = 50;        // Pa/s instrument
-  load.tolerance = 10;   // Pa
-  load.settle_time = 30; // s instrument
+  load.rate = 50;         // Pa/s instrument
+  load.tolerance = 10;    // Pa
+  load.settle_time = 30;  // s instrument
   return load;
 }
 
@@ -87,8 +87,8 @@ TEST(Controller, ErrorDecaysAtTheClosedFormRate) {
   // The sample creeps (h0 drops 0.05 um, 12.5 Pa, below the speed limit):
   // e_{n+1} = e_n (1 - gain h k dt / (A sigma_set)).
   rig.plant.contact_gap -= 0.05e-6;
-  const double expected = 1 - rig.params.servo.gain * rig.plant.gap * rig.plant.stiffness * rig.params.cycle /
-                                  (kArea * 500);
+  const double expected =
+      1 - rig.params.servo.gain * rig.plant.gap * rig.plant.stiffness * rig.params.cycle / (kArea * 500);
   double previous = rig.stress() - 500;
   for (int i = 0; i < 20; ++i) {
     rig.controller.cycle();
@@ -131,7 +131,8 @@ TEST(Controller, ImpossibleTargetsFault) {
     Controller controller(rig.params, rig.plant, rig.clock, rig.sensors, rig.effects);
     controller.set_load(load_of(500));
     EXPECT_EQ(controller.run_until_done(10000000), ControllerState::fault);
-    EXPECT_NE(controller.fault_reason().find("not reached in time"), std::string::npos) << controller.fault_reason();
+    EXPECT_NE(controller.fault_reason().find("not reached in time"), std::string::npos)
+        << controller.fault_reason();
     // Instrument time at the fault: ramp 10 s + settle 30 s + timeout 60 s.
     EXPECT_NEAR(rig.clock.instrument_time(), 100, 0.1);
     EXPECT_NE(controller.shear(1 * kDeg, 0.1 * kDeg), "");
@@ -206,8 +207,8 @@ TEST(Controller, StressControlFollowsDilatancyStrainControlHoldsThePosition) {
       EXPECT_NEAR(rig.plant.gap - gap, 20e-6, 0.05e-6);  // opened with the sample
       EXPECT_NEAR(rig.stress(), 500, 10);
     } else {
-      EXPECT_NEAR(rig.plant.gap, gap, 1e-12);            // held
-      EXPECT_GT(rig.stress(), 5000);                     // the dilating sample loads itself
+      EXPECT_NEAR(rig.plant.gap, gap, 1e-12);  // held
+      EXPECT_GT(rig.stress(), 5000);           // the dilating sample loads itself
     }
   }
 }

@@ -13,16 +13,16 @@ namespace vmst::instrument::testing {
 template <typename Interface>
 class SpringModel : public Interface {
  public:
-  double stiffness = 785;        // k: F = k (h0 - h)^exponent [N/m^exponent]
+  double stiffness = 785;  // k: F = k (h0 - h)^exponent [N/m^exponent]
   double exponent = 1;
-  double contact_gap = 2e-3;     // h0 at zero angle [m]
-  double dilatancy = 0;          // dh0/dtheta [m/rad]
-  double max_force = 1e9;        // the sample yields beyond this [N]
-  double friction = 0.5;         // torque = friction F 2R/3 (a sliding disc)
+  double contact_gap = 2e-3;  // h0 at zero angle [m]
+  double dilatancy = 0;       // dh0/dtheta [m/rad]
+  double max_force = 1e9;     // the sample yields beyond this [N]
+  double friction = 0.5;      // torque = friction F 2R/3 (a sliding disc)
   double radius = 1e-3;
   double gap = 2.01e-3;
   double upper = 0, lower = 0;
-  double aged = 0;               // sum of rest times [s, simulated]
+  double aged = 0;  // sum of rest times [s, simulated]
 
   double normal_force() const override {
     const double overlap = contact_gap + dilatancy * (upper - lower) - gap;

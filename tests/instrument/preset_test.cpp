@@ -47,7 +47,8 @@ TEST(Presets, ScaleTheCellAndTheScanNotTheProtocol) {
   EXPECT_LE(quick.voxels_z, 256);
   EXPECT_GE(quick.voxels_x, 150);
 
-  const ScaledExperiment standard = scale_experiment(protocol, protocol.scan_defaults, *find_preset("standard"));
+  const ScaledExperiment standard =
+      scale_experiment(protocol, protocol.scan_defaults, *find_preset("standard"));
   EXPECT_NEAR(standard.particles, 30000, 1);
   EXPECT_EQ(standard.projections, 800);
   EXPECT_EQ(find_preset("huge"), nullptr);
@@ -81,7 +82,8 @@ TEST(Presets, PlanSummaryCountsDemStepsFromTheCompressedTime) {
     const auto& a = timeline.actions[i].action;
     const bool is_driven = std::holds_alternative<ShearMove>(a) || std::holds_alternative<SetLoad>(a);
     if (is_driven) driven += timeline.actions[i].duration;
-    EXPECT_EQ(s.costs[i].simulated_time, is_driven ? timeline.actions[i].duration / s.compression.factor : 0.0);
+    EXPECT_EQ(s.costs[i].simulated_time,
+              is_driven ? timeline.actions[i].duration / s.compression.factor : 0.0);
     EXPECT_NEAR(s.costs[i].dem_steps, std::ceil(s.costs[i].simulated_time / s.dem.time_step), 0.5);
     projections += s.costs[i].projections;
   }

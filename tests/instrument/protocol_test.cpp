@@ -68,17 +68,18 @@ TEST(Protocol, ShortProtocolHasStepsOfBothSizes) {
   EXPECT_EQ(timeline.scan_count, 6);
   std::vector<double> increments;
   for (const auto& planned : timeline.actions)
-    if (const auto* move = std::get_if<ShearMove>(&planned.action)) increments.push_back((move->to - move->from) / kDeg);
+    if (const auto* move = std::get_if<ShearMove>(&planned.action))
+      increments.push_back((move->to - move->from) / kDeg);
   ASSERT_EQ(increments.size(), 5u);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(increments[i], 0.5, 1e-12);
   for (int i = 3; i < 5; ++i) EXPECT_NEAR(increments[i], 5.0, 1e-12);
 }
 
 const char* kGoodHead =
-    "sample:\n"                                   // 1
-    "  material: glass_beads\n"                   // 2
-    "steps:\n"                                    // 3
-    "  - set_load: {target: 0.5 kPa}\n";          // 4
+    "sample:\n"                           // 1
+    "  material: glass_beads\n"           // 2
+    "steps:\n"                            // 3
+    "  - set_load: {target: 0.5 kPa}\n";  // 4
 
 struct BadCase {
   std::string yaml;
@@ -91,12 +92,15 @@ TEST(Protocol, EachBadFileGetsItsFileLineFieldMessage) {
   const BadCase cases[] = {
       {std::string(kGoodHead) + "  - shear: {by: 0.5 deg, velocity: 0.1 deg}\n", 5, "steps[1].shear.velocity",
        "'0.1 deg' is an angle; expected an angular velocity"},
-      {std::string(kGoodHead) + "  - shear: {by: 0.5, velocity: 0.1 deg/s}\n", 5, "steps[1].shear.by", "has no unit"},
-      {std::string(kGoodHead) + "  - shear: {velocity: 0.1 deg/s}\n", 5, "steps[1].shear", "exactly one of by"},
+      {std::string(kGoodHead) + "  - shear: {by: 0.5, velocity: 0.1 deg/s}\n", 5, "steps[1].shear.by",
+       "has no unit"},
+      {std::string(kGoodHead) + "  - shear: {velocity: 0.1 deg/s}\n", 5, "steps[1].shear",
+       "exactly one of by"},
       {std::string(kGoodHead) + "  - twist: {by: 1 deg}\n", 5, "steps[1]", "unknown operation 'twist'"},
       {std::string(kGoodHead) + "  - scan: {projections: 0}\n", 5, "steps[1].scan.projections",
        "whole number from 1"},
-      {std::string(kGoodHead) + "  - scan: {binning: 3}\n", 5, "steps[1].scan.binning", "expected 1, 2, 4 or 8"},
+      {std::string(kGoodHead) + "  - scan: {binning: 3}\n", 5, "steps[1].scan.binning",
+       "expected 1, 2, 4 or 8"},
       {std::string(kGoodHead) + "  - scan: {exposur: 5 s}\n", 5, "steps[1].scan.exposur", "unknown field"},
       {std::string(kGoodHead) + "  - hold: {}\n", 5, "steps[1].hold.duration", "missing; expected a time"},
       {std::string(kGoodHead) + "  - set_load: {target: 40 kPa}\n", 5, "set_load.target",
@@ -106,29 +110,29 @@ TEST(Protocol, EachBadFileGetsItsFileLineFieldMessage) {
        "not used in strain mode"},
       {std::string(kGoodHead) + "  - effects: {lower_piston_drag: {fraction: 1.5}}\n", 5,
        "steps[1].effects.lower_piston_drag.fraction", "out of range"},
-      {std::string(kGoodHead) + "  - effects: {piston_wobble: {amount: 1}}\n", 5, "steps[1].effects.piston_wobble",
-       "unknown effect"},
+      {std::string(kGoodHead) + "  - effects: {piston_wobble: {amount: 1}}\n", 5,
+       "steps[1].effects.piston_wobble", "unknown effect"},
       {std::string(kGoodHead) + "  - effects: {lower_piston_drag: {fractoin: 0.1}}\n", 5,
        "steps[1].effects.lower_piston_drag.fractoin", "unknown parameter"},
-      {std::string(kGoodHead) +
-           "  - torsion_series:\n"                       // 5
-           "      velocity: 0.1 deg/s\n"                 // 6
-           "      segments: [{step: 0.4 deg, to: 1 deg}]\n",  // 7
+      {std::string(kGoodHead) + "  - torsion_series:\n"                            // 5
+                                "      velocity: 0.1 deg/s\n"                      // 6
+                                "      segments: [{step: 0.4 deg, to: 1 deg}]\n",  // 7
        5, "torsion_series.segments[0]", "1 deg is not reached in whole steps of 0.4 deg"},
       {"sample:\n  material: glass_beads\nsteps:\n  - shear: {by: 1 deg, velocity: 0.1 deg/s}\n", 4, "shear",
        "before any set_load"},
       {"sample:\n  material: sand\nsteps:\n  - scan\n", 2, "sample.material", "'sand' is not one of"},
-      {"sample:\n  material: glass_beads\n  size: {x10: 30 um, x50: 20 um, x90: 40 um}\nsteps:\n  - scan\n", 3,
-       "sample.size", "x10 < x50 < x90"},
-      {"sample:\n  material: glass_beads\n  cell_diameter: 0.2 mm\nsteps:\n  - scan\n", 3, "sample.cell_diameter",
-       "out of range"},
+      {"sample:\n  material: glass_beads\n  size: {x10: 30 um, x50: 20 um, x90: 40 um}\nsteps:\n  - scan\n",
+       3, "sample.size", "x10 < x50 < x90"},
+      {"sample:\n  material: glass_beads\n  cell_diameter: 0.2 mm\nsteps:\n  - scan\n", 3,
+       "sample.cell_diameter", "out of range"},
       {"sample:\n  material: glass_beads\n", 1, "steps", "missing"},
       {"sample: [1, 2\nsteps: []\n", 2, "", "YAML syntax"},
       {"sample:\n  material: {kind: kcl, density: 2 kg}\nsteps:\n  - scan\n", 2, "sample.material.density",
        "unknown unit 'kg'"},
       {"seed: -4\nsample:\n  material: glass_beads\nsteps:\n  - scan\n", 1, "seed", "whole number"},
-      {"sample:\n  material: glass_beads\nlimits: {min_stress: 10 kPa, max_stress: 1 kPa}\nsteps:\n  - scan\n", 3,
-       "limits", "min_stress must be below max_stress"},
+      {"sample:\n  material: glass_beads\nlimits: {min_stress: 10 kPa, max_stress: 1 kPa}\nsteps:\n  - "
+       "scan\n",
+       3, "limits", "min_stress must be below max_stress"},
   };
   for (const BadCase& c : cases) {
     const ProtocolResult result = parse_protocol(c.yaml, "bad.yaml");
@@ -138,7 +142,9 @@ TEST(Protocol, EachBadFileGetsItsFileLineFieldMessage) {
       found = found || (p.file == "bad.yaml" && p.line == c.line && p.field == c.field &&
                         p.message.find(c.message) != std::string::npos);
     EXPECT_TRUE(found) << "expected bad.yaml:" << c.line << ": " << c.field << ": ..." << c.message
-                       << "...\nfor\n" << c.yaml << "got\n" << all_problems(result);
+                       << "...\nfor\n"
+                       << c.yaml << "got\n"
+                       << all_problems(result);
   }
 }
 
@@ -180,7 +186,8 @@ TEST(Protocol, RepeatEffectsAndUniformSizesParse) {
       "effects: {lower_piston_drag: {fraction: 0.38}}\n"
       "steps:\n"
       "  - set_load: {target: 5 kPa, rate: 1 kPa/s, settle: 0 s}\n"
-      "  - repeat:\n      count: 3\n      steps:\n        - shear: {by: 2 deg, velocity: 1 deg/s}\n        - hold: {duration: 15 min}\n"
+      "  - repeat:\n      count: 3\n      steps:\n        - shear: {by: 2 deg, velocity: 1 deg/s}\n        - "
+      "hold: {duration: 15 min}\n"
       "  - effects: {lower_piston_drag: off, rotation_axis_misalignment: {offset_x: 10 um, tilt: 0.5 deg}}\n"
       "  - shear: {to: 0 deg, velocity: 1 deg/s}\n";
   const ProtocolResult result = parse_protocol(yaml, "r.yaml");

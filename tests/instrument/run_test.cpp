@@ -213,8 +213,9 @@ TEST(Run, AFaultStopsTheRunWithTheProtocolLineAndKeepsTheLog) {
     run.execute(session);
     FAIL() << "an empty cell cannot be loaded";
   } catch (const RunError& error) {
-    EXPECT_NE(std::string(error.what()).find("step 0 (set_load, line 21): fault: upper piston at its travel limit"),
-              std::string::npos)
+    EXPECT_NE(
+        std::string(error.what()).find("step 0 (set_load, line 21): fault: upper piston at its travel limit"),
+        std::string::npos)
         << error.what();
   }
   EXPECT_EQ(session.completed_steps(), 0);  // the failing step's log is not a completed step

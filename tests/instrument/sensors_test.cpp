@@ -9,7 +9,9 @@
 namespace vmst::instrument {
 namespace {
 
-double mean(const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0) / v.size(); }
+double mean(const std::vector<double>& v) {
+  return std::accumulate(v.begin(), v.end(), 0.0) / v.size();
+}
 double sd(const std::vector<double>& v) {
   const double m = mean(v);
   double s = 0;

@@ -19,7 +19,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("vmst_session_test_" + name + "_" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("vmst_session_test_" + name + "_" + std::to_string(getpid()));
   fs::remove_all(dir);
   return dir;
 }
@@ -79,13 +80,16 @@ StepTruth patterned_truth(std::int64_t index, bool checkpoint) {
 
 bool step_matches(const StepRecord& read, std::int64_t index, std::uint64_t edge) {
   const StepRecord expected = patterned_step(index, edge);
-  if (read.action != expected.action || read.instrument_end != expected.instrument_end || read.angle != expected.angle)
+  if (read.action != expected.action || read.instrument_end != expected.instrument_end ||
+      read.angle != expected.angle)
     return false;
   for (int k = 0; k < kSensorCount; ++k)
-    if (read.sensors[k].value != expected.sensors[k].value || read.sensors[k].time != expected.sensors[k].time)
+    if (read.sensors[k].value != expected.sensors[k].value ||
+        read.sensors[k].time != expected.sensors[k].time)
       return false;
   return read.tomogram.has_value() == expected.tomogram.has_value() &&
-         (!read.tomogram || (read.tomogram->data == expected.tomogram->data && read.tomogram->dims == expected.tomogram->dims));
+         (!read.tomogram ||
+          (read.tomogram->data == expected.tomogram->data && read.tomogram->dims == expected.tomogram->dims));
 }
 
 TEST(Session, WriteReadRoundTrip) {
@@ -253,9 +257,11 @@ TEST(Session, AKillAtAnyMomentLeavesEveryCompletedStepReadable) {
     const SessionInfo info = read_session_info(dir.string());
     ASSERT_GE(info.steps.size(), 3u);
     for (const StepSummary& step : info.steps)
-      EXPECT_TRUE(step_matches(read_step(dir.string(), step.index), step.index, kEdge)) << trial << ":" << step.index;
+      EXPECT_TRUE(step_matches(read_step(dir.string(), step.index), step.index, kEdge))
+          << trial << ":" << step.index;
     for (const StepSummary& step : info.steps)
-      EXPECT_EQ(read_truth(dir.string(), step.index).particles.x, patterned_truth(step.index, false).particles.x);
+      EXPECT_EQ(read_truth(dir.string(), step.index).particles.x,
+                patterned_truth(step.index, false).particles.x);
     total_steps += static_cast<int>(info.steps.size());
     for (const auto& entry : fs::recursive_directory_iterator(dir))
       if (entry.path().filename().string().ends_with(".tmp")) {

@@ -8,7 +8,8 @@
 namespace vmst::cli {
 
 int run_effects(std::span<const std::string> args) {
-  Options options("effects", "Lists the effects (imperfections) a protocol can switch on, with their parameters.", args);
+  Options options("effects",
+                  "Lists the effects (imperfections) a protocol can switch on, with their parameters.", args);
   if (!options.finish()) return 0;
   using namespace vmst::instrument;
   for (const EffectType& type : effect_types()) {
@@ -17,10 +18,12 @@ int run_effects(std::span<const std::string> args) {
     for (const EffectParameter& p : type.parameters)
       std::printf("  %-16.*s %s to %s, off at %s: %.*s\n", static_cast<int>(p.name.size()), p.name.data(),
                   format_quantity(p.min, p.dimension).c_str(), format_quantity(p.max, p.dimension).c_str(),
-                  format_quantity(p.off, p.dimension).c_str(), static_cast<int>(p.help.size()), p.help.data());
+                  format_quantity(p.off, p.dimension).c_str(), static_cast<int>(p.help.size()),
+                  p.help.data());
   }
-  std::printf("\nin a protocol:  effects: {lower_piston_drag: {fraction: 0.38}}   (top level: from the start;\n"
-              "as a step: from then on; `name: off` switches one off)\n");
+  std::printf(
+      "\nin a protocol:  effects: {lower_piston_drag: {fraction: 0.38}}   (top level: from the start;\n"
+      "as a step: from then on; `name: off` switches one off)\n");
   return 0;
 }
 

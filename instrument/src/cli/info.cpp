@@ -31,21 +31,26 @@ void print_text(const SessionInfo& info) {
   std::printf("clock      time compression %.4g\n", m.time_compression);
   std::printf("steps      %zu completed; last checkpoint %s\n\n", info.steps.size(),
               info.last_checkpoint < 0 ? "none" : std::to_string(info.last_checkpoint).c_str());
-  std::printf("%5s  %-10s %12s %12s %12s %10s %9s %14s %7s %8s %5s\n", "#", "action", "start/s", "end/s", "sim/s",
-              "angle/deg", "load/kPa", "tomogram", "frames", "samples", "ckpt");
+  std::printf("%5s  %-10s %12s %12s %12s %10s %9s %14s %7s %8s %5s\n", "#", "action", "start/s", "end/s",
+              "sim/s", "angle/deg", "load/kPa", "tomogram", "frames", "samples", "ckpt");
   for (const StepSummary& s : info.steps)
     std::printf("%5lld  %-10s %12.1f %12.1f %12.4g %10.3f %9.3f %14s %7llu %8llu %5s\n",
                 static_cast<long long>(s.index), s.action.c_str(), s.instrument_start, s.instrument_end,
                 s.simulated_time, s.angle / kDeg, s.stress_setpoint / 1e3, dims_text(s.tomogram_dims).c_str(),
-                static_cast<unsigned long long>(s.projection_frames), static_cast<unsigned long long>(s.sensor_samples),
-                s.has_checkpoint ? "yes" : "");
+                static_cast<unsigned long long>(s.projection_frames),
+                static_cast<unsigned long long>(s.sensor_samples), s.has_checkpoint ? "yes" : "");
 }
 
 void print_json(const SessionInfo& info) {
   const SessionMetadata& m = info.metadata;
   JsonWriter json;
-  json.begin_object().field("session", info.directory).field("name", m.name).field("protocol", m.protocol_file);
-  json.field("preset", m.preset).field("seed", static_cast<std::int64_t>(m.seed)).field("vmst_version", m.vmst_version);
+  json.begin_object()
+      .field("session", info.directory)
+      .field("name", m.name)
+      .field("protocol", m.protocol_file);
+  json.field("preset", m.preset)
+      .field("seed", static_cast<std::int64_t>(m.seed))
+      .field("vmst_version", m.vmst_version);
   json.field("time_compression", m.time_compression);
   json.field("completed_steps", static_cast<std::int64_t>(info.steps.size()));
   json.field("last_checkpoint", info.last_checkpoint);
@@ -69,7 +74,8 @@ void print_json(const SessionInfo& info) {
 }  // namespace
 
 int run_info(std::span<const std::string> args) {
-  Options options("info", "Prints what a session holds: its protocol, preset, seed and completed steps.", args);
+  Options options("info", "Prints what a session holds: its protocol, preset, seed and completed steps.",
+                  args);
   const bool as_json = options.flag("json", "print JSON for scripts");
   const auto paths = options.positionals("SESSION", 1, 1);
   if (!options.finish()) return 0;

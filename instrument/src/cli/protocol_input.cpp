@@ -21,7 +21,8 @@ const instrument::Preset& choose_preset(const std::string& name, bool allow_full
     throw UsageError("unknown preset '" + name + "' (one of: " + names + ")");
   }
   if (preset->needs_explicit_option && !allow_full)
-    throw UsageError("preset '" + name + "' simulates the whole cell and takes days; add --allow-full to mean it");
+    throw UsageError("preset '" + name +
+                     "' simulates the whole cell and takes days; add --allow-full to mean it");
   return *preset;
 }
 

@@ -60,8 +60,8 @@ Point3 rotate_about_axis(const RotationAxis& axis, Point3 p, double angle) {
   const double c = std::cos(angle), s = std::sin(angle);
   const double dot = ux * rx + uy * ry + uz * rz;
   const double cx = uy * rz - uz * ry, cy = uz * rx - ux * rz, cz = ux * ry - uy * rx;
-  return {axis.offset_x + rx * c + cx * s + ux * dot * (1 - c), axis.offset_y + ry * c + cy * s + uy * dot * (1 - c),
-          rz * c + cz * s + uz * dot * (1 - c)};
+  return {axis.offset_x + rx * c + cx * s + ux * dot * (1 - c),
+          axis.offset_y + ry * c + cy * s + uy * dot * (1 - c), rz * c + cz * s + uz * dot * (1 - c)};
 }
 
 }  // namespace vmst::instrument

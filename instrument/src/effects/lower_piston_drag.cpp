@@ -8,20 +8,25 @@ namespace {
 class LowerPistonDrag final : public Effect {
  public:
   explicit LowerPistonDrag(double fraction) : fraction_(fraction) {}
-  void shear_increment(ShearIncrement& increment) const override { increment.lower += fraction_ * increment.upper; }
+  void shear_increment(ShearIncrement& increment) const override {
+    increment.lower += fraction_ * increment.upper;
+  }
 
  private:
   double fraction_;
 };
 
 constexpr EffectParameter kParameters[] = {
-    {"fraction", Dimension::dimensionless, 0.0, 1.0, 0.0, "share of each upper-piston step the lower piston follows"},
+    {"fraction", Dimension::dimensionless, 0.0, 1.0, 0.0,
+     "share of each upper-piston step the lower piston follows"},
 };
 
 }  // namespace
 
-extern const EffectType kLowerPistonDrag = {
-    "lower_piston_drag", "the lower piston follows a fraction of each step", kParameters,
-    [](std::span<const double> v) -> std::unique_ptr<Effect> { return std::make_unique<LowerPistonDrag>(v[0]); }};
+extern const EffectType kLowerPistonDrag = {"lower_piston_drag",
+                                            "the lower piston follows a fraction of each step", kParameters,
+                                            [](std::span<const double> v) -> std::unique_ptr<Effect> {
+                                              return std::make_unique<LowerPistonDrag>(v[0]);
+                                            }};
 
 }  // namespace vmst::instrument::effects

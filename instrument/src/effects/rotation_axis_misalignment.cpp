@@ -8,7 +8,8 @@ namespace {
 
 class RotationAxisMisalignment final : public Effect {
  public:
-  explicit RotationAxisMisalignment(std::span<const double> v) : offset_x_(v[0]), offset_y_(v[1]), tilt_(v[2]), azimuth_(v[3]) {}
+  explicit RotationAxisMisalignment(std::span<const double> v)
+      : offset_x_(v[0]), offset_y_(v[1]), tilt_(v[2]), azimuth_(v[3]) {}
   void rotation_axis(RotationAxis& axis) const override {
     axis.offset_x += offset_x_;
     axis.offset_y += offset_y_;
@@ -32,7 +33,8 @@ constexpr EffectParameter kParameters[] = {
 
 extern const EffectType kRotationAxisMisalignment = {
     "rotation_axis_misalignment", "the rotation axis is offset from and tilted against the capillary axis",
-    kParameters,
-    [](std::span<const double> v) -> std::unique_ptr<Effect> { return std::make_unique<RotationAxisMisalignment>(v); }};
+    kParameters, [](std::span<const double> v) -> std::unique_ptr<Effect> {
+      return std::make_unique<RotationAxisMisalignment>(v);
+    }};
 
 }  // namespace vmst::instrument::effects

@@ -25,7 +25,8 @@ constexpr EffectParameter kForceParameters[] = {
 };
 constexpr EffectParameter kTorqueParameters[] = {
     {"bias", Dimension::torque, -1e-3, 1e-3, 0.0, "constant offset of the torque reading"},
-    {"drift_per_hour", Dimension::torque, -1e-3, 1e-3, 0.0, "growth of the offset per hour of instrument time"},
+    {"drift_per_hour", Dimension::torque, -1e-3, 1e-3, 0.0,
+     "growth of the offset per hour of instrument time"},
 };
 
 }  // namespace
@@ -35,8 +36,10 @@ extern const EffectType kForceSensorDrift = {
     [](std::span<const double> v) -> std::unique_ptr<Effect> {
       return std::make_unique<SensorDrift<SensorId::normal_force>>(v);
     }};
-extern const EffectType kTorqueSensorDrift = {
-    "torque_sensor_drift", "bias and linear drift of the torque sensor", kTorqueParameters,
-    [](std::span<const double> v) -> std::unique_ptr<Effect> { return std::make_unique<SensorDrift<SensorId::torque>>(v); }};
+extern const EffectType kTorqueSensorDrift = {"torque_sensor_drift",
+                                              "bias and linear drift of the torque sensor", kTorqueParameters,
+                                              [](std::span<const double> v) -> std::unique_ptr<Effect> {
+                                                return std::make_unique<SensorDrift<SensorId::torque>>(v);
+                                              }};
 
 }  // namespace vmst::instrument::effects

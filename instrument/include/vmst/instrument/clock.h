@@ -21,16 +21,16 @@ struct TimeCompressionParams {
 };
 
 struct TimeCompression {
-  double factor = 1;            // instrument time per simulated time
-  double shear_rate = 0;        // simulated shear rate in the band [1/s]
-  double inertial_number = 0;   // at that rate
+  double factor = 1;           // instrument time per simulated time
+  double shear_rate = 0;       // simulated shear rate in the band [1/s]
+  double inertial_number = 0;  // at that rate
 };
 
 // The largest factor that keeps I <= max_inertial_number for the fastest rotation
 // `angular_velocity` [rad/s, instrument] of a cell of `radius` at the lowest stress `pressure`.
 // Never below 1 (the DEM is never slower than the instrument).
-TimeCompression choose_time_compression(const TimeCompressionParams& params, double angular_velocity, double radius,
-                                        double d50, double pressure, double density);
+TimeCompression choose_time_compression(const TimeCompressionParams& params, double angular_velocity,
+                                        double radius, double d50, double pressure, double density);
 
 class Clock {
  public:

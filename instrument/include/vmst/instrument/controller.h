@@ -29,8 +29,8 @@ namespace vmst::instrument {
 // of oscillation while that rate times the cycle time stays below 1. (The 2D study asks for a
 // control constant > 20 x the shear rate, so that the load follows dilatancy.)
 struct ServoParams {
-  double gain = 50;          // [1/s, simulated]
-  double max_speed = 5e-3;   // [m/s, simulated]
+  double gain = 50;         // [1/s, simulated]
+  double max_speed = 5e-3;  // [m/s, simulated]
   std::vector<std::string> validate() const;
 };
 
@@ -38,12 +38,12 @@ double servo_velocity(const ServoParams& params, double stress, double setpoint,
 
 struct ControllerParams {
   ServoParams servo;
-  double cycle = 1e-6;          // simulated time per controller cycle [s]
-  double cell_radius = 1e-3;    // sigma = F / (pi R^2) [m]
-  double min_gap = 0.1e-3;      // piston travel limits [m]
+  double cycle = 1e-6;        // simulated time per controller cycle [s]
+  double cell_radius = 1e-3;  // sigma = F / (pi R^2) [m]
+  double min_gap = 0.1e-3;    // piston travel limits [m]
   double max_gap = 12e-3;
-  double max_force = 1.0;       // force sensor range [N]
-  double load_timeout = 600;    // allowed beyond ramp and settle time [s, instrument]
+  double max_force = 1.0;     // force sensor range [N]
+  double load_timeout = 600;  // allowed beyond ramp and settle time [s, instrument]
   std::vector<std::string> validate() const;
 };
 
@@ -55,12 +55,12 @@ struct ControllerMemory {
   ControllerState state = ControllerState::idle;
   std::string fault;
   LoadMode mode = LoadMode::stress;
-  SetLoad load;                  // the last accepted load command
-  double setpoint = 0;           // ramping towards load.target [Pa]
-  double load_deadline = 0;      // instrument time by which loading must have settled [s]
-  double settled_since = -1;     // instrument time the stress entered the tolerance band; -1: outside
-  double held_gap = 0;           // strain control holds this gap [m]
-  double angle = 0;              // commanded upper-piston angle [rad]
+  SetLoad load;               // the last accepted load command
+  double setpoint = 0;        // ramping towards load.target [Pa]
+  double load_deadline = 0;   // instrument time by which loading must have settled [s]
+  double settled_since = -1;  // instrument time the stress entered the tolerance band; -1: outside
+  double held_gap = 0;        // strain control holds this gap [m]
+  double angle = 0;           // commanded upper-piston angle [rad]
   double target_angle = 0, angular_velocity = 0;
   double scan_duration = 0;
 };
@@ -73,8 +73,8 @@ class Controller {
   ControllerState state() const { return m_.state; }
   const std::string& fault_reason() const { return m_.fault; }
   LoadMode mode() const { return m_.mode; }
-  double stress_setpoint() const { return m_.setpoint; }   // current (ramping) setpoint [Pa]
-  double commanded_angle() const { return m_.angle; }      // [rad]
+  double stress_setpoint() const { return m_.setpoint; }  // current (ramping) setpoint [Pa]
+  double commanded_angle() const { return m_.angle; }     // [rad]
   const ControllerMemory& memory() const { return m_; }
   void restore(const ControllerMemory& memory) { m_ = memory; }
   // Normal stress as the servo sees it: the load cell with its bias and effects, no noise [Pa].
@@ -83,9 +83,9 @@ class Controller {
   // Commands. Each returns "" when accepted, else the reason it was refused (state unchanged).
   std::string set_load(const SetLoad& load);
   std::string shear(double target_angle, double angular_velocity);  // [rad], [rad/s instrument]
-  std::string scan(double duration);   // [s instrument]; a rest at the held load
-  std::string hold(double duration);   // [s instrument]; a rest, done at once
-  void reset();                        // fault (or anything) -> idle, load off
+  std::string scan(double duration);                                // [s instrument]; a rest at the held load
+  std::string hold(double duration);                                // [s instrument]; a rest, done at once
+  void reset();                                                     // fault (or anything) -> idle, load off
 
   // One controller cycle: servo, drive, plant.advance, clock, sensors, transitions.
   void cycle();

@@ -20,12 +20,12 @@ using Action = std::variant<SetLoad, Hold, ShearMove, Scan, Checkpoint, ChangeEf
 
 struct PlannedAction {
   Action action;
-  int line = 0;          // protocol line it comes from
-  double start = 0;      // instrument time at its start [s]
-  double duration = 0;   // instrument time it takes [s] (loading: ramp plus settle time)
-  double angle = 0;      // commanded upper piston angle when it ends [rad]
-  double stress = 0;     // normal stress setpoint when it ends [Pa]
-  int scan_index = -1;   // 0, 1, ... for scans; -1 otherwise
+  int line = 0;         // protocol line it comes from
+  double start = 0;     // instrument time at its start [s]
+  double duration = 0;  // instrument time it takes [s] (loading: ramp plus settle time)
+  double angle = 0;     // commanded upper piston angle when it ends [rad]
+  double stress = 0;    // normal stress setpoint when it ends [Pa]
+  int scan_index = -1;  // 0, 1, ... for scans; -1 otherwise
 };
 
 struct Timeline {

@@ -27,7 +27,7 @@ struct PlanSummary {
   std::vector<ActionCost> costs;  // one per timeline action
   double simulated_time = 0, dem_steps = 0, bytes = 0;
   std::int64_t projections = 0;
-  double run_time = 0;            // estimated wall time on 2 cores [s]
+  double run_time = 0;  // estimated wall time on 2 cores [s]
 };
 
 // Throughputs the run-time estimate assumes for a 2-core machine; replaced by measured

@@ -14,8 +14,8 @@ class Plant {
   virtual double upper_angle() const = 0;   // [rad]
   virtual double lower_angle() const = 0;   // [rad]
   // Set points for the next advance.
-  virtual void set_piston_velocity(double velocity) = 0;                 // upper piston, up > 0 [m/s]
-  virtual void set_angular_velocities(double upper, double lower) = 0;   // [rad/s]
+  virtual void set_piston_velocity(double velocity) = 0;                // upper piston, up > 0 [m/s]
+  virtual void set_angular_velocities(double upper, double lower) = 0;  // [rad/s]
   // Integrates the cell by dt [s, simulated].
   virtual void advance(double dt) = 0;
   // A rest: nothing moves, every contact ages by dt [s, simulated] (caking, DESIGN.md section 3).

@@ -14,8 +14,8 @@ namespace vmst::instrument {
 struct Preset {
   std::string_view name;
   std::string_view summary;
-  double particles = 0;             // the cell is scaled to about this many particles; 0: as written
-  double projection_fraction = 1;   // share of the protocol's projections that are simulated
+  double particles = 0;                // the cell is scaled to about this many particles; 0: as written
+  double projection_fraction = 1;      // share of the protocol's projections that are simulated
   bool needs_explicit_option = false;  // `full` runs only with --allow-full
 };
 
@@ -24,12 +24,12 @@ const Preset* find_preset(std::string_view name);
 
 // The sample and scan a preset makes of a protocol's.
 struct ScaledExperiment {
-  double cell_scale = 1;        // lengths of the cell multiplied by this
-  double cell_diameter = 0;     // [m]
-  double fill_height = 0;       // [m]
-  double particles = 0;         // estimated particle count
-  std::int64_t projections = 0; // per scan
-  double voxel_size = 0;        // [m]
+  double cell_scale = 1;                    // lengths of the cell multiplied by this
+  double cell_diameter = 0;                 // [m]
+  double fill_height = 0;                   // [m]
+  double particles = 0;                     // estimated particle count
+  std::int64_t projections = 0;             // per scan
+  double voxel_size = 0;                    // [m]
   std::int64_t voxels_x = 0, voxels_z = 0;  // reconstructed volume, voxels_x^2 * voxels_z
 };
 

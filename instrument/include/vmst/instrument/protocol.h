@@ -26,12 +26,12 @@ enum class MaterialKind { glass_beads, kcl };
 // Material of the sample, defaults from DESIGN.md section 3.
 struct Material {
   MaterialKind kind = MaterialKind::glass_beads;
-  double density = 2500;            // [kg/m^3] (glass 2230-2500; KCl 1980)
-  double youngs_modulus = 14.8e9;   // [Pa] Hertz fit of nanoindentation (glass)
-  double contact_stiffness = 0;     // [N/m] measured contact stiffness (KCl: 9.8 kN/m); 0: from E
-  double caking_time = 0;           // [s] t_c of age-dependent adhesion (KCl ~15 min); 0: none
-  double friction = 0.5;            // sliding friction coefficient mu
-  double cohesion_number = 0.2;     // eta = F_c / (sigma x50^2) at 0.5 kPa
+  double density = 2500;           // [kg/m^3] (glass 2230-2500; KCl 1980)
+  double youngs_modulus = 14.8e9;  // [Pa] Hertz fit of nanoindentation (glass)
+  double contact_stiffness = 0;    // [N/m] measured contact stiffness (KCl: 9.8 kN/m); 0: from E
+  double caking_time = 0;          // [s] t_c of age-dependent adhesion (KCl ~15 min); 0: none
+  double friction = 0.5;           // sliding friction coefficient mu
+  double cohesion_number = 0.2;    // eta = F_c / (sigma x50^2) at 0.5 kPa
 };
 Material material_defaults(MaterialKind kind);
 const char* material_name(MaterialKind kind);
@@ -58,8 +58,8 @@ struct Sample {
 
 // Allowed normal stress; the instrument's range unless the protocol overrides it.
 struct Limits {
-  double min_stress = 500;    // [Pa]
-  double max_stress = 30e3;   // [Pa]
+  double min_stress = 500;   // [Pa]
+  double max_stress = 30e3;  // [Pa]
 };
 
 enum class LoadMode { stress, strain };
@@ -129,13 +129,13 @@ using StepAction = std::variant<SetLoad, Hold, Shear, TorsionSeries, Scan, Check
 
 struct Step {
   StepAction action;
-  int line = 0;           // where it is written, for messages
-  bool is_valid = true;   // false: a field of it was reported; the expansion stops there
+  int line = 0;          // where it is written, for messages
+  bool is_valid = true;  // false: a field of it was reported; the expansion stops there
 };
 
 struct Protocol {
-  std::string file;         // as given on the command line
-  std::string text;         // the file as given, stored in the session
+  std::string file;  // as given on the command line
+  std::string text;  // the file as given, stored in the session
   std::string name;
   std::string description;
   std::uint64_t seed = 1;

@@ -29,8 +29,8 @@ class Cell : public Plant {
 class Scanner {
  public:
   virtual ~Scanner() = default;
-  virtual Volume scan(const analysis::ParticleTable& particles, const ScanSettings& settings, std::int64_t projections,
-                      const RotationAxis& axis) = 0;
+  virtual Volume scan(const analysis::ParticleTable& particles, const ScanSettings& settings,
+                      std::int64_t projections, const RotationAxis& axis) = 0;
 };
 
 // The protocol could not be carried out (a refused command, a fault); the steps up to and
@@ -43,14 +43,15 @@ class RunError : public std::runtime_error {
 struct RunConfig {
   ControllerParams controller;
   SensorSuiteParams sensors;
-  double time_compression = 1;       // instrument time per simulated time
-  std::int64_t projections = 0;      // per scan as the preset scales them; 0: the protocol's
+  double time_compression = 1;   // instrument time per simulated time
+  std::int64_t projections = 0;  // per scan as the preset scales them; 0: the protocol's
   std::int64_t max_cycles_per_action = 100000000;
 };
 
 class ProtocolRun {
  public:
-  ProtocolRun(const Protocol& protocol, const Timeline& timeline, const RunConfig& config, Cell& cell, Scanner& scanner);
+  ProtocolRun(const Protocol& protocol, const Timeline& timeline, const RunConfig& config, Cell& cell,
+              Scanner& scanner);
 
   // Executes the actions from session.completed_steps() on, one session step each.
   void execute(SessionWriter& session);

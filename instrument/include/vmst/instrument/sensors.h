@@ -14,11 +14,11 @@
 namespace vmst::instrument {
 
 struct SensorParams {
-  double noise_sd = 0;     // standard deviation of white noise [SI unit of the sensor]
-  double resolution = 0;   // quantization step; 0: none
-  double bias = 0;         // constant offset
-  double drift_rate = 0;   // offset growth per second of instrument time
-  double sample_rate = 10; // [Hz]
+  double noise_sd = 0;      // standard deviation of white noise [SI unit of the sensor]
+  double resolution = 0;    // quantization step; 0: none
+  double bias = 0;          // constant offset
+  double drift_rate = 0;    // offset growth per second of instrument time
+  double sample_rate = 10;  // [Hz]
 };
 
 // Defaults sized for the 2 mm cell: 0.5 kPa is 1.57 mN of normal force, and a yielded plane at

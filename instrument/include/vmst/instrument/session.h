@@ -33,14 +33,14 @@ class SessionError : public std::runtime_error {
 };
 
 struct SessionMetadata {
-  std::string name;               // protocol name
+  std::string name;  // protocol name
   std::string protocol_file;
   std::string protocol_text;      // the file as given
   std::string protocol_expanded;  // the timeline, one action a line
   std::string preset;
   std::string vmst_version;
   std::uint64_t seed = 0;
-  std::string parameters;         // every parameter of the run, `key = value` lines
+  std::string parameters;  // every parameter of the run, `key = value` lines
   double time_compression = 1;
 };
 
@@ -62,15 +62,15 @@ struct ProjectionStack {
 
 struct StepRecord {
   std::int64_t index = 0;
-  std::string action;                // set_load, shear, scan, hold, checkpoint, effects
+  std::string action;                               // set_load, shear, scan, hold, checkpoint, effects
   double instrument_start = 0, instrument_end = 0;  // [s]
-  double simulated_time = 0;         // DEM time at the end of the step [s]
-  double angle = 0;                  // commanded upper-piston angle [rad]
-  double stress_setpoint = 0;        // [Pa]
+  double simulated_time = 0;                        // DEM time at the end of the step [s]
+  double angle = 0;                                 // commanded upper-piston angle [rad]
+  double stress_setpoint = 0;                       // [Pa]
   std::array<SensorSeries, kSensorCount> sensors;
   std::optional<Volume> tomogram;
   std::optional<ProjectionStack> projections;
-  bool has_checkpoint = false;       // set by the writer from the truth it is given
+  bool has_checkpoint = false;  // set by the writer from the truth it is given
 };
 
 struct StepTruth {
@@ -109,14 +109,14 @@ struct StepSummary {
   double instrument_start = 0, instrument_end = 0, simulated_time = 0, angle = 0, stress_setpoint = 0;
   std::vector<std::uint64_t> tomogram_dims;  // empty: no tomogram
   std::uint64_t projection_frames = 0;
-  std::uint64_t sensor_samples = 0;          // over all sensors
+  std::uint64_t sensor_samples = 0;  // over all sensors
   bool has_checkpoint = false;
 };
 
 struct SessionInfo {
   std::string directory;
   SessionMetadata metadata;
-  std::vector<StepSummary> steps;  // the completed ones
+  std::vector<StepSummary> steps;     // the completed ones
   std::int64_t last_checkpoint = -1;  // index of the last step with a checkpoint; -1: none
 };
 
