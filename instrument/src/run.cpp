@@ -1,5 +1,6 @@
 #include "vmst/instrument/run.h"
 
+#include <cstdio>
 #include <cstring>
 #include <type_traits>
 
@@ -55,6 +56,80 @@ class Reader {
 constexpr std::uint64_t kCheckpointMagic = 0x766d73742d636b31ull;  // "vmst-ck1"
 
 }  // namespace
+
+RunConfig run_config(const PlanSummary& plan) {
+  RunConfig config;
+  config.time_compression = plan.compression.factor;
+  config.projections = plan.scaled.projections;
+  config.controller.cell_radius = 0.5 * plan.scaled.cell_diameter;
+  config.controller.cycle = kDemStepsPerCycle * plan.dem.time_step;
+  return config;
+}
+
+SessionMetadata session_metadata(const Protocol& protocol, const Timeline& timeline, const PlanSummary& plan,
+                                 const RunConfig& config, const std::string& vmst_version) {
+  SessionMetadata m;
+  m.name = protocol.name;
+  m.protocol_file = protocol.file;
+  m.protocol_text = protocol.text;
+  m.preset = std::string(plan.preset.name);
+  m.vmst_version = vmst_version;
+  m.seed = protocol.seed;
+  m.time_compression = config.time_compression;
+  char line[256];
+  for (std::size_t i = 0; i < timeline.actions.size(); ++i) {
+    const PlannedAction& a = timeline.actions[i];
+    std::snprintf(line, sizeof line,
+                  "%zu %s line=%d start=%.9g s duration=%.9g s angle=%.9g rad stress=%.9g Pa\n", i,
+                  action_name(a.action), a.line, a.start, a.duration, a.angle, a.stress);
+    m.protocol_expanded += line;
+  }
+  auto add = [&](const char* key, double value, const char* unit) {
+    std::snprintf(line, sizeof line, "%s = %.9g %s\n", key, value, unit);
+    m.parameters += line;
+  };
+  const Material& material = protocol.sample.material;
+  m.parameters += std::string("material = ") + material_name(material.kind) + "\n";
+  add("material.density", material.density, "kg/m^3");
+  add("material.youngs_modulus", material.youngs_modulus, "Pa");
+  add("material.contact_stiffness", material.contact_stiffness, "N/m");
+  add("material.caking_time", material.caking_time, "s");
+  add("material.friction", material.friction, "");
+  add("material.cohesion_number", material.cohesion_number, "");
+  add("cell.scale", plan.scaled.cell_scale, "");
+  add("cell.diameter", plan.scaled.cell_diameter, "m");
+  add("cell.fill_height", plan.scaled.fill_height, "m");
+  add("cell.particles_estimated", plan.scaled.particles, "");
+  add("scan.projections", static_cast<double>(config.projections), "");
+  add("scan.voxel_size", plan.scaled.voxel_size, "m");
+  add("dem.stiffness_estimated", plan.dem.stiffness, "N/m");
+  add("dem.time_step_estimated", plan.dem.time_step, "s");
+  add("clock.time_compression", config.time_compression, "");
+  add("clock.inertial_number", plan.compression.inertial_number, "");
+  add("controller.cycle", config.controller.cycle, "s");
+  add("controller.servo.gain", config.controller.servo.gain, "1/s");
+  add("controller.servo.max_speed", config.controller.servo.max_speed, "m/s");
+  add("controller.min_gap", config.controller.min_gap, "m");
+  add("controller.max_gap", config.controller.max_gap, "m");
+  add("controller.max_force", config.controller.max_force, "N");
+  add("controller.load_timeout", config.controller.load_timeout, "s");
+  for (int i = 0; i < kSensorCount; ++i) {
+    const auto id = static_cast<SensorId>(i);
+    const SensorParams& p = config.sensors.of(id);
+    const std::string name = std::string("sensors.") + sensor_name(id);
+    add((name + ".noise_sd").c_str(), p.noise_sd, sensor_units(id));
+    add((name + ".resolution").c_str(), p.resolution, sensor_units(id));
+    add((name + ".bias").c_str(), p.bias, sensor_units(id));
+    add((name + ".drift_rate").c_str(), p.drift_rate, (std::string(sensor_units(id)) + "/s").c_str());
+    add((name + ".sample_rate").c_str(), p.sample_rate, "Hz");
+  }
+  for (const EffectSetting& setting : protocol.effects)
+    for (std::size_t k = 0; k < setting.values.size(); ++k)
+      add(("effects." + setting.name + "." + std::string(find_effect_type(setting.name)->parameters[k].name))
+              .c_str(),
+          setting.values[k], "SI");
+  return m;
+}
 
 ProtocolRun::ProtocolRun(const Protocol& protocol, const Timeline& timeline, const RunConfig& config,
                          Cell& cell, Scanner& scanner)

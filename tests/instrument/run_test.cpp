@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <numbers>
@@ -195,6 +196,28 @@ TEST(Run, ResumeAfterACrashEndsExactlyLikeAnUninterruptedRun) {
   }
   fs::remove_all(whole);
   fs::remove_all(broken);
+}
+
+TEST(Run, SessionMetadataRecordsTheProtocolAndEveryParameter) {
+  const Protocol protocol = short_protocol();
+  std::vector<Problem> problems;
+  const Timeline timeline = expand(protocol, problems);
+  const PlanSummary plan = summarize(protocol, timeline, *find_preset("quick"));
+  const RunConfig c = run_config(plan);
+  EXPECT_DOUBLE_EQ(c.time_compression, plan.compression.factor);
+  EXPECT_EQ(c.projections, 300);
+  EXPECT_DOUBLE_EQ(c.controller.cell_radius, 0.5 * plan.scaled.cell_diameter);
+  EXPECT_DOUBLE_EQ(c.controller.cycle, kDemStepsPerCycle * plan.dem.time_step);
+  const SessionMetadata m = session_metadata(protocol, timeline, plan, c, "0.1.0");
+  EXPECT_EQ(m.protocol_text, protocol.text);
+  EXPECT_EQ(m.seed, 7u);
+  EXPECT_EQ(m.preset, "quick");
+  EXPECT_EQ(std::count(m.protocol_expanded.begin(), m.protocol_expanded.end(), '\n'),
+            static_cast<std::ptrdiff_t>(timeline.actions.size()));
+  for (const char* key :
+       {"material = glass_beads", "clock.time_compression = ", "controller.servo.gain = 50 1/s",
+        "sensors.normal_force.noise_sd = 2e-06 N", "cell.particles_estimated = "})
+    EXPECT_NE(m.parameters.find(key), std::string::npos) << key << "\n" << m.parameters;
 }
 
 TEST(Run, AFaultStopsTheRunWithTheProtocolLineAndKeepsTheLog) {

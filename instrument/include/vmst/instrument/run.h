@@ -12,6 +12,7 @@
 #include "vmst/analysis/particles.h"
 #include "vmst/instrument/controller.h"
 #include "vmst/instrument/plan.h"
+#include "vmst/instrument/plan_summary.h"
 #include "vmst/instrument/session.h"
 
 namespace vmst::instrument {
@@ -47,6 +48,15 @@ struct RunConfig {
   std::int64_t projections = 0;  // per scan as the preset scales them; 0: the protocol's
   std::int64_t max_cycles_per_action = 100000000;
 };
+
+// The run configuration a plan implies: its time compression, the preset's projections and
+// cell radius, and a controller cycle of kDemStepsPerCycle estimated DEM time steps.
+inline constexpr int kDemStepsPerCycle = 50;
+RunConfig run_config(const PlanSummary& plan);
+
+// What the session records of a run: the protocol as given and expanded, every parameter.
+SessionMetadata session_metadata(const Protocol& protocol, const Timeline& timeline, const PlanSummary& plan,
+                                 const RunConfig& config, const std::string& vmst_version);
 
 class ProtocolRun {
  public:
