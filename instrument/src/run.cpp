@@ -203,15 +203,12 @@ std::int64_t ProtocolRun::restore_from(const std::string& session_path) {
   return info.last_checkpoint + 1;
 }
 
-void ProtocolRun::wait(const PlannedAction& planned, std::int64_t index) {
+std::string ProtocolRun::wait() {
   const ControllerState state = controller_.run_until_done(config_.max_cycles_per_action);
-  if (state == ControllerState::fault)
-    throw RunError("step " + std::to_string(index) + " (" + action_name(planned.action) + ", line " +
-                   std::to_string(planned.line) + "): fault: " + controller_.fault_reason());
+  if (state == ControllerState::fault) return "fault: " + controller_.fault_reason();
   if (state != ControllerState::holding && state != ControllerState::idle)
-    throw RunError("step " + std::to_string(index) + " (" + action_name(planned.action) + ", line " +
-                   std::to_string(planned.line) + "): not done after " +
-                   std::to_string(config_.max_cycles_per_action) + " cycles");
+    return "not done after " + std::to_string(config_.max_cycles_per_action) + " cycles";
+  return "";
 }
 
 void ProtocolRun::execute(SessionWriter& session) {
@@ -222,23 +219,23 @@ void ProtocolRun::execute(SessionWriter& session) {
     StepTruth truth;
     step.action = action_name(planned.action);
     step.instrument_start = clock_.instrument_time();
-    std::string refused;
+    std::string failure;  // a refused command or a fault; the step is recorded, then the run stops
     if (const auto* load = std::get_if<SetLoad>(&planned.action)) {
-      refused = controller_.set_load(*load);
-      if (refused.empty()) wait(planned, index);
+      failure = controller_.set_load(*load);
+      if (failure.empty()) failure = wait();
     } else if (const auto* hold = std::get_if<Hold>(&planned.action)) {
-      refused = controller_.hold(hold->duration);
+      failure = controller_.hold(hold->duration);
     } else if (const auto* move = std::get_if<ShearMove>(&planned.action)) {
-      refused = controller_.shear(move->to, move->angular_velocity);
-      if (refused.empty()) wait(planned, index);
+      failure = controller_.shear(move->to, move->angular_velocity);
+      if (failure.empty()) failure = wait();
     } else if (const auto* scan = std::get_if<Scan>(&planned.action)) {
       // The radiographs see the sample as it is when the scan starts; the scan time is a rest.
       truth.particles = cell_.particles();
       const std::int64_t projections =
           config_.projections > 0 ? config_.projections : scan->settings.projections;
       step.tomogram = scanner_.scan(truth.particles, scan->settings, projections, effects_.rotation_axis());
-      refused = controller_.scan(scan->settings.duration());
-      if (refused.empty()) wait(planned, index);
+      failure = controller_.scan(scan->settings.duration());
+      if (failure.empty()) failure = wait();
     } else if (std::holds_alternative<Checkpoint>(planned.action)) {
       truth.particles = cell_.particles();
       truth.checkpoint = save();
@@ -251,9 +248,9 @@ void ProtocolRun::execute(SessionWriter& session) {
     step.stress_setpoint = controller_.stress_setpoint();
     step.sensors = sensors_.take_series();
     session.write_step(std::move(step), truth);
-    if (!refused.empty())
+    if (!failure.empty())
       throw RunError("step " + std::to_string(index) + " (" + action_name(planned.action) + ", line " +
-                     std::to_string(planned.line) + ") refused: " + refused);
+                     std::to_string(planned.line) + "): " + failure);
   }
 }
 

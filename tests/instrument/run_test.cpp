@@ -241,7 +241,16 @@ TEST(Run, AFaultStopsTheRunWithTheProtocolLineAndKeepsTheLog) {
         std::string::npos)
         << error.what();
   }
-  EXPECT_EQ(session.completed_steps(), 0);  // the failing step's log is not a completed step
+  ASSERT_EQ(session.completed_steps(), 1);  // the failing step is recorded: its log shows the fault
+  const StepRecord failed = read_step(dir.string(), 0);
+  ASSERT_FALSE(failed.sensors[static_cast<int>(SensorId::axial_position)].value.empty());
+  // The last sample (every 5 s) is at most 5 s of travel above the limit: the piston closes at
+  // max_speed in simulated time, max_speed / compression in instrument time.
+  const auto& gap = failed.sensors[static_cast<int>(SensorId::axial_position)].value;
+  const double travel = 5.0 * c.controller.servo.max_speed / c.time_compression;
+  EXPECT_GE(gap.back(), c.controller.min_gap - 1e-7);
+  EXPECT_LE(gap.back(), c.controller.min_gap + travel);
+  EXPECT_GT(gap.front(), gap.back() + 1e-3);
   fs::remove_all(dir);
 }
 

@@ -34,8 +34,8 @@ class Scanner {
                       std::int64_t projections, const RotationAxis& axis) = 0;
 };
 
-// The protocol could not be carried out (a refused command, a fault); the steps up to and
-// including the failing one are in the session.
+// The protocol could not be carried out (a refused command, a fault). The failing step is
+// recorded (its sensor log shows what happened) and is the last step of the session.
 class RunError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -76,7 +76,7 @@ class ProtocolRun {
  private:
   std::vector<std::uint8_t> save() const;
   void restore(std::span<const std::uint8_t> bytes);
-  void wait(const PlannedAction& planned, std::int64_t index);
+  std::string wait();  // until the controller is done; "" or why it failed
 
   const Protocol& protocol_;
   const Timeline& timeline_;
