@@ -1,0 +1,582 @@
+// Segmentation pipeline. Memory plan (bytes per voxel beyond the input): smoothed copy 4 ->
+// binary/distance map 2 (uint16) + FFT buffer ~4 -> distance map 2 + labels 4. The smoothed copy
+// and the FFT buffer never coexist, so the peak stays near 6 B/voxel.
+#include "vmst/analysis/segment.h"
+
+#include <fftw3.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <mutex>
+#include <numbers>
+#include <stdexcept>
+
+#include "vmst/analysis/filter.h"
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace vmst::analysis {
+namespace {
+
+constexpr std::uint16_t kInside = 65535;  // foreground before the distance transform
+constexpr std::uint16_t kMaxDistance2 = 65534;
+constexpr std::int32_t kContested = INT32_MIN;  // band voxel claimed by two particles
+
+std::string join(const std::vector<std::string>& problems) {
+  std::string text;
+  for (const auto& p : problems) text += (text.empty() ? "" : "; ") + p;
+  return text;
+}
+
+// Two-class histogram of the smoothed image: Otsu split, then the mode of each class.
+std::pair<double, double> estimate_levels(const std::vector<float>& image) {
+  float lo = image.front(), hi = image.front();
+  for (float v : image) {
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  constexpr int kBins = 1024;
+  std::vector<double> hist(kBins, 0.0);
+  const double scale = (kBins - 1) / std::max(1e-30, double(hi - lo));
+  for (float v : image) hist[static_cast<int>((v - lo) * scale)] += 1.0;
+  double total = 0, sum_all = 0;
+  for (int b = 0; b < kBins; ++b) total += hist[b], sum_all += b * hist[b];
+  double w0 = 0, sum0 = 0, best = -1;
+  int split = kBins / 2;
+  for (int b = 0; b < kBins - 1; ++b) {
+    w0 += hist[b];
+    sum0 += b * hist[b];
+    const double w1 = total - w0;
+    if (w0 == 0 || w1 == 0) continue;
+    const double m0 = sum0 / w0, m1 = (sum_all - sum0) / w1;
+    const double between = w0 * w1 * (m0 - m1) * (m0 - m1);
+    if (between > best) best = between, split = b;
+  }
+  auto mode = [&](int from, int to) {
+    int arg = from;
+    double top = -1;
+    for (int b = from; b <= to; ++b) {
+      const double s = hist[b] + 0.5 * ((b > 0 ? hist[b - 1] : 0) + (b + 1 < kBins ? hist[b + 1] : 0));
+      if (s > top) top = s, arg = b;
+    }
+    return lo + arg / scale;
+  };
+  return {mode(0, split), mode(split + 1, kBins - 1)};
+}
+
+// Mean of the ideal blurred ball over the ball itself: the noiseless correlation peak.
+double ideal_peak(double radius, double sigma) {
+  constexpr int kSteps = 400;
+  double acc = 0;
+  for (int s = 0; s < kSteps; ++s) {
+    const double r = (s + 0.5) * radius / kSteps;
+    acc += blurred_ball_profile(r, radius, sigma) * r * r;
+  }
+  return 3.0 * acc * (radius / kSteps) / (radius * radius * radius);
+}
+
+std::size_t good_fft_size(std::size_t n) {
+  for (;; ++n) {
+    std::size_t m = n;
+    for (std::size_t f : {2, 3, 5, 7})
+      while (m % f == 0) m /= f;
+    if (m == 1 && n % 2 == 0) return n;
+  }
+}
+
+struct FftwFree {
+  void operator()(float* p) const { fftwf_free(p); }
+};
+
+// FFTW's planner is process-wide state; planning is serialized once per process.
+void make_planner_thread_safe() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    fftwf_make_planner_thread_safe();
+    fftwf_init_threads();
+  });
+}
+
+// Correlation of `image` with a ball of radius `radius` voxels normalized to unit mean,
+// by real-to-complex FFT. The ball's transform is analytic (a band-limited ball), so no
+// kernel array is stored. Returns the padded buffer and its row length / padded dims.
+struct Correlation {
+  std::unique_ptr<float[], FftwFree> data;
+  std::size_t row = 0, nyp = 0, nzp = 0;
+  float at(std::size_t i, std::size_t j, std::size_t k) const { return data[(k * nyp + j) * row + i]; }
+};
+
+Correlation correlate_with_ball(const Volume& volume, double radius, float pad_value, int threads) {
+  const auto [nx, ny, nz] = volume.dims;
+  const std::size_t pad = static_cast<std::size_t>(std::ceil(radius)) + 2;
+  const std::size_t nxp = good_fft_size(nx + pad), nyp = good_fft_size(ny + pad), nzp = good_fft_size(nz + pad);
+  const std::size_t row = 2 * (nxp / 2 + 1);
+  Correlation c;
+  c.row = row, c.nyp = nyp, c.nzp = nzp;
+  c.data.reset(static_cast<float*>(fftwf_malloc(sizeof(float) * row * nyp * nzp)));
+  if (!c.data) throw std::bad_alloc();
+  float* buf = c.data.get();
+  make_planner_thread_safe();
+  fftwf_plan_with_nthreads(threads);
+  auto* spectrum = reinterpret_cast<fftwf_complex*>(buf);
+  fftwf_plan forward = fftwf_plan_dft_r2c_3d(int(nzp), int(nyp), int(nxp), buf, spectrum, FFTW_ESTIMATE);
+  fftwf_plan backward = fftwf_plan_dft_c2r_3d(int(nzp), int(nyp), int(nxp), spectrum, buf, FFTW_ESTIMATE);
+  if (!forward || !backward) throw std::runtime_error("segment: FFTW could not plan the correlation");
+
+  // Image at the origin, padding (>= the ball radius) filled with background, so the
+  // circular correlation never mixes opposite faces.
+#pragma omp parallel for schedule(static)
+  for (std::size_t k = 0; k < nzp; ++k)
+    for (std::size_t j = 0; j < nyp; ++j) {
+      float* dst = buf + (k * nyp + j) * row;
+      if (k < nz && j < ny) {
+        std::memcpy(dst, volume.data.data() + volume.index(0, j, k), nx * sizeof(float));
+        std::fill(dst + nx, dst + row, pad_value);
+      } else {
+        std::fill(dst, dst + row, pad_value);
+      }
+    }
+  fftwf_execute(forward);
+  const std::size_t nxh = nxp / 2 + 1;
+  const double norm = 1.0 / (double(nxp) * nyp * nzp);
+  constexpr double kTwoPi = 2.0 * std::numbers::pi;
+#pragma omp parallel for schedule(static)
+  for (std::size_t k = 0; k < nzp; ++k) {
+    const double kz = kTwoPi * (k <= nzp / 2 ? double(k) : double(k) - double(nzp)) / nzp;
+    for (std::size_t j = 0; j < nyp; ++j) {
+      const double ky = kTwoPi * (j <= nyp / 2 ? double(j) : double(j) - double(nyp)) / nyp;
+      fftwf_complex* line = spectrum + (k * nyp + j) * nxh;
+      for (std::size_t i = 0; i < nxh; ++i) {
+        const double kx = kTwoPi * double(i) / nxp;
+        const double x = std::sqrt(kx * kx + ky * ky + kz * kz) * radius;
+        // Fourier transform of the unit-mean ball: 3 (sin x - x cos x) / x^3.
+        const double ball = x < 1e-3 ? 1.0 - x * x / 10.0 : 3.0 * (std::sin(x) - x * std::cos(x)) / (x * x * x);
+        const float f = static_cast<float>(ball * norm);
+        line[i][0] *= f;
+        line[i][1] *= f;
+      }
+    }
+  }
+  fftwf_execute(backward);
+  fftwf_destroy_plan(forward);
+  fftwf_destroy_plan(backward);
+  return c;
+}
+
+// Squared Euclidean distance to the nearest background voxel, in place on a map where the
+// foreground holds kInside and background 0. Outside the volume counts as background.
+// Separable exact transform (Felzenszwalb-Huttenlocher lower envelope of parabolas).
+void distance_transform(std::vector<std::uint16_t>& map, std::array<std::size_t, 3> dims) {
+  const auto [nx, ny, nz] = dims;
+  // x: 1D distance by two scans.
+#pragma omp parallel for schedule(static)
+  for (std::size_t line = 0; line < ny * nz; ++line) {
+    std::uint16_t* row = map.data() + line * nx;
+    std::uint32_t d = 0;
+    for (std::size_t i = 0; i < nx; ++i) {
+      d = row[i] ? d + 1 : 0;
+      row[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(d, 255));
+    }
+    d = 0;
+    for (std::size_t i = nx; i-- > 0;) {
+      d = row[i] ? d + 1 : 0;
+      const std::uint32_t m = std::min<std::uint32_t>(row[i], d);
+      row[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(m * m, kMaxDistance2));
+    }
+  }
+  // y and z: lower envelope over sites with virtual background at -1 and n.
+  auto pass = [&](std::size_t n, std::size_t stride, std::size_t lines, auto start_of) {
+#pragma omp parallel
+    {
+      std::vector<double> f(n + 2), zb(n + 3);
+      std::vector<long> v(n + 2);
+      std::vector<std::uint32_t> out(n);
+#pragma omp for schedule(static)
+      for (std::size_t line = 0; line < lines; ++line) {
+        std::uint16_t* base = map.data() + start_of(line);
+        // Sites q = -1 .. n, stored at q + 1.
+        f[0] = 0;
+        f[n + 1] = 0;
+        for (std::size_t q = 0; q < n; ++q) f[q + 1] = base[q * stride];
+        int k = 0;
+        v[0] = -1;
+        zb[0] = -1e300;
+        zb[1] = 1e300;
+        for (long q = 0; q <= long(n); ++q) {
+          const double fq = f[q + 1];
+          double s;
+          for (;;) {
+            const long p = v[k];
+            s = ((fq + double(q) * q) - (f[p + 1] + double(p) * p)) / (2.0 * (q - p));
+            if (s <= zb[k] && k > 0) {
+              --k;
+              continue;
+            }
+            break;
+          }
+          ++k;
+          v[k] = q;
+          zb[k] = s;
+          zb[k + 1] = 1e300;
+        }
+        k = 0;
+        for (long q = 0; q < long(n); ++q) {
+          while (zb[k + 1] < q) ++k;
+          const long p = v[k];
+          const double d = double(q - p) * (q - p) + f[p + 1];
+          out[q] = static_cast<std::uint32_t>(std::min<double>(d, kMaxDistance2));
+        }
+        for (std::size_t q = 0; q < n; ++q)
+          if (base[q * stride]) base[q * stride] = static_cast<std::uint16_t>(out[q]);
+      }
+    }
+  };
+  pass(ny, nx, nx * nz, [nx, ny](std::size_t l) { return (l % nx) + (l / nx) * nx * ny; });
+  pass(nz, nx * ny, nx * ny, [](std::size_t l) { return l; });
+}
+
+}  // namespace
+
+std::vector<std::string> SegmentParams::validate() const {
+  std::vector<std::string> p;
+  if (!(particle_diameter > 0)) p.push_back("segment: particle_diameter must be > 0 [m]");
+  if (!(psf_sigma >= 0)) p.push_back("segment: psf_sigma must be >= 0 [m]");
+  if (!(smoothing_sigma_voxels >= 0)) p.push_back("segment: smoothing_sigma_voxels must be >= 0");
+  if (!(marker_min_distance > 0 && marker_min_distance < 1)) p.push_back("segment: marker_min_distance must be in (0, 1) x d");
+  if (!(marker_fraction > 0 && marker_fraction < 1)) p.push_back("segment: marker_fraction must be in (0, 1)");
+  if (!(min_diameter >= 0 && max_diameter > min_diameter)) p.push_back("segment: need 0 <= min_diameter < max_diameter");
+  if (band_voxels < 0 || band_voxels > 20) p.push_back("segment: band_voxels must be in [0, 20]");
+  if (std::isnan(background) != std::isnan(foreground)) p.push_back("segment: give both background and foreground, or neither");
+  if (!std::isnan(background) && !(foreground > background)) p.push_back("segment: foreground must be brighter than background");
+  return p;
+}
+
+double blurred_ball_profile(double r, double radius, double sigma) {
+  if (sigma <= 0) return r < radius ? 1.0 : (r == radius ? 0.5 : 0.0);
+  r = std::max(r, 1e-9 * std::max(radius, sigma));
+  const double s2 = std::sqrt(2.0) * sigma;
+  const double a = 0.5 * (std::erf((radius - r) / s2) + std::erf((radius + r) / s2));
+  const double b = sigma / (r * std::sqrt(2.0 * std::numbers::pi)) *
+                   (std::exp(-(r - radius) * (r - radius) / (2 * sigma * sigma)) -
+                    std::exp(-(r + radius) * (r + radius) / (2 * sigma * sigma)));
+  return a - b;
+}
+
+Segmentation segment(const Volume& volume, const SegmentParams& params) {
+  auto problems = params.validate();
+  for (auto& p : volume.validate()) problems.push_back(p);
+  if (volume.size() >= (std::size_t(1) << 32)) problems.push_back("segment: volume exceeds 2^32 voxels");
+  if (!problems.empty()) throw std::invalid_argument(join(problems));
+
+  const auto [nx, ny, nz] = volume.dims;
+  const std::size_t n = volume.size();
+  const double v = volume.voxel_size;
+  const double radius = 0.5 * params.particle_diameter / v;  // [voxels]
+  const double psf = params.psf_sigma / v;
+  // Voxel integration adds the variance of a unit box (1/12) to the optical blur.
+  const double sigma_raw = std::sqrt(psf * psf + 1.0 / 12.0);
+  const double sigma_smooth = std::sqrt(sigma_raw * sigma_raw + params.smoothing_sigma_voxels * params.smoothing_sigma_voxels);
+  int threads = 1;
+#ifdef _OPENMP
+  threads = omp_get_max_threads();
+#endif
+
+  Segmentation out;
+  // 1. Smooth, estimate grey levels, binarize at the level the blurred ideal ball has on its
+  //    true surface (so an isolated particle's iso-surface sits at its radius).
+  std::vector<std::uint16_t> map(n);
+  double bg = params.background, fg = params.foreground;
+  {
+    Volume smooth = volume;
+    gaussian_blur(smooth, params.smoothing_sigma_voxels);
+    if (std::isnan(bg)) std::tie(bg, fg) = estimate_levels(smooth.data);
+    const double threshold = bg + (fg - bg) * blurred_ball_profile(radius, radius, sigma_smooth);
+    out.threshold = threshold;
+    const float t = static_cast<float>(threshold);
+#pragma omp parallel for schedule(static)
+    for (std::size_t p = 0; p < n; ++p) map[p] = smooth.data[p] > t ? kInside : 0;
+  }
+
+  // 2. Holes (background not connected to the volume border) become foreground, so a hollow
+  //    particle is one solid label. The hole voxels are remembered: they count as solid.
+  std::vector<std::uint32_t> hole_voxels;
+  if (params.fill_holes) {
+    constexpr std::uint16_t kUnvisited = 1;
+    for (auto& m : map) m = m ? kInside : kUnvisited;
+    std::vector<std::uint32_t> queue;
+    auto seed = [&](std::size_t p) {
+      if (map[p] == kUnvisited) map[p] = 0, queue.push_back(static_cast<std::uint32_t>(p));
+    };
+    for (std::size_t k = 0; k < nz; ++k)
+      for (std::size_t j = 0; j < ny; ++j)
+        for (std::size_t i = 0; i < nx; ++i)
+          if (i == 0 || j == 0 || k == 0 || i + 1 == nx || j + 1 == ny || k + 1 == nz) seed(volume.index(i, j, k));
+    for (std::size_t head = 0; head < queue.size(); ++head) {
+      const std::size_t p = queue[head];
+      const std::size_t i = p % nx, j = (p / nx) % ny, k = p / (nx * ny);
+      if (i > 0) seed(p - 1);
+      if (i + 1 < nx) seed(p + 1);
+      if (j > 0) seed(p - nx);
+      if (j + 1 < ny) seed(p + nx);
+      if (k > 0) seed(p - nx * ny);
+      if (k + 1 < nz) seed(p + nx * ny);
+    }
+    std::vector<std::uint32_t>().swap(queue);
+    for (std::size_t p = 0; p < n; ++p)
+      if (map[p] == kUnvisited) map[p] = kInside, hole_voxels.push_back(static_cast<std::uint32_t>(p));
+  }
+
+  // 3. Markers: local maxima of the correlation with the ideal ball above half its ideal
+  //    peak, inside the foreground, at least marker_min_distance apart. Ties on plateaus go
+  //    to the lower linear index, so exactly one voxel of a plateau wins.
+  std::vector<std::uint32_t> markers;
+  {
+    const double peak = ideal_peak(radius, sigma_raw);
+    out.marker_threshold = bg + params.marker_fraction * peak * (fg - bg);
+    const Correlation c = correlate_with_ball(volume, radius, static_cast<float>(bg), threads);
+    const float mt = static_cast<float>(out.marker_threshold);
+    const int window = std::max(1, static_cast<int>(std::lround(params.marker_min_distance * 2 * radius)));
+    auto beats = [&](long i, long j, long k, float value, std::size_t p, long di, long dj, long dk) {
+      const long a = i + di, b = j + dj, q = k + dk;
+      if (a < 0 || b < 0 || q < 0 || a >= long(nx) || b >= long(ny) || q >= long(nz)) return false;
+      const float w = c.at(a, b, q);
+      return w > value || (w == value && volume.index(a, b, q) < p);
+    };
+    std::vector<std::vector<std::uint32_t>> per_slice(nz);
+#pragma omp parallel for schedule(dynamic, 1)
+    for (std::size_t k = 0; k < nz; ++k)
+      for (std::size_t j = 0; j < ny; ++j)
+        for (std::size_t i = 0; i < nx; ++i) {
+          const std::size_t p = volume.index(i, j, k);
+          const float value = c.at(i, j, k);
+          if (value <= mt || map[p] == 0) continue;
+          bool is_max = true;
+          for (int r = 1; r <= window && is_max; ++r)  // growing shells: cheap rejection first
+            for (long dk = -r; dk <= r && is_max; ++dk)
+              for (long dj = -r; dj <= r && is_max; ++dj)
+                for (long di = -r; di <= r; ++di) {
+                  if (std::max({std::labs(di), std::labs(dj), std::labs(dk)}) != r) continue;
+                  if (beats(long(i), long(j), long(k), value, p, di, dj, dk)) {
+                    is_max = false;
+                    break;
+                  }
+                }
+          if (is_max) per_slice[k].push_back(static_cast<std::uint32_t>(p));
+        }
+    for (auto& s : per_slice) markers.insert(markers.end(), s.begin(), s.end());
+  }
+
+  // 4. Distance map and marker-based watershed on -distance (priority flood, 6-connected,
+  //    FIFO within a level, so the result depends on nothing but the data).
+  distance_transform(map, volume.dims);
+  std::vector<std::int32_t> labels(n, 0);
+  std::uint16_t max_d2 = 0;
+  for (auto d : map) max_d2 = std::max(max_d2, d);
+  auto key = [&](std::size_t p) { return std::size_t(max_d2 - map[p]); };
+  std::int32_t next_label = 0;
+  {
+    std::vector<std::vector<std::uint32_t>> buckets(std::size_t(max_d2) + 1);
+    for (auto m : markers) {
+      labels[m] = ++next_label;
+      buckets[key(m)].push_back(m);
+    }
+    auto flood_from = [&](std::size_t p, std::size_t level) {
+      const std::size_t i = p % nx, j = (p / nx) % ny, k = p / (nx * ny);
+      const std::int32_t l = labels[p];
+      auto visit = [&](std::size_t q) {
+        if (map[q] && !labels[q]) {
+          labels[q] = l;
+          buckets[std::max(level, key(q))].push_back(static_cast<std::uint32_t>(q));
+        }
+      };
+      if (i > 0) visit(p - 1);
+      if (i + 1 < nx) visit(p + 1);
+      if (j > 0) visit(p - nx);
+      if (j + 1 < ny) visit(p + nx);
+      if (k > 0) visit(p - nx * ny);
+      if (k + 1 < nz) visit(p + nx * ny);
+    };
+    for (std::size_t level = 0; level < buckets.size(); ++level) {
+      for (std::size_t head = 0; head < buckets[level].size(); ++head) flood_from(buckets[level][head], level);
+      std::vector<std::uint32_t>().swap(buckets[level]);
+    }
+    // Foreground components no marker reached (hollow shells with a weak correlation, small
+    // fragments) get one label each; the size filter decides on them.
+    std::vector<std::uint32_t> component;
+    for (std::size_t p = 0; p < n; ++p) {
+      if (!map[p] || labels[p]) continue;
+      labels[p] = ++next_label;
+      component.assign(1, static_cast<std::uint32_t>(p));
+      for (std::size_t head = 0; head < component.size(); ++head) {
+        const std::size_t q = component[head];
+        const std::size_t i = q % nx, j = (q / nx) % ny, k = q / (nx * ny);
+        auto visit = [&](std::size_t r) {
+          if (map[r] && !labels[r]) labels[r] = next_label, component.push_back(static_cast<std::uint32_t>(r));
+        };
+        if (i > 0) visit(q - 1);
+        if (i + 1 < nx) visit(q + 1);
+        if (j > 0) visit(q - nx);
+        if (j + 1 < ny) visit(q + nx);
+        if (k > 0) visit(q - nx * ny);
+        if (k + 1 < nz) visit(q + nx * ny);
+      }
+    }
+  }
+  out.markers = static_cast<std::size_t>(next_label);
+
+  // 5. Grey tail: each label grows band_voxels into the background, one layer at a time from
+  //    the label surfaces. A voxel reached by two labels in the same layer is contested and
+  //    given to neither: any tie rule would shift both centres the same way.
+  {
+    std::vector<std::uint32_t> front;
+    std::vector<std::pair<std::uint32_t, std::int32_t>> reach;
+    for (std::size_t p = 0; p < n; ++p) {
+      if (!map[p]) continue;
+      const std::size_t i = p % nx, j = (p / nx) % ny, k = p / (nx * ny);
+      const bool surface = (i > 0 && !map[p - 1]) || (i + 1 < nx && !map[p + 1]) || (j > 0 && !map[p - nx]) ||
+                           (j + 1 < ny && !map[p + nx]) || (k > 0 && !map[p - nx * ny]) ||
+                           (k + 1 < nz && !map[p + nx * ny]);
+      if (surface) front.push_back(static_cast<std::uint32_t>(p));
+    }
+    for (int layer = 0; layer < params.band_voxels; ++layer) {
+      reach.clear();
+      for (auto p : front) {
+        const std::size_t i = p % nx, j = (p / nx) % ny, k = p / (nx * ny);
+        auto visit = [&](std::size_t q) {
+          if (!map[q] && !labels[q]) reach.emplace_back(static_cast<std::uint32_t>(q), labels[p]);
+        };
+        if (i > 0) visit(p - 1);
+        if (i + 1 < nx) visit(p + 1);
+        if (j > 0) visit(p - nx);
+        if (j + 1 < ny) visit(p + nx);
+        if (k > 0) visit(p - nx * ny);
+        if (k + 1 < nz) visit(p + nx * ny);
+      }
+      std::sort(reach.begin(), reach.end());
+      front.clear();
+      for (std::size_t a = 0; a < reach.size();) {
+        std::size_t b = a;
+        while (b < reach.size() && reach[b].first == reach[a].first) ++b;
+        const bool contested = reach[a].second != reach[b - 1].second;
+        labels[reach[a].first] = contested ? kContested : reach[a].second;
+        if (!contested) front.push_back(reach[a].first);
+        a = b;
+      }
+    }
+  }
+  for (auto p : hole_voxels) labels[p] = -labels[p];  // negative: a filled hole of |label|
+
+  // 6. Grey levels refined on the segmentation: background from voxels beyond every band,
+  //    foreground from voxels deep inside the binary (3 sigma from its surface). Medians of
+  //    a subsample: robust against hollow interiors and stray structures.
+  {
+    const double depth = std::ceil(3.0 * sigma_smooth) + 1.0;
+    const std::uint16_t deep = static_cast<std::uint16_t>(std::min(65534.0, depth * depth));
+    const std::size_t step = std::max<std::size_t>(1, n / 4000000);
+    std::vector<float> far, inner;
+    for (std::size_t p = 0; p < n; p += step) {
+      if (!labels[p]) far.push_back(volume.data[p]);
+      else if (labels[p] > 0 && map[p] >= deep) inner.push_back(volume.data[p]);
+    }
+    auto median = [](std::vector<float>& s) {
+      std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
+      return double(s[s.size() / 2]);
+    };
+    if (std::isnan(params.background)) {
+      if (far.size() >= 1000) bg = median(far);
+      if (inner.size() >= 1000) fg = median(inner);
+    }
+  }
+  out.background = bg, out.foreground = fg;
+  const double contrast = fg - bg;
+
+  // 7. Per-label sums: grey-weighted centre with weight (I - bg) (filled holes weigh a full
+  //    contrast), envelope volume, voxel count, exposed faces, bounding box.
+  const std::size_t nl = static_cast<std::size_t>(next_label) + 1;
+  struct Sums {
+    double w = 0, wx = 0, wy = 0, wz = 0;
+    std::int64_t count = 0, faces = 0;
+    std::array<std::int32_t, 6> box{INT32_MAX, INT32_MAX, INT32_MAX, INT32_MIN, INT32_MIN, INT32_MIN};
+  };
+  std::vector<Sums> sums(nl);
+#pragma omp parallel
+  {
+    std::vector<Sums> local(nl);
+#pragma omp for schedule(static) nowait
+    for (std::size_t k = 0; k < nz; ++k)
+      for (std::size_t j = 0; j < ny; ++j)
+        for (std::size_t i = 0; i < nx; ++i) {
+          const std::size_t p = volume.index(i, j, k);
+          const std::int32_t raw = labels[p];
+          if (!raw || raw == kContested) continue;
+          const std::int32_t l = std::abs(raw);
+          Sums& s = local[l];
+          const double w = raw < 0 ? contrast : volume.data[p] - bg;
+          s.w += w, s.wx += w * double(i), s.wy += w * double(j), s.wz += w * double(k);
+          if (!map[p]) continue;  // band voxels: grey only
+          ++s.count;
+          auto exposed = [&](std::size_t q) { return !map[q] || std::abs(labels[q]) != l; };  // fg labels are never kContested
+          s.faces += (i == 0 || exposed(p - 1)) + (i + 1 == nx || exposed(p + 1)) + (j == 0 || exposed(p - nx)) +
+                     (j + 1 == ny || exposed(p + nx)) + (k == 0 || exposed(p - nx * ny)) +
+                     (k + 1 == nz || exposed(p + nx * ny));
+          const std::int32_t c[3] = {std::int32_t(i), std::int32_t(j), std::int32_t(k)};
+          for (int a = 0; a < 3; ++a) s.box[a] = std::min(s.box[a], c[a]), s.box[a + 3] = std::max(s.box[a + 3], c[a]);
+        }
+#pragma omp critical
+    for (std::size_t l = 0; l < nl; ++l) {
+      Sums& s = sums[l];
+      const Sums& t = local[l];
+      s.w += t.w, s.wx += t.wx, s.wy += t.wy, s.wz += t.wz, s.count += t.count, s.faces += t.faces;
+      for (int a = 0; a < 3; ++a) s.box[a] = std::min(s.box[a], t.box[a]), s.box[a + 3] = std::max(s.box[a + 3], t.box[a + 3]);
+    }
+  }
+
+  // 8. Particles, size filter (d_eq outside [min, max] x d is an artefact).
+  const double voxel_volume = v * v * v;
+  const double d_min = params.min_diameter * params.particle_diameter, d_max = params.max_diameter * params.particle_diameter;
+  std::vector<char> keep(nl, 0);
+  double total_volume = 0, removed_volume = 0;
+  for (std::size_t l = 1; l < nl; ++l) {
+    const Sums& s = sums[l];
+    if (s.count == 0) continue;
+    const double vol = std::max(0.0, s.w / contrast) * voxel_volume;
+    const double d_eq = std::cbrt(6.0 * vol / std::numbers::pi);
+    total_volume += vol;
+    if (!(s.w > 0) || d_eq < d_min) {
+      ++out.removed_small, removed_volume += vol;
+      continue;
+    }
+    if (d_eq > d_max) {
+      ++out.removed_large, removed_volume += vol;
+      continue;
+    }
+    keep[l] = 1;
+    out.particles.id.push_back(std::int64_t(l));
+    out.particles.x.push_back(volume.position(0, s.wx / s.w));
+    out.particles.y.push_back(volume.position(1, s.wy / s.w));
+    out.particles.z.push_back(volume.position(2, s.wz / s.w));
+    out.particles.radius.push_back(0.5 * d_eq);
+    out.particles.material.push_back(-1);
+    out.volume.push_back(vol);
+    out.voxel_count.push_back(s.count);
+    const double area = 2.0 / 3.0 * double(s.faces);
+    out.sphericity.push_back(std::cbrt(std::numbers::pi) * std::pow(6.0 * double(s.count), 2.0 / 3.0) / area);
+    out.bounding_box.push_back(s.box);
+  }
+  out.removed_volume_fraction = total_volume > 0 ? removed_volume / total_volume : 0.0;
+  if (params.keep_labels) {
+#pragma omp parallel for schedule(static)
+    for (std::size_t p = 0; p < n; ++p) {
+      const std::int32_t l = map[p] ? std::abs(labels[p]) : 0;
+      labels[p] = (l && keep[l]) ? l : 0;
+    }
+    out.labels = std::move(labels);
+  }
+  return out;
+}
+
+}  // namespace vmst::analysis
