@@ -1,8 +1,11 @@
 #include "vmst/analysis/shear.h"
 
 #include <algorithm>
+#include <numeric>
 #include <span>
 #include <stdexcept>
+
+#include "vmst/analysis/filter.h"
 
 namespace vmst::analysis {
 namespace {
@@ -27,7 +30,9 @@ double bilinear(const float* slice, std::size_t nx, std::size_t ny, double x, do
 }
 
 // Normalized cross-correlation of rot_alpha(a) with b over the ring pixels of the slice pairs
-// (ka[s], kb[s]).
+// (ka[s], kb[s]). Both tomograms are smoothed first (see ShearDeformationParams): on raw noise,
+// bilinear interpolation lowers the variance of rot_alpha(a) by an alpha-dependent factor, and
+// on a correlation peak as broad as a particle that moved the maximum by 0.2 deg at CNR 8.
 double correlation(const Volume& a, const Volume& b, const Ring& ring, std::span<const std::size_t> ka,
                    std::span<const std::size_t> kb, double cx, double cy, double alpha) {
   const std::size_t nx = a.dims[0], ny = a.dims[1], plane = nx * ny;
@@ -56,7 +61,8 @@ double correlation(const Volume& a, const Volume& b, const Ring& ring, std::span
 }
 
 // Coarse-to-fine maximization over [lo, hi]: a grid at `coarse`, then steps ten times finer
-// around the best value until `resolution` is reached.
+// around the best value until `resolution` is reached; the vertex of the parabola through the
+// best point of the finest grid and its two neighbours refines within one step.
 template <typename F>
 std::pair<double, double> maximize(F&& f, double lo, double hi, double coarse, double resolution) {
   double best = lo, top = -2.0;
@@ -69,10 +75,19 @@ std::pair<double, double> maximize(F&& f, double lo, double hi, double coarse, d
     }
   };
   scan(lo, hi, coarse);
-  for (double step = coarse; step > resolution * (1 + 1e-9);) {
+  double step = coarse;
+  while (step > resolution * (1 + 1e-9)) {
     const double next = std::max(resolution, step / 10.0);
     scan(std::max(lo, best - step), std::min(hi, best + step), next);
     step = next;
+  }
+  if (best - step >= lo && best + step <= hi) {
+    const double fm = f(best - step), fp = f(best + step);
+    const double curvature = fm - 2 * top + fp;
+    if (curvature < 0) {
+      const double offset = 0.5 * (fm - fp) / curvature * step;
+      if (std::abs(offset) <= step) best += offset;
+    }
   }
   return {best, top};
 }
@@ -117,9 +132,12 @@ void check(const Volume& a, const Volume& b, const ShearDeformationParams& p) {
   if (!problems.empty()) throw std::invalid_argument(problems.front());
 }
 
-LocalShearDeformation run(const Volume& a, const Volume& b, const ShearDeformationParams& p, int k, long h_min,
+LocalShearDeformation run(const Volume& a0, const Volume& b0, const ShearDeformationParams& p, int k, long h_min,
                           long h_max) {
-  check(a, b, p);
+  check(a0, b0, p);
+  Volume a = a0, b = b0;
+  gaussian_blur(a, p.smoothing_sigma_voxels);
+  gaussian_blur(b, p.smoothing_sigma_voxels);
   const Geometry g = geometry(a, p);
   const double v = a.voxel_size;
   LocalShearDeformation out;
@@ -148,7 +166,12 @@ LocalShearDeformation run(const Volume& a, const Volume& b, const ShearDeformati
       for (long h = h_min; h <= h_max; ++h) {
         const long kb = long(ka) + h;
         if (kb < 0 || kb >= long(b.dims[2])) continue;
-        const std::size_t za[1] = {ka}, zb[1] = {std::size_t(kb)};
+        // Slab of 2 * slab_half_thickness + 1 slices around ka, shifted by h in b.
+        std::vector<std::size_t> za, zb;
+        for (long t = -long(p.slab_half_thickness); t <= long(p.slab_half_thickness); ++t) {
+          const long z1 = long(ka) + t, z2 = kb + t;
+          if (z1 >= 0 && z2 >= 0 && z1 < long(a.dims[2]) && z2 < long(b.dims[2])) za.push_back(std::size_t(z1)), zb.push_back(std::size_t(z2));
+        }
         auto f = [&](double alpha) { return correlation(a, b, rings[i], za, zb, g.cx, g.cy, alpha); };
         const auto [alpha, value] = maximize(f, lo, hi, coarse, p.resolution);
         if (value > top) top = value, best_alpha = alpha, best_h = double(h);
@@ -168,6 +191,8 @@ std::vector<std::string> ShearDeformationParams::validate() const {
   if (!(resolution > 0)) p.push_back("local shear: resolution must be > 0 [rad]");
   if (!(margin >= 0)) p.push_back("local shear: margin must be >= 0 [rad]");
   if (z_step < 1) p.push_back("local shear: z_step must be >= 1");
+  if (slab_half_thickness < 0) p.push_back("local shear: slab_half_thickness must be >= 0");
+  if (!(smoothing_sigma_voxels >= 0)) p.push_back("local shear: smoothing_sigma_voxels must be >= 0");
   return p;
 }
 
@@ -211,9 +236,12 @@ LocalShearDeformation local_shear_1d(const Volume& a, const Volume& b, const She
   return run(a, b, params, 1, 0, 0);
 }
 
-double piston_rotation(const Volume& a, const Volume& b, std::size_t k0, std::size_t k1,
+double piston_rotation(const Volume& a0, const Volume& b0, std::size_t k0, std::size_t k1,
                        const ShearDeformationParams& params) {
-  check(a, b, params);
+  check(a0, b0, params);
+  Volume a = a0, b = b0;
+  gaussian_blur(a, params.smoothing_sigma_voxels);
+  gaussian_blur(b, params.smoothing_sigma_voxels);
   if (k1 < k0 || k1 >= a.dims[2] || k1 >= b.dims[2]) throw std::invalid_argument("piston_rotation: bad slice range");
   const Geometry g = geometry(a, params);
   std::vector<double> edges;

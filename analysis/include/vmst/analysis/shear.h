@@ -28,6 +28,9 @@ struct ShearDeformationParams {
   double margin = 1.0 * kDegree;          // search alpha in [-margin, applied + margin] [rad]
   double resolution = 0.1 * kDegree;      // final angle step [rad] (0.01 deg for the pistons)
   int z_step = 1;                         // evaluate every z_step-th slice
+  int slab_half_thickness = 2;            // correlate slices z -+ this many together [voxels]
+  // Both tomograms are smoothed before correlating: interpolated raw noise biases the angle.
+  double smoothing_sigma_voxels = 1.0;
   std::vector<std::string> validate() const;
 };
 
