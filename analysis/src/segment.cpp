@@ -11,6 +11,7 @@
 #include <memory>
 #include <mutex>
 #include <numbers>
+#include <span>
 #include <stdexcept>
 
 #include "vmst/analysis/filter.h"
@@ -110,7 +111,8 @@ struct Correlation {
   float at(std::size_t i, std::size_t j, std::size_t k) const { return data[(k * nyp + j) * row + i]; }
 };
 
-Correlation correlate_with_ball(const Volume& volume, double radius, float pad_value, int threads) {
+Correlation correlate_with_ball(const Volume& volume, double radius, float pad_value, int threads,
+                                std::span<const std::uint32_t> overwrite = {}, float overwrite_value = 0.0f) {
   const auto [nx, ny, nz] = volume.dims;
   const std::size_t pad = static_cast<std::size_t>(std::ceil(radius)) + 2;
   const std::size_t nxp = good_fft_size(nx + pad), nyp = good_fft_size(ny + pad), nzp = good_fft_size(nz + pad);
@@ -140,6 +142,8 @@ Correlation correlate_with_ball(const Volume& volume, double radius, float pad_v
         std::fill(dst, dst + row, pad_value);
       }
     }
+  const std::size_t nxv = volume.dims[0], nyv = volume.dims[1];
+  for (auto p : overwrite) buf[((p / (nxv * nyv)) * nyp + (p / nxv) % nyv) * row + p % nxv] = overwrite_value;
   fftwf_execute(forward);
   const std::size_t nxh = nxp / 2 + 1;
   const double norm = 1.0 / (double(nxp) * nyp * nzp);
@@ -337,8 +341,15 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   {
     const double peak = ideal_peak(radius, sigma_raw);
     out.marker_threshold = bg + params.marker_fraction * peak * (fg - bg);
-    const Correlation c = correlate_with_ball(volume, radius, static_cast<float>(bg), threads);
+    Correlation c = correlate_with_ball(volume, radius, static_cast<float>(bg), threads);
     const float mt = static_cast<float>(out.marker_threshold);
+    // Filled holes count as solid: the correlation is taken again with them at the foreground
+    // level, so a hollow particle's peak is a full particle's peak (otherwise the flank of a
+    // solid neighbour outshines it and the shell loses its marker to that neighbour).
+    if (!hole_voxels.empty()) {
+      c.data.reset();
+      c = correlate_with_ball(volume, radius, static_cast<float>(bg), threads, hole_voxels, static_cast<float>(fg));
+    }
     const int window = std::max(1, static_cast<int>(std::lround(params.marker_min_distance * 2 * radius)));
     auto beats = [&](long i, long j, long k, float value, std::size_t p, long di, long dj, long dk) {
       const long a = i + di, b = j + dj, q = k + dk;
