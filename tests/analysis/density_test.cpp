@@ -4,7 +4,7 @@
 
 #include <numbers>
 
-#include "synthetic.h"
+#include "vmst/analysis/synthetic.h"
 #include "vmst/analysis/density.h"
 
 namespace vmst::analysis {

@@ -4,7 +4,7 @@
 
 #include <random>
 
-#include "synthetic.h"
+#include "vmst/analysis/synthetic.h"
 #include "vmst/analysis/kinematics.h"
 #include "vmst/analysis/shear.h"
 

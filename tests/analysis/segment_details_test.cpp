@@ -6,7 +6,7 @@
 
 #include <numbers>
 
-#include "synthetic.h"
+#include "vmst/analysis/synthetic.h"
 #include "vmst/analysis/segment.h"
 #include "vmst/analysis/truth.h"
 

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "synthetic.h"
+#include "vmst/analysis/synthetic.h"
 #include "vmst/analysis/segment.h"
 #include "vmst/analysis/truth.h"
 

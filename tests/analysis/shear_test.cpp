@@ -3,7 +3,7 @@
 
 #include <algorithm>
 
-#include "synthetic.h"
+#include "vmst/analysis/synthetic.h"
 #include "vmst/analysis/shear.h"
 
 namespace vmst::analysis {

@@ -7,7 +7,7 @@
 #include <numeric>
 #include <random>
 
-#include "synthetic.h"
+#include "vmst/analysis/synthetic.h"
 #include "vmst/analysis/shear.h"
 #include "vmst/analysis/track.h"
 #include "vmst/analysis/truth.h"

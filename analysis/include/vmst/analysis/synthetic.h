@@ -1,5 +1,5 @@
-// Test support: synthetic packings with known truth. Spheres relaxed to no overlap in a
-// walled box or a cylinder, voxelized with supersampled partial volume, blurred by a Gaussian
+// Synthetic data with known truth, for the tests, the benchmarks and round-trip checks:
+// spheres relaxed to no overlap in a walled box or a cylinder, voxelized with supersampled partial volume, blurred by a Gaussian
 // PSF and given Gaussian noise at a chosen contrast-to-noise ratio; torsional displacement
 // fields with an erf profile about an axis that may be offset or tilted.
 #pragma once
@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <random>
 #include <vector>
 
@@ -86,7 +87,7 @@ inline std::vector<Sphere> pack_box(std::array<double, 3> box, double d, int cou
 inline std::vector<Sphere> pack_cylinder(double radius, double height, double d, double phi, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   const double r = 0.5 * d, rc = radius - r;
-  const int count = int(phi * M_PI * radius * radius * height / (M_PI / 6 * d * d * d));
+  const int count = int(phi * std::numbers::pi * radius * radius * height / (std::numbers::pi / 6 * d * d * d));
   std::vector<Sphere> s;
   std::uniform_real_distribution<double> u(-1, 1);
   while (int(s.size()) < count) {
