@@ -11,6 +11,7 @@ namespace {
 // the functions live in src/cli/bench_<module>.cpp.
 const std::vector<Command>& benchmarks() {
   static const std::vector<Command> table = {
+      {"analysis", "segmentation and linking vs scikit-image + scipy (trackpy quoted)", run_bench_analysis},
   };
   return table;
 }
