@@ -168,7 +168,7 @@ void plot_map(const std::string& path, const Axes& axes, std::span<const double>
     }
   draw_axes(img, f, axes);
   draw_series(img, f, curves);
-  colour_bar(img, cv::Rect(axes.width - 115, 70, 22, axes.height - 160), lo, hi, colour_label);
+  colour_bar(img, cv::Rect(axes.width - 100, 80, 22, axes.height - 170), lo, hi, colour_label);
   save(path, img);
 }
 
@@ -205,7 +205,7 @@ void plot_slice_values(const std::string& path, const Axes& axes, const Volume& 
   cv::resize(slice, scaled, f.area.size(), 0, 0, cv::INTER_NEAREST);
   scaled.copyTo(img(f.area));
   draw_axes(img, f, axes);
-  colour_bar(img, cv::Rect(axes.width - 115, 70, 22, axes.height - 160), lo, hi, colour_label);
+  colour_bar(img, cv::Rect(axes.width - 100, 80, 22, axes.height - 170), lo, hi, colour_label);
   save(path, img);
 }
 
