@@ -10,6 +10,7 @@
 #include <cstring>
 #include <memory>
 #include <mutex>
+#include <vector>
 #include <numbers>
 #include <span>
 #include <stdexcept>
@@ -148,6 +149,17 @@ Correlation correlate_with_ball(const Volume& volume, double radius, float pad_v
   const std::size_t nxh = nxp / 2 + 1;
   const double norm = 1.0 / (double(nxp) * nyp * nzp);
   constexpr double kTwoPi = 2.0 * std::numbers::pi;
+  // Fourier transform of the unit-mean ball, 3 (sin x - x cos x) / x^3 with x = |k| R, is
+  // radial: tabulated once (linear interpolation error < 1e-5) instead of a sin and a cos per
+  // frequency.
+  constexpr std::size_t kTable = 16384;
+  const double x_max = std::numbers::pi * std::sqrt(3.0) * radius * 1.0001, dx = x_max / (kTable - 1);
+  std::vector<float> ball_table(kTable + 1);
+  for (std::size_t t = 0; t <= kTable; ++t) {
+    const double x = double(t) * dx;
+    const double ball = x < 1e-3 ? 1.0 - x * x / 10.0 : 3.0 * (std::sin(x) - x * std::cos(x)) / (x * x * x);
+    ball_table[t] = static_cast<float>(ball * norm);
+  }
 #pragma omp parallel for schedule(static)
   for (std::size_t k = 0; k < nzp; ++k) {
     const double kz = kTwoPi * (k <= nzp / 2 ? double(k) : double(k) - double(nzp)) / nzp;
@@ -156,10 +168,10 @@ Correlation correlate_with_ball(const Volume& volume, double radius, float pad_v
       fftwf_complex* line = spectrum + (k * nyp + j) * nxh;
       for (std::size_t i = 0; i < nxh; ++i) {
         const double kx = kTwoPi * double(i) / nxp;
-        const double x = std::sqrt(kx * kx + ky * ky + kz * kz) * radius;
-        // Fourier transform of the unit-mean ball: 3 (sin x - x cos x) / x^3.
-        const double ball = x < 1e-3 ? 1.0 - x * x / 10.0 : 3.0 * (std::sin(x) - x * std::cos(x)) / (x * x * x);
-        const float f = static_cast<float>(ball * norm);
+        const double u = std::sqrt(kx * kx + ky * ky + kz * kz) * radius / dx;
+        const std::size_t t = std::min(kTable - 1, static_cast<std::size_t>(u));
+        const float w = static_cast<float>(u - double(t));
+        const float f = ball_table[t] + w * (ball_table[t + 1] - ball_table[t]);
         line[i][0] *= f;
         line[i][1] *= f;
       }
@@ -395,8 +407,10 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       labels[m] = ++next_label;
       buckets[key(m)].push_back(m);
     }
-    auto flood_from = [&](std::size_t p, std::size_t level) {
-      const std::size_t i = p % nx, j = (p / nx) % ny, k = p / (nx * ny);
+    const std::uint32_t nx32 = std::uint32_t(nx), plane32 = std::uint32_t(nx * ny);
+    auto flood_from = [&](std::uint32_t p, std::size_t level) {
+      // 32-bit division: the volume is below 2^32 voxels, and this runs once per voxel.
+      const std::uint32_t k = p / plane32, rest = p - k * plane32, j = rest / nx32, i = rest - j * nx32;
       const std::int32_t l = labels[p];
       auto visit = [&](std::size_t q) {
         if (map[q] && !labels[q]) {
