@@ -29,7 +29,8 @@ const Volume& volume(int edge, double phi) {
   const int count = int(phi * usable * usable * usable / (std::numbers::pi / 6 * kD * kD * kD));
   const auto s = synthetic::pack_box({double(edge), double(edge), double(edge)}, kD, count, 3.0, 7);
   synthetic::Imaging im;
-  return cache[key] = synthetic::render(s, {std::size_t(edge), std::size_t(edge), std::size_t(edge)}, kVoxel, im);
+  return cache[key] =
+             synthetic::render(s, {std::size_t(edge), std::size_t(edge), std::size_t(edge)}, kVoxel, im);
 }
 
 void BM_Segment(benchmark::State& state) {
@@ -43,11 +44,18 @@ void BM_Segment(benchmark::State& state) {
   p.psf_sigma = kVoxel;
   std::size_t found = 0;
   for (auto _ : state) found = segment(v, p).particles.size();
-  state.counters["voxels/s"] = benchmark::Counter(double(v.size()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["voxels/s"] =
+      benchmark::Counter(double(v.size()), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["particles"] = double(found);
 }
-BENCHMARK(BM_Segment)->Args({200, 36, 1})->Args({200, 36, 2})->Args({200, 50, 1})->Args({200, 50, 2})
-    ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+BENCHMARK(BM_Segment)
+    ->Args({200, 36, 1})
+    ->Args({200, 36, 2})
+    ->Args({200, 50, 1})
+    ->Args({200, 50, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(3);
 
 void BM_Link(benchmark::State& state) {
   const int threads = int(state.range(1));
@@ -61,15 +69,18 @@ void BM_Link(benchmark::State& state) {
   std::normal_distribution<double> jitter(0.0, 0.05 * kD), step(0.0, 0.14 * kD);
   ParticleTable a, b;
   for (std::size_t i = 0; i < n; ++i) {
-    const double x = double(long(i) % side) * kD + jitter(rng), y = double((long(i) / side) % side) * kD + jitter(rng),
+    const double x = double(long(i) % side) * kD + jitter(rng),
+                 y = double((long(i) / side) % side) * kD + jitter(rng),
                  z = double(long(i) / (side * side)) * kD + jitter(rng);
-    for (ParticleTable* t : {&a, &b}) t->id.push_back(std::int64_t(i)), t->radius.push_back(0.5 * kD), t->material.push_back(0);
+    for (ParticleTable* t : {&a, &b})
+      t->id.push_back(std::int64_t(i)), t->radius.push_back(0.5 * kD), t->material.push_back(0);
     a.x.push_back(x), a.y.push_back(y), a.z.push_back(z);
     b.x.push_back(x + step(rng)), b.y.push_back(y + step(rng)), b.z.push_back(z + step(rng));
   }
   std::size_t linked = 0;
   for (auto _ : state) linked = link_frames(a, b, LinkParams{0.5 * kD}).linked;
-  state.counters["links/s"] = benchmark::Counter(double(linked), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["links/s"] =
+      benchmark::Counter(double(linked), benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_Link)->Args({100000, 1})->Args({100000, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 

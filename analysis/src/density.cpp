@@ -12,7 +12,8 @@ namespace {
 double bessel_i0_scaled(double x) {
   if (x < 30.0) return std::cyl_bessel_i(0.0, x) * std::exp(-x);
   const double t = 1.0 / x;  // asymptotic series, relative error < 1e-9 here
-  return (1.0 + t / 8.0 + 9.0 * t * t / 128.0 + 225.0 * t * t * t / 3072.0) / std::sqrt(2.0 * std::numbers::pi * x);
+  return (1.0 + t / 8.0 + 9.0 * t * t / 128.0 + 225.0 * t * t * t / 3072.0) /
+         std::sqrt(2.0 * std::numbers::pi * x);
 }
 
 }  // namespace
@@ -21,14 +22,16 @@ std::vector<std::string> DensityParams::validate() const {
   std::vector<std::string> p;
   if (!(w > 0)) p.push_back("density: w must be > 0 [m]");
   if (r.empty() || z.empty()) p.push_back("density: empty grid");
-  if (!std::is_sorted(r.begin(), r.end()) || (!r.empty() && r.front() < 0)) p.push_back("density: r must be ascending and >= 0");
+  if (!std::is_sorted(r.begin(), r.end()) || (!r.empty() && r.front() < 0))
+    p.push_back("density: r must be ascending and >= 0");
   if (!std::is_sorted(z.begin(), z.end())) p.push_back("density: z must be ascending");
   return p;
 }
 
 std::vector<double> linspace(double from, double to, std::size_t count) {
   std::vector<double> g(count);
-  for (std::size_t i = 0; i < count; ++i) g[i] = count > 1 ? from + (to - from) * double(i) / double(count - 1) : from;
+  for (std::size_t i = 0; i < count; ++i)
+    g[i] = count > 1 ? from + (to - from) * double(i) / double(count - 1) : from;
   return g;
 }
 
@@ -45,7 +48,8 @@ DensityField coarse_grain(const ParticleTable& particles, const DensityParams& p
     std::vector<double> number(nr * nz, 0.0), packing(nr * nz, 0.0), gz(nz), gr(nr);
 #pragma omp for schedule(static) nowait
     for (std::size_t i = 0; i < particles.size(); ++i) {
-      const double ri = std::hypot(particles.x[i] - params.axis_x, particles.y[i] - params.axis_y), zi = particles.z[i];
+      const double ri = std::hypot(particles.x[i] - params.axis_x, particles.y[i] - params.axis_y),
+                   zi = particles.z[i];
       const double vi = 4.0 / 3.0 * std::numbers::pi * std::pow(particles.radius[i], 3);
       const std::size_t z0 = std::size_t(std::lower_bound(f.z.begin(), f.z.end(), zi - cut) - f.z.begin());
       const std::size_t z1 = std::size_t(std::upper_bound(f.z.begin(), f.z.end(), zi + cut) - f.z.begin());
@@ -80,7 +84,8 @@ double integrate_cylindrical(const DensityField& field, std::span<const double> 
   const auto wr = weights(field.r), wz = weights(field.z);
   double total = 0;
   for (std::size_t a = 0; a < nz; ++a)
-    for (std::size_t b = 0; b < nr; ++b) total += values[a * nr + b] * 2.0 * std::numbers::pi * field.r[b] * wr[b] * wz[a];
+    for (std::size_t b = 0; b < nr; ++b)
+      total += values[a * nr + b] * 2.0 * std::numbers::pi * field.r[b] * wr[b] * wz[a];
   return total;
 }
 

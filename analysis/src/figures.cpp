@@ -25,7 +25,8 @@ std::vector<double> ticks(double lo, double hi, int n = 6) {
       break;
     }
   std::vector<double> t;
-  for (double v = std::ceil(lo / step) * step; v <= hi + 1e-9 * step; v += step) t.push_back(std::abs(v) < 1e-12 * step ? 0.0 : v);
+  for (double v = std::ceil(lo / step) * step; v <= hi + 1e-9 * step; v += step)
+    t.push_back(std::abs(v) < 1e-12 * step ? 0.0 : v);
   return t;
 }
 
@@ -86,7 +87,8 @@ cv::Scalar colour(double t) {
 
 void colour_bar(cv::Mat& img, cv::Rect bar, double lo, double hi, const std::string& label) {
   for (int r = 0; r < bar.height; ++r)
-    cv::line(img, {bar.x, bar.y + r}, {bar.x + bar.width, bar.y + r}, colour(1.0 - double(r) / (bar.height - 1)));
+    cv::line(img, {bar.x, bar.y + r}, {bar.x + bar.width, bar.y + r},
+             colour(1.0 - double(r) / (bar.height - 1)));
   cv::rectangle(img, bar, kBlack);
   for (double t : ticks(lo, hi, 5)) {
     const int y = bar.y + bar.height - int(std::lround((t - lo) / (hi - lo) * bar.height));
@@ -104,7 +106,8 @@ void draw_series(cv::Mat& img, const Frame& f, std::span<const Series> series) {
   int legend = 0;
   for (std::size_t s = 0; s < series.size(); ++s) {
     const Series& se = series[s];
-    const cv::Scalar c = series.size() > 1 ? colour(double(s) / double(series.size() - 1) * 0.9) : cv::Scalar(120, 60, 0);
+    const cv::Scalar c =
+        series.size() > 1 ? colour(double(s) / double(series.size() - 1) * 0.9) : cv::Scalar(120, 60, 0);
     std::vector<cv::Point> line;
     for (std::size_t i = 0; i < se.x.size() && i < se.y.size(); ++i) {
       if (!std::isfinite(se.x[i]) || !std::isfinite(se.y[i])) continue;
@@ -133,19 +136,22 @@ void plot_lines(const std::string& path, const Axes& axes, std::span<const Serie
   for (const auto& s : series)
     for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
       if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
-      x0 = std::min(x0, s.x[i]), x1 = std::max(x1, s.x[i]), y0 = std::min(y0, s.y[i]), y1 = std::max(y1, s.y[i]);
+      x0 = std::min(x0, s.x[i]), x1 = std::max(x1, s.x[i]), y0 = std::min(y0, s.y[i]),
+      y1 = std::max(y1, s.y[i]);
     }
   if (x0 > x1) x0 = 0, x1 = 1, y0 = 0, y1 = 1;
   const double py = 0.05 * std::max(1e-300, y1 - y0);
   cv::Mat img(axes.height, axes.width, CV_8UC3, kWhite);
-  const Frame f{cv::Rect(90, 50, axes.width - 130, axes.height - 120), x0, x1 > x0 ? x1 : x0 + 1, y0 - py, y1 + py};
+  const Frame f{cv::Rect(90, 50, axes.width - 130, axes.height - 120), x0, x1 > x0 ? x1 : x0 + 1, y0 - py,
+                y1 + py};
   draw_axes(img, f, axes);
   draw_series(img, f, series);
   save(path, img);
 }
 
 void plot_map(const std::string& path, const Axes& axes, std::span<const double> x, std::span<const double> y,
-              std::span<const double> values, const std::string& colour_label, std::span<const Series> curves) {
+              std::span<const double> values, const std::string& colour_label,
+              std::span<const Series> curves) {
   if (x.size() < 2 || y.size() < 2 || values.size() != x.size() * y.size())
     throw std::invalid_argument("plot_map: need a grid of at least 2 x 2 and one value per cell");
   double lo = 1e300, hi = -1e300;
@@ -153,7 +159,8 @@ void plot_map(const std::string& path, const Axes& axes, std::span<const double>
     if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
   if (!(hi > lo)) hi = lo + 1;
   cv::Mat img(axes.height, axes.width, CV_8UC3, kWhite);
-  const Frame f{cv::Rect(90, 50, axes.width - 230, axes.height - 120), x.front(), x.back(), y.front(), y.back()};
+  const Frame f{cv::Rect(90, 50, axes.width - 230, axes.height - 120), x.front(), x.back(), y.front(),
+                y.back()};
   // Each cell painted as the rectangle between the midpoints to its neighbours.
   auto edge = [](std::span<const double> g, std::size_t i, bool upper) {
     if (upper) return i + 1 < g.size() ? 0.5 * (g[i] + g[i + 1]) : g[i];
@@ -163,7 +170,8 @@ void plot_map(const std::string& path, const Axes& axes, std::span<const double>
     for (std::size_t ix = 0; ix < x.size(); ++ix) {
       const double v = values[iy * x.size() + ix];
       if (!std::isfinite(v)) continue;
-      const cv::Point a = f.at(edge(x, ix, false), edge(y, iy, true)), b = f.at(edge(x, ix, true), edge(y, iy, false));
+      const cv::Point a = f.at(edge(x, ix, false), edge(y, iy, true)),
+                      b = f.at(edge(x, ix, true), edge(y, iy, false));
       cv::rectangle(img, a, b, colour((v - lo) / (hi - lo)), cv::FILLED);
     }
   draw_axes(img, f, axes);
@@ -173,12 +181,14 @@ void plot_map(const std::string& path, const Axes& axes, std::span<const double>
 }
 
 void plot_slice_values(const std::string& path, const Axes& axes, const Volume& volume,
-                       std::span<const std::int32_t> labels, std::size_t k, std::span<const double> value_of_label,
-                       const std::string& colour_label) {
-  if (k >= volume.dims[2] || labels.size() != volume.size()) throw std::invalid_argument("plot_slice_values: bad slice or labels");
+                       std::span<const std::int32_t> labels, std::size_t k,
+                       std::span<const double> value_of_label, const std::string& colour_label) {
+  if (k >= volume.dims[2] || labels.size() != volume.size())
+    throw std::invalid_argument("plot_slice_values: bad slice or labels");
   const std::size_t nx = volume.dims[0], ny = volume.dims[1];
   double glo = 1e300, ghi = -1e300, lo = 1e300, hi = -1e300;
-  for (std::size_t p = k * nx * ny; p < (k + 1) * nx * ny; ++p) glo = std::min(glo, double(volume.data[p])), ghi = std::max(ghi, double(volume.data[p]));
+  for (std::size_t p = k * nx * ny; p < (k + 1) * nx * ny; ++p)
+    glo = std::min(glo, double(volume.data[p])), ghi = std::max(ghi, double(volume.data[p]));
   for (double v : value_of_label)
     if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
   if (!(hi > lo)) hi = lo + 1;
@@ -194,13 +204,14 @@ void plot_slice_values(const std::string& path, const Axes& axes, const Volume& 
         const double g = 255.0 * (volume.data[p] - glo) / std::max(1e-30, ghi - glo);
         c = cv::Scalar(g, g, g);
       }
-      slice.at<cv::Vec3b>(int(ny - 1 - j), int(i)) = cv::Vec3b(cv::saturate_cast<uchar>(c[0]), cv::saturate_cast<uchar>(c[1]),
-                                                             cv::saturate_cast<uchar>(c[2]));
+      slice.at<cv::Vec3b>(int(ny - 1 - j), int(i)) = cv::Vec3b(
+          cv::saturate_cast<uchar>(c[0]), cv::saturate_cast<uchar>(c[1]), cv::saturate_cast<uchar>(c[2]));
     }
   cv::Mat img(axes.height, axes.width, CV_8UC3, kWhite);
   const int side = std::min(axes.width - 230, axes.height - 120);
-  const Frame f{cv::Rect(90, 50, side, side), volume.position(0, -0.5) * 1e3, volume.position(0, double(nx) - 0.5) * 1e3,
-                volume.position(1, -0.5) * 1e3, volume.position(1, double(ny) - 0.5) * 1e3};
+  const Frame f{cv::Rect(90, 50, side, side), volume.position(0, -0.5) * 1e3,
+                volume.position(0, double(nx) - 0.5) * 1e3, volume.position(1, -0.5) * 1e3,
+                volume.position(1, double(ny) - 0.5) * 1e3};
   cv::Mat scaled;
   cv::resize(slice, scaled, f.area.size(), 0, 0, cv::INTER_NEAREST);
   scaled.copyTo(img(f.area));

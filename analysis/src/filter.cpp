@@ -11,7 +11,8 @@ void gaussian_blur(Volume& volume, double sigma_voxels) {
   const int radius = static_cast<int>(std::ceil(3.5 * sigma_voxels));
   std::vector<float> kernel(2 * radius + 1);
   double sum = 0.0;
-  for (int t = -radius; t <= radius; ++t) sum += kernel[t + radius] = static_cast<float>(std::exp(-0.5 * t * t / (sigma_voxels * sigma_voxels)));
+  for (int t = -radius; t <= radius; ++t)
+    sum += kernel[t + radius] = static_cast<float>(std::exp(-0.5 * t * t / (sigma_voxels * sigma_voxels)));
   for (float& w : kernel) w = static_cast<float>(w / sum);
 
   const auto [nx, ny, nz] = volume.dims;

@@ -19,10 +19,13 @@ CFile open_for_writing(const std::string& path) {
 }
 
 void finish(CFile f, const std::string& path) {
-  if (std::ferror(f.get()) || std::fclose(f.release()) != 0) throw std::runtime_error(path + ": write failed");
+  if (std::ferror(f.get()) || std::fclose(f.release()) != 0)
+    throw std::runtime_error(path + ": write failed");
 }
 
-h5::WriteOptions units(const char* u) { return h5::WriteOptions{u, {}, 4}; }
+h5::WriteOptions units(const char* u) {
+  return h5::WriteOptions{u, {}, 4};
+}
 
 }  // namespace
 
@@ -32,9 +35,9 @@ void write_particles_csv(const std::string& path, const Segmentation& seg, int f
   const ParticleTable& t = seg.particles;
   for (std::size_t i = 0; i < t.size(); ++i) {
     const auto& b = seg.bounding_box[i];
-    std::fprintf(f.get(), "%d,%lld,%.9g,%.9g,%.9g,%.6g,%.6g,%lld,%.4f,%d,%d,%d,%d,%d,%d\n", frame, (long long)t.id[i], t.x[i],
-                 t.y[i], t.z[i], 2 * t.radius[i], seg.volume[i], (long long)seg.voxel_count[i], seg.sphericity[i], b[0], b[1],
-                 b[2], b[3], b[4], b[5]);
+    std::fprintf(f.get(), "%d,%lld,%.9g,%.9g,%.9g,%.6g,%.6g,%lld,%.4f,%d,%d,%d,%d,%d,%d\n", frame,
+                 (long long)t.id[i], t.x[i], t.y[i], t.z[i], 2 * t.radius[i], seg.volume[i],
+                 (long long)seg.voxel_count[i], seg.sphericity[i], b[0], b[1], b[2], b[3], b[4], b[5]);
   }
   finish(std::move(f), path);
 }
@@ -43,8 +46,8 @@ void write_tracks_csv(const std::string& path, const Tracks& tracks) {
   CFile f = open_for_writing(path);
   std::fprintf(f.get(), "frame,particle,x,y,z,detection\n");
   for (std::size_t r = 0; r < tracks.size(); ++r)
-    std::fprintf(f.get(), "%d,%lld,%.9g,%.9g,%.9g,%lld\n", tracks.frame[r], (long long)tracks.particle[r], tracks.x[r],
-                 tracks.y[r], tracks.z[r], (long long)tracks.detection[r]);
+    std::fprintf(f.get(), "%d,%lld,%.9g,%.9g,%.9g,%lld\n", tracks.frame[r], (long long)tracks.particle[r],
+                 tracks.x[r], tracks.y[r], tracks.z[r], (long long)tracks.detection[r]);
   finish(std::move(f), path);
 }
 
@@ -52,7 +55,8 @@ void write_h5(const h5::Object& group, const ShearBandProfile& band) {
   std::vector<double> z, w, sz, sw, rms;
   std::vector<std::int64_t> n;
   for (const auto& f : band.fit) {
-    z.push_back(f.z_sb), w.push_back(f.w_sb), sz.push_back(f.sigma_z_sb), sw.push_back(f.sigma_w_sb), rms.push_back(f.rms);
+    z.push_back(f.z_sb), w.push_back(f.w_sb), sz.push_back(f.sigma_z_sb), sw.push_back(f.sigma_w_sb),
+        rms.push_back(f.rms);
     n.push_back(std::int64_t(f.n));
   }
   group.set_attribute("model", "v(z) = 1/2 + 1/2 erf((z - z_sb) / w_sb), chapter eq. 13");

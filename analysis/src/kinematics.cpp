@@ -26,7 +26,8 @@ AxisFit fit_axis(std::span<const StepPairs> steps, double bin_height, double min
     for (std::size_t i = 0; i < step.links->target.size(); ++i) {
       const std::int64_t j = step.links->target[i];
       if (j < 0) continue;
-      const double x1 = step.a->x[i], y1 = step.a->y[i], x2 = step.b->x[std::size_t(j)], y2 = step.b->y[std::size_t(j)];
+      const double x1 = step.a->x[i], y1 = step.a->y[i], x2 = step.b->x[std::size_t(j)],
+                   y2 = step.b->y[std::size_t(j)];
       const double dx = x2 - x1, dy = y2 - y1;
       if (std::hypot(dx, dy) < min_chord) continue;
       const double zm = 0.5 * (step.a->z[i] + step.b->z[std::size_t(j)]);
@@ -54,9 +55,11 @@ AxisFit fit_axis(std::span<const StepPairs> steps, double bin_height, double min
   return fit;
 }
 
-AngularDisplacement normalized_angular_displacement(const ParticleTable& a, const ParticleTable& b, const Links& links,
-                                                    const AxisFit& axis, double lower, double upper) {
-  if (upper == lower) throw std::invalid_argument("angular displacement: upper and lower piston rotations are equal");
+AngularDisplacement normalized_angular_displacement(const ParticleTable& a, const ParticleTable& b,
+                                                    const Links& links, const AxisFit& axis, double lower,
+                                                    double upper) {
+  if (upper == lower)
+    throw std::invalid_argument("angular displacement: upper and lower piston rotations are equal");
   AngularDisplacement d;
   for (std::size_t i = 0; i < links.target.size(); ++i) {
     const std::int64_t j = links.target[i];
@@ -86,7 +89,9 @@ ErfFit fit_erf(std::span<const double> z, std::span<const double> v) {
     if (v[i] > 0.16 && v[i] < 0.84) sum += z[i], sum2 += z[i] * z[i], ++count;
   }
   double p[2] = {count ? sum / double(count) : 0.5 * (lo + hi), (hi - lo) / 10};
-  if (count > 2) p[1] = std::max(p[1] * 0.05, std::sqrt(std::max(0.0, sum2 / double(count) - p[0] * p[0])) * std::sqrt(3.0));
+  if (count > 2)
+    p[1] =
+        std::max(p[1] * 0.05, std::sqrt(std::max(0.0, sum2 / double(count) - p[0] * p[0])) * std::sqrt(3.0));
   // Sum of squared residuals r = v - f and, on request, the normal equations J^T J, J^T r
   // with J = df/dp (accumulated directly: two parameters, any number of points).
   auto evaluate = [&](const double* q, Eigen::Matrix2d* jtj, Eigen::Vector2d* jtr) {
@@ -115,7 +120,8 @@ ErfFit fit_erf(std::span<const double> z, std::span<const double> v) {
     const double q[2] = {p[0] + step[0], std::max(p[1] + step[1], 1e-3 * std::abs(p[1]))};
     const double trial = evaluate(q, nullptr, nullptr);
     if (trial < ssr) {
-      const bool small = std::abs(step[0]) < 1e-10 * (std::abs(p[0]) + p[1]) && std::abs(step[1]) < 1e-10 * p[1];
+      const bool small =
+          std::abs(step[0]) < 1e-10 * (std::abs(p[0]) + p[1]) && std::abs(step[1]) < 1e-10 * p[1];
       p[0] = q[0], p[1] = q[1];
       ssr = evaluate(p, &jtj, &jtr);
       lambda = std::max(1e-12, lambda / 10);

@@ -10,10 +10,10 @@
 #include <cstring>
 #include <memory>
 #include <mutex>
-#include <vector>
 #include <numbers>
 #include <span>
 #include <stdexcept>
+#include <vector>
 
 #include "vmst/analysis/filter.h"
 
@@ -116,7 +116,8 @@ Correlation correlate_with_ball(const Volume& volume, double radius, float pad_v
                                 std::span<const std::uint32_t> overwrite = {}, float overwrite_value = 0.0f) {
   const auto [nx, ny, nz] = volume.dims;
   const std::size_t pad = static_cast<std::size_t>(std::ceil(radius)) + 2;
-  const std::size_t nxp = good_fft_size(nx + pad), nyp = good_fft_size(ny + pad), nzp = good_fft_size(nz + pad);
+  const std::size_t nxp = good_fft_size(nx + pad), nyp = good_fft_size(ny + pad),
+                    nzp = good_fft_size(nz + pad);
   const std::size_t row = 2 * (nxp / 2 + 1);
   Correlation c;
   c.row = row, c.nyp = nyp, c.nzp = nzp;
@@ -130,8 +131,8 @@ Correlation correlate_with_ball(const Volume& volume, double radius, float pad_v
   fftwf_plan backward = fftwf_plan_dft_c2r_3d(int(nzp), int(nyp), int(nxp), spectrum, buf, FFTW_ESTIMATE);
   if (!forward || !backward) throw std::runtime_error("segment: FFTW could not plan the correlation");
 
-  // Image at the origin, padding (>= the ball radius) filled with background, so the
-  // circular correlation never mixes opposite faces.
+    // Image at the origin, padding (>= the ball radius) filled with background, so the
+    // circular correlation never mixes opposite faces.
 #pragma omp parallel for schedule(static)
   for (std::size_t k = 0; k < nzp; ++k)
     for (std::size_t j = 0; j < nyp; ++j) {
@@ -262,12 +263,17 @@ std::vector<std::string> SegmentParams::validate() const {
   if (!(particle_diameter > 0)) p.push_back("segment: particle_diameter must be > 0 [m]");
   if (!(psf_sigma >= 0)) p.push_back("segment: psf_sigma must be >= 0 [m]");
   if (!(smoothing_sigma_voxels >= 0)) p.push_back("segment: smoothing_sigma_voxels must be >= 0");
-  if (!(marker_min_distance > 0 && marker_min_distance < 1)) p.push_back("segment: marker_min_distance must be in (0, 1) x d");
-  if (!(marker_fraction > 0 && marker_fraction < 1)) p.push_back("segment: marker_fraction must be in (0, 1)");
-  if (!(min_diameter >= 0 && max_diameter > min_diameter)) p.push_back("segment: need 0 <= min_diameter < max_diameter");
+  if (!(marker_min_distance > 0 && marker_min_distance < 1))
+    p.push_back("segment: marker_min_distance must be in (0, 1) x d");
+  if (!(marker_fraction > 0 && marker_fraction < 1))
+    p.push_back("segment: marker_fraction must be in (0, 1)");
+  if (!(min_diameter >= 0 && max_diameter > min_diameter))
+    p.push_back("segment: need 0 <= min_diameter < max_diameter");
   if (band_voxels < 0 || band_voxels > 20) p.push_back("segment: band_voxels must be in [0, 20]");
-  if (std::isnan(background) != std::isnan(foreground)) p.push_back("segment: give both background and foreground, or neither");
-  if (!std::isnan(background) && !(foreground > background)) p.push_back("segment: foreground must be brighter than background");
+  if (std::isnan(background) != std::isnan(foreground))
+    p.push_back("segment: give both background and foreground, or neither");
+  if (!std::isnan(background) && !(foreground > background))
+    p.push_back("segment: foreground must be brighter than background");
   return p;
 }
 
@@ -295,7 +301,8 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   const double psf = params.psf_sigma / v;
   // Voxel integration adds the variance of a unit box (1/12) to the optical blur.
   const double sigma_raw = std::sqrt(psf * psf + 1.0 / 12.0);
-  const double sigma_smooth = std::sqrt(sigma_raw * sigma_raw + params.smoothing_sigma_voxels * params.smoothing_sigma_voxels);
+  const double sigma_smooth =
+      std::sqrt(sigma_raw * sigma_raw + params.smoothing_sigma_voxels * params.smoothing_sigma_voxels);
   int threads = 1;
 #ifdef _OPENMP
   threads = omp_get_max_threads();
@@ -330,10 +337,12 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     for (std::size_t k = 0; k < nz; ++k)
       for (std::size_t j = 0; j < ny; ++j)
         for (std::size_t i = 0; i < nx; ++i)
-          if (i == 0 || j == 0 || k == 0 || i + 1 == nx || j + 1 == ny || k + 1 == nz) seed(volume.index(i, j, k));
+          if (i == 0 || j == 0 || k == 0 || i + 1 == nx || j + 1 == ny || k + 1 == nz)
+            seed(volume.index(i, j, k));
+    const std::uint32_t row = std::uint32_t(nx), plane = std::uint32_t(nx * ny);
     for (std::size_t head = 0; head < queue.size(); ++head) {
-      const std::size_t p = queue[head];
-      const std::size_t i = p % nx, j = (p / nx) % ny, k = p / (nx * ny);
+      const std::uint32_t p = queue[head];
+      const std::uint32_t k = p / plane, rest = p - k * plane, j = rest / row, i = rest - j * row;
       if (i > 0) seed(p - 1);
       if (i + 1 < nx) seed(p + 1);
       if (j > 0) seed(p - nx);
@@ -360,7 +369,8 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     // solid neighbour outshines it and the shell loses its marker to that neighbour).
     if (!hole_voxels.empty()) {
       c.data.reset();
-      c = correlate_with_ball(volume, radius, static_cast<float>(bg), threads, hole_voxels, static_cast<float>(fg));
+      c = correlate_with_ball(volume, radius, static_cast<float>(bg), threads, hole_voxels,
+                              static_cast<float>(fg));
     }
     const int window = std::max(1, static_cast<int>(std::lround(params.marker_min_distance * 2 * radius)));
     auto beats = [&](long i, long j, long k, float value, std::size_t p, long di, long dj, long dk) {
@@ -401,13 +411,13 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   for (auto d : map) max_d2 = std::max(max_d2, d);
   auto key = [&](std::size_t p) { return std::size_t(max_d2 - map[p]); };
   std::int32_t next_label = 0;
+  const std::uint32_t nx32 = std::uint32_t(nx), plane32 = std::uint32_t(nx * ny);  // 32-bit index arithmetic
   {
     std::vector<std::vector<std::uint32_t>> buckets(std::size_t(max_d2) + 1);
     for (auto m : markers) {
       labels[m] = ++next_label;
       buckets[key(m)].push_back(m);
     }
-    const std::uint32_t nx32 = std::uint32_t(nx), plane32 = std::uint32_t(nx * ny);
     auto flood_from = [&](std::uint32_t p, std::size_t level) {
       // 32-bit division: the volume is below 2^32 voxels, and this runs once per voxel.
       const std::uint32_t k = p / plane32, rest = p - k * plane32, j = rest / nx32, i = rest - j * nx32;
@@ -426,7 +436,8 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       if (k + 1 < nz) visit(p + nx * ny);
     };
     for (std::size_t level = 0; level < buckets.size(); ++level) {
-      for (std::size_t head = 0; head < buckets[level].size(); ++head) flood_from(buckets[level][head], level);
+      for (std::size_t head = 0; head < buckets[level].size(); ++head)
+        flood_from(buckets[level][head], level);
       std::vector<std::uint32_t>().swap(buckets[level]);
     }
     // Foreground components no marker reached (hollow shells with a weak correlation, small
@@ -440,7 +451,8 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
         const std::size_t q = component[head];
         const std::size_t i = q % nx, j = (q / nx) % ny, k = q / (nx * ny);
         auto visit = [&](std::size_t r) {
-          if (map[r] && !labels[r]) labels[r] = next_label, component.push_back(static_cast<std::uint32_t>(r));
+          if (map[r] && !labels[r])
+            labels[r] = next_label, component.push_back(static_cast<std::uint32_t>(r));
         };
         if (i > 0) visit(q - 1);
         if (i + 1 < nx) visit(q + 1);
@@ -458,39 +470,43 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   //    given to neither: any tie rule would shift both centres the same way.
   {
     std::vector<std::uint32_t> front;
-    std::vector<std::pair<std::uint32_t, std::int32_t>> reach;
-    for (std::size_t p = 0; p < n; ++p) {
-      if (!map[p]) continue;
-      const std::size_t i = p % nx, j = (p / nx) % ny, k = p / (nx * ny);
-      const bool surface = (i > 0 && !map[p - 1]) || (i + 1 < nx && !map[p + 1]) || (j > 0 && !map[p - nx]) ||
-                           (j + 1 < ny && !map[p + nx]) || (k > 0 && !map[p - nx * ny]) ||
-                           (k + 1 < nz && !map[p + nx * ny]);
-      if (surface) front.push_back(static_cast<std::uint32_t>(p));
-    }
+    for (std::size_t k = 0; k < nz; ++k)
+      for (std::size_t j = 0; j < ny; ++j)
+        for (std::size_t i = 0, p = volume.index(0, j, k); i < nx; ++i, ++p) {
+          if (!map[p]) continue;
+          const bool surface = (i > 0 && !map[p - 1]) || (i + 1 < nx && !map[p + 1]) ||
+                               (j > 0 && !map[p - nx]) || (j + 1 < ny && !map[p + nx]) ||
+                               (k > 0 && !map[p - nx * ny]) || (k + 1 < nz && !map[p + nx * ny]);
+          if (surface) front.push_back(static_cast<std::uint32_t>(p));
+        }
+    // Within a layer a newly reached voxel holds -label; a second, different label makes it
+    // contested. The outcome does not depend on the visiting order.
+    std::vector<std::uint32_t> next;
     for (int layer = 0; layer < params.band_voxels; ++layer) {
-      reach.clear();
+      next.clear();
       for (auto p : front) {
-        const std::size_t i = p % nx, j = (p / nx) % ny, k = p / (nx * ny);
-        auto visit = [&](std::size_t q) {
-          if (!map[q] && !labels[q]) reach.emplace_back(static_cast<std::uint32_t>(q), labels[p]);
+        const std::int32_t l = labels[p];
+        const std::uint32_t k = p / plane32, rest = p - k * plane32, j = rest / nx32, i = rest - j * nx32;
+        auto visit = [&](std::uint32_t q) {
+          if (map[q]) return;
+          const std::int32_t lq = labels[q];
+          if (lq == 0) {
+            labels[q] = -l;
+            next.push_back(q);
+          } else if (lq < 0 && lq != kContested && lq != -l) {
+            labels[q] = kContested;
+          }
         };
         if (i > 0) visit(p - 1);
         if (i + 1 < nx) visit(p + 1);
-        if (j > 0) visit(p - nx);
-        if (j + 1 < ny) visit(p + nx);
-        if (k > 0) visit(p - nx * ny);
-        if (k + 1 < nz) visit(p + nx * ny);
+        if (j > 0) visit(p - nx32);
+        if (j + 1 < ny) visit(p + nx32);
+        if (k > 0) visit(p - plane32);
+        if (k + 1 < nz) visit(p + plane32);
       }
-      std::sort(reach.begin(), reach.end());
       front.clear();
-      for (std::size_t a = 0; a < reach.size();) {
-        std::size_t b = a;
-        while (b < reach.size() && reach[b].first == reach[a].first) ++b;
-        const bool contested = reach[a].second != reach[b - 1].second;
-        labels[reach[a].first] = contested ? kContested : reach[a].second;
-        if (!contested) front.push_back(reach[a].first);
-        a = b;
-      }
+      for (auto q : next)
+        if (labels[q] != kContested) labels[q] = -labels[q], front.push_back(q);
     }
   }
   for (auto p : hole_voxels) labels[p] = -labels[p];  // negative: a filled hole of |label|
@@ -504,8 +520,10 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     const std::size_t step = std::max<std::size_t>(1, n / 4000000);
     std::vector<float> far, inner;
     for (std::size_t p = 0; p < n; p += step) {
-      if (!labels[p]) far.push_back(volume.data[p]);
-      else if (labels[p] > 0 && map[p] >= deep) inner.push_back(volume.data[p]);
+      if (!labels[p])
+        far.push_back(volume.data[p]);
+      else if (labels[p] > 0 && map[p] >= deep)
+        inner.push_back(volume.data[p]);
     }
     auto median = [](std::vector<float>& s) {
       std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
@@ -544,25 +562,30 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
           s.w += w, s.wx += w * double(i), s.wy += w * double(j), s.wz += w * double(k);
           if (!map[p]) continue;  // band voxels: grey only
           ++s.count;
-          auto exposed = [&](std::size_t q) { return !map[q] || std::abs(labels[q]) != l; };  // fg labels are never kContested
-          s.faces += (i == 0 || exposed(p - 1)) + (i + 1 == nx || exposed(p + 1)) + (j == 0 || exposed(p - nx)) +
-                     (j + 1 == ny || exposed(p + nx)) + (k == 0 || exposed(p - nx * ny)) +
-                     (k + 1 == nz || exposed(p + nx * ny));
+          auto exposed = [&](std::size_t q) {
+            return !map[q] || std::abs(labels[q]) != l;
+          };  // fg labels are never kContested
+          s.faces += (i == 0 || exposed(p - 1)) + (i + 1 == nx || exposed(p + 1)) +
+                     (j == 0 || exposed(p - nx)) + (j + 1 == ny || exposed(p + nx)) +
+                     (k == 0 || exposed(p - nx * ny)) + (k + 1 == nz || exposed(p + nx * ny));
           const std::int32_t c[3] = {std::int32_t(i), std::int32_t(j), std::int32_t(k)};
-          for (int a = 0; a < 3; ++a) s.box[a] = std::min(s.box[a], c[a]), s.box[a + 3] = std::max(s.box[a + 3], c[a]);
+          for (int a = 0; a < 3; ++a)
+            s.box[a] = std::min(s.box[a], c[a]), s.box[a + 3] = std::max(s.box[a + 3], c[a]);
         }
 #pragma omp critical
     for (std::size_t l = 0; l < nl; ++l) {
       Sums& s = sums[l];
       const Sums& t = local[l];
       s.w += t.w, s.wx += t.wx, s.wy += t.wy, s.wz += t.wz, s.count += t.count, s.faces += t.faces;
-      for (int a = 0; a < 3; ++a) s.box[a] = std::min(s.box[a], t.box[a]), s.box[a + 3] = std::max(s.box[a + 3], t.box[a + 3]);
+      for (int a = 0; a < 3; ++a)
+        s.box[a] = std::min(s.box[a], t.box[a]), s.box[a + 3] = std::max(s.box[a + 3], t.box[a + 3]);
     }
   }
 
   // 8. Particles, size filter (d_eq outside [min, max] x d is an artefact).
   const double voxel_volume = v * v * v;
-  const double d_min = params.min_diameter * params.particle_diameter, d_max = params.max_diameter * params.particle_diameter;
+  const double d_min = params.min_diameter * params.particle_diameter,
+               d_max = params.max_diameter * params.particle_diameter;
   std::vector<char> keep(nl, 0);
   double total_volume = 0, removed_volume = 0;
   for (std::size_t l = 1; l < nl; ++l) {

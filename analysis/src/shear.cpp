@@ -13,8 +13,8 @@ namespace {
 // The pixels of one ring (or disc) and the correlation of a rotated slab of `a` with a slab
 // of `b` over them.
 struct Ring {
-  std::vector<float> dx, dy;        // pixel centre relative to the axis [voxels]
-  std::vector<std::size_t> pixel;   // i + j * nx
+  std::vector<float> dx, dy;       // pixel centre relative to the axis [voxels]
+  std::vector<std::size_t> pixel;  // i + j * nx
 };
 
 double bilinear(const float* slice, std::size_t nx, std::size_t ny, double x, double y, bool& inside) {
@@ -101,7 +101,8 @@ Geometry geometry(const Volume& a, const ShearDeformationParams& p) {
   Geometry g;
   g.cx = std::isnan(p.axis_x) ? 0.5 * double(a.dims[0] - 1) : (p.axis_x - a.origin[0]) / v;
   g.cy = std::isnan(p.axis_y) ? 0.5 * double(a.dims[1] - 1) : (p.axis_y - a.origin[1]) / v;
-  const double inscribed = std::min({g.cx, g.cy, double(a.dims[0] - 1) - g.cx, double(a.dims[1] - 1) - g.cy}) - 1.0;
+  const double inscribed =
+      std::min({g.cx, g.cy, double(a.dims[0] - 1) - g.cx, double(a.dims[1] - 1) - g.cy}) - 1.0;
   g.outer = std::isnan(p.radius) ? inscribed : std::min(inscribed, p.radius / v);
   if (!(g.outer > 2.0)) throw std::invalid_argument("local shear: the rings do not fit in the slice");
   return g;
@@ -132,8 +133,8 @@ void check(const Volume& a, const Volume& b, const ShearDeformationParams& p) {
   if (!problems.empty()) throw std::invalid_argument(problems.front());
 }
 
-LocalShearDeformation run(const Volume& a0, const Volume& b0, const ShearDeformationParams& p, int k, long h_min,
-                          long h_max) {
+LocalShearDeformation run(const Volume& a0, const Volume& b0, const ShearDeformationParams& p, int k,
+                          long h_min, long h_max) {
   check(a0, b0, p);
   Volume a = a0, b = b0;
   gaussian_blur(a, p.smoothing_sigma_voxels);
@@ -170,7 +171,8 @@ LocalShearDeformation run(const Volume& a0, const Volume& b0, const ShearDeforma
         std::vector<std::size_t> za, zb;
         for (long t = -long(p.slab_half_thickness); t <= long(p.slab_half_thickness); ++t) {
           const long z1 = long(ka) + t, z2 = kb + t;
-          if (z1 >= 0 && z2 >= 0 && z1 < long(a.dims[2]) && z2 < long(b.dims[2])) za.push_back(std::size_t(z1)), zb.push_back(std::size_t(z2));
+          if (z1 >= 0 && z2 >= 0 && z1 < long(a.dims[2]) && z2 < long(b.dims[2]))
+            za.push_back(std::size_t(z1)), zb.push_back(std::size_t(z2));
         }
         auto f = [&](double alpha) { return correlation(a, b, rings[i], za, zb, g.cx, g.cy, alpha); };
         const auto [alpha, value] = maximize(f, lo, hi, coarse, p.resolution);
@@ -242,7 +244,8 @@ double piston_rotation(const Volume& a0, const Volume& b0, std::size_t k0, std::
   Volume a = a0, b = b0;
   gaussian_blur(a, params.smoothing_sigma_voxels);
   gaussian_blur(b, params.smoothing_sigma_voxels);
-  if (k1 < k0 || k1 >= a.dims[2] || k1 >= b.dims[2]) throw std::invalid_argument("piston_rotation: bad slice range");
+  if (k1 < k0 || k1 >= a.dims[2] || k1 >= b.dims[2])
+    throw std::invalid_argument("piston_rotation: bad slice range");
   const Geometry g = geometry(a, params);
   std::vector<double> edges;
   const std::vector<Ring> disc = make_rings(a, g, 1, edges);

@@ -104,7 +104,8 @@ struct SubnetSolver {
         if (row == static_cast<std::int32_t>(s)) break;
         col = previous;
       }
-      for (std::int32_t col : settled) dist[col] = std::numeric_limits<double>::infinity(), done[col] = 0, pred[col] = -1;
+      for (std::int32_t col : settled)
+        dist[col] = std::numeric_limits<double>::infinity(), done[col] = 0, pred[col] = -1;
     }
   }
 };
@@ -113,7 +114,8 @@ struct SubnetSolver {
 
 std::vector<std::string> LinkParams::validate() const {
   std::vector<std::string> p;
-  if (!(search_radius > 0) || !std::isfinite(search_radius)) p.push_back("link: search_radius must be > 0 [m]");
+  if (!(search_radius > 0) || !std::isfinite(search_radius))
+    p.push_back("link: search_radius must be > 0 [m]");
   return p;
 }
 
@@ -136,12 +138,15 @@ Links link_frames(const ParticleTable& from, const ParticleTable& to, const Link
   }
   long cells[3];
   for (int a = 0; a < 3; ++a) cells[a] = std::max(1L, std::min(1L << 10, long((hi[a] - lo[a]) / r) + 1));
-  auto cell_of = [&](int a, double x) { return std::clamp(long(std::floor((x - lo[a]) / r)), 0L, cells[a] - 1); };
+  auto cell_of = [&](int a, double x) {
+    return std::clamp(long(std::floor((x - lo[a]) / r)), 0L, cells[a] - 1);
+  };
   const std::size_t ncell = std::size_t(cells[0] * cells[1] * cells[2]);
   std::vector<std::uint32_t> start(ncell + 1, 0), order(nb);
   std::vector<std::uint32_t> cell_index(nb);
   for (std::size_t j = 0; j < nb; ++j) {
-    cell_index[j] = std::uint32_t((cell_of(2, to.z[j]) * cells[1] + cell_of(1, to.y[j])) * cells[0] + cell_of(0, to.x[j]));
+    cell_index[j] = std::uint32_t((cell_of(2, to.z[j]) * cells[1] + cell_of(1, to.y[j])) * cells[0] +
+                                  cell_of(0, to.x[j]));
     ++start[cell_index[j] + 1];
   }
   std::partial_sum(start.begin(), start.end(), start.begin());
@@ -192,16 +197,20 @@ Links link_frames(const ParticleTable& from, const ParticleTable& to, const Link
   }
   // Members of each component, in ascending index order (counting sort).
   std::vector<std::uint32_t> rs(ncomp + 1, 0), cs(ncomp + 1, 0);
-  for (std::size_t i = 0; i < na; ++i) if (row_comp[i] != UINT32_MAX) ++rs[row_comp[i] + 1];
-  for (std::size_t j = 0; j < nb; ++j) if (col_comp[j] != UINT32_MAX) ++cs[col_comp[j] + 1];
+  for (std::size_t i = 0; i < na; ++i)
+    if (row_comp[i] != UINT32_MAX) ++rs[row_comp[i] + 1];
+  for (std::size_t j = 0; j < nb; ++j)
+    if (col_comp[j] != UINT32_MAX) ++cs[col_comp[j] + 1];
   std::partial_sum(rs.begin(), rs.end(), rs.begin());
   std::partial_sum(cs.begin(), cs.end(), cs.begin());
   std::vector<std::uint32_t> rows(rs.back()), cols(cs.back()), local_col(nb, 0);
   {
     std::vector<std::uint32_t> fr(rs.begin(), rs.end() - 1), fc(cs.begin(), cs.end() - 1);
-    for (std::size_t i = 0; i < na; ++i) if (row_comp[i] != UINT32_MAX) rows[fr[row_comp[i]]++] = std::uint32_t(i);
+    for (std::size_t i = 0; i < na; ++i)
+      if (row_comp[i] != UINT32_MAX) rows[fr[row_comp[i]]++] = std::uint32_t(i);
     for (std::size_t j = 0; j < nb; ++j)
-      if (col_comp[j] != UINT32_MAX) local_col[j] = fc[col_comp[j]] - cs[col_comp[j]], cols[fc[col_comp[j]]++] = std::uint32_t(j);
+      if (col_comp[j] != UINT32_MAX)
+        local_col[j] = fc[col_comp[j]] - cs[col_comp[j]], cols[fc[col_comp[j]]++] = std::uint32_t(j);
   }
   // Edges of row i are edges[edge_start[i] .. edge_start[i+1]).
   std::vector<std::uint32_t> edge_start(na + 1, 0);
@@ -233,7 +242,8 @@ Links link_frames(const ParticleTable& from, const ParticleTable& to, const Link
       }
       solver.solve(nr, nc, adj_start, adj, r2);
       for (std::size_t k = 0; k < nr; ++k)
-        if (solver.match_row[k] >= 0) out.target[rows[rs[c] + k]] = cols[cs[c] + std::size_t(solver.match_row[k])];
+        if (solver.match_row[k] >= 0)
+          out.target[rows[rs[c] + k]] = cols[cs[c] + std::size_t(solver.match_row[k])];
     }
   }
   out.subnets = subnets;

@@ -34,7 +34,8 @@ DetectionScore score_detection(const ParticleTable& truth, const ParticleTable& 
   return s;
 }
 
-LinkScore score_links(const Links& links, std::span<const std::int64_t> true_a, std::span<const std::int64_t> true_b) {
+LinkScore score_links(const Links& links, std::span<const std::int64_t> true_a,
+                      std::span<const std::int64_t> true_b) {
   LinkScore s;
   s.rows = links.target.size();
   std::unordered_set<std::int64_t> present(true_b.begin(), true_b.end());

@@ -4,8 +4,8 @@
 
 #include <numbers>
 
-#include "vmst/analysis/synthetic.h"
 #include "vmst/analysis/density.h"
+#include "vmst/analysis/synthetic.h"
 
 namespace vmst::analysis {
 namespace {
@@ -29,7 +29,8 @@ TEST(Density, IntegratesToParticleCountAndVolume) {
   int count = 0;
   for (std::size_t a = 0; a < f.z.size(); ++a)
     for (std::size_t b = 0; b < f.r.size(); ++b)
-      if (f.r[b] < r_max && f.z[a] > z_lo && f.z[a] < z_hi) sum += f.packing[a * f.r.size() + b] * f.r[b], weight += f.r[b];  // volume average
+      if (f.r[b] < r_max && f.z[a] > z_lo && f.z[a] < z_hi)
+        sum += f.packing[a * f.r.size() + b] * f.r[b], weight += f.r[b];  // volume average
   for (std::size_t i = 0; i < t.size(); ++i)
     if (std::hypot(t.x[i], t.y[i]) < r_max && t.z[i] > z_lo && t.z[i] < z_hi) ++count;
   const double region = std::numbers::pi * r_max * r_max * (z_hi - z_lo);

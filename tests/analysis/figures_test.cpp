@@ -11,7 +11,9 @@
 namespace vmst::analysis {
 namespace {
 
-std::string temp(const std::string& name) { return (std::filesystem::temp_directory_path() / ("vmst_fig_" + name)).string(); }
+std::string temp(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("vmst_fig_" + name)).string();
+}
 
 TEST(Figures, MapColoursFollowTheValues) {
   std::vector<double> x{0, 1, 2, 3}, y{0, 1, 2}, v;

@@ -9,7 +9,9 @@
 namespace vmst::analysis {
 namespace {
 
-std::string temp(const std::string& name) { return (std::filesystem::temp_directory_path() / ("vmst_analysis_" + name)).string(); }
+std::string temp(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("vmst_analysis_" + name)).string();
+}
 
 TEST(Io, TracksCsvHasTrackpyColumns) {
   ParticleTable a;

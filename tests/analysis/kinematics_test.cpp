@@ -4,9 +4,9 @@
 
 #include <random>
 
-#include "vmst/analysis/synthetic.h"
 #include "vmst/analysis/kinematics.h"
 #include "vmst/analysis/shear.h"
+#include "vmst/analysis/synthetic.h"
 
 namespace vmst::analysis {
 namespace {
@@ -46,7 +46,8 @@ Pair turned(const synthetic::Torsion& field, std::uint64_t seed) {
   for (std::size_t i = 0; i < s.size(); ++i) {
     const double x = s[i].x + field.x0, y = s[i].y + field.y0, z = s[i].z;
     const auto q = field.apply(x, y, z);
-    for (ParticleTable* t : {&p.a, &p.b}) t->id.push_back(std::int64_t(i)), t->radius.push_back(0.5 * kD), t->material.push_back(0);
+    for (ParticleTable* t : {&p.a, &p.b})
+      t->id.push_back(std::int64_t(i)), t->radius.push_back(0.5 * kD), t->material.push_back(0);
     p.a.x.push_back(x + loc(rng)), p.a.y.push_back(y + loc(rng)), p.a.z.push_back(z + loc(rng));
     p.b.x.push_back(q[0] + loc(rng)), p.b.y.push_back(q[1] + loc(rng)), p.b.z.push_back(q[2] + loc(rng));
   }
@@ -75,7 +76,8 @@ TEST(Axis, RecoversOffsetAndTiltWithinOneVoxel) {
   const AxisFit axis = fit_axis(steps, kD, 0.05);
   for (double z : {0.0, 10 * kD}) {
     const auto c = axis.centre(z);
-    std::printf("axis at z=%.0f vx: error (%.3f, %.3f) vx\n", z, c[0] - field.x0 - field.tx * z, c[1] - field.y0 - field.ty * z);
+    std::printf("axis at z=%.0f vx: error (%.3f, %.3f) vx\n", z, c[0] - field.x0 - field.tx * z,
+                c[1] - field.y0 - field.ty * z);
     EXPECT_NEAR(c[0], field.x0 + field.tx * z, 1.0) << "z " << z;
     EXPECT_NEAR(c[1], field.y0 + field.ty * z, 1.0) << "z " << z;
   }
@@ -109,8 +111,8 @@ TEST(ShearBand, ErfFitOfTrackedDisplacementsRecoversTheBand) {
   for (std::size_t i = 0; i < d.r.size(); ++i)
     if (d.r[i] > 4 * kD) z.push_back(d.z[i]), v.push_back(d.v[i]);
   const ErfFit f = fit_erf(z, v);
-  std::printf("band from tracks: z_sb error %.3f vx (sigma %.3f), w_sb error %.2f %% (sigma %.2f %%)\n", f.z_sb - z_sb,
-              f.sigma_z_sb, 100 * (f.w_sb / w_sb - 1), 100 * f.sigma_w_sb / w_sb);
+  std::printf("band from tracks: z_sb error %.3f vx (sigma %.3f), w_sb error %.2f %% (sigma %.2f %%)\n",
+              f.z_sb - z_sb, f.sigma_z_sb, 100 * (f.w_sb / w_sb - 1), 100 * f.sigma_w_sb / w_sb);
   EXPECT_NEAR(f.z_sb, z_sb, 0.5);
   EXPECT_NEAR(f.w_sb, w_sb, 0.02 * w_sb);
   const ShearBandProfile band = fit_shear_band(d, 2 * kD);

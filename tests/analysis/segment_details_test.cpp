@@ -6,8 +6,8 @@
 
 #include <numbers>
 
-#include "vmst/analysis/synthetic.h"
 #include "vmst/analysis/segment.h"
+#include "vmst/analysis/synthetic.h"
 #include "vmst/analysis/truth.h"
 
 namespace vmst::analysis {
@@ -20,12 +20,14 @@ TEST(BlurredBall, ProfileConservesVolumeAndLimits) {
   const double radius = 7.0, sigma = 1.3;
   double integral = 0;
   const double dr = 1e-3;
-  for (double r = 0.5 * dr; r < 20; r += dr) integral += blurred_ball_profile(r, radius, sigma) * 4 * std::numbers::pi * r * r * dr;
+  for (double r = 0.5 * dr; r < 20; r += dr)
+    integral += blurred_ball_profile(r, radius, sigma) * 4 * std::numbers::pi * r * r * dr;
   EXPECT_NEAR(integral, 4.0 / 3.0 * std::numbers::pi * radius * radius * radius, 1e-3);
-  EXPECT_NEAR(blurred_ball_profile(0.0, radius, sigma), std::erf(radius / (std::sqrt(2.0) * sigma)) -
-                                                         std::sqrt(2.0 / std::numbers::pi) * radius / sigma *
-                                                             std::exp(-radius * radius / (2 * sigma * sigma)),
-              1e-6);
+  EXPECT_NEAR(
+      blurred_ball_profile(0.0, radius, sigma),
+      std::erf(radius / (std::sqrt(2.0) * sigma)) - std::sqrt(2.0 / std::numbers::pi) * radius / sigma *
+                                                        std::exp(-radius * radius / (2 * sigma * sigma)),
+      1e-6);
   // A large ball is a half-space at its surface: one half.
   EXPECT_NEAR(blurred_ball_profile(1000.0, 1000.0, 1.0), 0.5, 1e-3);
   EXPECT_EQ(blurred_ball_profile(6.0, radius, 0.0), 1.0);
@@ -46,7 +48,8 @@ TEST(Segment, HollowParticleIsOneParticle) {
   im.cnr = 8;
   const Volume v = synthetic::render(s, {96, 96, 96}, kVoxel, im);
   const Segmentation seg = segment(v, params());
-  const DetectionScore score = score_detection(synthetic::to_table(s, kVoxel), seg.particles, 0.5 * kD * kVoxel);
+  const DetectionScore score =
+      score_detection(synthetic::to_table(s, kVoxel), seg.particles, 0.5 * kD * kVoxel);
   EXPECT_EQ(score.matched, s.size());
   EXPECT_EQ(seg.particles.size(), s.size());
   for (int a = 0; a < 3; ++a) EXPECT_LE(score.rms[a] / kVoxel, 0.15);

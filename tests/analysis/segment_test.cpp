@@ -5,14 +5,14 @@
 #include <cmath>
 #include <numbers>
 
-#include "vmst/analysis/synthetic.h"
 #include "vmst/analysis/segment.h"
+#include "vmst/analysis/synthetic.h"
 #include "vmst/analysis/truth.h"
 
 namespace vmst::analysis {
 namespace {
 
-constexpr double kVoxel = 2.2e-6;  // [m]
+constexpr double kVoxel = 2.2e-6;   // [m]
 constexpr double kDiameter = 14.0;  // [voxels]
 
 SegmentParams params_for(double psf_voxels) {
@@ -47,11 +47,12 @@ TEST_P(SegmentPacking, MeetsDetectionAndCentreThresholds) {
   const Segmentation seg = segment(v, params_for(im.psf_sigma));
   const DetectionScore s = score_detection(truth, seg.particles, 0.5 * kDiameter * kVoxel);
   RecordProperty("particles", int(truth.size()));
-  std::printf("%s: N=%zu found=%zu recall=%.5f precision=%.5f rms=(%.3f %.3f %.3f) bias=(%.4f %.4f %.4f) vx "
-              "d_bias=%.3f vx V_bias=%.4f bg=%.4f fg=%.4f thr=%.4f\n",
-              c.name, s.truth, s.found, s.recall, s.precision, s.rms[0] / kVoxel, s.rms[1] / kVoxel, s.rms[2] / kVoxel,
-              s.bias[0] / kVoxel, s.bias[1] / kVoxel, s.bias[2] / kVoxel, s.diameter_bias / kVoxel, s.volume_bias,
-              seg.background, seg.foreground, seg.threshold);
+  std::printf(
+      "%s: N=%zu found=%zu recall=%.5f precision=%.5f rms=(%.3f %.3f %.3f) bias=(%.4f %.4f %.4f) vx "
+      "d_bias=%.3f vx V_bias=%.4f bg=%.4f fg=%.4f thr=%.4f\n",
+      c.name, s.truth, s.found, s.recall, s.precision, s.rms[0] / kVoxel, s.rms[1] / kVoxel,
+      s.rms[2] / kVoxel, s.bias[0] / kVoxel, s.bias[1] / kVoxel, s.bias[2] / kVoxel, s.diameter_bias / kVoxel,
+      s.volume_bias, seg.background, seg.foreground, seg.threshold);
   EXPECT_GE(s.recall, 0.999);
   EXPECT_GE(s.precision, 0.999);
   for (int a = 0; a < 3; ++a) {
@@ -62,8 +63,10 @@ TEST_P(SegmentPacking, MeetsDetectionAndCentreThresholds) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Packings, SegmentPacking,
-                         ::testing::Values(Case{"loose_cnr8", 0.30, 8.0, 11}, Case{"loose_cnr3", 0.30, 3.0, 12},
-                                           Case{"dense_cnr8", 0.50, 8.0, 13}, Case{"dense_cnr3", 0.50, 3.0, 14}),
+                         ::testing::Values(Case{"loose_cnr8", 0.30, 8.0, 11},
+                                           Case{"loose_cnr3", 0.30, 3.0, 12},
+                                           Case{"dense_cnr8", 0.50, 8.0, 13},
+                                           Case{"dense_cnr3", 0.50, 3.0, 14}),
                          [](const ::testing::TestParamInfo<Case>& p) { return std::string(p.param.name); });
 
 }  // namespace

@@ -3,8 +3,8 @@
 
 #include <algorithm>
 
-#include "vmst/analysis/synthetic.h"
 #include "vmst/analysis/shear.h"
+#include "vmst/analysis/synthetic.h"
 
 namespace vmst::analysis {
 namespace {
@@ -94,13 +94,16 @@ TEST(LocalShear2D, RingsRecoverTheirOwnRotationAndShift) {
       ++checked;
     }
   }
-  std::printf("2D local shear: worst ring error %.3f deg, %.2f voxel over %d ring-slices\n", worst, worst_shift, checked);
+  std::printf("2D local shear: worst ring error %.3f deg, %.2f voxel over %d ring-slices\n", worst,
+              worst_shift, checked);
   EXPECT_GE(checked, 40);
 }
 
 TEST_F(LocalShear, OneDimensionalAngleAndPistonRotation) {
   const double turn = 1.37 * kDegree;
-  const Volume a = image(spheres_, 3), b = image(moved(spheres_, [&](double) { return turn; }, 0.0), 4);
+  const Volume a = image(spheres_, 3), b = image(moved(
+                                                     spheres_, [&](double) { return turn; }, 0.0),
+                                                 4);
   ShearDeformationParams p;
   p.applied_angle = 1.5 * kDegree;
   p.radius = kRadius * kVoxel;

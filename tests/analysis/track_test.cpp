@@ -7,8 +7,8 @@
 #include <numeric>
 #include <random>
 
-#include "vmst/analysis/synthetic.h"
 #include "vmst/analysis/shear.h"
+#include "vmst/analysis/synthetic.h"
 #include "vmst/analysis/track.h"
 #include "vmst/analysis/truth.h"
 
@@ -75,7 +75,8 @@ TEST(Link, HugeSubnetIsSolvedWithoutCap) {
     for (int j = 0; j < 10; ++j)
       for (int i = 0; i < 10; ++i) {
         pa.push_back({i + jitter(rng), j + jitter(rng), k + jitter(rng)});
-        pb.push_back({pa.back()[0] + 0.4 + jitter(rng), pa.back()[1] + jitter(rng), pa.back()[2] + jitter(rng)});
+        pb.push_back(
+            {pa.back()[0] + 0.4 + jitter(rng), pa.back()[1] + jitter(rng), pa.back()[2] + jitter(rng)});
       }
   const Links links = link_frames(points(pa), points(pb), LinkParams{1.5});
   EXPECT_EQ(links.largest_subnet, 2000u);
@@ -110,7 +111,8 @@ class Torsion : public ::testing::Test {
       for (auto i : order) {
         if (std::uniform_real_distribution<double>(0, 1)(rng) < 0.002) continue;  // missed detection
         t.id.push_back(std::int64_t(t.size()));
-        t.x.push_back(truth[i][0] + loc(rng)), t.y.push_back(truth[i][1] + loc(rng)), t.z.push_back(truth[i][2] + loc(rng));
+        t.x.push_back(truth[i][0] + loc(rng)), t.y.push_back(truth[i][1] + loc(rng)),
+            t.z.push_back(truth[i][2] + loc(rng));
         t.radius.push_back(0.5 * kD), t.material.push_back(0);
         ids.push_back(std::int64_t(i));
       }
@@ -125,7 +127,8 @@ class Torsion : public ::testing::Test {
     const double rc = 10 * kD;
     for (int i = 0; i <= 10; ++i) p.ring_edges.push_back(rc * std::sqrt(i / 10.0));
     for (int i = 0; i < 10; ++i)
-      p.ring_radius.push_back(std::sqrt(0.5 * (p.ring_edges[i] * p.ring_edges[i] + p.ring_edges[i + 1] * p.ring_edges[i + 1])));
+      p.ring_radius.push_back(
+          std::sqrt(0.5 * (p.ring_edges[i] * p.ring_edges[i] + p.ring_edges[i + 1] * p.ring_edges[i + 1])));
     for (double z = 0; z <= 12 * kD; z += 0.5 * kD) p.z.push_back(z);
     for (std::size_t s = 0; s < p.z.size(); ++s)
       for (int i = 0; i < 10; ++i) {
@@ -156,7 +159,8 @@ TEST_F(Torsion, LargeStepsNeedThePrior) {
   const LinkScore a = score_links(with, truth_ids_[0], truth_ids_[10]);
   const LinkScore b = score_links(without, truth_ids_[0], truth_ids_[10]);
   std::printf("5 deg, prior: eff %.4f purity %.4f cl %.4f; no prior: eff %.4f purity %.4f cl %.4f (N=%zu)\n",
-              a.efficiency, a.purity, a.correct_of_linkable, b.efficiency, b.purity, b.correct_of_linkable, a.rows);
+              a.efficiency, a.purity, a.correct_of_linkable, b.efficiency, b.purity, b.correct_of_linkable,
+              a.rows);
   EXPECT_GE(a.efficiency, 0.99);
   EXPECT_GE(a.purity, 0.995);
   // Without the prior the outer rings move by more than half a diameter: far fewer correct links.

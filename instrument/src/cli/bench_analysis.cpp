@@ -48,8 +48,10 @@ double current_rss_bytes() {
 }
 
 // NumPy .npy (version 1.0), C order.
-void write_npy(const std::string& path, const void* data, std::size_t bytes, const char* descr, const std::string& shape) {
-  std::string header = "{'descr': '" + std::string(descr) + "', 'fortran_order': False, 'shape': (" + shape + "), }";
+void write_npy(const std::string& path, const void* data, std::size_t bytes, const char* descr,
+               const std::string& shape) {
+  std::string header =
+      "{'descr': '" + std::string(descr) + "', 'fortran_order': False, 'shape': (" + shape + "), }";
   while ((10 + header.size() + 1) % 64) header += ' ';
   header += '\n';
   std::ofstream out(path, std::ios::binary);
@@ -98,8 +100,10 @@ print(json.dumps({'seconds': total, 'stages': t, 'voxels_per_s': vol.size / tota
                   'rms_voxel': np.sqrt((err ** 2).mean(axis=0)).tolist(), 'bias_voxel': err.mean(axis=0).tolist()}))
 )PY";
 
-std::string run_peer(const Volume& v, const analysis::ParticleTable& truth, double d, const std::filesystem::path& dir) {
-  const std::string vol = (dir / "volume.npy").string(), tru = (dir / "truth.npy").string(), py = (dir / "peer.py").string();
+std::string run_peer(const Volume& v, const analysis::ParticleTable& truth, double d,
+                     const std::filesystem::path& dir) {
+  const std::string vol = (dir / "volume.npy").string(), tru = (dir / "truth.npy").string(),
+                    py = (dir / "peer.py").string();
   write_npy(vol, v.data.data(), v.data.size() * sizeof(float), "<f4",
             std::to_string(v.dims[2]) + ", " + std::to_string(v.dims[1]) + ", " + std::to_string(v.dims[0]));
   std::vector<double> xyz;
@@ -107,13 +111,14 @@ std::string run_peer(const Volume& v, const analysis::ParticleTable& truth, doub
     for (double c : {truth.x[i], truth.y[i], truth.z[i]}) xyz.push_back(c / kVoxel);
   write_npy(tru, xyz.data(), xyz.size() * sizeof(double), "<f8", std::to_string(truth.size()) + ", 3");
   std::ofstream(py) << kPeerScript;
-  const std::string command = "OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 /usr/bin/python3 " + py + " " + vol + " " + tru +
-                              " " + std::to_string(d) + " 0.2 1.0 2>&1";
+  const std::string command = "OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 /usr/bin/python3 " + py + " " + vol +
+                              " " + tru + " " + std::to_string(d) + " 0.2 1.0 2>&1";
   std::string output;
   if (std::FILE* pipe = popen(command.c_str(), "r")) {
     char buffer[4096];
     while (std::fgets(buffer, sizeof buffer, pipe)) output += buffer;
-    if (pclose(pipe) != 0) output = "{\"error\": \"scikit-image pipeline failed (python3-skimage installed?)\"}";
+    if (pclose(pipe) != 0)
+      output = "{\"error\": \"scikit-image pipeline failed (python3-skimage installed?)\"}";
   }
   while (!output.empty() && (output.back() == '\n' || output.back() == ' ')) output.pop_back();
   if (output.empty() || output.front() != '{') output = "{\"error\": \"no result from /usr/bin/python3\"}";
@@ -138,7 +143,8 @@ SegmentRun run_segment(const Volume& v, const analysis::ParticleTable& truth, do
     const auto t0 = std::chrono::steady_clock::now();
     const analysis::Segmentation seg = analysis::segment(v, p);
     const double s = seconds_since(t0);
-    if (s < best.seconds) best.seconds = s, best.score = analysis::score_detection(truth, seg.particles, 0.5 * d * kVoxel);
+    if (s < best.seconds)
+      best.seconds = s, best.score = analysis::score_detection(truth, seg.particles, 0.5 * d * kVoxel);
   }
   return best;
 }
@@ -146,25 +152,29 @@ SegmentRun run_segment(const Volume& v, const analysis::ParticleTable& truth, do
 std::string detection_json(const analysis::DetectionScore& s) {
   char text[512];
   std::snprintf(text, sizeof text,
-                "\"recall\": %.6f, \"precision\": %.6f, \"rms_voxel\": [%.4f, %.4f, %.4f], \"bias_voxel\": [%.4f, %.4f, %.4f], "
+                "\"recall\": %.6f, \"precision\": %.6f, \"rms_voxel\": [%.4f, %.4f, %.4f], \"bias_voxel\": "
+                "[%.4f, %.4f, %.4f], "
                 "\"diameter_bias_voxel\": %.4f",
-                s.recall, s.precision, s.rms[0] / kVoxel, s.rms[1] / kVoxel, s.rms[2] / kVoxel, s.bias[0] / kVoxel,
-                s.bias[1] / kVoxel, s.bias[2] / kVoxel, s.diameter_bias / kVoxel);
+                s.recall, s.precision, s.rms[0] / kVoxel, s.rms[1] / kVoxel, s.rms[2] / kVoxel,
+                s.bias[0] / kVoxel, s.bias[1] / kVoxel, s.bias[2] / kVoxel, s.diameter_bias / kVoxel);
   return text;
 }
 
 }  // namespace
 
 int run_bench_analysis(std::span<const std::string> args) {
-  Options options("bench analysis", "segmentation and linking: vmst vs scikit-image + scipy (trackpy quoted)", args);
+  Options options("bench analysis", "segmentation and linking: vmst vs scikit-image + scipy (trackpy quoted)",
+                  args);
   const bool json = options.flag("json", "print one JSON object");
   const long edge = options.integer_or("size", 200, "edge of the cubic synthetic volume [voxels]");
   const double phi = options.number_or("phi", 0.36, "packing fraction of the synthetic spheres");
   const double cnr = options.number_or("cnr", 8.0, "contrast-to-noise ratio");
   const long particles = options.integer_or("particles", 100000, "particles per frame for linking");
-  const bool peer = !options.flag("no-peer", "skip the scikit-image pipeline (e.g. for the 512^3 memory figure)");
+  const bool peer =
+      !options.flag("no-peer", "skip the scikit-image pipeline (e.g. for the 512^3 memory figure)");
   if (!options.finish()) return 0;
-  if (edge < 32 || phi <= 0 || phi > 0.6 || cnr <= 0 || particles < 1000) throw UsageError("bench analysis: bad option value");
+  if (edge < 32 || phi <= 0 || phi > 0.6 || cnr <= 0 || particles < 1000)
+    throw UsageError("bench analysis: bad option value");
   const int threads = std::max(1, [] {
 #ifdef _OPENMP
     return omp_get_max_threads();
@@ -178,10 +188,12 @@ int run_bench_analysis(std::span<const std::string> args) {
   const double usable = double(edge) - 1 - 6.0;
   const int count = int(phi * usable * usable * usable / (std::numbers::pi / 6 * d * d * d));
   if (!json) std::fprintf(stderr, "bench analysis: packing %d spheres in %ld^3 voxels...\n", count, edge);
-  const auto spheres = analysis::synthetic::pack_box({double(edge), double(edge), double(edge)}, d, count, 3.0, 17);
+  const auto spheres =
+      analysis::synthetic::pack_box({double(edge), double(edge), double(edge)}, d, count, 3.0, 17);
   analysis::synthetic::Imaging im;
   im.cnr = cnr;
-  const Volume v = analysis::synthetic::render(spheres, {std::size_t(edge), std::size_t(edge), std::size_t(edge)}, kVoxel, im);
+  const Volume v = analysis::synthetic::render(
+      spheres, {std::size_t(edge), std::size_t(edge), std::size_t(edge)}, kVoxel, im);
   const analysis::ParticleTable truth = analysis::synthetic::to_table(spheres, kVoxel);
   const double rss_before = current_rss_bytes();
 
@@ -197,7 +209,8 @@ int run_bench_analysis(std::span<const std::string> args) {
   for (long i = 0; i < particles; ++i) {
     const double x = double(i % side) * d + jitter(rng), y = double((i / side) % side) * d + jitter(rng),
                  z = double(i / (side * side)) * d + jitter(rng);
-    for (analysis::ParticleTable* t : {&a, &b}) t->id.push_back(i), t->radius.push_back(0.5 * d), t->material.push_back(0);
+    for (analysis::ParticleTable* t : {&a, &b})
+      t->id.push_back(i), t->radius.push_back(0.5 * d), t->material.push_back(0);
     a.x.push_back(x), a.y.push_back(y), a.z.push_back(z);
     b.x.push_back(x + step(rng)), b.y.push_back(y + step(rng)), b.z.push_back(z + step(rng));
   }
@@ -218,7 +231,8 @@ int run_bench_analysis(std::span<const std::string> args) {
 
   std::string peer_json = "{\"skipped\": true}";
   if (peer) {
-    const auto dir = std::filesystem::temp_directory_path() / ("vmst_bench_analysis_" + std::to_string(getpid()));
+    const auto dir =
+        std::filesystem::temp_directory_path() / ("vmst_bench_analysis_" + std::to_string(getpid()));
     std::filesystem::create_directories(dir);
     if (!json) std::fprintf(stderr, "bench analysis: running scikit-image + scipy (one thread)...\n");
     peer_json = run_peer(v, truth, d, dir);
@@ -228,12 +242,17 @@ int run_bench_analysis(std::span<const std::string> args) {
   const double mvox1 = double(v.size()) / one.seconds / 1e6, mvox2 = double(v.size()) / two.seconds / 1e6;
   if (json) {
     std::printf(
-        "{\"machine\": \"shared; figures indicative\", \"volume\": {\"edge\": %ld, \"particles\": %zu, \"phi\": %.3f, \"cnr\": %.1f},\n"
-        " \"vmst\": {\"segment\": {\"seconds_1_thread\": %.4f, \"mvoxels_per_s_1_thread\": %.3f, \"seconds_2_threads\": %.4f, "
-        "\"mvoxels_per_s_2_threads\": %.3f, \"speedup_2_threads\": %.3f, \"extra_bytes_per_voxel\": %.2f, %s},\n"
-        "          \"link\": {\"particles\": %ld, \"seconds\": %.4f, \"links_per_s\": %.0f, \"efficiency\": %.6f, \"purity\": %.6f}},\n"
+        "{\"machine\": \"shared; figures indicative\", \"volume\": {\"edge\": %ld, \"particles\": %zu, "
+        "\"phi\": %.3f, \"cnr\": %.1f},\n"
+        " \"vmst\": {\"segment\": {\"seconds_1_thread\": %.4f, \"mvoxels_per_s_1_thread\": %.3f, "
+        "\"seconds_2_threads\": %.4f, "
+        "\"mvoxels_per_s_2_threads\": %.3f, \"speedup_2_threads\": %.3f, \"extra_bytes_per_voxel\": %.2f, "
+        "%s},\n"
+        "          \"link\": {\"particles\": %ld, \"seconds\": %.4f, \"links_per_s\": %.0f, \"efficiency\": "
+        "%.6f, \"purity\": %.6f}},\n"
         " \"scikit_image\": %s,\n"
-        " \"trackpy\": {\"run\": false, \"reason\": \"not packaged in Debian\", \"reference_links_per_s\": [23000, 48000], "
+        " \"trackpy\": {\"run\": false, \"reason\": \"not packaged in Debian\", \"reference_links_per_s\": "
+        "[23000, 48000], "
         "\"source\": \"shared/reference/analysis.md section 4.4\"}}\n",
         edge, truth.size(), phi, cnr, one.seconds, mvox1, two.seconds, mvox2, one.seconds / two.seconds,
         extra_bytes_per_voxel, detection_json(one.score).c_str(), particles, link_seconds, links_per_s,
@@ -242,15 +261,21 @@ int run_bench_analysis(std::span<const std::string> args) {
   }
   std::printf("vmst bench analysis (machine shared: figures indicative)\n");
   std::printf("volume %ld^3, %zu spheres of 14 voxels, phi %.2f, CNR %.1f\n", edge, truth.size(), phi, cnr);
-  std::printf("segment  vmst 1 thread  %8.3f s  %7.2f Mvoxel/s   recall %.4f precision %.4f rms %.3f/%.3f/%.3f vx\n",
-              one.seconds, mvox1, one.score.recall, one.score.precision, one.score.rms[0] / kVoxel,
-              one.score.rms[1] / kVoxel, one.score.rms[2] / kVoxel);
-  std::printf("segment  vmst 2 threads %8.3f s  %7.2f Mvoxel/s   speedup %.2f, peak memory beyond input %.2f B/voxel\n",
-              two.seconds, mvox2, one.seconds / two.seconds, extra_bytes_per_voxel);
+  std::printf(
+      "segment  vmst 1 thread  %8.3f s  %7.2f Mvoxel/s   recall %.4f precision %.4f rms %.3f/%.3f/%.3f vx\n",
+      one.seconds, mvox1, one.score.recall, one.score.precision, one.score.rms[0] / kVoxel,
+      one.score.rms[1] / kVoxel, one.score.rms[2] / kVoxel);
+  std::printf(
+      "segment  vmst 2 threads %8.3f s  %7.2f Mvoxel/s   speedup %.2f, peak memory beyond input %.2f "
+      "B/voxel\n",
+      two.seconds, mvox2, one.seconds / two.seconds, extra_bytes_per_voxel);
   std::printf("segment  scikit-image   %s\n", peer_json.c_str());
-  std::printf("link     vmst 1 thread  %8.3f s  %9.0f links/s  (%ld particles, efficiency %.4f, purity %.4f)\n",
-              link_seconds, links_per_s, particles, link_score.efficiency, link_score.purity);
-  std::printf("link     trackpy        not run (not packaged in Debian); reference 23-48 k links/s on this machine\n");
+  std::printf(
+      "link     vmst 1 thread  %8.3f s  %9.0f links/s  (%ld particles, efficiency %.4f, purity %.4f)\n",
+      link_seconds, links_per_s, particles, link_score.efficiency, link_score.purity);
+  std::printf(
+      "link     trackpy        not run (not packaged in Debian); reference 23-48 k links/s on this "
+      "machine\n");
   return 0;
 }
 

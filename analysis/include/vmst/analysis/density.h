@@ -13,16 +13,16 @@
 namespace vmst::analysis {
 
 struct DensityParams {
-  double w = 14.9e-6;          // coarse-graining standard deviation [m]
+  double w = 14.9e-6;                 // coarse-graining standard deviation [m]
   double axis_x = 0.0, axis_y = 0.0;  // cylinder axis [m]
-  std::vector<double> r, z;    // grid (bin centres) [m]
+  std::vector<double> r, z;           // grid (bin centres) [m]
   std::vector<std::string> validate() const;
 };
 
 struct DensityField {
-  std::vector<double> r, z;          // grid [m]
-  std::vector<double> number;        // [iz * nr + ir] particles per m^3
-  std::vector<double> packing;       // [iz * nr + ir] solid volume fraction [-], from the radii
+  std::vector<double> r, z;     // grid [m]
+  std::vector<double> number;   // [iz * nr + ir] particles per m^3
+  std::vector<double> packing;  // [iz * nr + ir] solid volume fraction [-], from the radii
 };
 
 DensityField coarse_grain(const ParticleTable& particles, const DensityParams& params);

@@ -16,7 +16,7 @@
 namespace vmst::analysis {
 
 struct Series {
-  std::string name;             // legend entry
+  std::string name;  // legend entry
   std::vector<double> x, y;
   bool points = false;          // markers instead of a line
   std::vector<double> y_error;  // optional error bars (points only)
@@ -31,12 +31,13 @@ void plot_lines(const std::string& path, const Axes& axes, std::span<const Serie
 
 // values[iy * x.size() + ix] on the grid (x, y); NaN cells are left white. Curves are drawn on top.
 void plot_map(const std::string& path, const Axes& axes, std::span<const double> x, std::span<const double> y,
-              std::span<const double> values, const std::string& colour_label, std::span<const Series> curves = {});
+              std::span<const double> values, const std::string& colour_label,
+              std::span<const Series> curves = {});
 
 // Slice k of the tomogram in grey; voxels of label l (labels: the segmentation's label volume)
 // coloured by value[l] (NaN: grey), with a colour bar.
 void plot_slice_values(const std::string& path, const Axes& axes, const Volume& volume,
-                       std::span<const std::int32_t> labels, std::size_t k, std::span<const double> value_of_label,
-                       const std::string& colour_label);
+                       std::span<const std::int32_t> labels, std::size_t k,
+                       std::span<const double> value_of_label, const std::string& colour_label);
 
 }  // namespace vmst::analysis

@@ -15,10 +15,10 @@ namespace vmst::analysis {
 
 // Rotation axis: centre (x, y) per height bin and the straight line through them.
 struct AxisFit {
-  std::vector<double> z, x, y;        // bin centres and their circle centres [m] (a curved axis)
-  std::vector<double> weight;         // sum of weights per bin [m^2]
-  double x0 = 0, y0 = 0;              // line x = x0 + tx z, y = y0 + ty z [m]
-  double tx = 0, ty = 0;              // tilt [-]
+  std::vector<double> z, x, y;  // bin centres and their circle centres [m] (a curved axis)
+  std::vector<double> weight;   // sum of weights per bin [m^2]
+  double x0 = 0, y0 = 0;        // line x = x0 + tx z, y = y0 + ty z [m]
+  double tx = 0, ty = 0;        // tilt [-]
   std::array<double, 2> centre(double height) const { return {x0 + tx * height, y0 + ty * height}; }
 };
 
@@ -41,13 +41,14 @@ struct AngularDisplacement {
   std::vector<double> r, z, v;  // [m], [m], [-]
   std::vector<std::int64_t> row;
 };
-AngularDisplacement normalized_angular_displacement(const ParticleTable& a, const ParticleTable& b, const Links& links,
-                                                    const AxisFit& axis, double lower, double upper);
+AngularDisplacement normalized_angular_displacement(const ParticleTable& a, const ParticleTable& b,
+                                                    const Links& links, const AxisFit& axis, double lower,
+                                                    double upper);
 
 struct ErfFit {
-  double z_sb = 0, w_sb = 0;            // [m]
+  double z_sb = 0, w_sb = 0;              // [m]
   double sigma_z_sb = 0, sigma_w_sb = 0;  // one-sigma uncertainties from the covariance [m]
-  double rms = 0;                       // residual RMS [-]
+  double rms = 0;                         // residual RMS [-]
   std::size_t n = 0;
   bool converged = false;
 };

@@ -16,16 +16,16 @@
 namespace vmst::analysis {
 
 struct SegmentParams {
-  double particle_diameter = 30e-6;      // nominal d: the idealized mask and the size filter [m]
-  double psf_sigma = 2.2e-6;             // Gaussian blur of the imaging system [m]
-  double smoothing_sigma_voxels = 1.0;   // extra denoising blur before binarizing [voxels]
-  double marker_min_distance = 0.43;     // markers closer than this (x d) are suppressed [-]
-  double marker_fraction = 0.5;          // marker threshold: this fraction of the ideal peak contrast [-]
-  double min_diameter = 0.5;             // size filter: keep d_eq in [min, max] x d [-]
+  double particle_diameter = 30e-6;     // nominal d: the idealized mask and the size filter [m]
+  double psf_sigma = 2.2e-6;            // Gaussian blur of the imaging system [m]
+  double smoothing_sigma_voxels = 1.0;  // extra denoising blur before binarizing [voxels]
+  double marker_min_distance = 0.43;    // markers closer than this (x d) are suppressed [-]
+  double marker_fraction = 0.5;         // marker threshold: this fraction of the ideal peak contrast [-]
+  double min_diameter = 0.5;            // size filter: keep d_eq in [min, max] x d [-]
   double max_diameter = 2.0;
-  int band_voxels = 3;                   // grey tail integrated around each particle [voxels]
-  bool fill_holes = true;                // hollow particles become one solid label
-  bool keep_labels = false;              // return the label volume (4 bytes per voxel)
+  int band_voxels = 3;       // grey tail integrated around each particle [voxels]
+  bool fill_holes = true;    // hollow particles become one solid label
+  bool keep_labels = false;  // return the label volume (4 bytes per voxel)
   // Grey levels of background and particle; NaN: estimated from the image histogram, then
   // refined from voxels far from and deep inside the particles.
   double background = std::numeric_limits<double>::quiet_NaN();
@@ -36,22 +36,22 @@ struct SegmentParams {
 
 // One row per kept particle, parallel arrays. particles.id is the watershed label.
 struct Segmentation {
-  ParticleTable particles;                  // centre [m]; radius = d_eq / 2 [m]
-  std::vector<double> volume;               // envelope volume from partial volume [m^3]
-  std::vector<std::int64_t> voxel_count;    // binary voxels of the label
+  ParticleTable particles;                // centre [m]; radius = d_eq / 2 [m]
+  std::vector<double> volume;             // envelope volume from partial volume [m^3]
+  std::vector<std::int64_t> voxel_count;  // binary voxels of the label
   // Sphericity psi = pi^(1/3) (6 V)^(2/3) / A with V the voxel count and A the Cauchy-Crofton
   // area from the three axis projections, A = (2/3) * (exposed voxel faces): exact in the mean
   // for convex bodies, so ~1 for digital balls instead of the ~0.67 of raw face counting.
   std::vector<double> sphericity;
   std::vector<std::array<std::int32_t, 6>> bounding_box;  // i0, j0, k0, i1, j1, k1 (inclusive)
-  std::vector<std::int32_t> labels;         // only with keep_labels; 0 = background or removed
+  std::vector<std::int32_t> labels;                       // only with keep_labels; 0 = background or removed
 
   double background = 0.0, foreground = 0.0;  // grey levels used
   double threshold = 0.0;                     // binarization level (on the smoothed image)
   double marker_threshold = 0.0;              // minimum correlation of a marker
   std::size_t markers = 0;                    // watershed seeds (incl. marker-less components)
   std::size_t removed_small = 0, removed_large = 0;
-  double removed_volume_fraction = 0.0;       // removed / all segmented volume
+  double removed_volume_fraction = 0.0;  // removed / all segmented volume
 };
 
 // Ideal profile: grey fraction at distance r from the centre of a ball of radius R blurred by

@@ -20,15 +20,15 @@ namespace vmst::analysis {
 inline constexpr double kDegree = std::numbers::pi / 180.0;
 
 struct ShearDeformationParams {
-  int rings = 10;                                          // k equal-area rings (2D)
+  int rings = 10;                                            // k equal-area rings (2D)
   double axis_x = std::numeric_limits<double>::quiet_NaN();  // rotation axis [m]; NaN: volume centre
   double axis_y = std::numeric_limits<double>::quiet_NaN();
   double radius = std::numeric_limits<double>::quiet_NaN();  // outer radius of the rings [m]; NaN: inscribed
-  double applied_angle = 0.5 * kDegree;   // rotation applied between a and b [rad]
-  double margin = 1.0 * kDegree;          // search alpha in [-margin, applied + margin] [rad]
-  double resolution = 0.1 * kDegree;      // final angle step [rad] (0.01 deg for the pistons)
-  int z_step = 1;                         // evaluate every z_step-th slice
-  int slab_half_thickness = 2;            // correlate slices z -+ this many together [voxels]
+  double applied_angle = 0.5 * kDegree;                      // rotation applied between a and b [rad]
+  double margin = 1.0 * kDegree;      // search alpha in [-margin, applied + margin] [rad]
+  double resolution = 0.1 * kDegree;  // final angle step [rad] (0.01 deg for the pistons)
+  int z_step = 1;                     // evaluate every z_step-th slice
+  int slab_half_thickness = 2;        // correlate slices z -+ this many together [voxels]
   // Both tomograms are smoothed before correlating: interpolated raw noise biases the angle.
   double smoothing_sigma_voxels = 1.0;
   std::vector<std::string> validate() const;
@@ -36,13 +36,13 @@ struct ShearDeformationParams {
 
 // 2D local shear deformation on a grid of slices x rings (1D: one ring, no shift).
 struct LocalShearDeformation {
-  double axis_x = 0.0, axis_y = 0.0;   // [m]
-  std::vector<double> ring_edges;      // k+1 radii [m]
-  std::vector<double> ring_radius;     // k central radii (half the ring's area inside) [m]
-  std::vector<double> z;               // slice heights [m]
-  std::vector<double> angle;           // [slice * k + ring] rotation a -> b [rad]
-  std::vector<double> shift;           // [slice * k + ring] vertical shift a -> b [m]
-  std::vector<double> correlation;     // [slice * k + ring] best normalized cross-correlation
+  double axis_x = 0.0, axis_y = 0.0;  // [m]
+  std::vector<double> ring_edges;     // k+1 radii [m]
+  std::vector<double> ring_radius;    // k central radii (half the ring's area inside) [m]
+  std::vector<double> z;              // slice heights [m]
+  std::vector<double> angle;          // [slice * k + ring] rotation a -> b [rad]
+  std::vector<double> shift;          // [slice * k + ring] vertical shift a -> b [m]
+  std::vector<double> correlation;    // [slice * k + ring] best normalized cross-correlation
 
   std::size_t rings() const { return ring_radius.size(); }
   // Rotation and shift at (r, z), bilinear in z and the ring radii, clamped at the ends.

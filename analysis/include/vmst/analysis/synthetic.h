@@ -1,7 +1,7 @@
 // Synthetic data with known truth, for the tests, the benchmarks and round-trip checks:
-// spheres relaxed to no overlap in a walled box or a cylinder, voxelized with supersampled partial volume, blurred by a Gaussian
-// PSF and given Gaussian noise at a chosen contrast-to-noise ratio; torsional displacement
-// fields with an erf profile about an axis that may be offset or tilted.
+// spheres relaxed to no overlap in a walled box or a cylinder, voxelized with supersampled partial volume,
+// blurred by a Gaussian PSF and given Gaussian noise at a chosen contrast-to-noise ratio; torsional
+// displacement fields with an erf profile about an axis that may be offset or tilted.
 #pragma once
 
 #include <algorithm>
@@ -19,9 +19,9 @@
 namespace vmst::analysis::synthetic {
 
 struct Sphere {
-  double x, y, z;        // centre [voxels]
-  double r;              // radius [voxels]
-  double hollow = 0.0;   // inner radius of an empty core [voxels]; 0: solid
+  double x, y, z;       // centre [voxels]
+  double r;             // radius [voxels]
+  double hollow = 0.0;  // inner radius of an empty core [voxels]; 0: solid
 };
 
 // Pushes overlapping spheres apart until the largest overlap is below tol * d. `inside`
@@ -40,7 +40,8 @@ void relax(std::vector<Sphere>& s, double d, double tol, Clamp inside, int max_i
   for (int it = 0; it < max_iterations; ++it) {
     for (auto& c : cells) c.clear();
     for (std::size_t i = 0; i < s.size(); ++i)
-      cells[std::size_t((cell(2, s[i].z) * n[1] + cell(1, s[i].y)) * n[0] + cell(0, s[i].x))].push_back(int(i));
+      cells[std::size_t((cell(2, s[i].z) * n[1] + cell(1, s[i].y)) * n[0] + cell(0, s[i].x))].push_back(
+          int(i));
     double worst = 0;
     for (std::size_t i = 0; i < s.size(); ++i) {
       const long cx = cell(0, s[i].x), cy = cell(1, s[i].y), cz = cell(2, s[i].z);
@@ -66,13 +67,15 @@ void relax(std::vector<Sphere>& s, double d, double tol, Clamp inside, int max_i
 }
 
 // `count` spheres of diameter d in a walled box: centres at least r + margin from each face.
-inline std::vector<Sphere> pack_box(std::array<double, 3> box, double d, int count, double margin, std::uint64_t seed) {
+inline std::vector<Sphere> pack_box(std::array<double, 3> box, double d, int count, double margin,
+                                    std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   const double r = 0.5 * d;
   std::vector<Sphere> s;
   for (int i = 0; i < count; ++i) {
     double c[3];
-    for (int a = 0; a < 3; ++a) c[a] = std::uniform_real_distribution<double>(r + margin, box[a] - 1 - r - margin)(rng);
+    for (int a = 0; a < 3; ++a)
+      c[a] = std::uniform_real_distribution<double>(r + margin, box[a] - 1 - r - margin)(rng);
     s.push_back({c[0], c[1], c[2], r});
   }
   relax(s, d, 0.002, [&](Sphere& p) {
@@ -84,10 +87,12 @@ inline std::vector<Sphere> pack_box(std::array<double, 3> box, double d, int cou
 }
 
 // Spheres filling a cylinder (axis along z through (0, 0)) at packing fraction phi.
-inline std::vector<Sphere> pack_cylinder(double radius, double height, double d, double phi, std::uint64_t seed) {
+inline std::vector<Sphere> pack_cylinder(double radius, double height, double d, double phi,
+                                         std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   const double r = 0.5 * d, rc = radius - r;
-  const int count = int(phi * std::numbers::pi * radius * radius * height / (std::numbers::pi / 6 * d * d * d));
+  const int count =
+      int(phi * std::numbers::pi * radius * radius * height / (std::numbers::pi / 6 * d * d * d));
   std::vector<Sphere> s;
   std::uniform_real_distribution<double> u(-1, 1);
   while (int(s.size()) < count) {
@@ -114,7 +119,8 @@ inline double ball_occupancy(double dx, double dy, double dz, double r) {
   for (int a = 0; a < kSub; ++a)
     for (int b = 0; b < kSub; ++b)
       for (int c = 0; c < kSub; ++c) {
-        const double x = dx + (a + 0.5) / kSub - 0.5, y = dy + (b + 0.5) / kSub - 0.5, z = dz + (c + 0.5) / kSub - 0.5;
+        const double x = dx + (a + 0.5) / kSub - 0.5, y = dy + (b + 0.5) / kSub - 0.5,
+                     z = dz + (c + 0.5) / kSub - 0.5;
         inside += x * x + y * y + z * z < r * r;
       }
   return double(inside) / (kSub * kSub * kSub);
@@ -131,9 +137,12 @@ inline Volume render(const std::vector<Sphere>& spheres, std::array<std::size_t,
                      const Imaging& im, std::array<double, 3> origin = {}) {
   Volume v = make_volume(dims, voxel, origin, 0.0f);
   for (const auto& s : spheres) {
-    const long i0 = std::max(0L, long(std::floor(s.x - s.r - 1))), i1 = std::min(long(dims[0]) - 1, long(std::ceil(s.x + s.r + 1)));
-    const long j0 = std::max(0L, long(std::floor(s.y - s.r - 1))), j1 = std::min(long(dims[1]) - 1, long(std::ceil(s.y + s.r + 1)));
-    const long k0 = std::max(0L, long(std::floor(s.z - s.r - 1))), k1 = std::min(long(dims[2]) - 1, long(std::ceil(s.z + s.r + 1)));
+    const long i0 = std::max(0L, long(std::floor(s.x - s.r - 1))),
+               i1 = std::min(long(dims[0]) - 1, long(std::ceil(s.x + s.r + 1)));
+    const long j0 = std::max(0L, long(std::floor(s.y - s.r - 1))),
+               j1 = std::min(long(dims[1]) - 1, long(std::ceil(s.y + s.r + 1)));
+    const long k0 = std::max(0L, long(std::floor(s.z - s.r - 1))),
+               k1 = std::min(long(dims[2]) - 1, long(std::ceil(s.z + s.r + 1)));
     for (long k = k0; k <= k1; ++k)
       for (long j = j0; j <= j1; ++j)
         for (long i = i0; i <= i1; ++i) {

@@ -26,13 +26,14 @@ DetectionScore score_detection(const ParticleTable& truth, const ParticleTable& 
 
 struct LinkScore {
   std::size_t rows = 0, links = 0, correct = 0, linkable = 0, correct_linkable = 0;
-  double efficiency = 0.0;          // links / rows
-  double purity = 0.0;              // links joining the same true particle / links
-  double correct_of_linkable = 0.0; // correct links / rows whose true particle is found in b
+  double efficiency = 0.0;           // links / rows
+  double purity = 0.0;               // links joining the same true particle / links
+  double correct_of_linkable = 0.0;  // correct links / rows whose true particle is found in b
 };
 
 // true_a / true_b: true id of each row of frame a / b (-1: unmatched detection).
-LinkScore score_links(const Links& links, std::span<const std::int64_t> true_a, std::span<const std::int64_t> true_b);
+LinkScore score_links(const Links& links, std::span<const std::int64_t> true_a,
+                      std::span<const std::int64_t> true_b);
 
 // Times a track's true identity changes between consecutive frames (rows with a true id).
 std::size_t id_switches(const Tracks& tracks, std::span<const std::vector<std::int64_t>> true_ids);

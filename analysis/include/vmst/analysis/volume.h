@@ -16,7 +16,9 @@ struct Volume {
   std::vector<float> data;            // attenuation or grey value, size nx*ny*nz
 
   std::size_t size() const { return dims[0] * dims[1] * dims[2]; }
-  std::size_t index(std::size_t i, std::size_t j, std::size_t k) const { return (k * dims[1] + j) * dims[0] + i; }
+  std::size_t index(std::size_t i, std::size_t j, std::size_t k) const {
+    return (k * dims[1] + j) * dims[0] + i;
+  }
   float at(std::size_t i, std::size_t j, std::size_t k) const { return data[index(i, j, k)]; }
   // Position [m] of a (possibly fractional) voxel coordinate along one axis.
   double position(int axis, double voxel) const { return origin[axis] + voxel * voxel_size; }
