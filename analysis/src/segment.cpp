@@ -330,7 +330,10 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   if (params.fill_holes) {
     constexpr std::uint16_t kUnvisited = 1;
     for (auto& m : map) m = m ? kInside : kUnvisited;
+    // Reserved at its final size: grown by doubling, the freed smaller blocks stayed in the
+    // heap and were counted (33 MB of 123 MB peak for 200^3) long after the fill.
     std::vector<std::uint32_t> queue;
+    queue.reserve(static_cast<std::size_t>(std::count(map.begin(), map.end(), kUnvisited)));
     auto seed = [&](std::size_t p) {
       if (map[p] == kUnvisited) map[p] = 0, queue.push_back(static_cast<std::uint32_t>(p));
     };
@@ -414,6 +417,14 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   const std::uint32_t nx32 = std::uint32_t(nx), plane32 = std::uint32_t(nx * ny);  // 32-bit index arithmetic
   {
     std::vector<std::vector<std::uint32_t>> buckets(std::size_t(max_d2) + 1);
+    // Most voxels wait in the bucket of their own level: reserving those sizes avoids the
+    // doubling copies (reserved pages are only touched, so counted, when filled).
+    {
+      std::vector<std::size_t> count(buckets.size(), 0);
+      for (std::size_t p = 0; p < n; ++p)
+        if (map[p]) ++count[key(p)];
+      for (std::size_t b = 0; b < buckets.size(); ++b) buckets[b].reserve(count[b]);
+    }
     for (auto m : markers) {
       labels[m] = ++next_label;
       buckets[key(m)].push_back(m);

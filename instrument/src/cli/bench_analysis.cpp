@@ -1,7 +1,6 @@
 // `vmst bench analysis`: vmst's segmentation and linking against scikit-image + scipy on the
 // same synthetic volume, in one run, with the accuracy of each against the known truth.
 // trackpy is not packaged in Debian, so its linking rate is quoted from the reference notes.
-#include <sys/resource.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -34,10 +33,18 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// Peak resident set since the last reset_peak_rss() (VmHWM; Linux resets it on "5" written to
+// clear_refs), so the packing and rendering before the measurement do not count.
+void reset_peak_rss() {
+  std::ofstream("/proc/self/clear_refs") << "5";
+}
+
 double peak_rss_bytes() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return double(usage.ru_maxrss) * 1024.0;
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line))
+    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) * 1024.0;
+  return 0.0;
 }
 
 double current_rss_bytes() {
@@ -130,7 +137,8 @@ struct SegmentRun {
   analysis::DetectionScore score;
 };
 
-SegmentRun run_segment(const Volume& v, const analysis::ParticleTable& truth, double d, int threads) {
+SegmentRun run_segment(const Volume& v, const analysis::ParticleTable& truth, double d, int threads,
+                       long repeats) {
 #ifdef _OPENMP
   omp_set_num_threads(threads);
 #endif
@@ -139,7 +147,7 @@ SegmentRun run_segment(const Volume& v, const analysis::ParticleTable& truth, do
   p.psf_sigma = kVoxel;
   SegmentRun best;
   best.seconds = 1e300;
-  for (int repeat = 0; repeat < 2; ++repeat) {  // the faster of two: the machine is shared
+  for (long repeat = 0; repeat < repeats; ++repeat) {  // the fastest run: the machine is shared
     const auto t0 = std::chrono::steady_clock::now();
     const analysis::Segmentation seg = analysis::segment(v, p);
     const double s = seconds_since(t0);
@@ -170,10 +178,12 @@ int run_bench_analysis(std::span<const std::string> args) {
   const double phi = options.number_or("phi", 0.36, "packing fraction of the synthetic spheres");
   const double cnr = options.number_or("cnr", 8.0, "contrast-to-noise ratio");
   const long particles = options.integer_or("particles", 100000, "particles per frame for linking");
+  const long repeats =
+      options.integer_or("repeats", 2, "segmentation runs per thread count (the fastest counts)");
   const bool peer =
       !options.flag("no-peer", "skip the scikit-image pipeline (e.g. for the 512^3 memory figure)");
   if (!options.finish()) return 0;
-  if (edge < 32 || phi <= 0 || phi > 0.6 || cnr <= 0 || particles < 1000)
+  if (edge < 32 || phi <= 0 || phi > 0.6 || cnr <= 0 || particles < 1000 || repeats < 1)
     throw UsageError("bench analysis: bad option value");
   const int threads = std::max(1, [] {
 #ifdef _OPENMP
@@ -196,10 +206,13 @@ int run_bench_analysis(std::span<const std::string> args) {
       spheres, {std::size_t(edge), std::size_t(edge), std::size_t(edge)}, kVoxel, im);
   const analysis::ParticleTable truth = analysis::synthetic::to_table(spheres, kVoxel);
   const double rss_before = current_rss_bytes();
+  reset_peak_rss();
 
-  const SegmentRun one = run_segment(v, truth, d, 1);
-  const SegmentRun two = threads > 1 ? run_segment(v, truth, d, 2) : one;
+  // Peak memory of the first (single-thread) segmentation alone: later runs start from a heap
+  // the earlier ones left fragmented.
+  const SegmentRun one = run_segment(v, truth, d, 1, repeats);
   const double extra_bytes_per_voxel = (peak_rss_bytes() - rss_before) / double(v.size());
+  const SegmentRun two = threads > 1 ? run_segment(v, truth, d, 2, repeats) : one;
 
   // Linking: a relaxed-lattice packing with Gaussian steps of 0.14 d per axis, R = 0.5 d.
   std::mt19937_64 rng(5);
