@@ -23,10 +23,12 @@ struct AxisFit {
 };
 
 // Pairs (a[i], b[links.target[i]]) of one or more steps; each pair's perpendicular bisector
-// passes through the centre, so the Kasa circle condition |c - p1|^2 = |c - p2|^2 is linear in c.
-// Least squares per height bin of `bin_height`, weighted by the squared chord (long arcs of
-// fast particles decide; particles at rest carry no weight). Bins with too little weight are
-// left out of the straight-line fit.
+// passes through the centre, so the Kasa circle condition |c - p1|^2 = |c - p2|^2 is linear in c
+// (no need to group particles by speed: every pair has its own circle about the same centre).
+// Least squares per height bin of `bin_height` (the possibly curved axis) and, over all pairs at
+// once, for the line c(z) = c0 + t z. The linear form weights each pair by its squared chord:
+// long arcs of fast particles decide, particles at rest carry no weight; chords shorter than
+// min_chord [m] are skipped.
 struct StepPairs {
   const ParticleTable* a;
   const ParticleTable* b;
