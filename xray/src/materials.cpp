@@ -1,0 +1,105 @@
+#include "vmst/xray/materials.h"
+
+#include <xraylib.h>
+
+#include <cmath>
+#include <stdexcept>
+
+namespace vmst::xray {
+
+double attenuation(const Material& material, double energy_keV) {
+  xrl_error* error = nullptr;
+  const double mass_attenuation = CS_Total_CP(material.formula.c_str(), energy_keV, &error);  // cm^2/g
+  if (error != nullptr) {
+    const std::string message = error->message;
+    xrl_error_free(error);
+    throw std::invalid_argument("material '" + material.name + "' (" + material.formula +
+                                "): xraylib: " + message);
+  }
+  // (cm^2/g) * (kg/m^3 -> g/cm^3: 1e-3) * (1/cm -> 1/m: 100)
+  return mass_attenuation * material.density * 1e-3 * 100.0;
+}
+
+Material borosilicate() { return {"borosilicate", "Glass, Pyrex", 2230, 0}; }
+Material soda_lime_glass() { return {"soda-lime glass", "Glass, Plate", 2500, 0}; }
+Material potassium_chloride() { return {"KCl", "KCl", 1984, 0}; }
+Material peek() { return {"PEEK", "C19H12O3", 1320, 0}; }
+
+std::vector<std::string> SpectrumParams::validate() const {
+  std::vector<std::string> problems;
+  if (!(tube_voltage_kV > 1)) problems.push_back("spectrum: tube_voltage_kV must be > 1");
+  if (!(bin_width_keV > 0)) problems.push_back("spectrum: bin_width_keV must be > 0");
+  if (!(min_energy_keV > 1 && min_energy_keV < tube_voltage_kV))
+    problems.push_back("spectrum: min_energy_keV must lie in (1, tube_voltage_kV)");
+  if (beryllium_window < 0 || aluminium_filter < 0 || air_path < 0)
+    problems.push_back("spectrum: filter thicknesses must be >= 0");
+  if (!(scintillator_thickness > 0)) problems.push_back("spectrum: scintillator_thickness must be > 0");
+  return problems;
+}
+
+std::vector<std::string> BeamParams::validate() const {
+  std::vector<std::string> problems;
+  if (!(effective_energy_keV > 1 && effective_energy_keV < 500))
+    problems.push_back("beam: effective_energy_keV must lie in (1, 500)");
+  if (spectral == Spectral::polychromatic)
+    for (auto& problem : spectrum.validate()) problems.push_back(problem);
+  return problems;
+}
+
+double Spectrum::mean_energy_keV() const {
+  double sum = 0;
+  for (std::size_t k = 0; k < weight.size(); ++k) sum += weight[k] * energy_keV[k];
+  return sum;
+}
+
+Spectrum tube_spectrum(const SpectrumParams& p) {
+  const Material beryllium{"beryllium window", "Be", 1848, 0};
+  const Material aluminium{"aluminium filter", "Al", 2699, 0};
+  const Material air{"air", "Air, Dry (near sea level)", 1.205, 0};
+  const Material csi{"CsI scintillator", "CsI", 4510, 0};
+  Spectrum s;
+  double total = 0;
+  for (double e = p.min_energy_keV + 0.5 * p.bin_width_keV; e < p.tube_voltage_kV; e += p.bin_width_keV) {
+    const double photons = (p.tube_voltage_kV - e) / e;
+    const double filtered = photons * std::exp(-attenuation(beryllium, e) * p.beryllium_window -
+                                               attenuation(aluminium, e) * p.aluminium_filter -
+                                               attenuation(air, e) * p.air_path);
+    const double absorbed = 1 - std::exp(-attenuation(csi, e) * p.scintillator_thickness);
+    const double signal = filtered * absorbed * e;  // energy-integrating detector
+    s.energy_keV.push_back(e);
+    s.weight.push_back(signal);
+    total += signal;
+  }
+  for (double& w : s.weight) w /= total;
+  return s;
+}
+
+AttenuationTable make_attenuation_table(const std::vector<Material>& materials, const BeamParams& beam) {
+  AttenuationTable table;
+  if (beam.spectral == Spectral::monochromatic) {
+    table.spectrum.energy_keV = {beam.effective_energy_keV};
+    table.spectrum.weight = {1.0};
+  } else {
+    table.spectrum = tube_spectrum(beam.spectrum);
+  }
+  for (const Material& material : materials) {
+    std::vector<double> mu;
+    for (double e : table.spectrum.energy_keV)
+      mu.push_back(beam.spectral == Spectral::monochromatic && material.mu_effective > 0 ? material.mu_effective
+                                                                                         : attenuation(material, e));
+    table.mu.push_back(std::move(mu));
+  }
+  return table;
+}
+
+double AttenuationTable::transmission(const float* path_lengths, std::size_t stride) const {
+  double t = 0;
+  for (int b = 0; b < bin_count(); ++b) {
+    double line_integral = 0;
+    for (int m = 0; m < material_count(); ++m) line_integral += mu[m][b] * path_lengths[m * stride];
+    t += spectrum.weight[b] * std::exp(-line_integral);
+  }
+  return t;
+}
+
+}  // namespace vmst::xray
