@@ -157,6 +157,9 @@ Projector::Projector(const Scene& scene, const ScanGeometry& geometry, const Pro
       throw std::invalid_argument("scene: piston material index out of range");
 }
 
+Projector::~Projector() = default;
+Projector::Projector(Projector&&) noexcept = default;
+
 void Projector::path_lengths(int view, int row_begin, int row_end, std::span<float> out) {
   const std::size_t needed = std::size_t(material_count()) * (row_end - row_begin) * geometry_.columns;
   if (row_begin < 0 || row_end > geometry_.rows || row_begin > row_end || out.size() < needed)

@@ -26,6 +26,8 @@ class Projector {
  public:
   // Keeps references to scene and geometry: both must outlive the projector.
   Projector(const Scene& scene, const ScanGeometry& geometry, const ProjectParams& params);
+  ~Projector();
+  Projector(Projector&&) noexcept;
 
   int material_count() const { return static_cast<int>(scene_.materials.size()); }
   // Path length [m] through each material for rows [row_begin, row_end) of one view, layout
