@@ -1,0 +1,251 @@
+#include "vmst/xray/backproject.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
+namespace vmst::xray {
+
+namespace {
+
+constexpr int kViewBlock = 8;         // views accumulated per pass over a slice
+constexpr float kMaxPermuteSlope = 1.9f;  // 16 voxels then span <= 30 detector samples
+
+// A view's projection in voxel-index form: h(ix, iy, iz) = base + ix dx + iy dy + iz dz,
+// (i, j) = (h0 / h2, h1 / h2); weight = kappa2 / h2^2 for cone beam (FDK), 1 for parallel.
+struct VoxelMap {
+  Eigen::Vector3d base, dx, dy, dz;
+  double kappa2 = 1;
+  bool is_cone = false;
+};
+
+VoxelMap voxel_map(const ScanGeometry& scan, const VolumeGeometry& volume, int view) {
+  const Projection p = scan.projection(view);
+  VoxelMap map;
+  const Vec3 origin = volume.voxel_centre(0, 0, 0);
+  map.base = p.m.leftCols<3>() * origin + p.m.col(3);
+  map.dx = p.m.col(0) * volume.voxel_size;
+  map.dy = p.m.col(1) * volume.voxel_size;
+  map.dz = p.m.col(2) * volume.voxel_size;
+  map.is_cone = scan.beam == Beam::cone;
+  if (map.is_cone) {
+    const double kappa = scan.source_axis_distance(view) / scan.source_detector_distance(view);
+    map.kappa2 = kappa * kappa;
+  }
+  return map;
+}
+
+// j does not change within a slice (parallel beam, axis not tilted).
+bool is_row_constant(const VoxelMap& map, const VolumeGeometry& volume) {
+  return !map.is_cone && std::abs(map.dx.y()) * volume.nx + std::abs(map.dy.y()) * volume.ny < 1e-6;
+}
+
+// Bilinear sample of a view's row window; zero outside the detector.
+inline float sample(const float* rows, int row_begin, int row_end, int columns, float i, float j) {
+  const float fi0 = std::floor(i), fj0 = std::floor(j);
+  const int i0 = int(fi0), j0 = int(fj0);
+  const float fi = i - fi0, fj = j - fj0;
+  float value = 0;
+  for (int b = 0; b < 2; ++b) {
+    const int jj = j0 + b;
+    if (jj < row_begin || jj >= row_end) continue;
+    const float* row = rows + std::size_t(jj - row_begin) * columns;
+    const float wj = b ? fj : 1 - fj;
+    if (i0 >= 0 && i0 < columns) value += wj * (1 - fi) * row[i0];
+    if (i0 + 1 >= 0 && i0 + 1 < columns) value += wj * fi * row[i0 + 1];
+  }
+  return value;
+}
+
+// The general kernel: one voxel row per call, all views.
+void backproject_general(const std::vector<VoxelMap>& maps, const RowWindow& window, int columns,
+                         const VolumeGeometry& volume, int iy, int iz, float scale, float* out) {
+  const std::size_t view_size = std::size_t(window.row_end - window.row_begin) * columns;
+  for (std::size_t k = 0; k < maps.size(); ++k) {
+    const VoxelMap& m = maps[k];
+    const Eigen::Vector3d h0 = m.base + iy * m.dy + iz * m.dz;
+    const float* rows = window.data.data() + k * view_size;
+    const float hx = float(h0.x()), hy = float(h0.y()), hz = float(h0.z());
+    const float dhx = float(m.dx.x()), dhy = float(m.dx.y()), dhz = float(m.dx.z());
+    const float kappa2 = float(m.kappa2) * scale;
+    for (int ix = 0; ix < volume.nx; ++ix) {
+      const float w = hz + ix * dhz, inverse = 1.0f / w;
+      const float i = (hx + ix * dhx) * inverse, j = (hy + ix * dhy) * inverse;
+      const float weight = m.is_cone ? kappa2 * inverse * inverse : scale;
+      out[ix] += weight * sample(rows, window.row_begin, window.row_end, columns, i, j);
+    }
+  }
+}
+
+// The parallel-beam kernel for one slice: rows blended once per view, then linear
+// interpolation along image rows, kViewBlock views per sweep over the slice.
+void backproject_parallel_slice(const std::vector<VoxelMap>& maps, const RowWindow& window, int columns,
+                                const VolumeGeometry& volume, int iz, int margin, float scale, float* slice,
+                                std::vector<float>& blended) {
+  const std::size_t view_size = std::size_t(window.row_end - window.row_begin) * columns;
+  const int stride = columns + 2 * margin;
+  const int views = static_cast<int>(maps.size());
+  const int nx = volume.nx;
+  for (int k0 = 0; k0 < views; k0 += kViewBlock) {
+    const int block = std::min(kViewBlock, views - k0);
+    float slope[kViewBlock], start[kViewBlock], start_dy[kViewBlock];
+    const float* row[kViewBlock];
+    for (int b = 0; b < block; ++b) {
+      const VoxelMap& m = maps[k0 + b];
+      const Eigen::Vector3d h = m.base + iz * m.dz;
+      const double j = h.y();
+      const int j0 = static_cast<int>(std::floor(j));
+      const float fj = float(j - j0);
+      float* out = blended.data() + std::size_t(b) * stride + margin;
+      const float* rows = window.data.data() + (k0 + b) * view_size;
+      const bool has0 = j0 >= window.row_begin && j0 < window.row_end;
+      const bool has1 = j0 + 1 >= window.row_begin && j0 + 1 < window.row_end;
+      const float* r0 = rows + std::size_t(j0 - window.row_begin) * columns;
+      const float* r1 = r0 + columns;
+      for (int i = 0; i < columns; ++i)
+        out[i] = scale * ((has0 ? (1 - fj) * r0[i] : 0.0f) + (has1 ? fj * r1[i] : 0.0f));
+      slope[b] = float(m.dx.x());
+      start[b] = float(h.x());
+      start_dy[b] = float(m.dy.x());
+      row[b] = out;
+    }
+    for (int iy = 0; iy < volume.ny; ++iy) {
+      float* image = slice + std::size_t(iy) * nx;
+      float s0[kViewBlock];
+      for (int b = 0; b < block; ++b) s0[b] = start[b] + float(iy) * start_dy[b];
+      int x0 = 0;
+#if defined(__AVX512F__)
+      const __m512 lane = _mm512_setr_ps(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+      const __m512i one = _mm512_set1_epi32(1);
+      for (; x0 + 16 <= nx; x0 += 16) {
+        __m512 acc = _mm512_loadu_ps(image + x0);
+        for (int b = 0; b < block; ++b) {
+          const float s = std::fmaf(float(x0), slope[b], s0[b]);
+          const __m512 position = _mm512_fmadd_ps(lane, _mm512_set1_ps(slope[b]), _mm512_set1_ps(s));
+          // Lowest position of the 16, computed exactly as its lane is.
+          const float lowest = slope[b] >= 0 ? s : std::fmaf(15.0f, slope[b], s);
+          const int base = static_cast<int>(std::floor(lowest));
+          const float* window16 = row[b] + base;
+          const __m512 w0 = _mm512_loadu_ps(window16), w1 = _mm512_loadu_ps(window16 + 16);
+          // Masked forms with a defined source: GCC 12 warns on the unmasked ones' undefined source.
+          const __m512 floor = _mm512_mask_roundscale_ps(position, 0xffff, position,
+                                                         _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+          const __m512i index = _mm512_sub_epi32(_mm512_mask_cvttps_epi32(one, 0xffff, floor), _mm512_set1_epi32(base));
+          const __m512 fraction = _mm512_sub_ps(position, floor);
+          const __m512 left = _mm512_permutex2var_ps(w0, index, w1);
+          const __m512 right = _mm512_permutex2var_ps(w0, _mm512_add_epi32(index, one), w1);
+          acc = _mm512_add_ps(acc, _mm512_fmadd_ps(fraction, _mm512_sub_ps(right, left), left));
+        }
+        _mm512_storeu_ps(image + x0, acc);
+      }
+#endif
+      for (int ix = x0; ix < nx; ++ix) {
+        float sum = 0;
+        for (int b = 0; b < block; ++b) {
+          const float position = std::fmaf(float(ix), slope[b], s0[b]);
+          const float floor = std::floor(position);
+          const int i0 = static_cast<int>(floor);
+          const float fraction = position - floor;
+          sum += row[b][i0] + fraction * (row[b][i0 + 1] - row[b][i0]);
+        }
+        image[ix] += sum;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+std::pair<int, int> rows_for_slices(const ScanGeometry& scan, const VolumeGeometry& volume, int z_begin, int z_end) {
+  double j_min = 1e300, j_max = -1e300;
+  const double half = 0.5 * volume.voxel_size;
+  const Vec3 lo = volume.voxel_centre(0, 0, z_begin) - Vec3(half, half, half);
+  const Vec3 hi = volume.voxel_centre(volume.nx - 1, volume.ny - 1, z_end - 1) + Vec3(half, half, half);
+  for (int k = 0; k < scan.view_count(); ++k) {
+    const Projection p = scan.projection(k);
+    for (int corner = 0; corner < 8; ++corner) {
+      const Vec3 x(corner & 1 ? hi.x() : lo.x(), corner & 2 ? hi.y() : lo.y(), corner & 4 ? hi.z() : lo.z());
+      const double j = p(x).y();
+      j_min = std::min(j_min, j);
+      j_max = std::max(j_max, j);
+    }
+  }
+  const int first = std::clamp(static_cast<int>(std::floor(j_min)), 0, scan.rows);
+  const int last = std::clamp(static_cast<int>(std::floor(j_max)) + 2, 0, scan.rows);
+  return {first, std::max(first, last)};
+}
+
+void backproject(const ScanGeometry& scan, const VolumeGeometry& volume, int z_begin, int z_end,
+                 const RowWindow& window, float scale, std::span<float> volume_slab) {
+  const int columns = scan.columns;
+  const std::size_t slice_size = std::size_t(volume.nx) * volume.ny;
+  if (volume_slab.size() < slice_size * (z_end - z_begin) ||
+      window.data.size() < std::size_t(scan.view_count()) * (window.row_end - window.row_begin) * columns)
+    throw std::invalid_argument("backproject: slab or row window too small");
+  std::vector<VoxelMap> maps;
+  bool is_fast = true;
+  for (int k = 0; k < scan.view_count(); ++k) {
+    maps.push_back(voxel_map(scan, volume, k));
+    is_fast = is_fast && is_row_constant(maps.back(), volume) && std::abs(maps.back().dx.x()) <= kMaxPermuteSlope;
+  }
+  if (is_fast) {
+    // Zero margins wide enough for every voxel of a slice, plus the 32-sample window.
+    double i_min = 0, i_max = columns - 1;
+    for (const VoxelMap& m : maps)
+      for (int corner = 0; corner < 4; ++corner) {
+        const double i = m.base.x() + (corner & 1 ? volume.nx - 1 : 0) * m.dx.x() + (corner & 2 ? volume.ny - 1 : 0) * m.dy.x();
+        i_min = std::min(i_min, i);
+        i_max = std::max(i_max, i);
+      }
+    const int margin = static_cast<int>(std::ceil(std::max(-i_min, i_max - columns))) + 40;
+#pragma omp parallel
+    {
+      std::vector<float> blended(std::size_t(kViewBlock) * (columns + 2 * margin), 0.0f);
+#pragma omp for schedule(dynamic, 1)
+      for (int iz = z_begin; iz < z_end; ++iz)
+        backproject_parallel_slice(maps, window, columns, volume, iz, margin, scale,
+                                   volume_slab.data() + (iz - z_begin) * slice_size, blended);
+    }
+  } else {
+#pragma omp parallel for schedule(dynamic, 4) collapse(2)
+    for (int iz = z_begin; iz < z_end; ++iz)
+      for (int iy = 0; iy < volume.ny; ++iy)
+        backproject_general(maps, window, columns, volume, iy, iz, scale,
+                            volume_slab.data() + (iz - z_begin) * slice_size + std::size_t(iy) * volume.nx);
+  }
+}
+
+void forward_project_voxels(const ScanGeometry& scan, const VolumeGeometry& volume, int z_begin, int z_end,
+                            std::span<const float> volume_slab, int row_begin, int row_end, std::span<float> window) {
+  const int columns = scan.columns;
+  const std::size_t view_size = std::size_t(row_end - row_begin) * columns;
+  for (int k = 0; k < scan.view_count(); ++k) {
+    const VoxelMap m = voxel_map(scan, volume, k);
+    float* rows = window.data() + k * view_size;
+    for (int iz = z_begin; iz < z_end; ++iz)
+      for (int iy = 0; iy < volume.ny; ++iy)
+        for (int ix = 0; ix < volume.nx; ++ix) {
+          const Eigen::Vector3d h = m.base + ix * m.dx + iy * m.dy + iz * m.dz;
+          const double i = h.x() / h.z(), j = h.y() / h.z();
+          const double weight = m.is_cone ? m.kappa2 / (h.z() * h.z()) : 1.0;
+          const double value =
+              weight * volume_slab[(std::size_t(iz - z_begin) * volume.ny + iy) * volume.nx + ix];
+          const int i0 = static_cast<int>(std::floor(i)), j0 = static_cast<int>(std::floor(j));
+          const double fi = i - i0, fj = j - j0;
+          for (int b = 0; b < 2; ++b)
+            for (int a = 0; a < 2; ++a) {
+              const int ii = i0 + a, jj = j0 + b;
+              if (ii < 0 || ii >= columns || jj < row_begin || jj >= row_end) continue;
+              rows[std::size_t(jj - row_begin) * columns + ii] +=
+                  float(value * (a ? fi : 1 - fi) * (b ? fj : 1 - fj));
+            }
+        }
+  }
+}
+
+}  // namespace vmst::xray
