@@ -147,6 +147,14 @@ Object Object::create_group(std::string_view relative_path) const {
   return Object(std::move(handle), file_, join(path_, relative_path));
 }
 
+void Object::link(std::string_view name, std::string_view target) const {
+  Handle links(check(H5Pcreate(H5P_LINK_CREATE), "link property list"));
+  H5Pset_create_intermediate_group(links.id(), 1);
+  check_status(H5Lcreate_hard(id(), std::string(target).c_str(), id(), std::string(name).c_str(), links.id(),
+                              H5P_DEFAULT),
+               "link " + where(name) + " -> " + std::string(target));
+}
+
 Object Object::dataset(std::string_view relative_path) const {
   std::string path(relative_path);
   Handle handle(check(H5Dopen2(id(), path.c_str(), H5P_DEFAULT), "no dataset " + where(relative_path)));

@@ -70,6 +70,9 @@ class Object {
   Object create_group(std::string_view relative_path) const;  // creates missing parents too
   Object dataset(std::string_view relative_path) const;       // opens a dataset (for attributes)
   std::vector<std::string> children() const;                  // names of direct members
+  // A hard link `name` here to the existing object at `target` (absolute, or relative to this
+  // object), e.g. NeXus NXdata entries that point at the detector's data.
+  void link(std::string_view name, std::string_view target) const;
 
   template <typename T>
   Object write(std::string_view name, std::span<const T> values, std::vector<hsize_t> dims,
