@@ -12,7 +12,9 @@ TEST(H5Link, HardLinkReadsTheSameDataAndBadTargetsNameTheFile) {
   {
     File file(file_name, Mode::create_truncate);
     Object detector = file.create_group("entry/instrument/detector");
-    detector.write<float>("data", std::vector<float>{1, 2, 3}, {.units = "counts"});
+    WriteOptions options;
+    options.units = "counts";
+    detector.write<float>("data", std::vector<float>{1, 2, 3}, options);
     file.create_group("entry/data").link("data", "/entry/instrument/detector/data");
     EXPECT_THROW(file.link("entry/broken", "/entry/missing"), Error);
     try {
