@@ -1,0 +1,87 @@
+// NXtomo, volume and TIFF round trips.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <filesystem>
+
+#include "vmst/xray/io.h"
+
+namespace vmst::xray {
+namespace {
+
+std::string temp(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("vmst_xray_io_" + name)).string();
+}
+
+TEST(NXtomo, FramesKeysAndAnglesRoundTrip) {
+  CtParams ct;
+  ct.scan.beam = Beam::cone;
+  ct.scan.detector_columns = 24;
+  ct.scan.detector_rows = 16;
+  ct.scan.view_count = 6;
+  ct.scan.axis_offset = 2 * ct.scan.object_pixel_size();
+  ct.detector.flat_count = 3;
+  ct.detector.dark_count = 2;
+  Scene scene;
+  scene.materials.push_back(borosilicate());
+  scene.spheres.push_back({0, 0, 0, 5e-6, 0, 0});
+  const Radiographs r = acquire(scene, ct);
+  const std::string file_name = temp("nxtomo.h5");
+  {
+    h5::File file(file_name, h5::Mode::create_truncate);
+    write_nxtomo(file, "entry", r, ct);
+  }
+  h5::File file(file_name, h5::Mode::read_only);
+  EXPECT_EQ(file.group("entry").read_string("definition"), "NXtomo");
+  const auto keys = file.group("entry/instrument/detector").read<std::int32_t>("image_key").data;
+  EXPECT_EQ(keys, (std::vector<std::int32_t>{1, 1, 1, 2, 2, 0, 0, 0, 0, 0, 0}));
+  const auto data = file.group("entry/data").read<std::uint16_t>("data");  // through the NXdata link
+  EXPECT_EQ(data.dims, (std::vector<hsize_t>{11, 8, 12}));  // 2x2 binning
+  // Frame 5 is projection 0; its counts are the rounded ADU.
+  EXPECT_EQ(data.data[5 * 96 + 70], std::uint16_t(std::lround(r.projections[70])));
+  const auto angles = file.group("entry/sample").read<double>("rotation_angle").data;
+  EXPECT_DOUBLE_EQ(angles[5 + 3], 180.0);
+  EXPECT_EQ(file.dataset("entry/sample/rotation_angle").attribute_string("units"), "degree");
+  EXPECT_DOUBLE_EQ(file.group("entry/instrument/detector").read_scalar<double>("x_rotation_axis_pixel_position"),
+                   5.5 + 2);
+  EXPECT_DOUBLE_EQ(file.group("entry/instrument/source").read_scalar<double>("distance"), -50e-3);
+  std::filesystem::remove(file_name);
+}
+
+TEST(Volume, Float32IsExactAndUint16KeepsItsScale) {
+  const VolumeGeometry g{5, 4, 3, 2.2e-6, Vec3(1e-6, 0, 0)};
+  std::vector<float> v(g.voxel_count());
+  for (std::size_t k = 0; k < v.size(); ++k) v[k] = 220.0f * std::sin(0.3f * k) - 10;
+  const std::string file_name = temp("volume.h5");
+  {
+    h5::File file(file_name, h5::Mode::create_truncate);
+    write_volume(file, "float", v, g);
+    write_volume(file, "quantized", v, g, VolumeEncoding::uint16);
+  }
+  h5::File file(file_name, h5::Mode::read_only);
+  EXPECT_EQ(read_volume(file, "float"), v);
+  const std::vector<float> q = read_volume(file, "quantized");
+  const double step = 440.0 / 65535;
+  for (std::size_t k = 0; k < v.size(); ++k) ASSERT_NEAR(q[k], v[k], 0.51 * step + 1e-4);
+  EXPECT_EQ(file.dataset("quantized").attribute_string("units"), "1/m");
+  EXPECT_DOUBLE_EQ(file.dataset("float").attribute_double("voxel_size"), 2.2e-6);
+  std::filesystem::remove(file_name);
+}
+
+TEST(Tiff, StackHoldsOneFloatSlicePerFile) {
+  const VolumeGeometry g{7, 5, 3, 1e-6, Vec3::Zero()};
+  std::vector<float> v(g.voxel_count());
+  for (std::size_t k = 0; k < v.size(); ++k) v[k] = 0.5f * k;
+  const std::string directory = temp("tiff");
+  EXPECT_EQ(write_tiff_stack(directory, "slice", v, g), 3);
+  const cv::Mat slice = cv::imread(directory + "/slice_0002.tif", cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(slice.type(), CV_32F);
+  ASSERT_EQ(slice.rows, 5);
+  ASSERT_EQ(slice.cols, 7);
+  EXPECT_EQ(slice.at<float>(3, 4), v[2 * 35 + 3 * 7 + 4]);
+  std::filesystem::remove_all(directory);
+}
+
+}  // namespace
+}  // namespace vmst::xray
