@@ -62,23 +62,118 @@ inline float sample(const float* rows, int row_begin, int row_end, int columns, 
   return value;
 }
 
-// The general kernel: one voxel row per call, all views.
-void backproject_general(const std::vector<VoxelMap>& maps, const RowWindow& window, int columns,
-                         const VolumeGeometry& volume, int iy, int iz, float scale, float* out) {
+// Rows of kViewBlock views copied with zero margins, so that a 32-sample window read at any
+// base within the margins stays inside the buffer; one extra zero row stands for every row off
+// the window.
+struct PaddedBlock {
+  int margin = 0, stride = 0, rows = 0, row_begin = 0;
+  std::vector<float> data;  // [view in block][row (rows = the zero row)][stride]
+  const float* row(int b, int j) const {
+    const int r = j >= row_begin && j < row_begin + rows ? j - row_begin : rows;
+    return data.data() + (std::size_t(b) * (rows + 1) + r) * stride + margin;
+  }
+};
+
+// Sample at (i, j) by the scalar rule, for blocks the vector kernel cannot take.
+inline float scalar_term(const VoxelMap& m, const float* rows, const RowWindow& window, int columns, float hx,
+                         float hy, float hz, float scale) {
+  const float inverse = 1.0f / hz;
+  const float weight = m.is_cone ? float(m.kappa2) * scale * inverse * inverse : scale;
+  return weight * sample(rows, window.row_begin, window.row_end, columns, hx * inverse, hy * inverse);
+}
+
+// The projective kernel (cone beam, tilted axes: j varies along an image row). Along a row,
+// i and j are monotonic in x, so 16 voxels span lanes 0 and 15: when they cover <= 30 samples
+// and at most two detector cells vertically, three rows' 32-sample windows and permutes replace
+// the gathers; otherwise the block falls back to scalar sampling.
+void backproject_projective_row(const std::vector<VoxelMap>& maps, int k0, int block, const PaddedBlock& padded,
+                                const RowWindow& window, int columns, const VolumeGeometry& volume, int iy, int iz,
+                                float scale, float* out) {
   const std::size_t view_size = std::size_t(window.row_end - window.row_begin) * columns;
-  for (std::size_t k = 0; k < maps.size(); ++k) {
-    const VoxelMap& m = maps[k];
-    const Eigen::Vector3d h0 = m.base + iy * m.dy + iz * m.dz;
-    const float* rows = window.data.data() + k * view_size;
-    const float hx = float(h0.x()), hy = float(h0.y()), hz = float(h0.z());
-    const float dhx = float(m.dx.x()), dhy = float(m.dx.y()), dhz = float(m.dx.z());
-    const float kappa2 = float(m.kappa2) * scale;
-    for (int ix = 0; ix < volume.nx; ++ix) {
-      const float w = hz + ix * dhz, inverse = 1.0f / w;
-      const float i = (hx + ix * dhx) * inverse, j = (hy + ix * dhy) * inverse;
-      const float weight = m.is_cone ? kappa2 * inverse * inverse : scale;
-      out[ix] += weight * sample(rows, window.row_begin, window.row_end, columns, i, j);
+  const int nx = volume.nx;
+  float hx0[kViewBlock], hy0[kViewBlock], hz0[kViewBlock], dhx[kViewBlock], dhy[kViewBlock], dhz[kViewBlock];
+  float weight_scale[kViewBlock];
+  for (int b = 0; b < block; ++b) {
+    const VoxelMap& m = maps[k0 + b];
+    const Eigen::Vector3d h = m.base + iy * m.dy + iz * m.dz;
+    hx0[b] = float(h.x()), hy0[b] = float(h.y()), hz0[b] = float(h.z());
+    dhx[b] = float(m.dx.x()), dhy[b] = float(m.dx.y()), dhz[b] = float(m.dx.z());
+    weight_scale[b] = m.is_cone ? float(m.kappa2) * scale : scale;
+  }
+  int x0 = 0;
+#if defined(__AVX512F__)
+  const __m512 lane = _mm512_setr_ps(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m512i one = _mm512_set1_epi32(1);
+  const __m512 two = _mm512_set1_ps(2.0f);
+  for (; x0 + 16 <= nx; x0 += 16) {
+    __m512 acc = _mm512_loadu_ps(out + x0);
+    const __m512 x = _mm512_add_ps(lane, _mm512_set1_ps(float(x0)));
+    for (int b = 0; b < block; ++b) {
+      const VoxelMap& m = maps[k0 + b];
+      // 1 / w by the 14-bit reciprocal and one Newton step (relative error ~1e-7).
+      const __m512 w = _mm512_fmadd_ps(x, _mm512_set1_ps(dhz[b]), _mm512_set1_ps(hz0[b]));
+      const __m512 estimate = _mm512_mask_rcp14_ps(w, 0xffff, w);
+      const __m512 inverse = _mm512_mul_ps(estimate, _mm512_fnmadd_ps(w, estimate, two));
+      const __m512 i = _mm512_mul_ps(_mm512_fmadd_ps(x, _mm512_set1_ps(dhx[b]), _mm512_set1_ps(hx0[b])), inverse);
+      const __m512 j = _mm512_mul_ps(_mm512_fmadd_ps(x, _mm512_set1_ps(dhy[b]), _mm512_set1_ps(hy0[b])), inverse);
+      const __m512 i_floor = _mm512_mask_roundscale_ps(i, 0xffff, i, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+      const __m512 j_floor = _mm512_mask_roundscale_ps(j, 0xffff, j, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+      // Monotonic along the row: the extremes are lanes 0 and 15.
+      const __m512i last = _mm512_set1_epi32(15);
+      const float i_first = _mm512_cvtss_f32(i_floor), i_last = _mm512_cvtss_f32(_mm512_mask_permutexvar_ps(i_floor, 0xffff, last, i_floor));
+      const float j_first = _mm512_cvtss_f32(j_floor), j_last = _mm512_cvtss_f32(_mm512_mask_permutexvar_ps(j_floor, 0xffff, last, j_floor));
+      const int base = static_cast<int>(std::min(i_first, i_last));
+      const int i_top = static_cast<int>(std::max(i_first, i_last));
+      const int row_low = static_cast<int>(std::min(j_first, j_last));
+      const int row_high = static_cast<int>(std::max(j_first, j_last));
+      if (i_top - base > 30 || row_high - row_low > 1 || base < -padded.margin ||
+          base + 32 > columns + padded.margin) {
+        const float* rows = window.data.data() + (k0 + b) * view_size;
+        alignas(64) float term[16];
+        for (int l = 0; l < 16; ++l) {
+          const float xs = float(x0 + l);
+          term[l] = scalar_term(m, rows, window, columns, std::fmaf(xs, dhx[b], hx0[b]), std::fmaf(xs, dhy[b], hy0[b]),
+                                std::fmaf(xs, dhz[b], hz0[b]), scale);
+        }
+        acc = _mm512_add_ps(acc, _mm512_load_ps(term));
+        continue;
+      }
+      const __m512i index = _mm512_sub_epi32(_mm512_mask_cvttps_epi32(one, 0xffff, i_floor), _mm512_set1_epi32(base));
+      const __m512i next = _mm512_add_epi32(index, one);
+      const __m512 fi = _mm512_sub_ps(i, i_floor), fj = _mm512_sub_ps(j, j_floor);
+      // Linear interpolation along i on detector row r.
+      auto along = [&](int r) {
+        const float* row = padded.row(b, r) + base;
+        const __m512 w0 = _mm512_loadu_ps(row), w1 = _mm512_loadu_ps(row + 16);
+        const __m512 left = _mm512_permutex2var_ps(w0, index, w1), right = _mm512_permutex2var_ps(w0, next, w1);
+        return _mm512_fmadd_ps(fi, _mm512_sub_ps(right, left), left);
+      };
+      __m512 lower = along(row_low), upper = along(row_low + 1);
+      if (row_high > row_low) {
+        // Lanes in the next cell up use rows (low + 1, low + 2).
+        const __mmask16 in_next = _mm512_cmp_ps_mask(j_floor, _mm512_set1_ps(float(row_low)), _CMP_GT_OQ);
+        const __m512 top = along(row_low + 2);
+        lower = _mm512_mask_blend_ps(in_next, lower, upper);
+        upper = _mm512_mask_blend_ps(in_next, upper, top);
+      }
+      const __m512 value = _mm512_fmadd_ps(fj, _mm512_sub_ps(upper, lower), lower);
+      const __m512 weight =
+          m.is_cone ? _mm512_mul_ps(_mm512_set1_ps(weight_scale[b]), _mm512_mul_ps(inverse, inverse))
+                    : _mm512_set1_ps(weight_scale[b]);
+      acc = _mm512_fmadd_ps(weight, value, acc);
     }
+    _mm512_storeu_ps(out + x0, acc);
+  }
+#endif
+  for (int ix = x0; ix < nx; ++ix) {
+    float sum = 0;
+    for (int b = 0; b < block; ++b) {
+      const float xs = float(ix);
+      sum += scalar_term(maps[k0 + b], window.data.data() + (k0 + b) * view_size, window, columns,
+                         std::fmaf(xs, dhx[b], hx0[b]), std::fmaf(xs, dhy[b], hy0[b]), std::fmaf(xs, dhz[b], hz0[b]),
+                         scale);
+    }
+    out[ix] += sum;
   }
 }
 
@@ -212,11 +307,40 @@ void backproject(const ScanGeometry& scan, const VolumeGeometry& volume, int z_b
                                    volume_slab.data() + (iz - z_begin) * slice_size, blended);
     }
   } else {
+    // Margins from the slab's corners on every view, capped: blocks beyond them fall back.
+    double i_min = 0, i_max = columns - 1;
+    const double half = 0.5 * volume.voxel_size;
+    const Vec3 lo = volume.voxel_centre(0, 0, z_begin) - Vec3(half, half, half);
+    const Vec3 hi = volume.voxel_centre(volume.nx - 1, volume.ny - 1, z_end - 1) + Vec3(half, half, half);
+    for (int k = 0; k < scan.view_count(); ++k) {
+      const Projection p = scan.projection(k);
+      for (int corner = 0; corner < 8; ++corner) {
+        const double i = p(Vec3(corner & 1 ? hi.x() : lo.x(), corner & 2 ? hi.y() : lo.y(),
+                                corner & 4 ? hi.z() : lo.z())).x();
+        i_min = std::min(i_min, i);
+        i_max = std::max(i_max, i);
+      }
+    }
+    PaddedBlock padded;
+    padded.margin = std::min(256, static_cast<int>(std::ceil(std::max(-i_min, i_max - columns))) + 40);
+    padded.stride = columns + 2 * padded.margin;
+    padded.rows = window.row_end - window.row_begin;
+    padded.row_begin = window.row_begin;
+    padded.data.assign(std::size_t(kViewBlock) * (padded.rows + 1) * padded.stride, 0.0f);
+    const std::size_t view_size = std::size_t(padded.rows) * columns;
+    const int views = scan.view_count();
+    for (int k0 = 0; k0 < views; k0 += kViewBlock) {
+      const int block = std::min(kViewBlock, views - k0);
+      for (int b = 0; b < block; ++b)
+        for (int r = 0; r < padded.rows; ++r)
+          std::copy_n(window.data.data() + (k0 + b) * view_size + std::size_t(r) * columns, columns,
+                      padded.data.data() + (std::size_t(b) * (padded.rows + 1) + r) * padded.stride + padded.margin);
 #pragma omp parallel for schedule(dynamic, 4) collapse(2)
-    for (int iz = z_begin; iz < z_end; ++iz)
-      for (int iy = 0; iy < volume.ny; ++iy)
-        backproject_general(maps, window, columns, volume, iy, iz, scale,
-                            volume_slab.data() + (iz - z_begin) * slice_size + std::size_t(iy) * volume.nx);
+      for (int iz = z_begin; iz < z_end; ++iz)
+        for (int iy = 0; iy < volume.ny; ++iy)
+          backproject_projective_row(maps, k0, block, padded, window, columns, volume, iy, iz, scale,
+                                     volume_slab.data() + (iz - z_begin) * slice_size + std::size_t(iy) * volume.nx);
+    }
   }
 }
 
