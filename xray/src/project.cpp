@@ -4,7 +4,12 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <stdexcept>
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 
 namespace vmst::xray {
 
@@ -120,6 +125,14 @@ PixelBox project_box(const Projection& projection, const Vec3& lo, const Vec3& h
 
 double subsample_offset(int k, int n) { return (k + 0.5) / n - 0.5; }
 
+#if defined(__AVX512F__)
+// sqrt(max(a, 0)); masked forms, as GCC 12 warns on the unmasked ones' undefined source.
+inline __m512 sqrt_positive(__m512 a) {
+  const __m512 clamped = _mm512_mask_max_ps(a, 0xffff, a, _mm512_setzero_ps());
+  return _mm512_mask_sqrt_ps(clamped, 0xffff, clamped);
+}
+#endif
+
 }  // namespace
 
 std::vector<std::string> ProjectParams::validate() const {
@@ -144,11 +157,16 @@ struct Projector::Footprint {
 };
 
 Projector::Projector(const Scene& scene, const ScanGeometry& geometry, const ProjectParams& params)
-    : scene_(scene), geometry_(geometry), params_(params), footprints_(scene.spheres.size()) {
+    : scene_(scene), geometry_(geometry), params_(params), footprints_(scene.spheres.size()),
+      order_(scene.spheres.size()) {
   if (auto problems = params.validate(); !problems.empty()) throw std::invalid_argument(problems.front());
   for (const Sphere& s : scene.spheres)
     if (s.material < 0 || s.material >= material_count())
       throw std::invalid_argument("scene: sphere material index out of range");
+  // Spheres in order of height: a band of detector rows then reads a contiguous run of
+  // footprints (rows follow z closely for any view), instead of missing the cache per sphere.
+  std::iota(order_.begin(), order_.end(), 0);
+  std::sort(order_.begin(), order_.end(), [&](int a, int b) { return scene.spheres[a].z < scene.spheres[b].z; });
   for (const Tube& t : scene.tubes)
     if (t.material < 0 || t.material >= material_count())
       throw std::invalid_argument("scene: tube material index out of range");
@@ -183,7 +201,7 @@ void Projector::splat_spheres(int view_index, int row_begin, int row_end, std::s
   // 1. Footprint of every sphere on this view's detector.
 #pragma omp parallel for schedule(static)
   for (int s = 0; s < sphere_count; ++s) {
-    const Sphere& sphere = scene_.spheres[s];
+    const Sphere& sphere = scene_.spheres[order_[s]];
     Footprint& f = footprints_[s];
     const Vec3 c(sphere.x, sphere.y, sphere.z);
     const Eigen::Vector3d h = projection.m.leftCols<3>() * c + projection.m.col(3);
@@ -250,33 +268,65 @@ void Projector::splat_spheres(int view_index, int row_begin, int row_end, std::s
   const float weight = 2.0f / float(n * n);  // chord = 2 sqrt(r^2 - dist^2), mean over n x n rays
   const std::size_t map_size = std::size_t(row_end - row_begin) * columns;
   const float u2 = float(view.u.squaredNorm());
+  const double v2 = view.v.squaredNorm(), uv = view.u.dot(view.v);
 #pragma omp parallel for schedule(dynamic, 1)
   for (int band = 0; band < band_count; ++band) {
     const int band_lo = row_begin + band * kBandRows, band_hi = std::min(row_end, band_lo + kBandRows) - 1;
     for (int k = band_start_[band]; k < band_start_[band + 1]; ++k) {
       const Footprint& f = footprints_[band_spheres_[k]];
       float* map = out.data() + f.material * map_size;
+      const bool is_wide = f.i_hi - f.i_lo >= 16;
       for (int j = std::max(f.j_lo, band_lo); j <= std::min(f.j_hi, band_hi); ++j) {
         float* row = map + std::size_t(j - row_begin) * columns;
         for (int sb = 0; sb < n; ++sb) {
           const double dj = j + subsample_offset(sb, n) - f.jc;
-          const double disc = f.g01 * f.g01 * dj * dj - f.g00 * (f.g11 * dj * dj - f.rho2);
-          if (disc <= 0) continue;
-          const double root = std::sqrt(disc);
-          const double span_lo = (-f.g01 * dj - root) / f.g00, span_hi = (-f.g01 * dj + root) / f.g00;
+          // Columns of this sub-row inside the footprint's ellipse: only worth solving for when
+          // the box is wider than one 16-lane pass; outside the ellipse the chord clamps to 0.
+          double span_lo = -1e9, span_hi = 1e9;
+          if (is_wide) {
+            const double disc = f.g01 * f.g01 * dj * dj - f.g00 * (f.g11 * dj * dj - f.rho2);
+            if (disc <= 0) continue;
+            const double root = std::sqrt(disc);
+            span_lo = (-f.g01 * dj - root) / f.g00, span_hi = (-f.g01 * dj + root) / f.g00;
+          }
           const float cx = float(dj) * f.bx, cy = float(dj) * f.by, cz = float(dj) * f.bz;
           // Cone: |d|^2 = |d_c + x u + dj v|^2 = d0 + x d1 + x^2 u2, x the column offset.
-          const float d0 = float(f.dc2 + 2 * dj * f.dc_v + dj * dj * view.v.squaredNorm());
-          const float d1 = float(2 * (f.dc_u + dj * view.u.dot(view.v)));
+          const float d0 = float(f.dc2 + 2 * dj * f.dc_v + dj * dj * v2);
+          const float d1 = float(2 * (f.dc_u + dj * uv));
           for (int sa = 0; sa < n; ++sa) {
             const double offset = subsample_offset(sa, n);
             const double ic = f.ic_int + f.ic_frac;
-            const int i_begin = std::max(f.i_lo, static_cast<int>(std::ceil(ic + span_lo - offset)));
-            const int i_end = std::min(f.i_hi, static_cast<int>(std::floor(ic + span_hi - offset)));
+            const int i_begin = is_wide ? std::max(f.i_lo, static_cast<int>(std::ceil(ic + span_lo - offset))) : f.i_lo;
+            const int i_end = is_wide ? std::min(f.i_hi, static_cast<int>(std::floor(ic + span_hi - offset))) : f.i_hi;
             const float x0 = float(offset) - f.ic_frac;  // x = (i - ic_int) + x0
             const bool is_hollow = f.r2_inner > 0;
-#pragma omp simd
-            for (int i = i_begin; i <= i_end; ++i) {
+            int i = i_begin;
+#if defined(__AVX512F__)
+            // Rows of a footprint are short (~15 pixels): one masked 16-lane pass each, rather
+            // than a vector loop whose scalar remainder would do most of the work.
+            const __m512 lane = _mm512_setr_ps(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+            for (; i <= i_end; i += 16) {
+              const __mmask16 mask = i_end - i >= 15 ? __mmask16(0xffff) : __mmask16((1u << (i_end - i + 1)) - 1);
+              const __m512 x = _mm512_add_ps(lane, _mm512_set1_ps(float(i - f.ic_int) + x0));
+              const __m512 ex = _mm512_fmadd_ps(x, _mm512_set1_ps(f.ax), _mm512_set1_ps(cx));
+              const __m512 ey = _mm512_fmadd_ps(x, _mm512_set1_ps(f.ay), _mm512_set1_ps(cy));
+              const __m512 ez = _mm512_fmadd_ps(x, _mm512_set1_ps(f.az), _mm512_set1_ps(cz));
+              __m512 dist2 = _mm512_fmadd_ps(ex, ex, _mm512_fmadd_ps(ey, ey, _mm512_mul_ps(ez, ez)));
+              if constexpr (kBeam == Beam::cone) {
+                // dist^2 = |e|^2 / |d|^2, the reciprocal by rcp14 and one Newton step (~1e-7).
+                const __m512 d2 = _mm512_fmadd_ps(x, _mm512_fmadd_ps(x, _mm512_set1_ps(u2), _mm512_set1_ps(d1)),
+                                                  _mm512_set1_ps(d0));
+                const __m512 estimate = _mm512_mask_rcp14_ps(d2, 0xffff, d2);
+                dist2 = _mm512_mul_ps(dist2, _mm512_mul_ps(estimate, _mm512_fnmadd_ps(d2, estimate, _mm512_set1_ps(2.0f))));
+              }
+              __m512 chord = sqrt_positive(_mm512_sub_ps(_mm512_set1_ps(f.r2), dist2));
+              if (is_hollow)
+                chord = _mm512_sub_ps(chord, sqrt_positive(_mm512_sub_ps(_mm512_set1_ps(f.r2_inner), dist2)));
+              const __m512 old = _mm512_maskz_loadu_ps(mask, row + i);
+              _mm512_mask_storeu_ps(row + i, mask, _mm512_fmadd_ps(_mm512_set1_ps(weight), chord, old));
+            }
+#endif
+            for (; i <= i_end; ++i) {
               const float x = float(i - f.ic_int) + x0;
               const float ex = cx + x * f.ax, ey = cy + x * f.ay, ez = cz + x * f.az;
               float dist2 = ex * ex + ey * ey + ez * ez;

@@ -11,6 +11,7 @@ namespace {
 // the functions live in src/cli/bench_<module>.cpp.
 const std::vector<Command>& benchmarks() {
   static const std::vector<Command> table = {
+      {"xray", "virtual CT: FBP against scikit-image, back-projection, forward projection, memory", run_bench_xray},
   };
   return table;
 }

@@ -46,7 +46,8 @@ class Projector {
   const ScanGeometry& geometry_;
   ProjectParams params_;
   // Workspace, sized once and reused for every view.
-  std::vector<Footprint> footprints_;
+  std::vector<Footprint> footprints_;  // in order_
+  std::vector<int> order_;             // sphere indices sorted by height
   std::vector<int> band_start_, band_spheres_;
 };
 
