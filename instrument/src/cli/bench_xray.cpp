@@ -150,33 +150,26 @@ print(best, skimage.__version__)
   return result;
 }
 
-// vmst's [y][x] image against skimage's [row][column], inside the inscribed circle. The
-// orientation that matches is found among the eight flips and transposes (the two programs
-// define angle and image axes differently); the figure is the RMS over the circle in 1/m.
+// vmst's [y][x] image against skimage's [row][column], inside the inscribed circle, in 1/m.
+// skimage projects with s = x cos(theta) - y sin(theta), x = column - n//2, y = row - n//2:
+// vmst's convention (s = x cos - y sin, u = +x at angle 0) with the axis and the image centre
+// on pixel n//2 instead of (n-1)/2, which the vmst reconstruction is given (see below).
 struct Comparison {
   double rms = 0, reference_rms = 0;
-  int orientation = 0;
 };
 
 Comparison compare(const std::vector<float>& ours, const std::vector<float>& theirs, int n) {
-  Comparison best{1e300, 0, 0};
-  for (int o = 0; o < 8; ++o) {
-    double sum = 0, reference = 0;
-    int count = 0;
-    for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x) {
-        if (std::hypot(x - 0.5 * (n - 1), y - 0.5 * (n - 1)) > 0.5 * n - 2) continue;
-        int r = o & 4 ? x : y, c = o & 4 ? y : x;
-        if (o & 1) r = n - 1 - r;
-        if (o & 2) c = n - 1 - c;
-        const double a = ours[std::size_t(y) * n + x], b = theirs[std::size_t(r) * n + c];
-        sum += (a - b) * (a - b);
-        reference += a * a;
-        ++count;
-      }
-    if (std::sqrt(sum / count) < best.rms) best = {std::sqrt(sum / count), std::sqrt(reference / count), o};
-  }
-  return best;
+  double sum = 0, reference = 0;
+  int count = 0;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      if (std::hypot(x - n / 2, y - n / 2) > 0.5 * n - 2) continue;
+      const double a = ours[std::size_t(y) * n + x], b = theirs[std::size_t(y) * n + x];
+      sum += (a - b) * (a - b);
+      reference += a * a;
+      ++count;
+    }
+  return {std::sqrt(sum / count), std::sqrt(reference / count)};
 }
 
 // Back-projection rate of a slab of `slices` near the volume top, from random rows.
@@ -252,11 +245,16 @@ int run_bench_xray(std::span<const std::string> args) {
   const double pixel = 2.2e-6;
   const ScanGeometry g = make_geometry(parallel_scan(n, 1, views, pixel));
   const std::vector<float> sinogram = line_integral_frames(disc_phantom(n, pixel), g, 4);
+  // skimage's centre convention (pixel n//2) for the reconstruction of the same sinogram.
+  const double shift = (n / 2 - 0.5 * (n - 1)) * pixel;
+  ScanParams skimage_scan = parallel_scan(n, 1, views, pixel);
+  skimage_scan.axis_offset = shift;
+  const ScanGeometry g_peer = make_geometry(skimage_scan);
   omp_set_num_threads(1);
   ReconParams recon;
-  recon.volume = {n, n, 1, pixel, Vec3::Zero()};
+  recon.volume = {n, n, 1, pixel, Vec3(-shift, -shift, 0)};
   std::vector<float> image;
-  const Timing vmst_fbp = best_of(3, [&] { image = reconstruct_volume(g, recon, sinogram); });
+  const Timing vmst_fbp = best_of(3, [&] { image = reconstruct_volume(g_peer, recon, sinogram); });
   PeerResult peer;
   if (!skip_peer) peer = run_skimage(sinogram, n, views, 2);
   Comparison comparison;
@@ -306,14 +304,14 @@ int run_bench_xray(std::span<const std::string> args) {
         "   \"fdk_memory\": {\"size\": %d, \"views\": %d, \"peak_rss_mb\": %.1f, \"baseline_rss_mb\": %.1f, "
         "\"projections_plus_volume_mb\": %.1f, \"seconds\": %.1f}},\n"
         " \"peer\": {\"name\": \"skimage.transform.iradon\", \"ran\": %s, \"version\": \"%s\", \"seconds\": %.4f, \"gups\": %.3f},\n"
-        " \"rms_difference_per_m\": %.4f, \"rms_image_per_m\": %.4f, \"rms_relative\": %.5f, \"orientation\": %d}\n",
+        " \"rms_difference_per_m\": %.4f, \"rms_image_per_m\": %.4f, \"rms_relative\": %.5f}\n",
         n, views, vmst_fbp.wall, gups(fbp_updates, vmst_fbp.wall), gups(fbp_updates, vmst_fbp.cpu),
-        gups(bp_updates, bp1.cpu), gups(bp_updates, bp2.cpu / 2), gups(bp_updates, bp1.wall), gups(bp_updates, bp2.wall),
-        gups(bp_updates, fdk1.cpu), gups(bp_updates, fdk2.cpu / 2), gups(bp_updates, fdk1.wall),
+        gups(bp_updates, bp1.cpu), gups(bp_updates, bp2.cpu), gups(bp_updates, bp1.wall), gups(bp_updates, bp2.wall),
+        gups(bp_updates, fdk1.cpu), gups(bp_updates, fdk2.cpu), gups(bp_updates, fdk1.wall),
         gups(bp_updates, fdk2.wall), 1e3 * forward.wall, 1e3 * forward.cpu, memory_n, memory_views, memory_rss,
         baseline_rss, memory_unbounded_mb, memory_seconds, peer.ok ? "true" : "false", peer.version.c_str(),
         peer.seconds, peer.ok ? gups(fbp_updates, peer.seconds) : 0.0, comparison.rms, comparison.reference_rms,
-        comparison.reference_rms > 0 ? comparison.rms / comparison.reference_rms : 0.0, comparison.orientation);
+        comparison.reference_rms > 0 ? comparison.rms / comparison.reference_rms : 0.0);
     return 0;
   }
   std::printf("vmst bench xray (shared machine: CPU-time rates are per core; wall times include waiting)\n\n");
@@ -326,13 +324,13 @@ int run_bench_xray(std::span<const std::string> args) {
                 comparison.rms, comparison.reference_rms, comparison.rms / comparison.reference_rms);
   else
     std::printf("  skimage: not run\n");
-  std::printf("\nback-projection, 512 x 512 x 16 slab, 360 views    1 thread      2 threads (per core)\n");
-  std::printf("  parallel beam [G updates/s, cpu]             %7.3f       %7.3f\n", gups(bp_updates, bp1.cpu),
-              gups(bp_updates, bp2.cpu / 2));
+  std::printf("\nback-projection, 512 x 512 x 16 slab, 360 views    1 thread      2 threads\n");
+  std::printf("  parallel beam [G updates/s per core, cpu]    %7.3f       %7.3f\n", gups(bp_updates, bp1.cpu),
+              gups(bp_updates, bp2.cpu));
   std::printf("  parallel beam [G updates/s, wall]            %7.3f       %7.3f\n", gups(bp_updates, bp1.wall),
               gups(bp_updates, bp2.wall));
-  std::printf("  FDK           [G updates/s, cpu]             %7.3f       %7.3f\n", gups(bp_updates, fdk1.cpu),
-              gups(bp_updates, fdk2.cpu / 2));
+  std::printf("  FDK           [G updates/s per core, cpu]    %7.3f       %7.3f\n", gups(bp_updates, fdk1.cpu),
+              gups(bp_updates, fdk2.cpu));
   std::printf("  FDK           [G updates/s, wall]            %7.3f       %7.3f\n", gups(bp_updates, fdk1.wall),
               gups(bp_updates, fdk2.wall));
   std::printf("\nforward projection, 100 000 spheres, 1024 x 1024, 1 thread: %.1f ms wall, %.1f ms cpu per view\n",
