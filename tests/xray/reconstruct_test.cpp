@@ -85,65 +85,62 @@ INSTANTIATE_TEST_SUITE_P(Geometries, Adjoint,
 
 struct UniformCase {
   Beam beam;
-  Window window;
   bool is_sphere;
 };
 
 class Uniform : public testing::TestWithParam<UniformCase> {};
 
-TEST_P(Uniform, ReconstructsToItsAttenuationInside) {
+// One simulation per geometry and shape, reconstructed with each window.
+TEST_P(Uniform, ReconstructsToItsAttenuationInsideForEveryWindow) {
   const UniformCase c = GetParam();
   const ScanParams params = test_scan(c.beam, 96, c.beam == Beam::cone ? 240 : 144);
   const ScanGeometry g = make_geometry(params);
   const double pixel = params.object_pixel_size(), mu = 220.0, radius = 28 * pixel;
+  const Vec3 centre(0.3 * pixel, -0.2 * pixel, 0.1 * pixel);
   Scene scene;
   scene.materials.push_back({"glass", "Glass, Pyrex", 2230, mu});
   if (c.is_sphere)
-    scene.spheres.push_back({0.3 * pixel, -0.2 * pixel, 0.1 * pixel, radius, 0, 0});
+    scene.spheres.push_back({centre.x(), centre.y(), centre.z(), radius, 0, 0});
   else
-    scene.tubes.push_back({0.3 * pixel, -0.2 * pixel, 0, radius, -30 * pixel, 30 * pixel, 0});
+    scene.tubes.push_back({centre.x(), centre.y(), 0, radius, -30 * pixel, 30 * pixel, 0});
   const std::vector<float> p = simulate(scene, g);
-  ReconParams recon;
-  recon.filter.window = c.window;
-  recon.volume = test_volume(params, 80);
-  const std::vector<float> f = reconstruct_volume(g, recon, p);
-  // Interior: within 0.7 radius of the centre (and of the cylinder's mid-height).
-  double sum = 0, worst = 0;
-  int count = 0;
-  for (int iz = 0; iz < recon.volume.nz; ++iz)
-    for (int iy = 0; iy < recon.volume.ny; ++iy)
-      for (int ix = 0; ix < recon.volume.nx; ++ix) {
-        const Vec3 x = recon.volume.voxel_centre(ix, iy, iz) - Vec3(0.3 * pixel, -0.2 * pixel, 0.1 * pixel);
-        const bool inside = c.is_sphere ? x.norm() < 0.7 * radius
-                                        : std::hypot(x.x(), x.y()) < 0.7 * radius && std::abs(x.z()) < 20 * pixel;
-        if (!inside) continue;
-        const double value = f[(std::size_t(iz) * recon.volume.ny + iy) * recon.volume.nx + ix];
-        sum += value;
-        worst = std::max(worst, std::abs(value - mu));
-        ++count;
-      }
-  ASSERT_GT(count, 1000);
-  EXPECT_NEAR(sum / count, mu, 0.01 * mu);
-  EXPECT_LT(worst, 0.01 * mu);  // every interior voxel, not just the mean
-  // Outside the object the reconstruction is empty: no DC offset from the filter.
-  const double corner = f[(std::size_t(40) * recon.volume.ny + 4) * recon.volume.nx + 40];
-  EXPECT_LT(std::abs(corner), 0.01 * mu);
+  for (Window window : {Window::ram_lak, Window::shepp_logan, Window::cosine, Window::hann}) {
+    SCOPED_TRACE(to_string(window));
+    ReconParams recon;
+    recon.filter.window = window;
+    recon.volume = test_volume(params, 64);
+    const std::vector<float> f = reconstruct_volume(g, recon, p);
+    // Interior: within 0.7 radius of the centre (and 20 pixels of the cylinder's mid-height).
+    double sum = 0, worst = 0;
+    int count = 0;
+    for (int iz = 0; iz < recon.volume.nz; ++iz)
+      for (int iy = 0; iy < recon.volume.ny; ++iy)
+        for (int ix = 0; ix < recon.volume.nx; ++ix) {
+          const Vec3 x = recon.volume.voxel_centre(ix, iy, iz) - centre;
+          const bool inside = c.is_sphere ? x.norm() < 0.7 * radius
+                                          : std::hypot(x.x(), x.y()) < 0.7 * radius && std::abs(x.z()) < 20 * pixel;
+          if (!inside) continue;
+          const double value = f[(std::size_t(iz) * recon.volume.ny + iy) * recon.volume.nx + ix];
+          sum += value;
+          worst = std::max(worst, std::abs(value - mu));
+          ++count;
+        }
+    ASSERT_GT(count, 1000);
+    EXPECT_NEAR(sum / count, mu, 0.01 * mu);
+    EXPECT_LT(worst, 0.01 * mu);  // every interior voxel, not just the mean
+    // Outside the object the reconstruction is empty: no DC offset from the filter.
+    const double outside = f[(std::size_t(32) * recon.volume.ny + 2) * recon.volume.nx + 2];  // 14 px off the edge
+    EXPECT_LT(std::abs(outside), 0.01 * mu);
+  }
 }
 
-std::vector<UniformCase> uniform_cases() {
-  std::vector<UniformCase> cases;
-  for (Beam beam : {Beam::parallel, Beam::cone})
-    for (Window w : {Window::ram_lak, Window::shepp_logan, Window::cosine, Window::hann})
-      for (bool sphere : {true, false}) cases.push_back({beam, w, sphere});
-  return cases;
-}
-
-INSTANTIATE_TEST_SUITE_P(GeometriesAndWindows, Uniform, testing::ValuesIn(uniform_cases()), [](const auto& p) {
-  std::string name = std::string(p.param.beam == Beam::cone ? "cone_" : "parallel_") + to_string(p.param.window) +
-         (p.param.is_sphere ? "_sphere" : "_cylinder");
-  std::replace(name.begin(), name.end(), '-', '_');
-  return name;
-});
+INSTANTIATE_TEST_SUITE_P(GeometriesAndShapes, Uniform,
+                         testing::Values(UniformCase{Beam::parallel, true}, UniformCase{Beam::parallel, false},
+                                         UniformCase{Beam::cone, true}, UniformCase{Beam::cone, false}),
+                         [](const auto& p) {
+                           return std::string(p.param.beam == Beam::cone ? "cone_" : "parallel_") +
+                                  (p.param.is_sphere ? "sphere" : "cylinder");
+                         });
 
 }  // namespace
 }  // namespace vmst::xray
