@@ -75,7 +75,8 @@ TEST(Materials, XraylibGivesTheTabulatedAttenuation) {
   EXPECT_NEAR(attenuation(peek(), 27.5), 40.9, 0.41);
   EXPECT_NEAR(attenuation(soda_lime_glass(), 27.5), 365, 3.7);
   EXPECT_GT(attenuation(borosilicate(), 20), attenuation(borosilicate(), 30));
-  EXPECT_THROW(attenuation({"nonsense", "Xx9Qq", 1000, 0}, 27.5), std::invalid_argument);
+  // (A name xraylib rejects without leaking: its parser leaks on some bad formulas.)
+  EXPECT_THROW(attenuation({"nonsense", "nonsense", 1000, 0}, 27.5), std::invalid_argument);
 }
 
 TEST(Materials, FilteredTubeSpectrumHasTheExpectedMeanEnergy) {

@@ -7,14 +7,42 @@
 
 namespace vmst::xray {
 
+namespace {
+
+[[noreturn]] void fail(const Material& material, xrl_error* error) {
+  const std::string message = error != nullptr ? error->message : "unknown compound";
+  if (error != nullptr) xrl_error_free(error);
+  throw std::invalid_argument("material '" + material.name + "' (" + material.formula + "): xraylib: " + message);
+}
+
+// Sum of mass fraction * elemental CS_Total [cm^2/g], as CS_Total_CP does; the NIST list is
+// asked first because xraylib's formula parser leaks when it rejects a NIST name.
+template <typename Composition>
+double mixture(const Material& material, const Composition& c, double energy_keV) {
+  double sum = 0;
+  for (int k = 0; k < c.nElements; ++k) {
+    xrl_error* error = nullptr;
+    sum += c.massFractions[k] * CS_Total(c.Elements[k], energy_keV, &error);
+    if (error != nullptr) fail(material, error);
+  }
+  return sum;
+}
+
+}  // namespace
+
 double attenuation(const Material& material, double energy_keV) {
   xrl_error* error = nullptr;
-  const double mass_attenuation = CS_Total_CP(material.formula.c_str(), energy_keV, &error);  // cm^2/g
-  if (error != nullptr) {
-    const std::string message = error->message;
+  double mass_attenuation = 0;  // cm^2/g
+  if (compoundDataNIST* nist = GetCompoundDataNISTByName(material.formula.c_str(), &error)) {
+    mass_attenuation = mixture(material, *nist, energy_keV);
+    FreeCompoundDataNIST(nist);
+  } else {
     xrl_error_free(error);
-    throw std::invalid_argument("material '" + material.name + "' (" + material.formula +
-                                "): xraylib: " + message);
+    error = nullptr;
+    compoundData* compound = CompoundParser(material.formula.c_str(), &error);
+    if (compound == nullptr) fail(material, error);
+    mass_attenuation = mixture(material, *compound, energy_keV);
+    FreeCompoundData(compound);
   }
   // (cm^2/g) * (kg/m^3 -> g/cm^3: 1e-3) * (1/cm -> 1/m: 100)
   return mass_attenuation * material.density * 1e-3 * 100.0;
