@@ -106,7 +106,8 @@ void backproject_projective_row(const std::vector<VoxelMap>& maps, int k0, int b
   const __m512i one = _mm512_set1_epi32(1);
   const __m512 two = _mm512_set1_ps(2.0f);
   for (; x0 + 16 <= nx; x0 += 16) {
-    __m512 acc = _mm512_loadu_ps(out + x0);
+    // Two accumulators (even and odd views) halve the dependency chain of the sums.
+    __m512 sums[2] = {_mm512_loadu_ps(out + x0), _mm512_setzero_ps()};
     const __m512 x = _mm512_add_ps(lane, _mm512_set1_ps(float(x0)));
     for (int b = 0; b < block; ++b) {
       const VoxelMap& m = maps[k0 + b];
@@ -135,7 +136,7 @@ void backproject_projective_row(const std::vector<VoxelMap>& maps, int k0, int b
           term[l] = scalar_term(m, rows, window, columns, std::fmaf(xs, dhx[b], hx0[b]), std::fmaf(xs, dhy[b], hy0[b]),
                                 std::fmaf(xs, dhz[b], hz0[b]), scale);
         }
-        acc = _mm512_add_ps(acc, _mm512_load_ps(term));
+        sums[b & 1] = _mm512_add_ps(sums[b & 1], _mm512_load_ps(term));
         continue;
       }
       const __m512i index = _mm512_sub_epi32(_mm512_mask_cvttps_epi32(one, 0xffff, i_floor), _mm512_set1_epi32(base));
@@ -160,9 +161,9 @@ void backproject_projective_row(const std::vector<VoxelMap>& maps, int k0, int b
       const __m512 weight =
           m.is_cone ? _mm512_mul_ps(_mm512_set1_ps(weight_scale[b]), _mm512_mul_ps(inverse, inverse))
                     : _mm512_set1_ps(weight_scale[b]);
-      acc = _mm512_fmadd_ps(weight, value, acc);
+      sums[b & 1] = _mm512_fmadd_ps(weight, value, sums[b & 1]);
     }
-    _mm512_storeu_ps(out + x0, acc);
+    _mm512_storeu_ps(out + x0, _mm512_add_ps(sums[0], sums[1]));
   }
 #endif
   for (int ix = x0; ix < nx; ++ix) {

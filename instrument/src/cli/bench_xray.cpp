@@ -304,7 +304,7 @@ int run_bench_xray(std::span<const std::string> args) {
         "   \"fdk_memory\": {\"size\": %d, \"views\": %d, \"peak_rss_mb\": %.1f, \"baseline_rss_mb\": %.1f, "
         "\"projections_plus_volume_mb\": %.1f, \"seconds\": %.1f}},\n"
         " \"peer\": {\"name\": \"skimage.transform.iradon\", \"ran\": %s, \"version\": \"%s\", \"seconds\": %.4f, \"gups\": %.3f},\n"
-        " \"rms_difference_per_m\": %.4f, \"rms_image_per_m\": %.4f, \"rms_relative\": %.5f}\n",
+        " \"rms_difference_per_m\": %.4f, \"rms_image_per_m\": %.4f, \"rms_relative\": %.3e}\n",
         n, views, vmst_fbp.wall, gups(fbp_updates, vmst_fbp.wall), gups(fbp_updates, vmst_fbp.cpu),
         gups(bp_updates, bp1.cpu), gups(bp_updates, bp2.cpu), gups(bp_updates, bp1.wall), gups(bp_updates, bp2.wall),
         gups(bp_updates, fdk1.cpu), gups(bp_updates, fdk2.cpu), gups(bp_updates, fdk1.wall),
