@@ -41,7 +41,9 @@ struct Material {
   std::string name;        // e.g. "borosilicate", "KCl", "PEEK", "soda-lime glass"
   std::string formula;     // compound for xraylib, e.g. "KCl"
   double density = 0;      // [kg/m^3]
-  double mu_effective = 0; // linear attenuation at the effective energy [1/m]
+  double mu_effective = 0; // linear attenuation at the effective energy [1/m]; 0: from xraylib
+                           // at BeamParams::effective_energy_keV (polychromatic mode always
+                           // uses xraylib per energy bin)
 };
 
 struct Scene {
