@@ -12,6 +12,7 @@ namespace {
 const std::vector<Command>& benchmarks() {
   static const std::vector<Command> table = {
       {"analysis", "segmentation and linking vs scikit-image + scipy (trackpy quoted)", run_bench_analysis},
+      {"xray", "virtual CT: FBP against scikit-image, back-projection, forward projection, memory", run_bench_xray},
   };
   return table;
 }

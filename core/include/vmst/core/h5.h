@@ -78,6 +78,9 @@ class Object {
   // A link `name` to object `target_path` in another file (a path relative to this file's
   // directory resolves there); readers follow it like a group, h5py and HDFView included.
   void link_external(std::string_view name, std::string_view target_file, std::string_view target_path) const;
+  // A hard link `name` here to the existing object at `target` (absolute, or relative to this
+  // object), e.g. NeXus NXdata entries that point at the detector's data.
+  void link(std::string_view name, std::string_view target) const;
 
   template <typename T>
   Object write(std::string_view name, std::span<const T> values, std::vector<hsize_t> dims,
