@@ -1,0 +1,100 @@
+// One DEM time step, top to bottom (velocity Verlet with rotation):
+//   1. half kick of v and w with the forces of the last step, drift of x; walls move
+//   2. neighbour list rebuilt when something travelled more than the skin allows
+//   3. forces: contact laws over the pair list (the law variant is visited once, the pair
+//      loop is a template over the law), particle-wall contacts, gravity
+//   4. second half kick; failure checks (non-finite values, overlap, particles leaving)
+//
+// Threads (OpenMP): each thread accumulates forces into its own buffer over a fixed static
+// partition of the owners; the buffers are summed in thread order. Determinism rule: for a
+// fixed thread count a run is bitwise reproducible (also across checkpoint/restart); with
+// another thread count results agree to round-off only.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "vmst/dem/model.h"
+#include "vmst/dem/state.h"
+
+namespace vmst::dem {
+
+struct Failure {
+  enum class Cause { none, not_finite, overlap, left_cell };
+  Cause cause = Cause::none;
+  std::int64_t step = 0;          // the step that failed
+  std::uint64_t particle = 0;     // stable id of the particle
+  std::int64_t other = -1;        // overlap: partner's id, or -(feature index + 1) for a wall; else -1
+  double value = 0;               // overlap fraction, or the offending coordinate [m]
+
+  bool has_failed() const { return cause != Cause::none; }
+  std::string message() const;
+};
+
+struct StepReport {
+  bool rebuilt = false;            // the neighbour list was rebuilt in this step
+  double max_overlap_fraction = 0; // largest overlap / smaller diameter (pairs and walls)
+  Failure failure;
+};
+
+// Scratch space of step(), sized at construction for the State's particle count and the
+// current OpenMP thread count; step() allocates nothing unless particles were added.
+struct Workspace {
+  Workspace(const Model& model, const State& state);
+
+  int threads = 1;
+  double time_step = 0;  // dt used by step() [s] (IntegrationParams, or chosen from the laws)
+  double collision_time = 0;  // of the stiffest contact [s]
+
+  // Per-thread force/torque buffers, [thread][component (fx fy fz tx ty tz)][particle].
+  std::vector<double> force_buffer;
+  std::vector<double> wall_buffer;      // [thread][body][6]: force and torque on each body
+  std::vector<double> thread_overlap;   // [thread]: largest overlap fraction
+  std::vector<std::int64_t> thread_overlap_pair;  // [thread][2]: particle index, other (id or -(f+1))
+  std::vector<PlacedFeature> placed;    // walls placed for the current step
+  std::vector<Eigen::Vector3d> image_shift;  // 27 periodic image offsets [m]
+
+  // Neighbour grid and list rebuild.
+  std::vector<std::uint32_t> cell_of, cell_start, cell_items, order;
+  std::vector<std::int64_t> index_of_id;
+  struct CarriedContact {
+    std::uint64_t owner, partner;  // stable ids (partner: wall feature index for walls)
+    contact::History history;
+  };
+  std::vector<CarriedContact> carried, carried_walls;
+  std::vector<std::uint32_t> carried_start, carried_wall_start;
+  std::vector<CarriedContact> carried_sorted, carried_walls_sorted;
+  std::vector<double> scratch_d;
+  std::vector<std::uint64_t> scratch_id;
+  std::vector<std::int32_t> scratch_i;
+
+  State last_good;  // run() keeps the state before each step here (FailureParams::keep_last_good)
+};
+
+// The shortest collision time over the particle sizes and materials present [s].
+double shortest_collision_time(const Model& model, const ParticleState& particles);
+
+// Rebuilds the neighbour and wall-candidate lists, carrying every live contact history over
+// by the pair's stable ids; reorders particles in cell order every reorder_every-th build.
+void build_contact_list(const Model& model, State& state, Workspace& workspace);
+
+// Rebuilds the list and computes forces for the current positions: call once after creating
+// or editing particles (State::particles), before the first step().
+void refresh(const Model& model, State& state, Workspace& workspace);
+
+StepReport step(const Model& model, State& state, Workspace& workspace);
+
+// `steps` steps; stops at the first failure, restoring the last good state when
+// FailureParams::keep_last_good is set. `after_step` (optional) sees every good step.
+struct RunReport {
+  std::int64_t steps_done = 0;
+  std::int64_t rebuilds = 0;
+  double max_overlap_fraction = 0;
+  Failure failure;
+};
+RunReport run(const Model& model, State& state, Workspace& workspace, std::int64_t steps,
+              const std::function<void(const State&)>& after_step = {});
+
+}  // namespace vmst::dem

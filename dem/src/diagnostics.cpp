@@ -1,0 +1,76 @@
+#include "vmst/dem/diagnostics.h"
+
+#include <cmath>
+
+#include "engine.h"
+
+namespace vmst::dem {
+
+Diagnostics diagnose(const Model& model, const State& state, const DiagnosticsOptions& options) {
+  Diagnostics d;
+  const ParticleState& p = state.particles;
+  const ContactList& list = state.contacts;
+  const Eigen::Vector3d g = model.integration.gravity;
+  d.particles = p.size();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Eigen::Vector3d v(p.vx[i], p.vy[i], p.vz[i]), w(p.wx[i], p.wy[i], p.wz[i]);
+    d.kinetic_energy += 0.5 * p.mass[i] * v.squaredNorm();
+    d.rotational_energy += 0.5 * w.squaredNorm() / p.inv_inertia[i];
+    d.gravity_energy -= p.mass[i] * g.dot(Eigen::Vector3d(p.x[i], p.y[i], p.z[i]));
+  }
+
+  const Eigen::Vector3d length = model.domain.length();
+  std::vector<Eigen::Vector3d> shift(27);
+  for (int sx = -1; sx <= 1; ++sx)
+    for (int sy = -1; sy <= 1; ++sy)
+      for (int sz = -1; sz <= 1; ++sz)
+        shift[image_code(sx, sy, sz)] = Eigen::Vector3d(sx * length.x(), sy * length.y(), sz * length.z());
+  if (options.age_bin_width > 0) d.age_histogram.assign(options.age_bins, 0);
+  std::size_t caked = 0;
+  std::visit([&](const auto& laws) {
+    for (std::size_t i = 0; i + 1 < list.offsets.size(); ++i)
+      for (std::uint32_t k = list.offsets[i]; k < list.offsets[i + 1]; ++k) {
+        const contact::History& h = list.history[k];
+        if (!h.is_touching) continue;
+        const std::uint32_t j = list.partner[k];
+        const Eigen::Vector3d dv = Eigen::Vector3d(p.x[i], p.y[i], p.z[i]) - Eigen::Vector3d(p.x[j], p.y[j], p.z[j]) -
+                                   shift[list.image[k]];
+        const contact::PairKinematics kin =
+            pair_kinematics(p, static_cast<std::uint32_t>(i), j, dv, dv.norm(), 0.0);
+        d.elastic_energy += contact::elastic_energy(laws.pair(p.material[i], p.material[j]), kin, h);
+        d.stress += dv * list.force[k].transpose();
+        ++d.touching_pairs;
+        if (options.caking_time > 0 && h.age > options.caking_time) ++caked;
+        if (options.age_bin_width > 0) {
+          const auto bin = static_cast<std::size_t>(h.age / options.age_bin_width);
+          if (bin < d.age_histogram.size()) ++d.age_histogram[bin];
+        }
+      }
+    std::vector<PlacedFeature> placed(model.features.size());
+    for (std::size_t f = 0; f < placed.size(); ++f) placed[f] = place(model.features[f], state.walls[model.features[f].body]);
+    for (std::size_t k = 0; k < list.wall_particle.size(); ++k) {
+      const contact::History& h = list.wall_history[k];
+      if (!h.is_touching) continue;
+      const std::uint32_t i = list.wall_particle[k], f = list.wall_feature[k];
+      const Eigen::Vector3d xi(p.x[i], p.y[i], p.z[i]);
+      const WallGeometry geometry = wall_geometry(placed[f], xi, model.domain.is_periodic, length);
+      const contact::PairKinematics kin = wall_kinematics(p, i, geometry, placed[f], 0.0);
+      d.elastic_energy += contact::elastic_energy(laws.wall(p.material[i]), kin, h);
+      d.stress += (xi - geometry.point) * list.wall_force[k].transpose();
+      ++d.touching_walls;
+    }
+  }, model.laws);
+  const double volume = options.volume > 0 ? options.volume
+                                           : (model.domain.dimension == 2 ? length.x() * length.y() : length.prod());
+  d.stress /= volume;
+  d.pressure = d.stress.trace() / model.domain.dimension;
+  d.coordination = p.size() ? 2.0 * static_cast<double>(d.touching_pairs) / static_cast<double>(p.size()) : 0;
+  d.caked_fraction = d.touching_pairs ? static_cast<double>(caked) / static_cast<double>(d.touching_pairs) : 0;
+  return d;
+}
+
+double inertial_number(double shear_rate, double diameter, double pressure, double density) {
+  return shear_rate * diameter / std::sqrt(pressure / density);
+}
+
+}  // namespace vmst::dem

@@ -1,0 +1,61 @@
+// Internals shared by the step, the list build and the diagnostics (not a public header).
+#pragma once
+
+#include <omp.h>
+
+#include <cmath>
+
+#include "vmst/dem/step.h"
+
+namespace vmst::dem {
+
+void place_walls(const Model& model, const State& state, Workspace& ws);
+
+// Kinematics of the pair (i, j) with separation vector d = x_i - x_j (image applied) and
+// distance dist, in the conventions of contact.h.
+inline contact::PairKinematics pair_kinematics(const ParticleState& p, std::uint32_t i, std::uint32_t j,
+                                               const Eigen::Vector3d& d, double dist, double dt) {
+  contact::PairKinematics k;
+  const double ri = p.radius[i], rj = p.radius[j];
+  k.n = d / dist;
+  k.xi = ri + rj - dist;
+  k.r_eff = ri * rj / (ri + rj);
+  k.m_eff = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
+  k.lever_i = ri - 0.5 * k.xi;
+  k.lever_j = rj - 0.5 * k.xi;
+  const Eigen::Vector3d wi(p.wx[i], p.wy[i], p.wz[i]), wj(p.wx[j], p.wy[j], p.wz[j]);
+  const Eigen::Vector3d v_rel(p.vx[i] - p.vx[j], p.vy[i] - p.vy[j], p.vz[i] - p.vz[j]);
+  k.xi_dot = -v_rel.dot(k.n);
+  const Eigen::Vector3d v_c = v_rel - (k.lever_i * wi + k.lever_j * wj).cross(k.n);
+  k.v_t = v_c - v_c.dot(k.n) * k.n;
+  const Eigen::Vector3d dw = wi - wj;
+  k.v_roll = -k.r_eff * k.n.cross(dw);
+  k.v_twist = k.r_eff * k.n.dot(dw);
+  k.dt = dt;
+  return k;
+}
+
+// Kinematics of particle i against a wall surface (infinite radius and mass).
+inline contact::PairKinematics wall_kinematics(const ParticleState& p, std::uint32_t i, const WallGeometry& g,
+                                               const PlacedFeature& wall, double dt) {
+  contact::PairKinematics k;
+  const double ri = p.radius[i];
+  k.n = g.normal;
+  k.xi = ri - g.distance;
+  k.r_eff = ri;
+  k.m_eff = p.mass[i];
+  k.lever_i = ri - 0.5 * k.xi;  // as for a pair whose partner's radius goes to infinity
+  k.lever_j = 0;
+  const Eigen::Vector3d wi(p.wx[i], p.wy[i], p.wz[i]), ww(0, 0, wall.angular_velocity);
+  const Eigen::Vector3d v_rel = Eigen::Vector3d(p.vx[i], p.vy[i], p.vz[i]) - wall.velocity_at(g.point - 0.5 * k.xi * g.normal);
+  k.xi_dot = -v_rel.dot(k.n);
+  const Eigen::Vector3d v_c = v_rel - (k.lever_i * wi).cross(k.n);
+  k.v_t = v_c - v_c.dot(k.n) * k.n;
+  const Eigen::Vector3d dw = wi - ww;
+  k.v_roll = -k.r_eff * k.n.cross(dw);
+  k.v_twist = k.r_eff * k.n.dot(dw);
+  k.dt = dt;
+  return k;
+}
+
+}  // namespace vmst::dem
