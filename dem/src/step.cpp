@@ -196,9 +196,10 @@ std::string Failure::message() const {
   return text;
 }
 
-Workspace::Workspace(const Model& model, const State& state) {
-  threads = std::max(1, omp_get_max_threads());
+Workspace::Workspace(const Model& model, const State& state, int thread_count) {
   const std::size_t n = state.particles.size();
+  const int by_size = static_cast<int>((n + kParticlesPerThread - 1) / kParticlesPerThread);
+  threads = thread_count > 0 ? thread_count : std::clamp(by_size, 1, std::max(1, omp_get_max_threads()));
   force_buffer.assign(static_cast<std::size_t>(threads) * kComponents * n, 0.0);
   wall_buffer.assign(static_cast<std::size_t>(threads) * kComponents * model.bodies.size(), 0.0);
   thread_overlap.assign(threads, 0.0);

@@ -10,7 +10,7 @@ namespace vmst::dem {
 namespace {
 
 // 6^3 spheres on a simple cubic lattice of spacing 30 um in a periodic box, radii in
-// [15, 15.3] um so that every lattice neighbour overlaps (up to 2 % of a diameter), with
+// [15, 15.15] um so that every lattice neighbour overlaps (up to 1 % of a diameter), with
 // random velocities: a dense, preloaded, moving packing.
 struct Packing {
   Model model;
@@ -28,10 +28,10 @@ Packing dense_packing(double damping, const contact::FrictionParams& friction) {
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j)
       for (int k = 0; k < n; ++k) {
-        p.state.particles.add_sphere(id++, Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5) * a, 15e-6 + 0.3e-6 * u(g), 2500);
-        p.state.particles.vx.back() = 0.02 * (u(g) - 0.5);
-        p.state.particles.vy.back() = 0.02 * (u(g) - 0.5);
-        p.state.particles.vz.back() = 0.02 * (u(g) - 0.5);
+        p.state.particles.add_sphere(id++, Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5) * a, 15e-6 + 0.15e-6 * u(g), 2500);
+        p.state.particles.vx.back() = 0.2 * (u(g) - 0.5);
+        p.state.particles.vy.back() = 0.2 * (u(g) - 0.5);
+        p.state.particles.vz.back() = 0.2 * (u(g) - 0.5);
         p.state.particles.wz.back() = 200 * (u(g) - 0.5);
       }
   return p;

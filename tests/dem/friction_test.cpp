@@ -55,8 +55,11 @@ TEST(Friction, InclineSticksBelowAndSlidesAboveAtanMu) {
     advance(s, ws, 0.03);
     const double v2 = s.state.particles.vx[0], x2 = s.state.particles.x[0];
     if (std::tan(theta) < mu) {
-      EXPECT_LT(std::abs(x2), 1e-6) << degrees << " deg: sticks (spring stretch only)";
-      EXPECT_LT(std::abs(x2 - x1), 1e-8) << degrees << " deg";
+      // At rest after the first transient; displaced only by the tangential and rolling
+      // springs, each stretched by about m g sin(theta) / k.
+      const double m = s.state.particles.mass[0], stretch = m * kG * std::sin(theta) / 100;
+      EXPECT_LT(std::abs(x2 - x1), 1e-3 * stretch) << degrees << " deg: sticks";
+      EXPECT_LT(std::abs(x2), 4 * stretch) << degrees << " deg";
     } else {
       const double expected = kG * (std::sin(theta) - mu * std::cos(theta));
       EXPECT_NEAR((v2 - v1) / 0.03 / expected, 1, 0.01) << degrees << " deg: slides";

@@ -98,17 +98,19 @@ TEST(HertzImpact, DurationAndMaxOverlapMatchTheClosedForm) {
   }
 }
 
-TEST(HertzImpact, RestitutionFollowsTheDampingAndNotTheSpeed) {
-  double previous = 1;
-  for (double damping : {0.1, 0.3, 0.6}) {
-    const double e_ode = restitution_ode(0.1, damping);
-    const double e_slow = simulate(0.02, damping).restitution, e_fast = simulate(0.2, damping).restitution;
-    EXPECT_NEAR(e_slow, e_ode, 0.005) << "damping " << damping;
-    // gamma sqrt(xi) dxi/dt damping makes e independent of the impact speed.
-    EXPECT_NEAR(e_fast, e_slow, 0.005) << "damping " << damping;
-    EXPECT_LT(e_slow, previous);
-    previous = e_slow;
+// With gamma_n sqrt(xi) dxi/dt the damping grows relative to the elastic force as v^(1/5),
+// so e falls with the damping and, more slowly, with the impact speed.
+TEST(HertzImpact, RestitutionAgainstTheDampingFollowsTheOde) {
+  for (double v : {0.02, 0.2}) {
+    double previous = 1;
+    for (double damping : {0.1, 0.3, 0.6}) {
+      const double e_ode = restitution_ode(v, damping), e = simulate(v, damping).restitution;
+      EXPECT_NEAR(e, e_ode, 0.002) << "v = " << v << ", damping " << damping;
+      EXPECT_LT(e, previous);
+      previous = e;
+    }
   }
+  EXPECT_LT(simulate(0.2, 0.3).restitution, simulate(0.02, 0.3).restitution);
 }
 
 }  // namespace

@@ -39,10 +39,13 @@ struct StepReport {
   Failure failure;
 };
 
-// Scratch space of step(), sized at construction for the State's particle count and the
-// current OpenMP thread count; step() allocates nothing unless particles were added.
+// Scratch space of step(), sized at construction for the State's particle count and a
+// thread count; step() allocates nothing unless particles were added.
+// threads = 0 chooses min(omp_get_max_threads(), one per kParticlesPerThread particles):
+// small systems run on one thread, where fork/join would cost more than the work.
 struct Workspace {
-  Workspace(const Model& model, const State& state);
+  static constexpr std::size_t kParticlesPerThread = 4000;
+  Workspace(const Model& model, const State& state, int threads = 0);
 
   int threads = 1;
   double time_step = 0;  // dt used by step() [s] (IntegrationParams, or chosen from the laws)
