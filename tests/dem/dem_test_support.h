@@ -77,3 +77,36 @@ inline Model floor_model(const contact::ContactModel& laws, double length, doubl
 }
 
 }  // namespace vmst::dem::testing
+
+#include "vmst/dem/cells.h"
+
+namespace vmst::dem::testing {
+
+// Glass-like beads with a reduced modulus (E_el = 1e7 Pa) and the friction springs scaled
+// with it (k = 2/7 * 4/3 E_el x50/2), the settings of the benchmark beds.
+inline contact::ContactModel soft_glass_laws(double damping = 0.5, double mu = 0.5) {
+  const double e_el = 1e7, k = 2.0 / 7.0 * 4.0 / 3.0 * e_el * 15e-6;
+  contact::FrictionParams f;
+  f.k_t = f.k_r = f.k_o = k;
+  f.mu = mu;
+  f.mu_r = 0.05, f.mu_r_load = 0, f.mu_o = 0.5;
+  return hertz_laws(e_el, damping, f);
+}
+
+// A small torsional cell (R = 0.2 mm) with `n` beads of 27-32 um in the pour column, 100 g.
+inline TorsionCell small_torsion_cell(std::size_t n, std::uint64_t seed) {
+  TorsionCellParams params;
+  params.geometry.cylinder_radius = 0.2e-3;
+  params.geometry.gap = 0.03e-3;
+  params.geometry.vane_height = 30e-6;
+  params.geometry.vane_thickness = 20e-6;
+  params.geometry.upper_z = 0.5e-3;  // raised further if the pour column reaches it
+  params.particle_count = n;
+  params.seed = seed;
+  TorsionCell cell = make_torsion_cell(params, soft_glass_laws());
+  cell.model.integration.gravity = Eigen::Vector3d(0, 0, -981);
+  cell.model.integration.time_step = 2e-7;
+  return cell;
+}
+
+}  // namespace vmst::dem::testing
