@@ -34,6 +34,7 @@ std::vector<std::string> TorsionCellParams::validate() const {
   if (upper_piston_mass < 0) problems.push_back("upper_piston_mass must be >= 0");
   if (!(lattice_spacing >= 1)) problems.push_back("lattice_spacing must be >= 1 (of the largest diameter)");
   if (initial_speed < 0) problems.push_back("initial_speed must be >= 0");
+  if (pour_speed < 0) problems.push_back("pour_speed must be >= 0");
   if (sizes.validate().empty() && geometry.cylinder_radius < 2 * sizes.largest())
     problems.push_back("the cylinder must be wider than two of the largest particles");
   return problems;
@@ -66,7 +67,7 @@ TorsionCell make_torsion_cell(const TorsionCellParams& params, const contact::Co
     p.add_sphere(k, position, 0.5 * diameters[k], params.density, params.particle_material);
     p.vx.back() = params.initial_speed * (2 * uniform(generator) - 1);
     p.vy.back() = params.initial_speed * (2 * uniform(generator) - 1);
-    p.vz.back() = params.initial_speed * (2 * uniform(generator) - 1);
+    p.vz.back() = params.initial_speed * (2 * uniform(generator) - 1) - params.pour_speed;
   }
   const double column_top = z0 + static_cast<double>((params.particle_count - 1) / sites.size()) * a + 0.5 * a;
 

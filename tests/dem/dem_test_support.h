@@ -102,6 +102,7 @@ inline TorsionCell small_torsion_cell(std::size_t n, std::uint64_t seed) {
   params.geometry.vane_thickness = 20e-6;
   params.geometry.upper_z = 0.5e-3;  // raised further if the pour column reaches it
   params.particle_count = n;
+  params.pour_speed = 0.5;
   params.seed = seed;
   TorsionCell cell = make_torsion_cell(params, soft_glass_laws());
   cell.model.integration.gravity = Eigen::Vector3d(0, 0, -981);

@@ -27,6 +27,7 @@ struct TorsionCellParams {
   double upper_piston_mass = 0;      // > 0: the upper piston is force-controlled along z
   double lattice_spacing = 1.1;      // of the largest diameter
   double initial_speed = 0.01;       // random initial velocities up to this [m/s], for a loose pour
+  double pour_speed = 0.1;           // downward speed the particles leave the sieve with [m/s]
   std::uint64_t seed = 1;
 
   std::vector<std::string> validate() const;
