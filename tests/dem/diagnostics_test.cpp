@@ -1,0 +1,55 @@
+#include "vmst/dem/diagnostics.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "dem_test_support.h"
+
+namespace vmst::dem {
+namespace {
+
+// Two overlapping spheres at rest across the periodic boundary in x: the stress, energy,
+// coordination and contact age follow by hand.
+TEST(Diagnostics, StressEnergyCoordinationAndAgesOfOneContact) {
+  const double r = 15e-6, xi = 0.3e-6, length = 200e-6, e_el = 1e7, dt = 1e-9;
+  Model model = testing::box_model(testing::hertz_laws(e_el, 0, testing::frictionless()), length, true, dt);
+  State state;
+  // Centres 2r - xi apart through the boundary at x = 0.
+  state.particles.add_sphere(0, Eigen::Vector3d(0.5 * (2 * r - xi), 100e-6, 100e-6), r, 2500);
+  state.particles.add_sphere(1, Eigen::Vector3d(length - 0.5 * (2 * r - xi), 100e-6, 100e-6), r, 2500);
+  state.particles.mass = {1e30, 1e30};  // so heavy that nothing moves during the test
+  state.particles.inv_inertia = {1e-30, 1e-30};
+  Workspace ws(model, state);
+  refresh(model, state, ws);
+  for (int s = 0; s < 100; ++s) step(model, state, ws);
+
+  const double r_eff = r / 2, force = 4.0 / 3.0 * e_el * std::sqrt(r_eff) * std::pow(xi, 1.5);
+  DiagnosticsOptions options;
+  options.caking_time = 50.5 * dt;
+  options.age_bin_width = 10 * dt;
+  const Diagnostics d = diagnose(model, state, options);
+  EXPECT_EQ(d.touching_pairs, 1u);
+  EXPECT_DOUBLE_EQ(d.coordination, 1.0);
+  EXPECT_NEAR(d.elastic_energy / (8.0 / 15.0 * e_el * std::sqrt(r_eff) * std::pow(xi, 2.5)), 1, 1e-9);
+  // Love-Weber: sigma_xx = F (2r - xi) / V, compression positive; nothing else.
+  const double volume = length * length * length;
+  EXPECT_NEAR(d.stress(0, 0) / (force * (2 * r - xi) / volume), 1, 1e-9);
+  EXPECT_NEAR(d.stress(1, 1), 0, 1e-12 * d.stress(0, 0));
+  EXPECT_NEAR(d.stress(0, 1), 0, 1e-12 * d.stress(0, 0));
+  EXPECT_NEAR(d.pressure, d.stress(0, 0) / 3, 1e-12 * d.stress(0, 0));
+  // The contact formed in the first force evaluation: age 100 dt now (within one step).
+  ASSERT_EQ(d.age_histogram.size(), 20u);
+  EXPECT_EQ(d.age_histogram[9] + d.age_histogram[10], 1u);
+  EXPECT_DOUBLE_EQ(d.caked_fraction, 1.0);
+  options.caking_time = 200 * dt;
+  EXPECT_DOUBLE_EQ(diagnose(model, state, options).caked_fraction, 0.0);
+}
+
+TEST(Diagnostics, InertialNumber) {
+  // I = gamma_dot d / sqrt(P / rho): 1 /s, 30 um, 500 Pa, 2500 kg/m^3.
+  EXPECT_NEAR(inertial_number(1.0, 30e-6, 500, 2500), 30e-6 / std::sqrt(0.2), 1e-18);
+}
+
+}  // namespace
+}  // namespace vmst::dem
