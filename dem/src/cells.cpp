@@ -135,6 +135,49 @@ PlaneShearCell make_plane_shear_cell(const PlaneShearCellParams& params, const c
   return cell;
 }
 
+std::vector<std::string> BedParams::validate() const {
+  std::vector<std::string> problems;
+  if (nx < 3 || ny < 3 || nz < 1) problems.push_back("nx, ny must be >= 3 and nz >= 1");
+  if (!(spacing >= 1)) problems.push_back("spacing must be >= 1 (of the largest diameter)");
+  for (const auto& p : sizes.validate()) problems.push_back("sizes: " + p);
+  if (!(density > 0)) problems.push_back("density must be positive");
+  if (!(gravity >= 0)) problems.push_back("gravity must be >= 0");
+  return problems;
+}
+
+Bed make_bed(const BedParams& params, const contact::ContactModel& laws) {
+  throw_if_invalid("bed", params.validate());
+  Bed bed;
+  const std::size_t n = static_cast<std::size_t>(params.nx) * params.ny * params.nz;
+  const std::vector<double> diameters = sample_diameters(params.sizes, n, params.seed);
+  const double a = params.spacing * params.sizes.largest();
+  std::mt19937_64 generator(params.seed ^ 0x9e3779b97f4a7c15ULL);
+  // Jitter within a quarter of the gap per coordinate: no two spheres overlap at the start.
+  const double jitter = 0.25 * (a - params.sizes.largest());
+  std::size_t k = 0;
+  for (int iz = 0; iz < params.nz; ++iz)
+    for (int iy = 0; iy < params.ny; ++iy)
+      for (int ix = 0; ix < params.nx; ++ix, ++k) {
+        const Eigen::Vector3d site((ix + 0.5) * a, (iy + 0.5) * a, (iz + 0.5) * a + 0.5 * a);
+        const Eigen::Vector3d shake(2 * uniform(generator) - 1, 2 * uniform(generator) - 1, 2 * uniform(generator) - 1);
+        bed.state.particles.add_sphere(k, site + jitter * shake, 0.5 * diameters[k], params.density);
+      }
+  Model& model = bed.model;
+  model.laws = laws;
+  model.integration.gravity = Eigen::Vector3d(0, 0, -params.gravity);
+  model.domain.lo = Eigen::Vector3d(0, 0, -a);
+  model.domain.hi = Eigen::Vector3d(params.nx * a, params.ny * a, (params.nz + 2) * a * 1.5);
+  model.domain.is_periodic = {true, true, false};
+  model.neighbor.skin = 0.1 * params.sizes.smallest();
+  model.bodies.push_back({.name = "floor"});
+  WallFeature floor;
+  floor.kind = WallFeature::Kind::plane;
+  model.features.push_back(floor);
+  bed.state.walls.assign(1, WallState{});
+  throw_if_invalid("bed model", model.validate(params.sizes.largest()));
+  return bed;
+}
+
 RunReport settle(const Model& model, State& state, Workspace& workspace, std::int64_t max_steps,
                  double kinetic_energy_per_particle, std::int64_t check_every) {
   RunReport total;

@@ -169,6 +169,37 @@ double shortest_collision_time(const Model& model, const ParticleState& particle
   return contact::shortest_collision_time(model.laws, r_min, m_min, model.integration.collision_velocity);
 }
 
+namespace {
+
+template <typename T>
+std::size_t bytes(const std::vector<T>& v) {
+  return v.capacity() * sizeof(T);
+}
+
+}  // namespace
+
+std::size_t memory_bytes(const State& state) {
+  const ParticleState& p = state.particles;
+  std::size_t total = bytes(p.id) + bytes(p.material);
+  for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx,
+                        &p.ty, &p.tz, &p.radius, &p.mass, &p.inv_inertia, &p.x_ref, &p.y_ref, &p.z_ref})
+    total += bytes(*v);
+  const ContactList& c = state.contacts;
+  total += bytes(c.offsets) + bytes(c.partner) + bytes(c.image) + bytes(c.history) + bytes(c.force);
+  total += bytes(c.wall_particle) + bytes(c.wall_feature) + bytes(c.wall_history) + bytes(c.wall_force);
+  return total + bytes(state.walls);
+}
+
+std::size_t memory_bytes(const Workspace& w) {
+  std::size_t total = bytes(w.force_buffer) + bytes(w.wall_buffer) + bytes(w.thread_overlap) +
+                      bytes(w.thread_overlap_pair) + bytes(w.placed) + bytes(w.image_shift);
+  total += bytes(w.cell_of) + bytes(w.cell_start) + bytes(w.cell_items) + bytes(w.order) + bytes(w.index_of_id);
+  total += bytes(w.carried) + bytes(w.carried_walls) + bytes(w.carried_start) + bytes(w.carried_wall_start);
+  total += bytes(w.carried_sorted) + bytes(w.carried_walls_sorted) + bytes(w.scratch_d) + bytes(w.scratch_id) +
+           bytes(w.scratch_i);
+  return total + memory_bytes(w.last_good);
+}
+
 std::string Failure::message() const {
   char text[256];
   switch (cause) {

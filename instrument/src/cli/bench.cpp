@@ -11,6 +11,7 @@ namespace {
 // the functions live in src/cli/bench_<module>.cpp.
 const std::vector<Command>& benchmarks() {
   static const std::vector<Command> table = {
+      {"dem", "DEM engine against LAMMPS on a loaded bed (same physics, same packing)", run_bench_dem},
   };
   return table;
 }

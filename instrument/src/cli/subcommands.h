@@ -9,5 +9,6 @@ namespace vmst::cli {
 
 int run_version(std::span<const std::string> args);
 int run_bench(std::span<const std::string> args);
+int run_bench_dem(std::span<const std::string> args);
 
 }  // namespace vmst::cli

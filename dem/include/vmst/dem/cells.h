@@ -66,6 +66,27 @@ struct PlaneShearCell {
 // upper wall's applied force, set by the caller in State::walls[bodies.upper].applied_force).
 PlaneShearCell make_plane_shear_cell(const PlaneShearCellParams& params, const contact::ContactModel& laws);
 
+// A bed on a floor in a box periodic in x and y (the benchmark packing; the peer codes'
+// reference case): spheres on a jittered simple cubic lattice of nx x ny x nz sites, a
+// frictional floor at z = 0, open top, gravity along -z (100 g keeps it loaded).
+struct BedParams {
+  int nx = 20, ny = 20, nz = 25;
+  double spacing = 1.15;        // lattice spacing in largest diameters
+  SizeDistribution sizes;       // uniform 27-32 um
+  double density = 2500;
+  double gravity = 981;         // [m/s^2]
+  std::uint64_t seed = 1;
+
+  std::vector<std::string> validate() const;
+};
+
+struct Bed {
+  Model model;
+  State state;
+};
+
+Bed make_bed(const BedParams& params, const contact::ContactModel& laws);
+
 // Runs until the kinetic energy per particle falls below `kinetic_energy_per_particle` [J]
 // (checked every `check_every` steps) or `max_steps` are done. Returns the run report.
 RunReport settle(const Model& model, State& state, Workspace& workspace, std::int64_t max_steps,

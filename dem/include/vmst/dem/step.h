@@ -76,6 +76,11 @@ struct Workspace {
   State last_good;  // run() keeps the state before each step here (FailureParams::keep_last_good)
 };
 
+// Heap memory held by a state (particles, contact list with histories, walls) and by a
+// workspace (grid, per-thread buffers, carry-over scratch, the last-good copy) [bytes].
+std::size_t memory_bytes(const State& state);
+std::size_t memory_bytes(const Workspace& workspace);
+
 // The shortest collision time over the particle sizes and materials present [s].
 double shortest_collision_time(const Model& model, const ParticleState& particles);
 
