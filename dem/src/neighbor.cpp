@@ -96,19 +96,21 @@ void build_contact_list(const Model& model, State& state, Workspace& ws) {
   const std::uint64_t max_id = p.max_id();
   ws.index_of_id.assign(n ? max_id + 1 : 0, -1);
   for (std::size_t i = 0; i < n; ++i) ws.index_of_id[p.id[i]] = static_cast<std::int64_t>(i);
-  auto group = [&](const std::vector<Workspace::CarriedContact>& records, std::vector<std::uint32_t>& start,
-                   std::vector<Workspace::CarriedContact>& sorted) {
+  // Sorted in place by the owner's new index (records of particles gone are dropped), so the
+  // histories are held once; then CSR offsets per owner.
+  auto group = [&](std::vector<Workspace::CarriedContact>& records, std::vector<std::uint32_t>& start) {
+    auto is_gone = [&](const Workspace::CarriedContact& r) { return r.owner > max_id || ws.index_of_id[r.owner] < 0; };
+    records.erase(std::remove_if(records.begin(), records.end(), is_gone), records.end());
+    for (auto& r : records) r.owner = static_cast<std::uint64_t>(ws.index_of_id[r.owner]);
+    std::sort(records.begin(), records.end(), [](const auto& a, const auto& b) {
+      return a.owner != b.owner ? a.owner < b.owner : a.partner < b.partner;
+    });
     start.assign(n + 1, 0);
-    for (const auto& r : records)
-      if (r.owner <= max_id && ws.index_of_id[r.owner] >= 0) ++start[ws.index_of_id[r.owner] + 1];
+    for (const auto& r : records) ++start[r.owner + 1];
     for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
-    sorted.resize(start[n]);
-    ws.order.assign(start.begin(), start.end() - 1);
-    for (const auto& r : records)
-      if (r.owner <= max_id && ws.index_of_id[r.owner] >= 0) sorted[ws.order[ws.index_of_id[r.owner]]++] = r;
   };
-  group(ws.carried, ws.carried_start, ws.carried_sorted);
-  group(ws.carried_walls, ws.carried_wall_start, ws.carried_walls_sorted);
+  group(ws.carried, ws.carried_start);
+  group(ws.carried_walls, ws.carried_wall_start);
   auto carried_history = [](const std::vector<std::uint32_t>& start, const std::vector<Workspace::CarriedContact>& sorted,
                             std::size_t owner, std::uint64_t partner) {
     for (std::uint32_t k = start[owner]; k < start[owner + 1]; ++k)
@@ -159,7 +161,7 @@ void build_contact_list(const Model& model, State& state, Workspace& ws) {
             if (d.squaredNorm() >= cut * cut) continue;
             list.partner.push_back(j);
             list.image.push_back(static_cast<std::uint8_t>(image_code(s[0], s[1], s[2])));
-            list.history.push_back(carried_history(ws.carried_start, ws.carried_sorted, i, p.id[j]));
+            list.history.push_back(carried_history(ws.carried_start, ws.carried, i, p.id[j]));
           }
         }
     list.offsets[i + 1] = static_cast<std::uint32_t>(list.partner.size());
@@ -177,7 +179,7 @@ void build_contact_list(const Model& model, State& state, Workspace& ws) {
       if (g.distance >= p.radius[i] + skin) continue;
       list.wall_particle.push_back(static_cast<std::uint32_t>(i));
       list.wall_feature.push_back(static_cast<std::uint32_t>(f));
-      list.wall_history.push_back(carried_history(ws.carried_wall_start, ws.carried_walls_sorted, i, f));
+      list.wall_history.push_back(carried_history(ws.carried_wall_start, ws.carried_walls, i, f));
     }
   }
 

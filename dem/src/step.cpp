@@ -195,8 +195,7 @@ std::size_t memory_bytes(const Workspace& w) {
                       bytes(w.thread_overlap_pair) + bytes(w.placed) + bytes(w.image_shift);
   total += bytes(w.cell_of) + bytes(w.cell_start) + bytes(w.cell_items) + bytes(w.order) + bytes(w.index_of_id);
   total += bytes(w.carried) + bytes(w.carried_walls) + bytes(w.carried_start) + bytes(w.carried_wall_start);
-  total += bytes(w.carried_sorted) + bytes(w.carried_walls_sorted) + bytes(w.scratch_d) + bytes(w.scratch_id) +
-           bytes(w.scratch_i);
+  total += bytes(w.scratch_d) + bytes(w.scratch_id) + bytes(w.scratch_i);
   return total + memory_bytes(w.last_good);
 }
 

@@ -63,12 +63,11 @@ struct Workspace {
   std::vector<std::uint32_t> cell_of, cell_start, cell_items, order;
   std::vector<std::int64_t> index_of_id;
   struct CarriedContact {
-    std::uint64_t owner, partner;  // stable ids (partner: wall feature index for walls)
+    std::uint64_t owner, partner;  // stable ids, then the owner's new index (partner: feature for walls)
     contact::History history;
   };
-  std::vector<CarriedContact> carried, carried_walls;
+  std::vector<CarriedContact> carried, carried_walls;  // live histories during a rebuild
   std::vector<std::uint32_t> carried_start, carried_wall_start;
-  std::vector<CarriedContact> carried_sorted, carried_walls_sorted;
   std::vector<double> scratch_d;
   std::vector<std::uint64_t> scratch_id;
   std::vector<std::int32_t> scratch_i;
