@@ -12,112 +12,141 @@ namespace {
 
 constexpr int kComponents = 6;  // fx fy fz tx ty tz
 
-// Forces and torques of all contacts into the per-thread buffers, then reduced in thread
-// order with gravity into the particle arrays; wall loads likewise.
+// The phases of a step, each run by every thread of the one parallel region of step() (the
+// worksharing loops inside are orphaned and bind to it), so a step costs three barriers.
+
+// Forces and torques of all contacts into this thread's buffers (zeroed first by the thread
+// itself, so no barrier is needed before); wall loads into its wall buffer.
 template <class Table>
-void compute_forces(const Table& laws, const Model& model, State& state, Workspace& ws, double dt) {
+void accumulate_forces(const Table& laws, const Model& model, State& state, Workspace& ws, double dt, int t) {
   ParticleState& p = state.particles;
   ContactList& list = state.contacts;
   const std::size_t n = p.size();
   const std::size_t bodies = model.bodies.size();
   const std::array<bool, 3> periodic = model.domain.is_periodic;
   const Eigen::Vector3d length = model.domain.length();
-  const Eigen::Vector3d gravity = model.integration.gravity;
-  const int threads = ws.threads;
 
-#pragma omp parallel num_threads(threads)
-  {
-    const int t = omp_get_thread_num();
-    double* const buffer = ws.force_buffer.data() + static_cast<std::size_t>(t) * kComponents * n;
-    double *bfx = buffer, *bfy = buffer + n, *bfz = buffer + 2 * n;
-    double *btx = buffer + 3 * n, *bty = buffer + 4 * n, *btz = buffer + 5 * n;
-    std::fill(buffer, buffer + kComponents * n, 0.0);
-    double* const wall_load = ws.wall_buffer.data() + static_cast<std::size_t>(t) * kComponents * bodies;
-    std::fill(wall_load, wall_load + kComponents * bodies, 0.0);
-    double max_overlap = 0;
-    std::int64_t worst_i = -1, worst_other = -1;
-#pragma omp barrier
+  double* const buffer = ws.force_buffer.data() + static_cast<std::size_t>(t) * kComponents * n;
+  double *bfx = buffer, *bfy = buffer + n, *bfz = buffer + 2 * n;
+  double *btx = buffer + 3 * n, *bty = buffer + 4 * n, *btz = buffer + 5 * n;
+  std::fill(buffer, buffer + kComponents * n, 0.0);
+  double* const wall_load = ws.wall_buffer.data() + static_cast<std::size_t>(t) * kComponents * bodies;
+  std::fill(wall_load, wall_load + kComponents * bodies, 0.0);
+  double max_overlap = 0;
+  std::int64_t worst_i = -1, worst_other = -1;
 
-    // Pairs: a static partition of the owners, so the order of every sum is fixed.
+  // Pairs: a static partition of the owners, so the order of every sum is fixed.
 #pragma omp for schedule(static) nowait
-    for (std::size_t i = 0; i < n; ++i) {
-      const Eigen::Vector3d xi(p.x[i], p.y[i], p.z[i]);
-      const double ri = p.radius[i];
-      const std::int32_t mi = p.material[i];
-      Eigen::Vector3d f_i = Eigen::Vector3d::Zero(), t_i = Eigen::Vector3d::Zero();
-      for (std::uint32_t k = list.offsets[i]; k < list.offsets[i + 1]; ++k) {
-        const std::uint32_t j = list.partner[k];
-        const Eigen::Vector3d d = xi - Eigen::Vector3d(p.x[j], p.y[j], p.z[j]) - ws.image_shift[list.image[k]];
-        const double r2 = d.squaredNorm(), cut = ri + p.radius[j];
-        contact::History& h = list.history[k];
-        if (r2 >= cut * cut && !h.is_touching) {
-          list.force[k].setZero();
-          continue;
-        }
-        const double dist = std::sqrt(r2);
-        const contact::PairKinematics kin =
-            pair_kinematics(p, static_cast<std::uint32_t>(i), j, d, dist, dt);
-        const contact::ContactForce c = contact::interact(laws.pair(mi, p.material[j]), kin, h);
-        list.force[k] = c.force;
-        f_i += c.force;
-        t_i += c.torque_i;
-        bfx[j] -= c.force.x(), bfy[j] -= c.force.y(), bfz[j] -= c.force.z();
-        btx[j] += c.torque_j.x(), bty[j] += c.torque_j.y(), btz[j] += c.torque_j.z();
-        const double fraction = kin.xi / (2 * std::min(ri, p.radius[j]));
-        if (fraction > max_overlap) max_overlap = fraction, worst_i = static_cast<std::int64_t>(i), worst_other = p.id[j];
-      }
-      bfx[i] += f_i.x(), bfy[i] += f_i.y(), bfz[i] += f_i.z();
-      btx[i] += t_i.x(), bty[i] += t_i.y(), btz[i] += t_i.z();
-    }
-
-    // Particle-wall contacts. The wall receives -F and the opposite of the particle's
-    // angular-momentum change about the body origin, -((x_i - o) x F + tau_i).
-#pragma omp for schedule(static)
-    for (std::size_t k = 0; k < list.wall_particle.size(); ++k) {
-      const std::uint32_t i = list.wall_particle[k];
-      const std::uint32_t f = list.wall_feature[k];
-      const PlacedFeature& wall = ws.placed[f];
-      const Eigen::Vector3d xi(p.x[i], p.y[i], p.z[i]);
-      const WallGeometry g = wall_geometry(wall, xi, periodic, length);
-      contact::History& h = list.wall_history[k];
-      if (g.distance >= p.radius[i] && !h.is_touching) {
-        list.wall_force[k].setZero();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d xi(p.x[i], p.y[i], p.z[i]);
+    const double ri = p.radius[i];
+    const std::int32_t mi = p.material[i];
+    Eigen::Vector3d f_i = Eigen::Vector3d::Zero(), t_i = Eigen::Vector3d::Zero();
+    for (std::uint32_t k = list.offsets[i]; k < list.offsets[i + 1]; ++k) {
+      const std::uint32_t j = list.partner[k];
+      const Eigen::Vector3d d = xi - Eigen::Vector3d(p.x[j], p.y[j], p.z[j]) - ws.image_shift[list.image[k]];
+      const double r2 = d.squaredNorm(), cut = ri + p.radius[j];
+      contact::History& h = list.history[k];
+      if (r2 >= cut * cut && !h.is_touching) {
+        list.force[k].setZero();
         continue;
       }
-      const contact::PairKinematics kin = wall_kinematics(p, i, g, wall, dt);
-      const contact::ContactForce c = contact::interact_wall(laws.wall(p.material[i]), kin, h);
-      list.wall_force[k] = c.force;
-      bfx[i] += c.force.x(), bfy[i] += c.force.y(), bfz[i] += c.force.z();
-      btx[i] += c.torque_i.x(), bty[i] += c.torque_i.y(), btz[i] += c.torque_i.z();
-      const Eigen::Vector3d arm = xi - wall.origin;
-      const Eigen::Vector3d torque = -(arm.cross(c.force) + c.torque_i);
-      double* load = wall_load + kComponents * model.features[f].body;
-      for (int a = 0; a < 3; ++a) load[a] -= c.force[a], load[3 + a] += torque[a];
-      const double fraction = kin.xi / (2 * p.radius[i]);
-      if (fraction > max_overlap) max_overlap = fraction, worst_i = i, worst_other = -static_cast<std::int64_t>(f) - 1;
+      const double dist = std::sqrt(r2);
+      const contact::PairKinematics kin = pair_kinematics(p, static_cast<std::uint32_t>(i), j, d, dist, dt);
+      const contact::ContactForce c = contact::interact(laws.pair(mi, p.material[j]), kin, h);
+      list.force[k] = c.force;
+      f_i += c.force;
+      t_i += c.torque_i;
+      bfx[j] -= c.force.x(), bfy[j] -= c.force.y(), bfz[j] -= c.force.z();
+      btx[j] += c.torque_j.x(), bty[j] += c.torque_j.y(), btz[j] += c.torque_j.z();
+      const double fraction = kin.xi / (2 * std::min(ri, p.radius[j]));
+      if (fraction > max_overlap) max_overlap = fraction, worst_i = static_cast<std::int64_t>(i), worst_other = p.id[j];
     }
-    ws.thread_overlap[t] = max_overlap;
-    ws.thread_overlap_pair[2 * t] = worst_i;
-    ws.thread_overlap_pair[2 * t + 1] = worst_other;
-#pragma omp barrier
-
-    // Reduction in thread order, plus gravity.
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      double sum[kComponents] = {0, 0, 0, 0, 0, 0};
-      for (int u = 0; u < threads; ++u) {
-        const double* b = ws.force_buffer.data() + static_cast<std::size_t>(u) * kComponents * n;
-        for (int c = 0; c < kComponents; ++c) sum[c] += b[c * n + i];
-      }
-      p.fx[i] = sum[0] + p.mass[i] * gravity.x();
-      p.fy[i] = sum[1] + p.mass[i] * gravity.y();
-      p.fz[i] = sum[2] + p.mass[i] * gravity.z();
-      p.tx[i] = sum[3], p.ty[i] = sum[4], p.tz[i] = sum[5];
-    }
+    bfx[i] += f_i.x(), bfy[i] += f_i.y(), bfz[i] += f_i.z();
+    btx[i] += t_i.x(), bty[i] += t_i.y(), btz[i] += t_i.z();
   }
+
+  // Particle-wall contacts. The wall receives -F and the opposite of the particle's
+  // angular-momentum change about the body origin, -((x_i - o) x F + tau_i).
+#pragma omp for schedule(static) nowait
+  for (std::size_t k = 0; k < list.wall_particle.size(); ++k) {
+    const std::uint32_t i = list.wall_particle[k];
+    const std::uint32_t f = list.wall_feature[k];
+    const PlacedFeature& wall = ws.placed[f];
+    const Eigen::Vector3d xi(p.x[i], p.y[i], p.z[i]);
+    const WallGeometry g = wall_geometry(wall, xi, periodic, length);
+    contact::History& h = list.wall_history[k];
+    if (g.distance >= p.radius[i] && !h.is_touching) {
+      list.wall_force[k].setZero();
+      continue;
+    }
+    const contact::PairKinematics kin = wall_kinematics(p, i, g, wall, dt);
+    const contact::ContactForce c = contact::interact_wall(laws.wall(p.material[i]), kin, h);
+    list.wall_force[k] = c.force;
+    bfx[i] += c.force.x(), bfy[i] += c.force.y(), bfz[i] += c.force.z();
+    btx[i] += c.torque_i.x(), bty[i] += c.torque_i.y(), btz[i] += c.torque_i.z();
+    const Eigen::Vector3d arm = xi - wall.origin;
+    const Eigen::Vector3d torque = -(arm.cross(c.force) + c.torque_i);
+    double* load = wall_load + kComponents * model.features[f].body;
+    for (int a = 0; a < 3; ++a) load[a] -= c.force[a], load[3 + a] += torque[a];
+    const double fraction = kin.xi / (2 * p.radius[i]);
+    if (fraction > max_overlap) max_overlap = fraction, worst_i = i, worst_other = -static_cast<std::int64_t>(f) - 1;
+  }
+  ws.thread_overlap[t] = max_overlap;
+  ws.thread_overlap_pair[2 * t] = worst_i;
+  ws.thread_overlap_pair[2 * t + 1] = worst_other;
+}
+
+void visit_forces(const Model& model, State& state, Workspace& ws, int t) {
+  // The law variant is visited once per step (per thread); the pair loop is compiled per law.
+  std::visit([&](const auto& table) { accumulate_forces(table, model, state, ws, ws.time_step, t); }, model.laws);
+}
+
+// Sums the thread buffers in thread order with gravity into the particle arrays; with
+// `half` > 0 also applies the second half kick and flags particles gone bad (lowest index
+// per thread into ws.thread_first_bad).
+void reduce_forces(const Model& model, State& state, Workspace& ws, double half, int t) {
+  ParticleState& p = state.particles;
+  const std::size_t n = p.size();
+  const int threads = ws.threads;
+  const Eigen::Vector3d gravity = model.integration.gravity;
+  const bool is_flat = model.domain.dimension == 2;
+  const Eigen::Vector3d lo = model.domain.lo, hi = model.domain.hi;
+  const std::array<bool, 3> periodic = model.domain.is_periodic;
+  const double max_r2 = model.failure.max_radius * model.failure.max_radius;
+  std::size_t first_bad = n;
+#pragma omp for schedule(static) nowait
+  for (std::size_t i = 0; i < n; ++i) {
+    double sum[kComponents] = {0, 0, 0, 0, 0, 0};
+    for (int u = 0; u < threads; ++u) {
+      const double* b = ws.force_buffer.data() + static_cast<std::size_t>(u) * kComponents * n;
+      for (int c = 0; c < kComponents; ++c) sum[c] += b[c * n + i];
+    }
+    p.fx[i] = sum[0] + p.mass[i] * gravity.x();
+    p.fy[i] = sum[1] + p.mass[i] * gravity.y();
+    p.fz[i] = sum[2] + p.mass[i] * gravity.z();
+    p.tx[i] = sum[3], p.ty[i] = sum[4], p.tz[i] = sum[5];
+    if (half == 0) continue;
+    const double a = half / p.mass[i], b = half * p.inv_inertia[i];
+    p.vx[i] += a * p.fx[i], p.vy[i] += a * p.fy[i], p.vz[i] += a * p.fz[i];
+    p.wx[i] += b * p.tx[i], p.wy[i] += b * p.ty[i], p.wz[i] += b * p.tz[i];
+    if (is_flat) p.vz[i] = 0, p.wx[i] = 0, p.wy[i] = 0;
+    const double c[3] = {p.x[i], p.y[i], p.z[i]};
+    bool is_bad = !std::isfinite(c[0] + c[1] + c[2] + p.vx[i] + p.vy[i] + p.vz[i] + p.wx[i] + p.wy[i] + p.wz[i]);
+    for (int k = 0; k < 3; ++k)
+      if (!periodic[k] && (c[k] < lo[k] || c[k] > hi[k])) is_bad = true;
+    if (max_r2 > 0 && c[0] * c[0] + c[1] * c[1] > max_r2) is_bad = true;
+    if (is_bad && i < first_bad) first_bad = i;
+  }
+  ws.thread_first_bad[t] = first_bad;
+}
+
+// Wall loads summed over the thread buffers in thread order (serial).
+void reduce_wall_loads(const Model& model, State& state, const Workspace& ws) {
+  const std::size_t bodies = model.bodies.size();
   for (std::size_t b = 0; b < bodies; ++b) {
     Eigen::Vector3d force = Eigen::Vector3d::Zero(), torque = Eigen::Vector3d::Zero();
-    for (int u = 0; u < threads; ++u) {
+    for (int u = 0; u < ws.threads; ++u) {
       const double* load = ws.wall_buffer.data() + (static_cast<std::size_t>(u) * bodies + b) * kComponents;
       for (int a = 0; a < 3; ++a) force[a] += load[a], torque[a] += load[3 + a];
     }
@@ -135,12 +164,9 @@ void update_image_shifts(const Model& model, Workspace& ws) {
         ws.image_shift[image_code(sx, sy, sz)] = Eigen::Vector3d(sx * length.x(), sy * length.y(), sz * length.z());
 }
 
-void forces(const Model& model, State& state, Workspace& ws) {
+void size_buffers(const State& state, Workspace& ws) {
   const std::size_t needed = static_cast<std::size_t>(ws.threads) * kComponents * state.particles.size();
   if (ws.force_buffer.size() != needed) ws.force_buffer.resize(needed);  // only when particles were added
-  place_walls(model, state, ws);
-  // The law variant is visited once per step; the pair loop is compiled for each law.
-  std::visit([&](const auto& table) { compute_forces(table, model, state, ws, ws.time_step); }, model.laws);
 }
 
 // Largest overlap of the last force evaluation, as a failure if beyond the limit.
@@ -234,6 +260,8 @@ Workspace::Workspace(const Model& model, const State& state, int thread_count) {
   wall_buffer.assign(static_cast<std::size_t>(threads) * kComponents * model.bodies.size(), 0.0);
   thread_overlap.assign(threads, 0.0);
   thread_overlap_pair.assign(2 * static_cast<std::size_t>(threads), -1);
+  thread_travel.assign(threads, 0.0);
+  thread_first_bad.assign(threads, 0);
   update_image_shifts(model, *this);
   collision_time = shortest_collision_time(model, state.particles);
   time_step = model.integration.time_step > 0 ? model.integration.time_step
@@ -242,7 +270,15 @@ Workspace::Workspace(const Model& model, const State& state, int thread_count) {
 
 void refresh(const Model& model, State& state, Workspace& ws) {
   build_contact_list(model, state, ws);
-  forces(model, state, ws);
+  size_buffers(state, ws);
+#pragma omp parallel num_threads(ws.threads)
+  {
+    const int t = omp_get_thread_num();
+    visit_forces(model, state, ws, t);
+#pragma omp barrier
+    reduce_forces(model, state, ws, 0.0, t);
+  }
+  reduce_wall_loads(model, state, ws);
 }
 
 StepReport step(const Model& model, State& state, Workspace& ws) {
@@ -251,59 +287,56 @@ StepReport step(const Model& model, State& state, Workspace& ws) {
   const std::size_t n = p.size();
   const double dt = ws.time_step, half = 0.5 * dt;
   const bool is_flat = model.domain.dimension == 2;
+  size_buffers(state, ws);
 
-  // 1. Half kick and drift; the largest travel since the last list build.
-  double max_travel2 = 0;
-#pragma omp parallel for schedule(static) num_threads(ws.threads) reduction(max : max_travel2)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double a = half / p.mass[i], b = half * p.inv_inertia[i];
-    p.vx[i] += a * p.fx[i], p.vy[i] += a * p.fy[i], p.vz[i] += a * p.fz[i];
-    p.wx[i] += b * p.tx[i], p.wy[i] += b * p.ty[i], p.wz[i] += b * p.tz[i];
-    if (is_flat) p.vz[i] = 0, p.wx[i] = 0, p.wy[i] = 0;
-    p.x[i] += dt * p.vx[i], p.y[i] += dt * p.vy[i], p.z[i] += dt * p.vz[i];
-    const double ex = p.x[i] - p.x_ref[i], ey = p.y[i] - p.y_ref[i], ez = p.z[i] - p.z_ref[i];
-    max_travel2 = std::max(max_travel2, ex * ex + ey * ey + ez * ez);
+#pragma omp parallel num_threads(ws.threads)
+  {
+    const int t = omp_get_thread_num();
+    // 1. Half kick and drift; the largest travel since the last list build.
+    double travel2 = 0;
+#pragma omp for schedule(static) nowait
+    for (std::size_t i = 0; i < n; ++i) {
+      const double a = half / p.mass[i], b = half * p.inv_inertia[i];
+      p.vx[i] += a * p.fx[i], p.vy[i] += a * p.fy[i], p.vz[i] += a * p.fz[i];
+      p.wx[i] += b * p.tx[i], p.wy[i] += b * p.ty[i], p.wz[i] += b * p.tz[i];
+      if (is_flat) p.vz[i] = 0, p.wx[i] = 0, p.wy[i] = 0;
+      p.x[i] += dt * p.vx[i], p.y[i] += dt * p.vy[i], p.z[i] += dt * p.vz[i];
+      const double ex = p.x[i] - p.x_ref[i], ey = p.y[i] - p.y_ref[i], ez = p.z[i] - p.z_ref[i];
+      travel2 = std::max(travel2, ex * ex + ey * ey + ez * ez);
+    }
+    ws.thread_travel[t] = travel2;
+#pragma omp barrier
+#pragma omp single
+    {
+      // Walls move; force-controlled axes get their half kick from the last load.
+      double wall_travel = 0;
+      for (std::size_t b = 0; b < model.bodies.size(); ++b) {
+        WallState& w = state.walls[b];
+        for (int a = 0; a < 3; ++a)
+          if (model.bodies[b].is_force_controlled[a])
+            w.velocity[a] += half * (w.force[a] + w.applied_force[a]) / model.bodies[b].mass;
+        w.position += dt * w.velocity;
+        w.angle += dt * w.angular_velocity;
+        wall_travel = std::max(wall_travel, (w.position - w.position_ref).norm() +
+                                                std::abs(w.angle - w.angle_ref) * model.bodies[b].reach);
+      }
+      // 2. Rebuild when a pair may have closed the skin (each partner moving skin/2), or a
+      //    particle and a wall together travelled the skin.
+      const double travel = std::sqrt(*std::max_element(ws.thread_travel.begin(), ws.thread_travel.end()));
+      const double skin = model.neighbor.skin;
+      if (2 * travel > skin || travel + wall_travel > skin) {
+        build_contact_list(model, state, ws);
+        report.rebuilt = true;
+      } else {
+        place_walls(model, state, ws);
+      }
+    }
+    // 3. Forces; 4. their sum, the second half kick and the checks.
+    visit_forces(model, state, ws, t);
+#pragma omp barrier
+    reduce_forces(model, state, ws, half, t);
   }
-  double wall_travel = 0;
-  for (std::size_t b = 0; b < model.bodies.size(); ++b) {
-    WallState& w = state.walls[b];
-    for (int a = 0; a < 3; ++a)
-      if (model.bodies[b].is_force_controlled[a]) w.velocity[a] += half * (w.force[a] + w.applied_force[a]) / model.bodies[b].mass;
-    w.position += dt * w.velocity;
-    w.angle += dt * w.angular_velocity;
-    wall_travel = std::max(wall_travel, (w.position - w.position_ref).norm() +
-                                            std::abs(w.angle - w.angle_ref) * model.bodies[b].reach);
-  }
-
-  // 2. Rebuild when a pair may have closed the skin (each partner moving skin/2), or a
-  //    particle and a wall together travelled the skin.
-  const double travel = std::sqrt(max_travel2), skin = model.neighbor.skin;
-  if (2 * travel > skin || travel + wall_travel > skin) {
-    build_contact_list(model, state, ws);
-    report.rebuilt = true;
-  }
-
-  // 3. Forces.
-  forces(model, state, ws);
-
-  // 4. Second half kick, and checks for particles gone bad or out of the cell.
-  const Eigen::Vector3d lo = model.domain.lo, hi = model.domain.hi;
-  const std::array<bool, 3> periodic = model.domain.is_periodic;
-  const double max_r2 = model.failure.max_radius * model.failure.max_radius;
-  std::size_t first_bad = n;
-#pragma omp parallel for schedule(static) num_threads(ws.threads) reduction(min : first_bad)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double a = half / p.mass[i], b = half * p.inv_inertia[i];
-    p.vx[i] += a * p.fx[i], p.vy[i] += a * p.fy[i], p.vz[i] += a * p.fz[i];
-    p.wx[i] += b * p.tx[i], p.wy[i] += b * p.ty[i], p.wz[i] += b * p.tz[i];
-    if (is_flat) p.vz[i] = 0, p.wx[i] = 0, p.wy[i] = 0;
-    const double c[3] = {p.x[i], p.y[i], p.z[i]};
-    bool is_bad = !std::isfinite(c[0] + c[1] + c[2] + p.vx[i] + p.vy[i] + p.vz[i] + p.wx[i] + p.wy[i] + p.wz[i]);
-    for (int k = 0; k < 3; ++k)
-      if (!periodic[k] && (c[k] < lo[k] || c[k] > hi[k])) is_bad = true;
-    if (max_r2 > 0 && c[0] * c[0] + c[1] * c[1] > max_r2) is_bad = true;
-    if (is_bad) first_bad = std::min(first_bad, i);
-  }
+  reduce_wall_loads(model, state, ws);
   for (std::size_t b = 0; b < model.bodies.size(); ++b) {
     WallState& w = state.walls[b];
     for (int a = 0; a < 3; ++a)
@@ -313,7 +346,9 @@ StepReport step(const Model& model, State& state, Workspace& ws) {
   state.time += dt;
 
   report.failure = check_overlap(model, state, ws, report.max_overlap_fraction);
+  const std::size_t first_bad = *std::min_element(ws.thread_first_bad.begin(), ws.thread_first_bad.end());
   if (first_bad < n) {
+    const Eigen::Vector3d lo = model.domain.lo, hi = model.domain.hi;
     Failure& f = report.failure;
     f = Failure{};
     f.step = state.step;
@@ -325,7 +360,7 @@ StepReport step(const Model& model, State& state, Workspace& ws) {
     f.value = std::numeric_limits<double>::quiet_NaN();
     if (is_finite)
       for (int k = 0; k < 3; ++k)
-        if (!periodic[k] && (c[k] < lo[k] || c[k] > hi[k])) f.value = c[k];
+        if (!model.domain.is_periodic[k] && (c[k] < lo[k] || c[k] > hi[k])) f.value = c[k];
     if (is_finite && std::isnan(f.value)) f.value = std::hypot(c[0], c[1]);
   }
   return report;

@@ -56,6 +56,8 @@ struct Workspace {
   std::vector<double> wall_buffer;      // [thread][body][6]: force and torque on each body
   std::vector<double> thread_overlap;   // [thread]: largest overlap fraction
   std::vector<std::int64_t> thread_overlap_pair;  // [thread][2]: particle index, other (id or -(f+1))
+  std::vector<double> thread_travel;              // [thread]: largest squared travel since the build
+  std::vector<std::size_t> thread_first_bad;      // [thread]: lowest index of a particle gone bad
   std::vector<PlacedFeature> placed;    // walls placed for the current step
   std::vector<Eigen::Vector3d> image_shift;  // 27 periodic image offsets [m]
 
