@@ -13,7 +13,7 @@ void place_walls(const Model& model, const State& state, Workspace& ws);
 
 // Kinematics of the pair (i, j) with separation vector d = x_i - x_j (image applied) and
 // distance dist, in the conventions of contact.h.
-inline contact::PairKinematics pair_kinematics(const ParticleState& p, std::uint32_t i, std::uint32_t j,
+[[gnu::always_inline]] inline contact::PairKinematics pair_kinematics(const ParticleState& p, std::uint32_t i, std::uint32_t j,
                                                const Eigen::Vector3d& d, double dist, double dt) {
   contact::PairKinematics k;
   const double ri = p.radius[i], rj = p.radius[j];
@@ -36,7 +36,7 @@ inline contact::PairKinematics pair_kinematics(const ParticleState& p, std::uint
 }
 
 // Kinematics of particle i against a wall surface (infinite radius and mass).
-inline contact::PairKinematics wall_kinematics(const ParticleState& p, std::uint32_t i, const WallGeometry& g,
+[[gnu::always_inline]] inline contact::PairKinematics wall_kinematics(const ParticleState& p, std::uint32_t i, const WallGeometry& g,
                                                const PlacedFeature& wall, double dt) {
   contact::PairKinematics k;
   const double ri = p.radius[i];

@@ -2,6 +2,7 @@
 // (dem/lammps.h), on this machine, one run. vmst builds and settles the bed, hands it to
 // LAMMPS as a data file, and both time the same number of steps after a warm-up.
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -24,11 +25,20 @@ namespace {
 
 struct Timing {
   int threads = 1;
-  double us_per_particle_step = 0;
+  double us_per_particle_step = 0;      // wall clock
+  double cpu_us_per_particle_step = 0;  // process CPU time (robust to a shared machine on one thread)
+  double workspace_bytes = 0;           // per particle, after the run
 };
+
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 struct LammpsResult {
   std::optional<double> us_per_particle_step;
+  double cpu_us_per_particle_step = 0;  // Loop time x "CPU use" / 100
   double contacts_per_particle = 0;
   std::string note;
 };
@@ -40,12 +50,16 @@ Timing time_vmst(const dem::Bed& bed, int threads, int warmup, int steps) {
   dem::refresh(bed.model, state, ws);
   for (int s = 0; s < warmup; ++s) dem::step(bed.model, state, ws);
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = cpu_seconds();
   for (int s = 0; s < steps; ++s) {
     const dem::StepReport r = dem::step(bed.model, state, ws);
     if (r.failure.has_failed()) throw std::runtime_error("bench dem: " + r.failure.message());
   }
+  const double cpu = cpu_seconds() - cpu_start;
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return {ws.threads, seconds / steps / static_cast<double>(state.particles.size()) * 1e6};
+  const double per = 1e6 / steps / static_cast<double>(state.particles.size());
+  return {ws.threads, seconds * per, cpu * per,
+          static_cast<double>(dem::memory_bytes(ws)) / static_cast<double>(state.particles.size())};
 }
 
 bool has_program(const std::string& name) {
@@ -80,6 +94,9 @@ LammpsResult time_lammps(const std::string& lmp, const std::filesystem::path& di
     std::smatch m;
     if (std::regex_search(line, m, loop) && ++loops == 2)
       result.us_per_particle_step = std::stod(m[1]) / std::stod(m[2]) / std::stod(m[3]) * 1e6;
+    const std::size_t cpu_use = line.find("% CPU use");
+    if (loops == 2 && cpu_use != std::string::npos && result.us_per_particle_step)
+      result.cpu_us_per_particle_step = *result.us_per_particle_step * std::stod(line.substr(0, cpu_use)) / 100;
     // Thermo lines of the timed run (step atoms ke c_mean_contacts cpu): keep the last.
     if (line.find("c_mean_contacts") != std::string::npos) {
       next_is_thermo = loops == 1;
@@ -143,9 +160,7 @@ int run_bench_dem(std::span<const std::string> args) {
   // vmst: one thread, then `threads`.
   const Timing one = time_vmst(bed, 1, static_cast<int>(warmup), static_cast<int>(steps));
   const Timing many = time_vmst(bed, static_cast<int>(threads), static_cast<int>(warmup), static_cast<int>(steps));
-  dem::State copy = bed.state;
-  const dem::Workspace sized(bed.model, copy, static_cast<int>(threads));
-  const double bytes_workspace = static_cast<double>(dem::memory_bytes(sized)) / static_cast<double>(n);
+  const double bytes_workspace = many.workspace_bytes;
 
   // LAMMPS on the same bed.
   LammpsResult lammps_one, lammps_many;
@@ -173,14 +188,15 @@ int run_bench_dem(std::span<const std::string> args) {
     std::printf(
         "{\"particles\": %zu, \"steps\": %ld, \"time_step_s\": %g, \"contacts_per_particle\": %.3f, "
         "\"list_entries_per_particle\": %.3f, \"bytes_per_particle_state\": %.0f, \"bytes_per_particle_workspace\": %.0f, "
-        "\"vmst\": {\"threads_1_us_per_particle_step\": %.4f, \"threads\": %d, \"threads_n_us_per_particle_step\": %.4f, "
-        "\"speedup\": %.3f}, "
-        "\"lammps\": {\"installed\": %s, \"ranks_1_us_per_particle_step\": %s, \"ranks\": %ld, "
-        "\"ranks_n_us_per_particle_step\": %s, \"contacts_per_particle\": %.3f, \"note\": \"%s\"}, "
+        "\"vmst\": {\"threads_1_us_per_particle_step\": %.4f, \"threads_1_cpu_us_per_particle_step\": %.4f, "
+        "\"threads\": %d, \"threads_n_us_per_particle_step\": %.4f, \"speedup\": %.3f}, "
+        "\"lammps\": {\"installed\": %s, \"ranks_1_us_per_particle_step\": %s, \"ranks_1_cpu_us_per_particle_step\": %.4f, "
+        "\"ranks\": %ld, \"ranks_n_us_per_particle_step\": %s, \"contacts_per_particle\": %.3f, \"note\": \"%s\"}, "
         "\"vmst_over_lammps_1\": %s}\n",
         n, steps, settings.time_step, contacts, list_entries, bytes_state, bytes_workspace, one.us_per_particle_step,
-        many.threads, many.us_per_particle_step, one.us_per_particle_step / many.us_per_particle_step,
-        has_lammps ? "true" : "false", number(lammps_one.us_per_particle_step).c_str(), threads,
+        one.cpu_us_per_particle_step, many.threads, many.us_per_particle_step,
+        one.us_per_particle_step / many.us_per_particle_step, has_lammps ? "true" : "false",
+        number(lammps_one.us_per_particle_step).c_str(), lammps_one.cpu_us_per_particle_step, threads,
         number(lammps_many.us_per_particle_step).c_str(), lammps_one.contacts_per_particle,
         (lammps_one.note + (lammps_many.note.empty() ? "" : "; " + lammps_many.note)).c_str(),
         lammps_one.us_per_particle_step ? number(*lammps_one.us_per_particle_step / one.us_per_particle_step).c_str()
@@ -194,13 +210,16 @@ int run_bench_dem(std::span<const std::string> args) {
   std::printf("memory per particle: state (with contact history) %.0f B, workspace (%d threads) %.0f B\n",
               bytes_state, many.threads, bytes_workspace);
   std::printf("%-8s %10s %26s\n", "code", "threads", "us per particle-step");
-  std::printf("%-8s %10d %26.4f\n", "vmst", 1, one.us_per_particle_step);
+  std::printf("%-8s %10d %26.4f   (CPU-time based %.4f)\n", "vmst", 1, one.us_per_particle_step,
+              one.cpu_us_per_particle_step);
   std::printf("%-8s %10d %26.4f   (speed-up %.2fx)\n", "vmst", many.threads, many.us_per_particle_step,
               one.us_per_particle_step / many.us_per_particle_step);
   if (lammps_one.us_per_particle_step)
-    std::printf("%-8s %10d %26.4f   (vmst %.2fx faster, LAMMPS contacts/particle %.2f)\n", "lammps", 1,
-                *lammps_one.us_per_particle_step, *lammps_one.us_per_particle_step / one.us_per_particle_step,
-                lammps_one.contacts_per_particle);
+    std::printf("%-8s %10d %26.4f   (CPU-time based %.4f; vmst %.2fx faster by wall, %.2fx by CPU; "
+                "LAMMPS contacts/particle %.2f)\n",
+                "lammps", 1, *lammps_one.us_per_particle_step, lammps_one.cpu_us_per_particle_step,
+                *lammps_one.us_per_particle_step / one.us_per_particle_step,
+                lammps_one.cpu_us_per_particle_step / one.cpu_us_per_particle_step, lammps_one.contacts_per_particle);
   else
     std::printf("%-8s %10d %26s   %s\n", "lammps", 1, "-", lammps_one.note.c_str());
   if (threads > 1) {
