@@ -37,14 +37,6 @@ void ParticleState::permute(std::span<const std::uint32_t> order, std::vector<do
   permute_one(material, order, scratch_i);
 }
 
-void ParticleState::erase(std::size_t k) {
-  id.erase(id.begin() + static_cast<std::ptrdiff_t>(k));
-  for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius, &mass,
-                  &inv_inertia, &x_ref, &y_ref, &z_ref})
-    v->erase(v->begin() + static_cast<std::ptrdiff_t>(k));
-  material.erase(material.begin() + static_cast<std::ptrdiff_t>(k));
-}
-
 std::uint64_t ParticleState::max_id() const { return id.empty() ? 0 : *std::max_element(id.begin(), id.end()); }
 
 }  // namespace vmst::dem

@@ -38,8 +38,6 @@ struct ParticleState {
   // Applies the permutation: new index k holds the particle that was at order[k].
   void permute(std::span<const std::uint32_t> order, std::vector<double>& scratch_d,
                std::vector<std::uint64_t>& scratch_id, std::vector<std::int32_t>& scratch_i);
-  // Drops particle at index k (order of the others is kept).
-  void erase(std::size_t k);
   std::uint64_t max_id() const;  // 0 when empty
 };
 
