@@ -11,9 +11,9 @@ namespace {
 // the functions live in src/cli/bench_<module>.cpp.
 const std::vector<Command>& benchmarks() {
   static const std::vector<Command> table = {
-      {"analysis", "segmentation and linking vs scikit-image + scipy (trackpy quoted)", run_bench_analysis},
-      {"xray", "virtual CT: FBP against scikit-image, back-projection, forward projection, memory", run_bench_xray},
       {"dem", "DEM engine against LAMMPS on a loaded bed (same physics, same packing)", run_bench_dem},
+      {"xray", "virtual CT: FBP against scikit-image, back-projection, forward projection, memory", run_bench_xray},
+      {"analysis", "segmentation and linking vs scikit-image + scipy (trackpy quoted)", run_bench_analysis},
   };
   return table;
 }

@@ -12,8 +12,8 @@ int run_bench(std::span<const std::string> args);
 int run_plan(std::span<const std::string> args);
 int run_info(std::span<const std::string> args);
 int run_effects(std::span<const std::string> args);
-int run_bench_analysis(std::span<const std::string> args);
-int run_bench_xray(std::span<const std::string> args);
 int run_bench_dem(std::span<const std::string> args);
+int run_bench_xray(std::span<const std::string> args);
+int run_bench_analysis(std::span<const std::string> args);
 
 }  // namespace vmst::cli
