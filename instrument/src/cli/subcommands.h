@@ -12,5 +12,6 @@ int run_bench(std::span<const std::string> args);
 int run_plan(std::span<const std::string> args);
 int run_info(std::span<const std::string> args);
 int run_effects(std::span<const std::string> args);
+int run_bench_dem(std::span<const std::string> args);
 
 }  // namespace vmst::cli
