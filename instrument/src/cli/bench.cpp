@@ -12,6 +12,7 @@ namespace {
 const std::vector<Command>& benchmarks() {
   static const std::vector<Command> table = {
       {"dem", "DEM engine against LAMMPS on a loaded bed (same physics, same packing)", run_bench_dem},
+      {"xray", "virtual CT: FBP against scikit-image, back-projection, forward projection, memory", run_bench_xray},
   };
   return table;
 }
