@@ -1,0 +1,75 @@
+// The DEM torsion cell (dem/) as the instrument's Cell: prepared by sieving (pouring from a
+// lattice) from the protocol's seed and settled, then driven through the Plant calls. The
+// contacts are softened within DESIGN.md section 3's rule: the Hertz modulus is chosen so that
+// the typical overlap at the protocol's highest stress is `overlap_fraction` x50 (k_n/(P x50) is
+// reported), never stiffer than the material.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "vmst/dem/cells.h"
+#include "vmst/instrument/preset.h"
+#include "vmst/instrument/run.h"
+
+namespace vmst::instrument::join {
+
+struct DemCellParams {
+  double overlap_fraction = 5e-4;      // typical overlap / x50 at the highest stress [-] (<= 1e-3)
+  double fill_gravity = 981;           // gravity while the poured bed settles [m/s^2] (then 9.81)
+  double settled_kinetic_energy = 1e-19;  // per particle, ends the settling [J]
+  std::int64_t max_fill_steps = 400000;
+  double approach_speed = 0.02;        // upper piston lowered onto the bed at this speed [m/s]
+  int threads = 0;                     // DEM threads; 0: dem's choice
+
+  std::vector<std::string> validate() const;
+};
+
+// The chosen contact softening, for the run summary and the session's parameters.
+struct DemCellFigures {
+  std::size_t particles = 0;
+  double e_el = 0;              // Hertz modulus used [Pa]
+  double stiffness = 0;         // k_n = 4/3 E_el x50/2 [N/m]
+  double stiffness_ratio = 0;   // k_n / (P_max x50)
+  double time_step = 0;         // DEM dt [s]
+  double fill_height = 0;       // settled bed height [m]
+  std::int64_t fill_steps = 0;  // pour + settle + piston approach
+};
+
+class DemCell final : public Cell {
+ public:
+  // Pours and settles the sample of `protocol` in the cell `scaled` describes. Throws
+  // std::invalid_argument for bad parameters, std::runtime_error when the DEM fails.
+  DemCell(const Protocol& protocol, const ScaledExperiment& scaled, const DemCellParams& params);
+
+  double normal_force() const override;
+  double torque() const override;
+  double piston_gap() const override;
+  double upper_angle() const override;
+  double lower_angle() const override;
+  void set_piston_velocity(double velocity) override;
+  void set_angular_velocities(double upper, double lower) override;
+  void advance(double dt) override;
+  void rest(double dt) override;
+  analysis::ParticleTable particles() const override;
+  std::vector<std::uint8_t> save() const override;
+  void restore(std::span<const std::uint8_t> bytes) override;
+
+  const DemCellFigures& figures() const { return figures_; }
+  const dem::TorsionCellGeometry& geometry() const { return geometry_; }
+  double time_step() const { return workspace_.time_step; }
+  // Heights of the piston faces now [m] (the scanner draws the pistons).
+  double lower_face() const;
+  double upper_face() const;
+
+ private:
+  void run_steps(std::int64_t steps);
+
+  dem::TorsionCellGeometry geometry_;  // as asked of dem (the pistons then move)
+  dem::TorsionCell cell_;
+  dem::Workspace workspace_;
+  DemCellFigures figures_;
+};
+
+}  // namespace vmst::instrument::join

@@ -1,0 +1,184 @@
+// `vmst run PROTOCOL [-o SESSION] [--preset ...] [--resume] [--json]`: prepares the DEM cell,
+// runs the protocol through the controller with a virtual CT scan at every scan step, writes
+// the session directory and prints a summary table.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <numbers>
+
+#include "json.h"
+#include "protocol_input.h"
+#include "subcommands.h"
+#include "vmst/core/progress.h"
+#include "vmst/instrument/join/ct_scanner.h"
+#include "vmst/instrument/join/dem_cell.h"
+#include "vmst/instrument/plan_summary.h"
+#include "vmst/instrument/version.h"
+
+namespace vmst::cli {
+namespace {
+
+using namespace vmst::instrument;
+constexpr double kDeg = std::numbers::pi / 180;
+
+// The cell with a progress line over the simulated time the plan integrates.
+class ProgressCell final : public Cell {
+ public:
+  ProgressCell(Cell& cell, double total_time, double time_step)
+      : cell_(cell), time_step_(time_step), progress_("DEM", std::max<std::int64_t>(1, std::llround(total_time / time_step))) {}
+  double normal_force() const override { return cell_.normal_force(); }
+  double torque() const override { return cell_.torque(); }
+  double piston_gap() const override { return cell_.piston_gap(); }
+  double upper_angle() const override { return cell_.upper_angle(); }
+  double lower_angle() const override { return cell_.lower_angle(); }
+  void set_piston_velocity(double v) override { cell_.set_piston_velocity(v); }
+  void set_angular_velocities(double upper, double lower) override { cell_.set_angular_velocities(upper, lower); }
+  void advance(double dt) override {
+    cell_.advance(dt);
+    progress_.advance(std::llround(dt / time_step_));
+  }
+  void rest(double dt) override { cell_.rest(dt); }
+  analysis::ParticleTable particles() const override { return cell_.particles(); }
+  std::vector<std::uint8_t> save() const override { return cell_.save(); }
+  void restore(std::span<const std::uint8_t> bytes) override { cell_.restore(bytes); }
+
+ private:
+  Cell& cell_;
+  double time_step_;
+  Progress progress_;
+};
+
+// The quick preset's levers (DESIGN.md section 3): a looser quasi-static bound and a shorter
+// load settle. Both are recorded in the session's parameters.
+struct QuickLevers {
+  double max_inertial_number = 1e-3;
+  double settle_fraction = 1;  // of each set_load's settle time
+};
+
+QuickLevers levers_for(const Preset& preset) {
+  if (preset.name == "quick") return {5e-3, 0.25};
+  return {};
+}
+
+}  // namespace
+
+int run_run(std::span<const std::string> raw_args) {
+  std::vector<std::string> args(raw_args.begin(), raw_args.end());
+  for (auto& a : args)
+    if (a == "-o") a = "--output";
+  Options options("run", "Runs a protocol on the virtual instrument and writes a session directory.", args);
+  const auto output = options.value("output", "session directory (-o); default: out/<protocol name>");
+  const std::string preset_name = options.value_or("preset", "quick", "quick, standard or full");
+  const bool allow_full = options.flag("allow-full", "permit the full preset (the chapter's whole cell)");
+  const bool resume = options.flag("resume", "continue the session from its last checkpoint");
+  const bool as_json = options.flag("json", "print the summary as JSON");
+  const long threads = options.integer_or("threads", 0, "DEM threads (0: automatic)");
+  const auto files = options.positionals("PROTOCOL", 1, 1);
+  if (!options.finish()) return 0;
+  const Preset& preset = choose_preset(preset_name, allow_full);
+  auto protocol = read_protocol(files[0]);
+  if (!protocol) return kExitUsage;
+  const std::string session_dir = output ? *output : "out/" + protocol->name;
+  if (resume && !std::filesystem::exists(std::filesystem::path(session_dir) / "session.h5"))
+    throw UsageError("run: --resume needs an existing session at '" + session_dir + "'");
+  if (!resume && std::filesystem::exists(session_dir) && !std::filesystem::is_empty(session_dir))
+    throw UsageError("run: '" + session_dir + "' exists and is not empty (use --resume or another -o)");
+
+  const auto wall_start = std::chrono::steady_clock::now();
+  const QuickLevers levers = levers_for(preset);
+  std::vector<Problem> problems;
+  Timeline timeline = expand(*protocol, problems);
+  for (PlannedAction& a : timeline.actions)
+    if (auto* load = std::get_if<SetLoad>(&a.action)) load->settle_time *= levers.settle_fraction;
+  TimeCompressionParams compression;
+  compression.max_inertial_number = levers.max_inertial_number;
+  const PlanSummary plan = summarize(*protocol, timeline, preset, compression);
+
+  std::fprintf(stderr, "vmst run: pouring %.0f beads into a %.3f mm cell ...\n", plan.scaled.particles,
+               plan.scaled.cell_diameter * 1e3);
+  join::DemCellParams cell_params;
+  cell_params.threads = static_cast<int>(threads);
+  join::DemCell cell(*protocol, plan.scaled, cell_params);
+  const join::DemCellFigures& fig = cell.figures();
+  const join::TomogramGrid grid = join::tomogram_grid(plan.scaled, cell);
+  join::CtScanner scanner(cell, grid, 50e-6 * plan.scaled.cell_scale, protocol->seed);
+
+  RunConfig config = run_config(plan);
+  config.controller.cycle = kDemStepsPerCycle * cell.time_step();
+  config.controller.cell_radius = 0.5 * plan.scaled.cell_diameter;
+  SessionMetadata metadata = session_metadata(*protocol, timeline, plan, config, kVersion);
+  char line[256];
+  auto add = [&](const char* key, double value, const char* unit) {
+    std::snprintf(line, sizeof line, "%s = %.9g %s\n", key, value, unit);
+    metadata.parameters += line;
+  };
+  add("dem.particles", static_cast<double>(fig.particles), "");
+  add("dem.e_el", fig.e_el, "Pa");
+  add("dem.stiffness", fig.stiffness, "N/m");
+  add("dem.stiffness_ratio", fig.stiffness_ratio, "");
+  add("dem.time_step", fig.time_step, "s");
+  add("dem.fill_height", fig.fill_height, "m");
+  add("run.max_inertial_number", levers.max_inertial_number, "");
+  add("run.settle_fraction", levers.settle_fraction, "");
+  add("tomogram.nx", static_cast<double>(grid.nx), "");
+  add("tomogram.nz", static_cast<double>(grid.nz), "");
+  add("tomogram.voxel_size", grid.voxel_size, "m");
+  add("tomogram.centre_z", grid.centre_z, "m");
+  add("tomogram.particle_diameter", protocol->sample.size.median(), "m");
+
+  ProgressCell shown(cell, plan.simulated_time, cell.time_step());
+  ProtocolRun run(*protocol, timeline, config, shown, scanner);
+  SessionWriter session = [&] {
+    if (!resume) return SessionWriter::create(session_dir, metadata);
+    const std::int64_t keep = run.restore_from(session_dir);
+    return SessionWriter::resume(session_dir, keep);
+  }();
+  std::string failure;
+  try {
+    run.execute(session);
+  } catch (const RunError& error) {
+    failure = error.what();
+  }
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  const SessionInfo info = read_session_info(session_dir);
+
+  if (as_json) {
+    JsonWriter json;
+    json.begin_object().field("session", session_dir).field("preset", plan.preset.name);
+    json.field("particles", static_cast<std::int64_t>(fig.particles)).field("e_el_Pa", fig.e_el);
+    json.field("stiffness_ratio", fig.stiffness_ratio).field("time_step_s", fig.time_step);
+    json.field("time_compression", plan.compression.factor)
+        .field("inertial_number", plan.compression.inertial_number);
+    json.field("wall_time_s", wall).field("steps", static_cast<std::int64_t>(info.steps.size()));
+    json.field("failure", failure).end_object();
+    std::printf("%s\n", json.str().c_str());
+  } else {
+    std::printf("session    %s (%s preset)\n", session_dir.c_str(), std::string(plan.preset.name).c_str());
+    std::printf("cell       %zu beads, %.3f mm wide, bed %.3f mm high after sieving (%lld DEM steps)\n",
+                fig.particles, plan.scaled.cell_diameter * 1e3, fig.fill_height * 1e3,
+                static_cast<long long>(fig.fill_steps));
+    std::printf("contacts   E_el %.3g Pa (k_n/(P x50) = %.3g, overlap ~%.1e x50), dt %.3g s\n", fig.e_el,
+                fig.stiffness_ratio, cell_params.overlap_fraction, fig.time_step);
+    std::printf("clock      compression %.4g, inertial number %.2g (bound %.0e), settle x%.2f\n",
+                plan.compression.factor, plan.compression.inertial_number, levers.max_inertial_number,
+                levers.settle_fraction);
+    std::printf("tomograms  %lld x %lld x %lld voxels of %.3g um, %lld projections\n\n",
+                static_cast<long long>(grid.nx), static_cast<long long>(grid.nx), static_cast<long long>(grid.nz),
+                grid.voxel_size * 1e6, static_cast<long long>(config.projections));
+    std::printf("%5s  %-10s %12s %12s %10s %9s %10s\n", "#", "action", "instr. end/s", "sim. time/s", "angle/deg",
+                "load/kPa", "tomogram");
+    for (const StepSummary& s : info.steps)
+      std::printf("%5lld  %-10s %12.1f %12.4g %10.3f %9.3f %10s\n", static_cast<long long>(s.index),
+                  s.action.c_str(), s.instrument_end, s.simulated_time, s.angle / kDeg, s.stress_setpoint / 1e3,
+                  s.tomogram_dims.empty() ? "-" : "yes");
+    std::printf("\nwall time  %.1f s%s\n", wall, failure.empty() ? "" : "");
+  }
+  if (!failure.empty()) {
+    std::fprintf(stderr, "vmst run: %s\n", failure.c_str());
+    return kExitFailure;
+  }
+  return 0;
+}
+
+}  // namespace vmst::cli

@@ -1,0 +1,232 @@
+#include "vmst/instrument/join/dem_cell.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
+#include <unistd.h>
+
+#include "vmst/core/h5.h"
+#include "vmst/dem/checkpoint.h"
+#include "vmst/dem/contact/registry.h"
+
+namespace vmst::instrument::join {
+namespace {
+
+double highest_stress(const Protocol& protocol) {
+  double stress = protocol.limits.min_stress;
+  std::vector<const Step*> stack;
+  for (const Step& step : protocol.steps) stack.push_back(&step);
+  while (!stack.empty()) {
+    const Step* step = stack.back();
+    stack.pop_back();
+    if (const auto* load = std::get_if<SetLoad>(&step->action)) stress = std::max(stress, load->target);
+    if (const auto* series = std::get_if<TorsionSeries>(&step->action))
+      for (const Step& s : series->after_each) stack.push_back(&s);
+    if (const auto* repeat = std::get_if<Repeat>(&step->action))
+      for (const Step& s : repeat->steps) stack.push_back(&s);
+  }
+  return stress;
+}
+
+// Hertz modulus giving an overlap of `fraction` x50 between two x50 beads carrying P x50^2:
+// F = 4/3 E sqrt(r_eff) xi^(3/2) with r_eff = x50/4.
+double soft_modulus(double stress, double x50, double fraction) {
+  const double force = stress * x50 * x50, xi = fraction * x50;
+  return force / (4.0 / 3.0 * std::sqrt(0.25 * x50) * std::pow(xi, 1.5));
+}
+
+dem::SizeDistribution dem_sizes(const SizeDistribution& size) {
+  if (size.is_uniform) {
+    dem::SizeDistribution d;
+    d.kind = dem::SizeDistribution::Kind::uniform;
+    d.d_min = size.min, d.d_max = size.max;
+    return d;
+  }
+  return dem::SizeDistribution::from_x10_x50_x90(size.x10, size.x50, size.x90);
+}
+
+dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& scaled, const DemCellParams& params,
+                           DemCellFigures& figures, dem::TorsionCellGeometry& geometry) {
+  if (const auto problems = params.validate(); !problems.empty()) {
+    std::string text = "DEM cell parameters:";
+    for (const auto& p : problems) text += " " + p + ";";
+    throw std::invalid_argument(text);
+  }
+  const Sample& sample = protocol.sample;
+  if (sample.material.kind != MaterialKind::glass_beads)
+    throw std::invalid_argument("the DEM cell joins glass beads only (the KCl law is not wired yet)");
+  const double x50 = sample.size.median(), stress = highest_stress(protocol);
+  figures.e_el = std::min(sample.material.youngs_modulus, soft_modulus(stress, x50, params.overlap_fraction));
+  figures.stiffness = 4.0 / 3.0 * figures.e_el * 0.5 * x50;
+  figures.stiffness_ratio = figures.stiffness / (stress * x50);
+
+  dem::contact::ContactLawParams<dem::contact::HertzAdhesiveParams> laws;
+  dem::contact::MaterialParams<dem::contact::HertzAdhesiveParams> glass;
+  glass.normal.e_el = figures.e_el;
+  // Adhesion from the cohesion number at the lowest stress, F_c = eta sigma x50^2.
+  glass.normal.f_adh = sample.material.cohesion_number * protocol.limits.min_stress * x50 * x50;
+  glass.friction = dem::contact::glass_bead_friction(figures.e_el, x50, sample.material.friction);
+  laws.materials.push_back(glass);
+
+  dem::TorsionCellParams cell;
+  cell.geometry.cylinder_radius = 0.5 * scaled.cell_diameter;
+  // The chapter's 0.1 mm gap and 60 um vanes scaled with the cell, but never below the
+  // largest bead (a narrower gap jams) and two x50 of vane.
+  const double largest = sample.size.largest();
+  cell.geometry.gap = std::max(0.1e-3 * scaled.cell_scale, largest);
+  cell.geometry.vane_height = std::max(60e-6 * scaled.cell_scale, 2 * x50);
+  cell.geometry.vane_thickness = std::max(40e-6 * scaled.cell_scale, x50);
+  cell.geometry.upper_z = scaled.fill_height;
+  cell.sizes = dem_sizes(sample.size);
+  cell.particle_count = static_cast<std::size_t>(std::llround(scaled.particles));
+  cell.density = sample.material.density;
+  cell.pour_speed = 0.5;
+  cell.seed = protocol.seed;
+  geometry = cell.geometry;
+  dem::TorsionCell made = dem::make_torsion_cell(cell, dem::contact::make_contact_model(laws));
+  made.model.integration.gravity = Eigen::Vector3d(0, 0, -params.fill_gravity);
+  figures.particles = made.state.particles.size();
+  return made;
+}
+
+}  // namespace
+
+std::vector<std::string> DemCellParams::validate() const {
+  std::vector<std::string> problems;
+  if (!(overlap_fraction > 0 && overlap_fraction <= 1e-3))
+    problems.push_back("overlap_fraction must be in (0, 1e-3] (DESIGN.md section 3)");
+  if (!(fill_gravity > 0)) problems.push_back("fill_gravity must be positive");
+  if (!(settled_kinetic_energy > 0)) problems.push_back("settled_kinetic_energy must be positive");
+  if (max_fill_steps <= 0) problems.push_back("max_fill_steps must be positive");
+  if (!(approach_speed > 0)) problems.push_back("approach_speed must be positive");
+  if (threads < 0) problems.push_back("threads must be >= 0");
+  return problems;
+}
+
+DemCell::DemCell(const Protocol& protocol, const ScaledExperiment& scaled, const DemCellParams& params)
+    : cell_(make_cell(protocol, scaled, params, figures_, geometry_)), workspace_(cell_.model, cell_.state, params.threads) {
+  figures_.time_step = workspace_.time_step;
+  dem::refresh(cell_.model, cell_.state, workspace_);
+  // Sieving: the beads rain into the cell and settle under raised gravity (the fill is not
+  // part of the protocol's time), then real gravity.
+  const dem::RunReport fill = dem::settle(cell_.model, cell_.state, workspace_, params.max_fill_steps,
+                                          params.settled_kinetic_energy, 200);
+  if (fill.failure.has_failed()) throw std::runtime_error("DEM fill failed: " + fill.failure.message());
+  figures_.fill_steps = fill.steps_done;
+  cell_.model.integration.gravity = Eigen::Vector3d(0, 0, -9.81);
+  const dem::ParticleState& p = cell_.state.particles;
+  double top = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, p.z[i] + p.radius[i]);
+  figures_.fill_height = top - lower_face();
+  // The upper piston is put just above the bed (vane tips clear of it) and lowered until
+  // it touches: the controller's load servo then starts from contact, not from far above.
+  dem::WallState& upper = cell_.state.walls[cell_.bodies.upper_piston];
+  upper.position.z() = std::min(upper.position.z(), top + geometry_.vane_height + 0.1 * protocol.sample.size.median());
+  dem::refresh(cell_.model, cell_.state, workspace_);
+  const double contact_force = 0.05 * protocol.limits.min_stress * M_PI * std::pow(0.5 * scaled.cell_diameter, 2);
+  const auto chunk = std::max<std::int64_t>(1, std::llround(2e-6 / workspace_.time_step));
+  upper.velocity.z() = -params.approach_speed;
+  while (normal_force() < contact_force && piston_gap() > 0.2 * figures_.fill_height &&
+         figures_.fill_steps < 4 * params.max_fill_steps) {
+    run_steps(chunk);
+    figures_.fill_steps += chunk;
+  }
+  upper.velocity.z() = 0;
+}
+
+double DemCell::lower_face() const { return cell_.state.walls[cell_.bodies.lower_piston].position.z(); }
+double DemCell::upper_face() const { return cell_.state.walls[cell_.bodies.upper_piston].position.z(); }
+
+double DemCell::normal_force() const { return cell_.state.walls[cell_.bodies.upper_piston].force.z(); }
+double DemCell::torque() const { return cell_.state.walls[cell_.bodies.upper_piston].torque.z(); }
+double DemCell::piston_gap() const { return upper_face() - lower_face(); }
+double DemCell::upper_angle() const { return cell_.state.walls[cell_.bodies.upper_piston].angle; }
+double DemCell::lower_angle() const { return cell_.state.walls[cell_.bodies.lower_piston].angle; }
+
+void DemCell::set_piston_velocity(double velocity) {
+  cell_.state.walls[cell_.bodies.upper_piston].velocity.z() = velocity;
+}
+
+void DemCell::set_angular_velocities(double upper, double lower) {
+  // The capillary turns with the upper piston (DESIGN.md section 3).
+  cell_.state.walls[cell_.bodies.upper_piston].angular_velocity = upper;
+  cell_.state.walls[cell_.bodies.cylinder].angular_velocity = upper;
+  cell_.state.walls[cell_.bodies.lower_piston].angular_velocity = lower;
+}
+
+void DemCell::run_steps(std::int64_t steps) {
+  const dem::RunReport r = dem::run(cell_.model, cell_.state, workspace_, steps);
+  if (r.failure.has_failed()) throw std::runtime_error("DEM: " + r.failure.message());
+}
+
+void DemCell::advance(double dt) {
+  run_steps(std::max<std::int64_t>(1, std::llround(dt / workspace_.time_step)));
+}
+
+void DemCell::rest(double dt) {
+  // Nothing moves; every contact that has formed grows older (caking).
+  for (auto& h : cell_.state.contacts.history)
+    if (h.is_touching) h.age += dt;
+  for (auto& h : cell_.state.contacts.wall_history)
+    if (h.is_touching) h.age += dt;
+}
+
+analysis::ParticleTable DemCell::particles() const {
+  const dem::ParticleState& p = cell_.state.particles;
+  analysis::ParticleTable t;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    t.id.push_back(static_cast<std::int64_t>(p.id[i]));
+    t.x.push_back(p.x[i]), t.y.push_back(p.y[i]), t.z.push_back(p.z[i]);
+    t.radius.push_back(p.radius[i]);
+    t.material.push_back(p.material[i]);
+  }
+  return t;
+}
+
+namespace {
+
+// dem's checkpoint is an HDF5 group; the run wants bytes, so it goes through a private
+// temporary file.
+std::string temporary_file() {
+  std::string name = (std::filesystem::temp_directory_path() / "vmst-cell-XXXXXX").string();
+  const int fd = mkstemp(name.data());
+  if (fd < 0) throw std::runtime_error("cannot create a temporary file for the DEM checkpoint");
+  close(fd);
+  return name;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> DemCell::save() const {
+  const std::string name = temporary_file();
+  {
+    h5::File file(name, h5::Mode::create_truncate);
+    dem::write_checkpoint(file.create_group("checkpoint"), cell_.state);
+    file.write_scalar("gravity_z", cell_.model.integration.gravity.z(), "m/s^2");
+  }
+  std::ifstream in(name, std::ios::binary);
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::filesystem::remove(name);
+  return bytes;
+}
+
+void DemCell::restore(std::span<const std::uint8_t> bytes) {
+  const std::string name = temporary_file();
+  {
+    std::ofstream out(name, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  }
+  {
+    h5::File file(name, h5::Mode::read_only);
+    cell_.state = dem::read_checkpoint(file.group("checkpoint"));
+    cell_.model.integration.gravity.z() = file.read_scalar<double>("gravity_z");
+  }
+  std::filesystem::remove(name);
+  workspace_ = dem::Workspace(cell_.model, cell_.state, workspace_.threads);
+}
+
+}  // namespace vmst::instrument::join
