@@ -15,6 +15,7 @@ std::span<const Command> commands() {
       {"bench", "measure a module's speed against its peer code", run_bench},
       {"effects", "list the imperfections a protocol can switch on", run_effects},
       {"info", "print what a session file holds", run_info},
+      {"analyze", "segment, track and fit the tomograms of a session (--truth: round-trip scores)", run_analyze},
       {"plan", "expand a protocol and estimate its cost, without running it", run_plan},
       {"run", "run a protocol on the virtual instrument and write a session", run_run},
       {"version", "print the version and build type", run_version},

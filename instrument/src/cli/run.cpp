@@ -36,6 +36,14 @@ class ProgressCell final : public Cell {
   void advance(double dt) override {
     cell_.advance(dt);
     progress_.advance(std::llround(dt / time_step_));
+    simulated_ += dt;
+    // A plain log line now and then as well: the progress line is silent off a terminal.
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_log_ > std::chrono::seconds(30)) {
+      last_log_ = now;
+      std::fprintf(stderr, "vmst run: simulated %.4g s, gap %.4g mm, force %.3g N, angle %.3f deg\n", simulated_,
+                   cell_.piston_gap() * 1e3, cell_.normal_force(), cell_.upper_angle() / kDeg);
+    }
   }
   void rest(double dt) override { cell_.rest(dt); }
   analysis::ParticleTable particles() const override { return cell_.particles(); }
@@ -46,6 +54,8 @@ class ProgressCell final : public Cell {
   Cell& cell_;
   double time_step_;
   Progress progress_;
+  double simulated_ = 0;
+  std::chrono::steady_clock::time_point last_log_ = std::chrono::steady_clock::now();
 };
 
 // The quick preset's levers (DESIGN.md section 3): a looser quasi-static bound and a shorter
@@ -100,6 +110,9 @@ int run_run(std::span<const std::string> raw_args) {
   cell_params.threads = static_cast<int>(threads);
   join::DemCell cell(*protocol, plan.scaled, cell_params);
   const join::DemCellFigures& fig = cell.figures();
+  std::fprintf(stderr, "vmst run: %zu beads settled in %lld DEM steps (dt %.3g s) after %.1f s\n", fig.particles,
+               static_cast<long long>(fig.fill_steps), fig.time_step,
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count());
   const join::TomogramGrid grid = join::tomogram_grid(plan.scaled, cell);
   join::CtScanner scanner(cell, grid, 50e-6 * plan.scaled.cell_scale, protocol->seed);
 

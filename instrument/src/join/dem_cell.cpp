@@ -75,16 +75,16 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
   dem::TorsionCellParams cell;
   cell.geometry.cylinder_radius = 0.5 * scaled.cell_diameter;
   // The chapter's 0.1 mm gap and 60 um vanes scaled with the cell, but never below the
-  // largest bead (a narrower gap jams) and two x50 of vane.
+  // largest bead (a narrower gap jams) and one x50 of vane.
   const double largest = sample.size.largest();
   cell.geometry.gap = std::max(0.1e-3 * scaled.cell_scale, largest);
-  cell.geometry.vane_height = std::max(60e-6 * scaled.cell_scale, 2 * x50);
+  cell.geometry.vane_height = std::max(60e-6 * scaled.cell_scale, x50);
   cell.geometry.vane_thickness = std::max(40e-6 * scaled.cell_scale, x50);
   cell.geometry.upper_z = scaled.fill_height;
   cell.sizes = dem_sizes(sample.size);
   cell.particle_count = static_cast<std::size_t>(std::llround(scaled.particles));
   cell.density = sample.material.density;
-  cell.pour_speed = 0.5;
+  cell.pour_speed = params.pour_speed;
   cell.seed = protocol.seed;
   geometry = cell.geometry;
   dem::TorsionCell made = dem::make_torsion_cell(cell, dem::contact::make_contact_model(laws));
@@ -102,6 +102,7 @@ std::vector<std::string> DemCellParams::validate() const {
   if (!(fill_gravity > 0)) problems.push_back("fill_gravity must be positive");
   if (!(settled_kinetic_energy > 0)) problems.push_back("settled_kinetic_energy must be positive");
   if (max_fill_steps <= 0) problems.push_back("max_fill_steps must be positive");
+  if (!(pour_speed >= 0)) problems.push_back("pour_speed must be >= 0");
   if (!(approach_speed > 0)) problems.push_back("approach_speed must be positive");
   if (threads < 0) problems.push_back("threads must be >= 0");
   return problems;
@@ -122,6 +123,8 @@ DemCell::DemCell(const Protocol& protocol, const ScaledExperiment& scaled, const
   double top = 0;
   for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, p.z[i] + p.radius[i]);
   figures_.fill_height = top - lower_face();
+  std::fprintf(stderr, "vmst run: sieved bed %.3f mm high after %lld DEM steps\n", figures_.fill_height * 1e3,
+               static_cast<long long>(fill.steps_done));
   // The upper piston is put just above the bed (vane tips clear of it) and lowered until
   // it touches: the controller's load servo then starts from contact, not from far above.
   dem::WallState& upper = cell_.state.walls[cell_.bodies.upper_piston];

@@ -17,10 +17,11 @@ namespace vmst::instrument::join {
 
 struct DemCellParams {
   double overlap_fraction = 5e-4;      // typical overlap / x50 at the highest stress [-] (<= 1e-3)
-  double fill_gravity = 981;           // gravity while the poured bed settles [m/s^2] (then 9.81)
-  double settled_kinetic_energy = 1e-19;  // per particle, ends the settling [J]
-  std::int64_t max_fill_steps = 400000;
-  double approach_speed = 0.02;        // upper piston lowered onto the bed at this speed [m/s]
+  double fill_gravity = 3000;          // gravity while the poured bed settles [m/s^2] (then 9.81)
+  double settled_kinetic_energy = 1e-17;  // per particle, ends the settling [J] (~1 mm/s for x50)
+  std::int64_t max_fill_steps = 250000;
+  double pour_speed = 1;               // the beads leave the sieve with this speed [m/s]
+  double approach_speed = 0.05;        // upper piston lowered onto the bed at this speed [m/s]
   int threads = 0;                     // DEM threads; 0: dem's choice
 
   std::vector<std::string> validate() const;
@@ -66,10 +67,10 @@ class DemCell final : public Cell {
  private:
   void run_steps(std::int64_t steps);
 
+  DemCellFigures figures_;            // before cell_: make_cell fills it
   dem::TorsionCellGeometry geometry_;  // as asked of dem (the pistons then move)
   dem::TorsionCell cell_;
   dem::Workspace workspace_;
-  DemCellFigures figures_;
 };
 
 }  // namespace vmst::instrument::join

@@ -1,0 +1,187 @@
+#include "vmst/instrument/join/round_trip.h"
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+#include <unordered_map>
+
+#include "vmst/analysis/density.h"
+#include "vmst/analysis/figures.h"
+#include "vmst/analysis/io.h"
+#include "vmst/analysis/segment.h"
+#include "vmst/analysis/shear.h"
+#include "vmst/analysis/track.h"
+#include "vmst/core/h5.h"
+#include "vmst/instrument/join/ct_scanner.h"
+#include "vmst/instrument/session.h"
+
+namespace vmst::instrument::join {
+namespace {
+
+// The `key = value unit` lines of the session's parameters.
+std::map<std::string, double> parameters(const std::string& text) {
+  std::map<std::string, double> out;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto eq = line.find(" = ");
+    if (eq == std::string::npos) continue;
+    try {
+      out[line.substr(0, eq)] = std::stod(line.substr(eq + 3));
+    } catch (const std::exception&) {
+    }
+  }
+  return out;
+}
+
+double need(const std::map<std::string, double>& p, const std::string& key, const std::string& path) {
+  const auto it = p.find(key);
+  if (it == p.end()) throw SessionError(path + ": parameter '" + key + "' missing (not a session of vmst run)");
+  return it->second;
+}
+
+// Links of true particles by identity, a -> b.
+analysis::Links links_by_id(const analysis::ParticleTable& a, const analysis::ParticleTable& b) {
+  std::unordered_map<std::int64_t, std::int64_t> row;
+  for (std::size_t j = 0; j < b.size(); ++j) row[b.id[j]] = static_cast<std::int64_t>(j);
+  analysis::Links links;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const auto it = row.find(a.id[i]);
+    links.target.push_back(it == row.end() ? -1 : it->second);
+    links.linked += it != row.end();
+  }
+  return links;
+}
+
+struct Pooled {
+  std::vector<double> z, v;
+  void add(const analysis::AngularDisplacement& d) {
+    z.insert(z.end(), d.z.begin(), d.z.end());
+    v.insert(v.end(), d.v.begin(), d.v.end());
+  }
+};
+
+}  // namespace
+
+RoundTrip analyze_session(const std::string& path, bool with_truth) {
+  const SessionInfo info = read_session_info(path);
+  const auto p = parameters(info.metadata.parameters);
+  TomogramGrid grid;
+  grid.nx = static_cast<std::int64_t>(need(p, "tomogram.nx", path));
+  grid.nz = static_cast<std::int64_t>(need(p, "tomogram.nz", path));
+  grid.voxel_size = need(p, "tomogram.voxel_size", path);
+  grid.centre_z = need(p, "tomogram.centre_z", path);
+  const double d = need(p, "tomogram.particle_diameter", path);
+  const double radius = 0.5 * need(p, "cell.diameter", path);
+
+  RoundTrip result;
+  result.output_directory = (std::filesystem::path(info.directory) / "analysis").string();
+  std::filesystem::create_directories(result.output_directory);
+  const std::string out = result.output_directory + "/";
+
+  analysis::SegmentParams seg_params;
+  seg_params.particle_diameter = d;
+  seg_params.psf_sigma = 0.8 * grid.voxel_size;  // the detector's blur, one binned pixel a voxel
+  analysis::LinkParams link_params{0.5 * d};
+
+  std::vector<analysis::ParticleTable> frames, truths;
+  std::vector<analysis::Links> links, true_links;
+  std::vector<double> step_angles;
+  analysis::Volume previous;
+  Pooled pooled, pooled_true;
+  std::vector<std::int64_t> previous_truth_id;
+  double previous_angle = 0;
+  for (const StepSummary& s : info.steps) {
+    if (s.tomogram_dims.empty()) continue;
+    const StepRecord record = read_step(path, s.index);
+    analysis::Volume volume = grid.to_analysis(*record.tomogram);
+    const analysis::Segmentation seg = analysis::segment(volume, seg_params);
+    StepScore score;
+    score.step = s.index;
+    score.angle = s.angle;
+    score.found = seg.particles.size();
+    char name[64];
+    std::snprintf(name, sizeof name, "particles_%04lld.csv", static_cast<long long>(s.index));
+    analysis::write_particles_csv(out + name, seg, static_cast<int>(frames.size()));
+    std::vector<std::int64_t> truth_id;
+    if (with_truth) {
+      truths.push_back(read_truth(path, s.index).particles);
+      score.detection = analysis::score_detection(truths.back(), seg.particles, 0.5 * d);
+      for (int k = 0; k < 3; ++k) score.rms_voxels[k] = score.detection.rms[k] / grid.voxel_size;
+      truth_id = score.detection.truth_id;
+    }
+    if (!frames.empty()) {
+      score.has_link = true;
+      score.step_angle = s.angle - previous_angle;
+      analysis::Links l;
+      if (std::abs(score.step_angle) <= 1.0 * analysis::kDegree) {
+        l = analysis::link_frames(frames.back(), seg.particles, link_params);
+      } else {
+        // Large steps: predict where each particle went from the image's local shear field.
+        analysis::ShearDeformationParams shear;
+        shear.rings = 5;
+        shear.axis_x = 0, shear.axis_y = 0;
+        shear.radius = radius;
+        shear.applied_angle = score.step_angle;
+        shear.z_step = 2;
+        const auto field = analysis::local_shear_2d(previous, volume, shear);
+        l = analysis::link_frames(analysis::predict(frames.back(), field), seg.particles, link_params);
+      }
+      const analysis::StepPairs pair{&frames.back(), &seg.particles, &l};
+      const analysis::AxisFit axis = analysis::fit_axis(std::span(&pair, 1), 2 * d, 0.05 * d);
+      pooled.add(analysis::normalized_angular_displacement(frames.back(), seg.particles, l, axis, 0,
+                                                           score.step_angle));
+      if (with_truth) {
+        score.links = analysis::score_links(l, previous_truth_id, truth_id);
+        true_links.push_back(links_by_id(truths[truths.size() - 2], truths.back()));
+        pooled_true.add(analysis::normalized_angular_displacement(truths[truths.size() - 2], truths.back(),
+                                                                  true_links.back(), analysis::AxisFit{}, 0,
+                                                                  score.step_angle));
+      }
+      links.push_back(std::move(l));
+    }
+    frames.push_back(seg.particles);
+    previous = std::move(volume);
+    previous_truth_id = std::move(truth_id);
+    previous_angle = s.angle;
+    result.steps.push_back(std::move(score));
+  }
+  if (frames.empty()) throw SessionError(path + ": the session holds no tomogram");
+  analysis::write_tracks_csv(out + "tracks.csv", analysis::build_tracks(frames, links));
+  if (!pooled.z.empty()) result.band = analysis::fit_erf(pooled.z, pooled.v);
+  if (!pooled_true.z.empty()) result.true_band = analysis::fit_erf(pooled_true.z, pooled_true.v);
+
+  // Density of the last tomogram's particles, phi-averaged.
+  analysis::DensityParams density;
+  density.r = analysis::linspace(0, radius, 24);
+  const double half = 0.5 * static_cast<double>(grid.nz) * grid.voxel_size;
+  density.z = analysis::linspace(grid.centre_z - half, grid.centre_z + half, 40);
+  const analysis::DensityField field = analysis::coarse_grain(frames.back(), density);
+  {
+    h5::File file(out + "analysis.h5", h5::Mode::create_truncate);
+    analysis::write_h5(file.create_group("density"), field);
+    analysis::ShearBandProfile band;
+    band.r = {0.5 * radius};
+    band.fit = {result.band};
+    analysis::write_h5(file.create_group("shear_band"), band);
+  }
+  std::vector<double> r_um, z_um;
+  for (double r : field.r) r_um.push_back(r * 1e6);
+  for (double z : field.z) z_um.push_back(z * 1e6);
+  analysis::plot_map(out + "density.png", {"packing fraction, last tomogram", "r [um]", "z [um]"}, r_um, z_um,
+                     field.packing, "packing fraction [-]");
+  analysis::Series points{"tomograms", {}, {}, true, {}};
+  for (std::size_t i = 0; i < pooled.z.size(); ++i) points.x.push_back(pooled.z[i] * 1e6), points.y.push_back(pooled.v[i]);
+  analysis::Series curve{"eq. 13 fit", {}, {}, false, {}};
+  for (double z : field.z) {
+    curve.x.push_back(z * 1e6);
+    curve.y.push_back(0.5 + 0.5 * std::erf((z - result.band.z_sb) / result.band.w_sb));
+  }
+  const analysis::Series series[] = {points, curve};
+  analysis::plot_lines(out + "band.png", {"normalized angular displacement", "z [um]", "v [-]"}, series);
+  return result;
+}
+
+}  // namespace vmst::instrument::join
