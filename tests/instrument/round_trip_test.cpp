@@ -59,6 +59,7 @@ TEST(RoundTrip, TomogramsReproduceTheTruthWithinTheIssueThresholds) {
   join::CtScanner scanner(cell, grid, 50e-6 * plan.scaled.cell_scale, protocol.seed);
   RunConfig config = run_config(plan);
   config.controller.cycle = kDemStepsPerCycle * cell.time_step();
+  config.controller.servo.max_speed = 0.02;
   SessionMetadata metadata = session_metadata(protocol, timeline, plan, config, "test");
   char line[512];
   std::snprintf(line, sizeof line,

@@ -62,11 +62,12 @@ class ProgressCell final : public Cell {
 // load settle. Both are recorded in the session's parameters.
 struct QuickLevers {
   double max_inertial_number = 1e-3;
-  double settle_fraction = 1;  // of each set_load's settle time
+  double settle_fraction = 1;     // of each set_load's settle time
+  double servo_max_speed = 5e-3;  // [m/s, simulated]: compacting the sieved bed
 };
 
 QuickLevers levers_for(const Preset& preset) {
-  if (preset.name == "quick") return {5e-3, 0.25};
+  if (preset.name == "quick") return {5e-3, 0.25, 0.02};
   return {};
 }
 
@@ -119,6 +120,7 @@ int run_run(std::span<const std::string> raw_args) {
   RunConfig config = run_config(plan);
   config.controller.cycle = kDemStepsPerCycle * cell.time_step();
   config.controller.cell_radius = 0.5 * plan.scaled.cell_diameter;
+  config.controller.servo.max_speed = levers.servo_max_speed;
   SessionMetadata metadata = session_metadata(*protocol, timeline, plan, config, kVersion);
   char line[256];
   auto add = [&](const char* key, double value, const char* unit) {
@@ -133,6 +135,7 @@ int run_run(std::span<const std::string> raw_args) {
   add("dem.fill_height", fig.fill_height, "m");
   add("run.max_inertial_number", levers.max_inertial_number, "");
   add("run.settle_fraction", levers.settle_fraction, "");
+  add("run.servo_max_speed", levers.servo_max_speed, "m/s");
   add("tomogram.nx", static_cast<double>(grid.nx), "");
   add("tomogram.nz", static_cast<double>(grid.nz), "");
   add("tomogram.voxel_size", grid.voxel_size, "m");
