@@ -78,6 +78,12 @@ TEST(RoundTrip, TomogramsReproduceTheTruthWithinTheIssueThresholds) {
   ASSERT_EQ(result.steps.size(), 4u);
   for (const join::StepScore& s : result.steps) {
     SCOPED_TRACE("step " + std::to_string(s.step));
+    std::printf("step %lld: truth %zu found %zu recall %.4f precision %.4f rms %.3f %.3f %.3f bias %.3f %.3f %.3f vox, "
+                "links %.4f purity %.4f\n",
+                static_cast<long long>(s.step), s.detection.truth, s.detection.found, s.detection.recall,
+                s.detection.precision, s.rms_voxels[0], s.rms_voxels[1], s.rms_voxels[2],
+                s.detection.bias[0] / grid.voxel_size, s.detection.bias[1] / grid.voxel_size,
+                s.detection.bias[2] / grid.voxel_size, s.links.efficiency, s.links.purity);
     EXPECT_GE(s.detection.recall, 0.995);
     EXPECT_GE(s.detection.precision, 0.995);
     for (int k = 0; k < 3; ++k) EXPECT_LE(s.rms_voxels[k], 0.2) << "axis " << k;
@@ -87,6 +93,8 @@ TEST(RoundTrip, TomogramsReproduceTheTruthWithinTheIssueThresholds) {
     EXPECT_GE(s.links.purity, is_small ? 0.995 : 0.99);
   }
   const double d = protocol.sample.size.median();
+  std::printf("band: z_sb %.1f um w_sb %.1f um; true z_sb %.1f um w_sb %.1f um\n", result.band.z_sb * 1e6,
+              result.band.w_sb * 1e6, result.true_band.z_sb * 1e6, result.true_band.w_sb * 1e6);
   EXPECT_NEAR(result.band.z_sb, result.true_band.z_sb, d);
   EXPECT_NEAR(result.band.w_sb, result.true_band.w_sb, 0.15 * result.true_band.w_sb);
   fs::remove_all(dir);
