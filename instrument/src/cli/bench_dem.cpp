@@ -116,7 +116,7 @@ LammpsResult time_lammps(const std::string& lmp, const std::filesystem::path& di
 }  // namespace
 
 int run_bench_dem(std::span<const std::string> args) {
-  Options options("vmst bench dem",
+  Options options("bench dem",
                   "DEM speed against LAMMPS (pair granular hertz/material + mindlin + rolling sds + twisting\n"
                   "marshall) on the same settled bed of 27-32 um spheres loaded by 100 g, same parameters",
                   args);

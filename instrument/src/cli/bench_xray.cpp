@@ -195,7 +195,7 @@ Timing time_backprojection(Beam beam, int n, int views, int slices, int threads)
 }  // namespace
 
 int run_bench_xray(std::span<const std::string> args) {
-  Options options("vmst bench xray", "the virtual CT against scikit-image (FBP) and its own speed targets", args);
+  Options options("bench xray", "the virtual CT against scikit-image (FBP) and its own speed targets", args);
   const bool json = options.flag("json", "print one JSON object instead of a table");
   const int n = int(options.integer_or("size", 512, "image size N of the FBP comparison (N x N, N columns)"));
   const int views = int(options.integer_or("angles", 360, "projection angles over 180 deg for the comparison"));
