@@ -183,12 +183,8 @@ void Object::link_external(std::string_view name, std::string_view target_file,
 }
 
 template <typename T>
-Object Object::write(std::string_view name, std::span<const T> values, std::vector<hsize_t> dims,
-                     const WriteOptions& options) const {
+Object Object::create_dataset(std::string_view name, std::vector<hsize_t> dims, const WriteOptions& options) const {
   const hsize_t count = std::accumulate(dims.begin(), dims.end(), hsize_t{1}, std::multiplies<>());
-  if (count != values.size())
-    throw Error("HDF5: " + where(name) + ": " + std::to_string(values.size()) + " values for shape of " +
-                std::to_string(count));
   std::string path(name);
   if (exists(name)) check_status(H5Ldelete(id(), path.c_str(), H5P_DEFAULT), "replace " + where(name));
 
@@ -210,12 +206,70 @@ Object Object::write(std::string_view name, std::span<const T> values, std::vect
   Handle dataset(check(H5Dcreate2(id(), path.c_str(), native_type<T>(), space.id(), links.id(), properties.id(),
                                   H5P_DEFAULT),
                        "create dataset " + where(name)));
-  if (count > 0)
-    check_status(H5Dwrite(dataset.id(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
-                 "write " + where(name));
   Object result(std::move(dataset), file_, join(path_, name));
   if (!options.units.empty()) result.set_attribute("units", options.units);
   return result;
+}
+
+template <typename T>
+Object Object::write(std::string_view name, std::span<const T> values, std::vector<hsize_t> dims,
+                     const WriteOptions& options) const {
+  const hsize_t count = std::accumulate(dims.begin(), dims.end(), hsize_t{1}, std::multiplies<>());
+  if (count != values.size())
+    throw Error("HDF5: " + where(name) + ": " + std::to_string(values.size()) + " values for shape of " +
+                std::to_string(count));
+  Object result = create_dataset<T>(name, std::move(dims), options);
+  if (count > 0)
+    check_status(H5Dwrite(result.id(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+                 "write " + where(name));
+  return result;
+}
+
+namespace {
+
+// The file space of `data` with the block (offset, count) selected, and a memory space of its
+// size; checks rank, bounds and the number of values.
+std::pair<Handle, Handle> block_spaces(hid_t data, const std::vector<hsize_t>& offset,
+                                       const std::vector<hsize_t>& count, std::size_t values, const std::string& where) {
+  Handle file_space(check(H5Dget_space(data), "dataspace of " + where));
+  const int rank = H5Sget_simple_extent_ndims(file_space.id());
+  if (rank < 0 || offset.size() != std::size_t(rank) || count.size() != std::size_t(rank))
+    throw Error("HDF5: " + where + ": block rank differs from data rank");
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  H5Sget_simple_extent_dims(file_space.id(), dims.data(), nullptr);
+  hsize_t total = 1;
+  for (int i = 0; i < rank; ++i) {
+    if (offset[i] + count[i] > dims[i]) throw Error("HDF5: " + where + ": block outside the dataset");
+    total *= count[i];
+  }
+  if (total != values) throw Error("HDF5: " + where + ": " + std::to_string(values) + " values for a block of " +
+                                   std::to_string(total));
+  check_status(H5Sselect_hyperslab(file_space.id(), H5S_SELECT_SET, offset.data(), nullptr, count.data(), nullptr),
+               "select block of " + where);
+  Handle memory_space(check(H5Screate_simple(rank, count.data(), nullptr), "memory dataspace"));
+  return {std::move(file_space), std::move(memory_space)};
+}
+
+}  // namespace
+
+template <typename T>
+void Object::write_block(std::string_view name, const std::vector<hsize_t>& offset, const std::vector<hsize_t>& count,
+                         std::span<const T> values) const {
+  const Object data = dataset(name);
+  const auto [file_space, memory_space] = block_spaces(data.id(), offset, count, values.size(), where(name));
+  if (values.empty()) return;
+  check_status(H5Dwrite(data.id(), native_type<T>(), memory_space.id(), file_space.id(), H5P_DEFAULT, values.data()),
+               "write block of " + where(name));
+}
+
+template <typename T>
+void Object::read_block(std::string_view name, const std::vector<hsize_t>& offset, const std::vector<hsize_t>& count,
+                        std::span<T> values) const {
+  const Object data = dataset(name);
+  const auto [file_space, memory_space] = block_spaces(data.id(), offset, count, values.size(), where(name));
+  if (values.empty()) return;
+  check_status(H5Dread(data.id(), native_type<T>(), memory_space.id(), file_space.id(), H5P_DEFAULT, values.data()),
+               "read block of " + where(name));
 }
 
 template <typename T>
@@ -363,6 +417,11 @@ bool is_hdf5(const std::string& file_name) { return H5Fis_hdf5(file_name.c_str()
   template Object Object::write<T>(std::string_view, std::span<const T>, std::vector<hsize_t>,         \
                                    const WriteOptions&) const;                                         \
   template Object Object::write_scalar<T>(std::string_view, T, std::string_view) const;               \
+  template Object Object::create_dataset<T>(std::string_view, std::vector<hsize_t>, const WriteOptions&) const; \
+  template void Object::write_block<T>(std::string_view, const std::vector<hsize_t>&,                  \
+                                       const std::vector<hsize_t>&, std::span<const T>) const;          \
+  template void Object::read_block<T>(std::string_view, const std::vector<hsize_t>&,                   \
+                                      const std::vector<hsize_t>&, std::span<T>) const;                 \
   template Array<T> Object::read<T>(std::string_view) const;                                          \
   template T Object::read_scalar<T>(std::string_view) const;
 VMST_H5_INSTANTIATE(float)

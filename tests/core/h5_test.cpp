@@ -42,6 +42,41 @@ TEST(H5, DatasetsRoundTripWithShapeAndUnits) {
   std::filesystem::remove(file_name);
 }
 
+// Frames written one by one into a chunked, compressed dataset read back whole and as row
+// blocks that cross chunk boundaries; a block outside the dataset is an error naming it.
+TEST(H5, BlocksWriteAndReadPartsOfADataset) {
+  const std::string file_name = temp_file("blocks.h5");
+  const hsize_t frames = 3, rows = 10, columns = 7;
+  auto value = [](hsize_t f, hsize_t r, hsize_t c) { return std::uint16_t(1000 * f + 10 * r + c); };
+  {
+    File file(file_name, Mode::create_truncate);
+    file.create_dataset<std::uint16_t>("data", {frames, rows, columns}, {.units = "counts", .chunk = {1, 4, columns}});
+    for (hsize_t f = 0; f < frames; ++f) {
+      std::vector<std::uint16_t> frame;
+      for (hsize_t r = 0; r < rows; ++r)
+        for (hsize_t c = 0; c < columns; ++c) frame.push_back(value(f, r, c));
+      file.write_block<std::uint16_t>("data", {f, 0, 0}, {1, rows, columns}, frame);
+    }
+  }
+  File file(file_name, Mode::read_only);
+  const Array<std::uint16_t> whole = file.read<std::uint16_t>("data");
+  for (hsize_t f = 0; f < frames; ++f)
+    for (hsize_t r = 0; r < rows; ++r)
+      for (hsize_t c = 0; c < columns; ++c) ASSERT_EQ(whole.data[(f * rows + r) * columns + c], value(f, r, c));
+  std::vector<std::uint16_t> block(5 * columns);
+  file.read_block<std::uint16_t>("data", {2, 3, 0}, {1, 5, columns}, block);  // rows 3..7: chunks 0, 1
+  for (hsize_t r = 0; r < 5; ++r)
+    for (hsize_t c = 0; c < columns; ++c) EXPECT_EQ(block[r * columns + c], value(2, 3 + r, c));
+  EXPECT_EQ(file.dataset("data").attribute_string("units"), "counts");
+  try {
+    file.read_block<std::uint16_t>("data", {2, 8, 0}, {1, 5, columns}, block);
+    ADD_FAILURE() << "a block past the last row was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("data"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(file_name);
+}
+
 TEST(H5, LargeDataIsChunkedAndCompressed) {
   const std::string file_name = temp_file("compressed.h5");
   std::vector<std::uint16_t> zeros(256 * 256 * 16, 0);

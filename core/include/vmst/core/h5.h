@@ -89,6 +89,17 @@ class Object {
   Object write(std::string_view name, const std::vector<T>& values, const WriteOptions& options = {}) const {
     return write<T>(name, std::span<const T>(values), {values.size()}, options);
   }
+  // An empty dataset of shape `dims` (chunked and compressed as `options` say) to be filled
+  // block by block with write_block; e.g. frames written as they are acquired.
+  template <typename T>
+  Object create_dataset(std::string_view name, std::vector<hsize_t> dims, const WriteOptions& options = {}) const;
+  // The block of shape `count` at `offset` of an existing dataset, values in row-major order.
+  template <typename T>
+  void write_block(std::string_view name, const std::vector<hsize_t>& offset, const std::vector<hsize_t>& count,
+                   std::span<const T> values) const;
+  template <typename T>
+  void read_block(std::string_view name, const std::vector<hsize_t>& offset, const std::vector<hsize_t>& count,
+                  std::span<T> values) const;
   template <typename T>
   Object write_scalar(std::string_view name, T value, std::string_view units = {}) const;
   Object write_string(std::string_view name, std::string_view value) const;
