@@ -83,6 +83,52 @@ INSTANTIATE_TEST_SUITE_P(Geometries, Adjoint,
                                          AdjointCase{"cone", Beam::cone, 0.0}),
                          [](const auto& p) { return std::string(p.param.name); });
 
+struct KernelCase {
+  const char* name;
+  Beam beam;
+  double voxel_scale;  // voxel / object pixel: > 1 puts the volume's corners off the detector
+};
+
+class Kernels : public testing::TestWithParam<KernelCase> {};
+
+// The fast kernels (parallel rows, cone-beam columns) against the general bilinear kernel on
+// random rows: the same sum to float round-off, including partial 16-voxel runs and 16-slice
+// groups, a slab that does not start at slice 0 and voxels that project off the detector.
+TEST_P(Kernels, FastKernelEqualsTheGeneralKernel) {
+  ScanParams params = test_scan(GetParam().beam, 64, 20);
+  params.axis_offset = 1.7e-6;
+  params.detector_shift_v = 2.1e-6;
+  const ScanGeometry g = make_geometry(params);
+  const VolumeGeometry volume{45, 38, 50, params.object_pixel_size() * GetParam().voxel_scale,
+                              Vec3(0.7e-6, -1.1e-6, 0.4e-6)};
+  const int z_begin = 7, z_end = 44;  // 37 slices: two full groups of 16 and a group of 5
+  const auto [row_begin, row_end] = rows_for_slices(g, volume, z_begin, z_end);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> uniform(0, 1);
+  std::vector<float> window(std::size_t(g.view_count()) * (row_end - row_begin) * g.columns);
+  for (float& value : window) value = uniform(rng);
+  const std::size_t size = std::size_t(volume.nx) * volume.ny * (z_end - z_begin);
+  std::vector<float> fast(size, 1.0f), general(size, 1.0f);  // both add to what is there
+  backproject(g, volume, z_begin, z_end, RowWindow{row_begin, row_end, window}, 0.3f, fast, Kernel::fastest);
+  backproject(g, volume, z_begin, z_end, RowWindow{row_begin, row_end, window}, 0.3f, general, Kernel::general);
+  double difference = 0, reference = 0, worst = 0;
+  for (std::size_t k = 0; k < size; ++k) {
+    difference += double(fast[k] - general[k]) * (fast[k] - general[k]);
+    reference += double(general[k] - 1) * (general[k] - 1);
+    worst = std::max(worst, double(std::abs(fast[k] - general[k])));
+  }
+  const double rms = std::sqrt(reference / size);
+  EXPECT_GT(rms, 1.0);  // 20 views of values in [0, 1] times 0.3 times the FDK weight
+  EXPECT_LT(std::sqrt(difference / size), 1e-6 * rms);
+  EXPECT_LT(worst, 1e-5 * rms);
+}
+
+INSTANTIATE_TEST_SUITE_P(Geometries, Kernels,
+                         testing::Values(KernelCase{"parallel", Beam::parallel, 1.0},
+                                         KernelCase{"cone", Beam::cone, 1.0},
+                                         KernelCase{"cone_beyond_detector", Beam::cone, 1.6}),
+                         [](const auto& p) { return std::string(p.param.name); });
+
 struct UniformCase {
   Beam beam;
   bool is_sphere;

@@ -2,8 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <vector>
+
+#include <Eigen/Core>
 
 #if defined(__AVX512F__)
 #include <immintrin.h>
@@ -255,6 +259,221 @@ void backproject_parallel_slice(const std::vector<VoxelMap>& maps, const RowWind
   }
 }
 
+#if defined(__AVX512F__)
+constexpr int kLanes = 16;          // slices per vector in the column kernel
+constexpr int kColumnViews = 8;     // views transposed and accumulated per pass
+constexpr int kTopMargin = 2;       // zero rows above and below the window in the transposed
+constexpr int kBottomMargin = 2;    // block; a 32-sample read may run on into the next column,
+constexpr int kReadSlack = 32;      // whose samples are never selected (slack after the end)
+
+// The depth w and the detector column i do not change along z (cone beam or parallel beam
+// with an untilted axis and v along z), so j is affine in iz with slope dz_j / w.
+bool is_column_constant(const VoxelMap& map) {
+  return std::abs(map.dz.x()) + std::abs(map.dz.z()) <= 1e-12 * std::abs(map.dz.y());
+}
+
+// kColumnViews views' row windows transposed to [view][column + 1][margin + row]: a voxel
+// column (16 slices of one (ix, iy)) then reads two contiguous runs of 32 samples, the
+// detector columns i0 and i0 + 1. Column -1 and columns >= columns are zero. Compact (4 zero
+// rows per column) so that a block stays in L2.
+struct TransposedBlock {
+  int columns = 0, row_begin = 0, rows = 0;
+  int row_stride = 0;     // margin + rows + margin
+  int column_count = 0;   // columns + 3: one zero column before, two after
+  std::vector<float> data;
+  std::size_t view_stride() const { return std::size_t(column_count) * row_stride; }
+  // Offset of (column i0 clamped to a zero pair when off the detector, row base).
+  std::size_t offset(int b, int i0, int base) const {
+    const int c = i0 < -1 || i0 >= columns ? columns : i0;
+    return b * view_stride() + std::size_t(c + 1) * row_stride + kTopMargin + (base - row_begin);
+  }
+};
+
+// Per view and voxel of a 16-voxel run along x: where its 16-slice column reads the block.
+struct ColumnStart {
+  alignas(64) std::int32_t offset[kColumnViews][kLanes];
+  alignas(64) float near[kColumnViews][kLanes];    // weight x (1 - fraction along the row): column i0
+  alignas(64) float far[kColumnViews][kLanes];     // weight x fraction: column i0 + 1
+  alignas(64) float j[kColumnViews][kLanes];       // row of slice 0 relative to the read base
+  alignas(64) float slope[kColumnViews][kLanes];   // row step per slice
+  __mmask16 is_scalar[kColumnViews];               // voxels whose read leaves the block
+};
+
+// One view's term for the 16 slices of a voxel column starting at p in the transposed block.
+// The weight is folded into the column blend: lo = w (1 - fi) a + w fi c.
+inline __m512 column_term(const float* p, int row_stride, float near_weight, float far_weight, float j_value,
+                          float slope_value) {
+  const __m512 lane = _mm512_setr_ps(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m512i one = _mm512_set1_epi32(1);
+  const __m512 near = _mm512_set1_ps(near_weight), far = _mm512_set1_ps(far_weight);
+  const __m512 lo = _mm512_fmadd_ps(far, _mm512_loadu_ps(p + row_stride), _mm512_mul_ps(near, _mm512_loadu_ps(p)));
+  const __m512 hi =
+      _mm512_fmadd_ps(far, _mm512_loadu_ps(p + row_stride + 16), _mm512_mul_ps(near, _mm512_loadu_ps(p + 16)));
+  // Interpolate along the 32 rows: index floor(j) and fraction j - floor(j) (vreduceps).
+  const __m512 j = _mm512_fmadd_ps(lane, _mm512_set1_ps(slope_value), _mm512_set1_ps(j_value));
+  const __m512i index = _mm512_mask_cvt_roundps_epi32(one, 0xffff, j, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+  const __m512 fraction = _mm512_mask_reduce_ps(j, 0xffff, j, _MM_FROUND_TO_NEG_INF);
+  const __m512 row0 = _mm512_permutex2var_ps(lo, index, hi);
+  const __m512 row1 = _mm512_permutex2var_ps(lo, _mm512_add_epi32(index, one), hi);
+  return _mm512_fmadd_ps(fraction, _mm512_sub_ps(row1, row0), row0);
+}
+
+// The column kernel for one run of voxels (iy, x0 .. x0 + 15) and slices z0 .. z0 + count - 1:
+// accumulates into acc[(ix - x0) * 16 + slice lane]. Per view and voxel the depth, column,
+// fraction, weight and row slope are computed once (16 voxels at a time, exact division), then
+// every slice costs two column reads, two permutes and a few multiply-adds.
+void backproject_column_run(const std::vector<VoxelMap>& maps, int k0, int block, const TransposedBlock& t,
+                            const RowWindow& window, int columns, int iy, int z0, int count, int x0, int run,
+                            float scale, ColumnStart& s, float* acc) {
+  const __m512 lane = _mm512_setr_ps(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m512i one = _mm512_set1_epi32(1);
+  const __m512 last_lane = _mm512_set1_ps(float(count - 1));
+  const __m512 x = _mm512_add_ps(lane, _mm512_set1_ps(float(x0)));
+  const __mmask16 in_run = __mmask16((1u << run) - 1);
+  __mmask16 any_scalar = 0;
+  for (int b = 0; b < block; ++b) {
+    const VoxelMap& m = maps[k0 + b];
+    const Eigen::Vector3d h = m.base + iy * m.dy + z0 * m.dz;
+    const __m512 w = _mm512_fmadd_ps(x, _mm512_set1_ps(float(m.dx.z())), _mm512_set1_ps(float(h.z())));
+    const __m512 inverse = _mm512_mask_div_ps(w, 0xffff, _mm512_set1_ps(1.0f), w);
+    const __m512 i = _mm512_mul_ps(_mm512_fmadd_ps(x, _mm512_set1_ps(float(m.dx.x())), _mm512_set1_ps(float(h.x()))), inverse);
+    const __m512 j = _mm512_mul_ps(_mm512_fmadd_ps(x, _mm512_set1_ps(float(m.dx.y())), _mm512_set1_ps(float(h.y()))), inverse);
+    const __m512 slope = _mm512_mul_ps(_mm512_set1_ps(float(m.dz.y())), inverse);
+    const __m512 i_floor = _mm512_mask_roundscale_ps(i, 0xffff, i, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+    const __m512 j_floor = _mm512_mask_roundscale_ps(j, 0xffff, j, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+    // Rows relative to floor(j) of slice 0; the read base is the lowest row any slice touches.
+    const __m512 j_fraction = _mm512_sub_ps(j, j_floor);
+    const __m512 j_last = _mm512_fmadd_ps(last_lane, slope, j_fraction);
+    const __m512 low = _mm512_mask_roundscale_ps(j_last, 0xffff, _mm512_mask_min_ps(j_fraction, 0xffff, j_fraction, j_last),
+                                                  _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+    const __m512 j_relative = _mm512_sub_ps(j_fraction, low);
+    // The slices' rows, exactly as column_term computes them, must index 0 .. 31 of the read.
+    const __m512 relative_last = _mm512_fmadd_ps(last_lane, slope, j_relative);
+    const __m512 bottom = _mm512_mask_min_ps(j_relative, 0xffff, j_relative, relative_last);
+    const __m512 top = _mm512_mask_max_ps(j_relative, 0xffff, j_relative, relative_last);
+    const __mmask16 rows_fit = _mm512_cmp_ps_mask(bottom, _mm512_setzero_ps(), _CMP_GE_OQ) &
+                               _mm512_cmp_ps_mask(top, _mm512_set1_ps(31.0f), _CMP_LT_OQ);
+    // Read base and the last row selected (floor(top) + 1) within the column with its margins;
+    // columns off the detector read a zero pair.
+    const __m512 base_float = _mm512_sub_ps(_mm512_add_ps(j_floor, low), _mm512_set1_ps(float(t.row_begin - kTopMargin)));
+    const __m512 last_row = _mm512_add_ps(
+        base_float, _mm512_mask_roundscale_ps(top, 0xffff, top, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
+    const __mmask16 base_fits = _mm512_cmp_ps_mask(base_float, _mm512_setzero_ps(), _CMP_GE_OQ) &
+                                _mm512_cmp_ps_mask(last_row, _mm512_set1_ps(float(t.row_stride - 2)), _CMP_LE_OQ);
+    const __m512i base = _mm512_mask_cvttps_epi32(one, 0xffff, base_float);
+    __m512i column = _mm512_mask_cvttps_epi32(one, 0xffff, i_floor);
+    const __mmask16 off = _mm512_cmp_epi32_mask(column, _mm512_set1_epi32(-1), _MM_CMPINT_LT) |
+                          _mm512_cmp_epi32_mask(column, _mm512_set1_epi32(columns), _MM_CMPINT_NLT);
+    column = _mm512_mask_mov_epi32(column, off, _mm512_set1_epi32(columns));
+    const __mmask16 is_scalar = ~(rows_fit & base_fits) & in_run;
+    const __m512i offset = _mm512_add_epi32(
+        _mm512_mullo_epi32(_mm512_add_epi32(column, one), _mm512_set1_epi32(t.row_stride)),
+        _mm512_add_epi32(base, _mm512_set1_epi32(std::int32_t(b * t.view_stride()))));
+    _mm512_store_si512(s.offset[b], _mm512_mask_mov_epi32(offset, is_scalar, _mm512_setzero_si512()));
+    const __m512 weight = m.is_cone ? _mm512_mul_ps(_mm512_set1_ps(float(m.kappa2) * scale), _mm512_mul_ps(inverse, inverse))
+                                    : _mm512_set1_ps(scale);
+    const __m512 far = _mm512_mul_ps(weight, _mm512_sub_ps(i, i_floor));
+    _mm512_store_ps(s.near[b], _mm512_sub_ps(weight, far));
+    _mm512_store_ps(s.far[b], far);
+    _mm512_store_ps(s.j[b], j_relative);
+    _mm512_store_ps(s.slope[b], slope);
+    s.is_scalar[b] = is_scalar;
+    any_scalar |= is_scalar;
+  }
+  const std::size_t view_size = std::size_t(window.row_end - window.row_begin) * columns;
+  const float* data = t.data.data();
+  for (int l = 0; l < run; ++l) {
+    // Two accumulators (even and odd views) halve the dependency chain of the sums.
+    __m512 even = _mm512_load_ps(acc + l * kLanes), odd = _mm512_setzero_ps();
+    int b = 0;
+    if (!((any_scalar >> l) & 1)) {
+      for (; b + 1 < block; b += 2) {
+        even = _mm512_add_ps(even, column_term(data + s.offset[b][l], t.row_stride, s.near[b][l], s.far[b][l],
+                                               s.j[b][l], s.slope[b][l]));
+        odd = _mm512_add_ps(odd, column_term(data + s.offset[b + 1][l], t.row_stride, s.near[b + 1][l],
+                                             s.far[b + 1][l], s.j[b + 1][l], s.slope[b + 1][l]));
+      }
+    }
+    for (; b < block; ++b) {
+      if ((s.is_scalar[b] >> l) & 1) {
+        const VoxelMap& m = maps[k0 + b];
+        alignas(64) float term[kLanes] = {};
+        for (int z = 0; z < count; ++z) {
+          const Eigen::Vector3d h = m.base + (x0 + l) * m.dx + iy * m.dy + (z0 + z) * m.dz;
+          term[z] = scalar_term(m, window.data.data() + (k0 + b) * view_size, window, columns, float(h.x()),
+                                float(h.y()), float(h.z()), scale);
+        }
+        odd = _mm512_add_ps(odd, _mm512_load_ps(term));
+      } else {
+        odd = _mm512_add_ps(odd, column_term(data + s.offset[b][l], t.row_stride, s.near[b][l], s.far[b][l],
+                                             s.j[b][l], s.slope[b][l]));
+      }
+    }
+    _mm512_store_ps(acc + l * kLanes, _mm512_add_ps(even, odd));
+  }
+}
+
+// Slab [z_begin, z_end) by the column kernel: groups of 16 slices, rows (group, iy) taken
+// kChunkRows at a time, accumulated over all views in [row][ix][slice] (2 MiB, reused and
+// cleared as it is added to the slab: no large allocation or page faults per slab).
+void backproject_columns(const std::vector<VoxelMap>& maps, const RowWindow& window, int columns,
+                         const VolumeGeometry& volume, int z_begin, int z_end, float scale, std::span<float> volume_slab) {
+  constexpr int kChunkRows = 64;
+  const int nx = volume.nx, ny = volume.ny, views = static_cast<int>(maps.size());
+  const int groups = (z_end - z_begin + kLanes - 1) / kLanes;
+  const int runs = (nx + kLanes - 1) / kLanes;
+  const std::size_t run_size = std::size_t(kLanes) * kLanes;  // 16 voxels x 16 slices
+  const std::size_t row_size = runs * run_size;
+  std::vector<float, Eigen::aligned_allocator<float>> acc(kChunkRows * row_size, 0.0f);
+  TransposedBlock t;
+  t.columns = columns;
+  t.row_begin = window.row_begin;
+  t.rows = window.row_end - window.row_begin;
+  t.row_stride = kTopMargin + t.rows + kBottomMargin;
+  t.column_count = columns + 3;
+  t.data.assign(kColumnViews * t.view_stride() + kReadSlack, 0.0f);
+  const std::size_t view_size = std::size_t(t.rows) * columns;
+#pragma omp parallel
+  {
+    auto starts = std::make_unique<ColumnStart>();
+    for (int chunk = 0; chunk < groups * ny; chunk += kChunkRows) {
+      const int chunk_end = std::min(groups * ny, chunk + kChunkRows);
+      for (int k0 = 0; k0 < views; k0 += kColumnViews) {
+        const int block = std::min(kColumnViews, views - k0);
+#pragma omp for schedule(static)
+        for (int bc = 0; bc < block * columns; ++bc) {
+          const int b = bc / columns, i = bc % columns;
+          const float* from = window.data.data() + (k0 + b) * view_size + i;
+          float* to = t.data.data() + b * t.view_stride() + std::size_t(i + 1) * t.row_stride + kTopMargin;
+          for (int r = 0; r < t.rows; ++r) to[r] = from[std::size_t(r) * columns];
+        }
+#pragma omp for schedule(dynamic, 1)
+        for (int gy = chunk; gy < chunk_end; ++gy) {
+          const int group = gy / ny, iy = gy % ny;
+          const int z0 = z_begin + group * kLanes, count = std::min(kLanes, z_end - z0);
+          for (int r = 0; r < runs; ++r)
+            backproject_column_run(maps, k0, block, t, window, columns, iy, z0, count, r * kLanes,
+                                   std::min(kLanes, nx - r * kLanes), scale, *starts,
+                                   acc.data() + std::size_t(gy - chunk) * row_size + r * run_size);
+        }
+      }
+      // Back to [slice][iy][ix], clearing the accumulator for the next chunk.
+#pragma omp for schedule(static)
+      for (int gy = chunk; gy < chunk_end; ++gy) {
+        const int group = gy / ny, iy = gy % ny;
+        const int z0 = group * kLanes, count = std::min(kLanes, z_end - z_begin - z0);
+        float* row = acc.data() + std::size_t(gy - chunk) * row_size;
+        for (int ix = 0; ix < nx; ++ix) {
+          const float* from = row + (ix / kLanes) * run_size + (ix % kLanes) * kLanes;
+          for (int z = 0; z < count; ++z) volume_slab[(std::size_t(z0 + z) * ny + iy) * nx + ix] += from[z];
+        }
+        std::fill(row, row + row_size, 0.0f);
+      }
+    }
+  }
+}
+#endif
+
 }  // namespace
 
 std::pair<int, int> rows_for_slices(const ScanGeometry& scan, const VolumeGeometry& volume, int z_begin, int z_end) {
@@ -277,19 +496,25 @@ std::pair<int, int> rows_for_slices(const ScanGeometry& scan, const VolumeGeomet
 }
 
 void backproject(const ScanGeometry& scan, const VolumeGeometry& volume, int z_begin, int z_end,
-                 const RowWindow& window, float scale, std::span<float> volume_slab) {
+                 const RowWindow& window, float scale, std::span<float> volume_slab, Kernel kernel) {
   const int columns = scan.columns;
   const std::size_t slice_size = std::size_t(volume.nx) * volume.ny;
   if (volume_slab.size() < slice_size * (z_end - z_begin) ||
       window.data.size() < std::size_t(scan.view_count()) * (window.row_end - window.row_begin) * columns)
     throw std::invalid_argument("backproject: slab or row window too small");
   std::vector<VoxelMap> maps;
-  bool is_fast = true;
+  bool is_parallel_fast = kernel == Kernel::fastest, is_column_fast = kernel == Kernel::fastest;
   for (int k = 0; k < scan.view_count(); ++k) {
     maps.push_back(voxel_map(scan, volume, k));
-    is_fast = is_fast && is_row_constant(maps.back(), volume) && std::abs(maps.back().dx.x()) <= kMaxPermuteSlope;
+    is_parallel_fast = is_parallel_fast && is_row_constant(maps.back(), volume) &&
+                       std::abs(maps.back().dx.x()) <= kMaxPermuteSlope;
+#if defined(__AVX512F__)
+    is_column_fast = is_column_fast && is_column_constant(maps.back());
+#else
+    is_column_fast = false;
+#endif
   }
-  if (is_fast) {
+  if (is_parallel_fast) {
     // Zero margins wide enough for every voxel of a slice, plus the 32-sample window.
     double i_min = 0, i_max = columns - 1;
     for (const VoxelMap& m : maps)
@@ -307,6 +532,10 @@ void backproject(const ScanGeometry& scan, const VolumeGeometry& volume, int z_b
         backproject_parallel_slice(maps, window, columns, volume, iz, margin, scale,
                                    volume_slab.data() + (iz - z_begin) * slice_size, blended);
     }
+#if defined(__AVX512F__)
+  } else if (is_column_fast) {
+    backproject_columns(maps, window, columns, volume, z_begin, z_end, scale, volume_slab);
+#endif
   } else {
     // Margins from the slab's corners on every view, capped: blocks beyond them fall back.
     double i_min = 0, i_max = columns - 1;

@@ -7,6 +7,10 @@
 // - parallel beam with an untilted axis: j is constant on a slice and i is affine along an
 //   image row; rows are blended once per slice and view, then 16 voxels at a time read a
 //   32-sample window with AVX-512 permutes (no gathers), 8 views per pass over the slice;
+// - cone beam (or parallel beam) with an untilted axis: depth and detector column are constant
+//   along z and the row is affine in z, so 16 slices form one vector; per view and voxel the
+//   column, depth and FDK weight are computed once, and each slice then reads two transposed
+//   detector columns of 32 rows with permutes (no gathers);
 // - every other geometry: a general bilinear kernel.
 #pragma once
 
@@ -26,9 +30,14 @@ struct RowWindow {
 // row for the interpolation and clamped to the detector.
 std::pair<int, int> rows_for_slices(const ScanGeometry& scan, const VolumeGeometry& volume, int z_begin, int z_end);
 
+// Which kernel: the fastest the geometry allows, or the general bilinear one (the reference
+// the fast kernels are checked against; every kernel computes the same sum).
+enum class Kernel { fastest, general };
+
 // volume[(iz - z_begin) * ny * nx + iy * nx + ix] += scale * sum over views of weight * sample.
 void backproject(const ScanGeometry& scan, const VolumeGeometry& volume, int z_begin, int z_end,
-                 const RowWindow& window, float scale, std::span<float> volume_slab);
+                 const RowWindow& window, float scale, std::span<float> volume_slab,
+                 Kernel kernel = Kernel::fastest);
 
 // The adjoint of backproject with scale 1: window[view][row][column] += sum over voxels of
 // weight * interpolation coefficient * value. For tests of the operator pair (slow, serial).
