@@ -2,6 +2,7 @@
 // 1/sqrt(photons), rings from gain errors, doubled edges from a centre-of-rotation offset (and
 // the estimator that finds it), cupping from beam hardening.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <cmath>
 #include <numeric>
@@ -107,6 +108,46 @@ TEST(Detector, NoiselessChainReturnsTheLineIntegralAndSeedsReproduce) {
   EXPECT_EQ(a.projections, b.projections);
   ct.detector.seed = 2;
   EXPECT_NE(a.projections, acquire(scene, ct).projections);
+}
+
+// Photon noise is drawn row by row in parallel: the frame does not depend on the thread count,
+// each pixel is Poisson (mean = variance = photons) and rows are independent streams.
+TEST(Detector, PoissonNoiseIsPerPixelAndTheSameForAnyThreadCount) {
+  DetectorParams params = ideal_detector(400);
+  params.poisson.enabled = true;
+  const int rows = 64, columns = 128;
+  const std::size_t pixels = std::size_t(rows) * columns;
+  const Detector detector(params, rows, columns);
+  const std::vector<float> open(pixels, 1.0f);
+  std::vector<float> one(pixels), two(pixels);
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  detector.expose(3, open, one);
+  omp_set_num_threads(2);
+  detector.expose(3, open, two);
+  EXPECT_EQ(one, two);
+  double mean = 0, variance = 0, covariance = 0;
+  for (float c : one) mean += c / double(pixels);
+  for (float c : one) variance += (c - mean) * (c - mean) / double(pixels - 1);
+  for (int j = 0; j + 1 < rows; ++j)
+    for (int i = 0; i < columns; ++i)
+      covariance += (one[j * columns + i] - mean) * (one[(j + 1) * columns + i] - mean);
+  covariance /= double(pixels - columns);
+  EXPECT_NEAR(mean, 400, 4 * std::sqrt(400.0 / pixels));           // 4 standard errors
+  EXPECT_NEAR(variance, 400, 4 * 400 * std::sqrt(2.0 / pixels));   // 4 standard errors of a variance
+  EXPECT_LT(std::abs(covariance / variance), 4 / std::sqrt(double(pixels - columns)));  // rows uncorrelated
+  // Read noise, blur and gain errors on as well: still independent of the thread count.
+  params.readout.read_noise = 3;
+  params.blur.enabled = true;
+  params.gain_error.enabled = true;
+  const Detector full(params, rows, columns);
+  omp_set_num_threads(1);
+  full.expose(5, open, one);
+  omp_set_num_threads(2);
+  full.expose(5, open, two);
+  omp_set_num_threads(threads);
+  EXPECT_EQ(one, two);
+  EXPECT_NE(one, std::vector<float>(pixels, one[0]));
 }
 
 TEST(Detector, BlurKeepsTheSignalAndSpreadsAnEdge) {

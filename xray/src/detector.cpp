@@ -16,27 +16,32 @@ std::uint64_t splitmix(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
-// Separable convolution with edge replication, in place.
+// Separable convolution with edge replication, in place; rows, then columns, in parallel.
 void blur(std::span<float> image, int rows, int columns, const std::vector<float>& kernel) {
   const int half = static_cast<int>(kernel.size()) / 2;
-  std::vector<float> line(std::max(rows, columns));
-  for (int j = 0; j < rows; ++j) {
-    float* row = image.data() + std::size_t(j) * columns;
-    for (int i = 0; i < columns; ++i) {
-      float sum = 0;
-      for (int k = -half; k <= half; ++k) sum += kernel[k + half] * row[std::clamp(i + k, 0, columns - 1)];
-      line[i] = sum;
-    }
-    std::copy(line.begin(), line.begin() + columns, row);
-  }
-  for (int i = 0; i < columns; ++i) {
+#pragma omp parallel
+  {
+    std::vector<float> line(std::max(rows, columns));
+#pragma omp for schedule(static)
     for (int j = 0; j < rows; ++j) {
-      float sum = 0;
-      for (int k = -half; k <= half; ++k)
-        sum += kernel[k + half] * image[std::size_t(std::clamp(j + k, 0, rows - 1)) * columns + i];
-      line[j] = sum;
+      float* row = image.data() + std::size_t(j) * columns;
+      for (int i = 0; i < columns; ++i) {
+        float sum = 0;
+        for (int k = -half; k <= half; ++k) sum += kernel[k + half] * row[std::clamp(i + k, 0, columns - 1)];
+        line[i] = sum;
+      }
+      std::copy(line.begin(), line.begin() + columns, row);
     }
-    for (int j = 0; j < rows; ++j) image[std::size_t(j) * columns + i] = line[j];
+#pragma omp for schedule(static)
+    for (int i = 0; i < columns; ++i) {
+      for (int j = 0; j < rows; ++j) {
+        float sum = 0;
+        for (int k = -half; k <= half; ++k)
+          sum += kernel[k + half] * image[std::size_t(std::clamp(j + k, 0, rows - 1)) * columns + i];
+        line[j] = sum;
+      }
+      for (int j = 0; j < rows; ++j) image[std::size_t(j) * columns + i] = line[j];
+    }
   }
 }
 
@@ -80,23 +85,36 @@ void Detector::acquire(Frame kind, int index, std::span<const float> transmissio
   const std::size_t pixels = std::size_t(rows_) * columns_;
   if (counts.size() < pixels || (!transmission.empty() && transmission.size() < pixels))
     throw std::invalid_argument("Detector: frame size does not match the detector");
-  std::mt19937_64 rng(splitmix(params_.seed ^ splitmix((std::uint64_t(kind) << 40) ^ std::uint64_t(index))));
+  // One stream per (frame, row, stage): the frame is the same for any thread count.
+  const std::uint64_t frame_key = splitmix(params_.seed ^ splitmix((std::uint64_t(kind) << 40) ^ std::uint64_t(index)));
+  auto row_stream = [frame_key](int row, std::uint64_t stage) {
+    return std::mt19937_64(splitmix(frame_key ^ splitmix((stage << 32) ^ std::uint64_t(row))));
+  };
   // Quanta, with Poisson noise.
-  for (std::size_t p = 0; p < pixels; ++p) {
-    const double expected = kind == Frame::dark ? 0.0 : params_.photons * (transmission.empty() ? 1.0 : transmission[p]);
-    if (params_.poisson.enabled && expected > 0) {
-      std::poisson_distribution<long> poisson(expected);
-      counts[p] = float(poisson(rng));
-    } else {
-      counts[p] = float(expected);
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < rows_; ++j) {
+    std::mt19937_64 rng = row_stream(j, 1);
+    for (std::size_t p = std::size_t(j) * columns_; p < std::size_t(j + 1) * columns_; ++p) {
+      const double expected =
+          kind == Frame::dark ? 0.0 : params_.photons * (transmission.empty() ? 1.0 : transmission[p]);
+      if (params_.poisson.enabled && expected > 0) {
+        std::poisson_distribution<long> poisson(expected);
+        counts[p] = float(poisson(rng));
+      } else {
+        counts[p] = float(expected);
+      }
     }
   }
-  if (params_.blur.enabled && kind != Frame::dark) blur(counts, rows_, columns_, blur_kernel_);
+  if (params_.blur.enabled && kind != Frame::dark) blur(counts.first(pixels), rows_, columns_, blur_kernel_);
   const float gain = float(params_.readout.gain);
-  std::normal_distribution<float> read(0.0f, float(params_.readout.read_noise));
-  for (std::size_t p = 0; p < pixels; ++p) {
-    const float g = has_gain_error ? gain * (1 + gain_error_[p]) : gain;
-    counts[p] = counts[p] * g + float(params_.readout.dark_offset) + (params_.readout.read_noise > 0 ? read(rng) : 0.0f);
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < rows_; ++j) {
+    std::mt19937_64 rng = row_stream(j, 2);
+    std::normal_distribution<float> read(0.0f, float(params_.readout.read_noise));
+    for (std::size_t p = std::size_t(j) * columns_; p < std::size_t(j + 1) * columns_; ++p) {
+      const float g = has_gain_error ? gain * (1 + gain_error_[p]) : gain;
+      counts[p] = counts[p] * g + float(params_.readout.dark_offset) + (params_.readout.read_noise > 0 ? read(rng) : 0.0f);
+    }
   }
 }
 

@@ -1,8 +1,9 @@
 // The detector of the virtual micro-CT: turns transmissions into counts (ADU) with flat and
 // dark fields, Poisson photon noise, a Gaussian blur and per-pixel gain errors. Each effect has
 // its own parameters and an off switch that makes it the identity. Random numbers come from one
-// stream per frame seeded from (seed, frame kind, frame index): the same seed gives the same
-// frames for any thread count.
+// stream per detector row and stage (photon noise, read noise) seeded from (seed, frame kind,
+// frame index, row): rows are drawn in parallel and the same seed gives the same frames for
+// any thread count.
 //
 // Order, as in a scintillator camera: expected quanta = photons * transmission; Poisson noise
 // on the quanta; blur (light spread in the scintillator and optics); gain (ADU per quantum, with
