@@ -3,9 +3,13 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "vmst/xray/io.h"
+#include "vmst/xray/materials.h"
+#include "vmst/xray/reconstruct.h"
 
 namespace vmst::xray {
 namespace {
@@ -46,6 +50,68 @@ TEST(NXtomo, FramesKeysAndAnglesRoundTrip) {
   EXPECT_DOUBLE_EQ(file.group("entry/instrument/detector").read_scalar<double>("x_rotation_axis_pixel_position"),
                    5.5 + 2);
   EXPECT_DOUBLE_EQ(file.group("entry/instrument/source").read_scalar<double>("distance"), -50e-3);
+  std::filesystem::remove(file_name);
+}
+
+// The streamed path (frames written as acquired, slabs reconstructed from only the rows they
+// need, written slab by slab) gives the file and the volume of the in-memory path.
+TEST(NXtomo, StreamedScanAndSlabReconstructionMatchTheInMemoryPath) {
+  CtParams ct;
+  ct.scan.beam = Beam::cone;
+  ct.scan.detector_columns = ct.scan.detector_rows = 64;  // 32 x 32 binned
+  ct.scan.view_count = 48;
+  ct.detector.flat_count = 3;
+  ct.detector.dark_count = 2;
+  const double pixel = ct.scan.object_pixel_size();
+  Scene scene;
+  scene.materials.push_back(borosilicate());
+  scene.spheres.push_back({1.5 * pixel, -pixel, 2 * pixel, 9 * pixel, 0, 0});
+  const std::string file_name = temp("streamed.h5");
+  Radiographs r = acquire(scene, ct);
+  {
+    h5::File file(file_name, h5::Mode::create_truncate);
+    acquire_nxtomo(scene, ct, file, "entry");
+  }
+  // Same frames as the in-memory scan, as stored (uint16).
+  for (auto* frames : {&r.flats, &r.darks, &r.projections})
+    for (float& c : *frames) c = float(std::clamp(std::lround(c), 0L, 65535L));
+  h5::File file(file_name, h5::Mode::read_write);
+  const auto data = file.group("entry/instrument/detector").read<std::uint16_t>("data").data;
+  const std::size_t frame = 32 * 32;
+  ASSERT_EQ(data.size(), frame * (3 + 2 + 48));
+  for (std::size_t p = 0; p < frame * 48; ++p) ASSERT_EQ(data[5 * frame + p], std::uint16_t(r.projections[p]));
+
+  const std::vector<float> lines = corrected_line_integrals(r);
+  const NxtomoReader reader(file.group("entry"));
+  ASSERT_EQ(reader.projection_count(), 48);
+  std::vector<float> rows(5 * 32);
+  reader.line_integrals(17, 11, 16, rows);
+  for (std::size_t q = 0; q < rows.size(); ++q) ASSERT_NEAR(rows[q], lines[17 * frame + 11 * 32 + q], 1e-5);
+
+  ReconParams recon;
+  recon.volume = {24, 24, 20, pixel, Vec3::Zero()};
+  recon.slab_slices = 6;  // four slabs, the last one short
+  const ScanGeometry geometry = make_geometry(ct.scan);
+  const std::vector<float> expected = reconstruct_volume(geometry, recon, lines);
+  {
+    const VolumeWriter writer(file, "volume", recon.volume);
+    reconstruct(
+        geometry, recon,
+        [&](int view, int row_begin, int row_end, std::span<float> out) {
+          reader.line_integrals(view, row_begin, row_end, out);
+        },
+        [&](int z_begin, int z_end, std::span<const float> slab) { writer.write_slab(z_begin, z_end, slab); });
+  }
+  const std::vector<float> streamed = read_volume(file, "volume");
+  ASSERT_EQ(streamed.size(), expected.size());
+  double worst = 0, peak = 0;
+  for (std::size_t k = 0; k < expected.size(); ++k) {
+    worst = std::max(worst, double(std::abs(streamed[k] - expected[k])));
+    peak = std::max(peak, double(std::abs(expected[k])));
+  }
+  EXPECT_GT(peak, 100.0);  // the sphere is there (glass: 220 /m)
+  EXPECT_LT(worst, 1e-4 * peak);
+  EXPECT_DOUBLE_EQ(file.dataset("volume").attribute_double("voxel_size"), pixel);
   std::filesystem::remove(file_name);
 }
 

@@ -15,33 +15,28 @@ namespace {
 constexpr double kDegree = M_PI / 180;
 }
 
-void write_nxtomo(const h5::Object& parent, std::string_view entry_name, const Radiographs& r,
-                  const CtParams& params) {
+NxtomoWriter::NxtomoWriter(const h5::Object& parent, std::string_view entry_name, const CtParams& params)
+    : rows_(params.scan.rows()),
+      columns_(params.scan.columns()),
+      flat_count_(params.detector.flat_count),
+      dark_count_(params.detector.dark_count),
+      view_count_(params.scan.view_count),
+      detector_(parent.create_group(std::string(entry_name) + "/instrument/detector")),
+      buffer_(std::size_t(rows_) * columns_) {
   const ScanParams& scan = params.scan;
-  const std::size_t frame = std::size_t(r.rows) * r.columns;
-  const std::size_t flats = r.flats.size() / frame, darks = r.darks.size() / frame;
-  const std::size_t frames = flats + darks + r.projection_count();
-  std::vector<std::uint16_t> data(frames * frame);
-  std::vector<std::int32_t> image_key;
-  std::vector<double> angle;
-  auto append = [&](const std::vector<float>& source, std::size_t count, int key, std::size_t& at) {
-    for (std::size_t k = 0; k < count; ++k) {
-      for (std::size_t p = 0; p < frame; ++p)
-        data[at * frame + p] = std::uint16_t(std::clamp(std::lround(source[k * frame + p]), 0L, 65535L));
-      image_key.push_back(key);
-      angle.push_back(key == 0 ? r.angles[k] / kDegree : 0.0);
-      ++at;
-    }
-  };
-  std::size_t at = 0;
-  append(r.flats, flats, 1, at);
-  append(r.darks, darks, 2, at);
-  append(r.projections, r.projection_count(), 0, at);
+  const std::size_t flats = flat_count_, darks = dark_count_;
+  const std::size_t frames = flats + darks + view_count_;
+  const ScanGeometry geometry = make_geometry(scan);
+  std::vector<std::int32_t> image_key(flats, 1);
+  image_key.resize(flats + darks, 2);
+  image_key.resize(frames, 0);
+  std::vector<double> angle(flats + darks, 0.0);
+  for (const View& view : geometry.views) angle.push_back(view.angle / kDegree);
 
-  const h5::Object entry = parent.create_group(entry_name);
+  const h5::Object entry = parent.group(entry_name);
   entry.set_attribute("NX_class", "NXentry");
   entry.write_string("definition", "NXtomo");
-  const h5::Object instrument = entry.create_group("instrument");
+  const h5::Object instrument = entry.group("instrument");
   instrument.set_attribute("NX_class", "NXinstrument");
   const h5::Object source = instrument.create_group("source");
   source.set_attribute("NX_class", "NXsource");
@@ -56,19 +51,20 @@ void write_nxtomo(const h5::Object& parent, std::string_view entry_name, const R
     source.write_scalar("distance", -scan.source_object_distance, "m");  // NeXus: upstream is negative
     source.write_scalar("source_object_distance", scan.source_object_distance, "m");
   }
-  const h5::Object detector = instrument.create_group("detector");
+  const h5::Object& detector = detector_;
   detector.set_attribute("NX_class", "NXdetector");
+  // Chunks of 16 rows: a reconstruction slab reads only the chunks of the rows it needs.
   h5::WriteOptions counts;
   counts.units = "counts";
-  counts.chunk = {1, hsize_t(r.rows), hsize_t(r.columns)};
-  detector.write<std::uint16_t>("data", data, {frames, hsize_t(r.rows), hsize_t(r.columns)}, counts);
+  counts.chunk = {1, hsize_t(std::min(rows_, kChunkRows)), hsize_t(columns_)};
+  detector.create_dataset<std::uint16_t>("data", {frames, hsize_t(rows_), hsize_t(columns_)}, counts);
   detector.write("image_key", image_key);
   detector.write_scalar("x_pixel_size", scan.pixel_size(), "m");
   detector.write_scalar("y_pixel_size", scan.pixel_size(), "m");
   detector.write_scalar("distance", is_cone ? scan.source_detector_distance - scan.source_object_distance : 0.0, "m");
   detector.write_scalar("x_rotation_axis_pixel_position",
-                        0.5 * (r.columns - 1) + scan.axis_offset / scan.object_pixel_size(), "pixel");
-  detector.write_scalar("y_rotation_axis_pixel_position", 0.5 * (r.rows - 1), "pixel");
+                        0.5 * (columns_ - 1) + scan.axis_offset / scan.object_pixel_size(), "pixel");
+  detector.write_scalar("y_rotation_axis_pixel_position", 0.5 * (rows_ - 1), "pixel");
   detector.write_scalar("object_pixel_size", scan.object_pixel_size(), "m");
   detector.write_scalar("binning", std::int32_t(scan.binning));
   const h5::Object sample = entry.create_group("sample");
@@ -79,7 +75,7 @@ void write_nxtomo(const h5::Object& parent, std::string_view entry_name, const R
   sample.write("rotation_angle", angle, degrees);
   if (!scan.sample_shifts.empty()) {
     std::vector<double> x(frames, 0.0), z(frames, 0.0);
-    for (int k = 0; k < r.projection_count(); ++k) {
+    for (int k = 0; k < view_count_; ++k) {
       x[flats + darks + k] = scan.sample_shifts[k].x();
       z[flats + darks + k] = scan.sample_shifts[k].z();
     }
@@ -96,13 +92,118 @@ void write_nxtomo(const h5::Object& parent, std::string_view entry_name, const R
   nxdata.link("rotation_angle", sample.path() + "/rotation_angle");
 }
 
-void write_volume(const h5::Object& group, std::string_view name, std::span<const float> volume,
-                  const VolumeGeometry& g, VolumeEncoding encoding) {
-  if (volume.size() != g.voxel_count()) throw std::invalid_argument("write_volume: size does not match the geometry");
-  const std::vector<hsize_t> dims{hsize_t(g.nz), hsize_t(g.ny), hsize_t(g.nx)};
+
+void NxtomoWriter::write_frame(std::size_t frame, std::span<const float> counts) {
+  if (counts.size() != buffer_.size()) throw std::invalid_argument("NxtomoWriter: frame size does not match the detector");
+  for (std::size_t p = 0; p < buffer_.size(); ++p)
+    buffer_[p] = std::uint16_t(std::clamp(std::lround(counts[p]), 0L, 65535L));
+  detector_.write_block<std::uint16_t>("data", {frame, 0, 0}, {1, hsize_t(rows_), hsize_t(columns_)}, buffer_);
+}
+
+void NxtomoWriter::write_flat(int index, std::span<const float> counts) {
+  if (index < 0 || index >= flat_count_) throw std::invalid_argument("NxtomoWriter: flat index out of range");
+  write_frame(index, counts);
+}
+
+void NxtomoWriter::write_dark(int index, std::span<const float> counts) {
+  if (index < 0 || index >= dark_count_) throw std::invalid_argument("NxtomoWriter: dark index out of range");
+  write_frame(flat_count_ + index, counts);
+}
+
+void NxtomoWriter::write_projection(int view, std::span<const float> counts) {
+  if (view < 0 || view >= view_count_) throw std::invalid_argument("NxtomoWriter: view out of range");
+  write_frame(std::size_t(flat_count_) + dark_count_ + view, counts);
+}
+
+void write_nxtomo(const h5::Object& parent, std::string_view entry_name, const Radiographs& r,
+                  const CtParams& params) {
+  const std::size_t frame = std::size_t(r.rows) * r.columns;
+  if (r.rows != params.scan.rows() || r.columns != params.scan.columns() ||
+      r.projection_count() != params.scan.view_count || r.flats.size() != frame * params.detector.flat_count ||
+      r.darks.size() != frame * params.detector.dark_count)
+    throw std::invalid_argument("write_nxtomo: the radiographs do not match the parameters");
+  NxtomoWriter writer(parent, entry_name, params);
+  auto at = [frame](const std::vector<float>& frames, int k) { return std::span<const float>(frames.data() + k * frame, frame); };
+  for (int k = 0; k < params.detector.flat_count; ++k) writer.write_flat(k, at(r.flats, k));
+  for (int k = 0; k < params.detector.dark_count; ++k) writer.write_dark(k, at(r.darks, k));
+  for (int k = 0; k < r.projection_count(); ++k) writer.write_projection(k, at(r.projections, k));
+}
+
+NxtomoReader::NxtomoReader(const h5::Object& entry) : detector_(entry.group("instrument/detector")) {
+  const std::vector<hsize_t> dims = detector_.dims("data");
+  if (dims.size() != 3) throw std::invalid_argument("NxtomoReader: " + detector_.path() + "/data is not [frame][row][column]");
+  rows_ = int(dims[1]);
+  columns_ = int(dims[2]);
+  const std::vector<std::int32_t> keys = detector_.read<std::int32_t>("image_key").data;
+  if (keys.size() != dims[0]) throw std::invalid_argument("NxtomoReader: image_key and data differ in frame count");
+  const std::size_t frame = std::size_t(rows_) * columns_;
+  mean_flat_.assign(frame, 0.0f);
+  mean_dark_.assign(frame, 0.0f);
+  std::vector<std::uint16_t> counts(frame);
+  int flats = 0, darks = 0;
+  for (std::size_t f = 0; f < keys.size(); ++f) {
+    if (keys[f] == 0) projection_frames_.push_back(f);
+    if (keys[f] != 1 && keys[f] != 2) continue;
+    detector_.read_block<std::uint16_t>("data", {f, 0, 0}, {1, hsize_t(rows_), hsize_t(columns_)}, counts);
+    std::vector<float>& sum = keys[f] == 1 ? mean_flat_ : mean_dark_;
+    (keys[f] == 1 ? flats : darks) += 1;
+    for (std::size_t p = 0; p < frame; ++p) sum[p] += counts[p];
+  }
+  if (flats == 0 || darks == 0) throw std::invalid_argument("NxtomoReader: the entry needs flat and dark frames");
+  for (std::size_t p = 0; p < frame; ++p) mean_flat_[p] /= float(flats), mean_dark_[p] /= float(darks);
+}
+
+void NxtomoReader::line_integrals(int view, int row_begin, int row_end, std::span<float> out) const {
+  if (view < 0 || view >= projection_count() || row_begin < 0 || row_end > rows_ || row_begin > row_end)
+    throw std::invalid_argument("NxtomoReader: view or rows out of range");
+  const std::size_t count = std::size_t(row_end - row_begin) * columns_, first = std::size_t(row_begin) * columns_;
+  if (out.size() < count) throw std::invalid_argument("NxtomoReader: output too small");
+  std::vector<std::uint16_t> counts(count);
+  detector_.read_block<std::uint16_t>("data", {projection_frames_[view], hsize_t(row_begin), 0},
+                                      {1, hsize_t(row_end - row_begin), hsize_t(columns_)}, counts);
+  std::vector<float> values(counts.begin(), counts.end());
+  flat_dark_correct(values, std::span<const float>(mean_flat_).subspan(first, count),
+                    std::span<const float>(mean_dark_).subspan(first, count), out.first(count));
+}
+
+namespace {
+
+std::vector<hsize_t> volume_dims(const VolumeGeometry& g) { return {hsize_t(g.nz), hsize_t(g.ny), hsize_t(g.nx)}; }
+
+h5::WriteOptions volume_options(const VolumeGeometry& g) {
   h5::WriteOptions options;
   options.units = "1/m";
   options.chunk = {hsize_t(std::min(g.nz, 32)), hsize_t(std::min(g.ny, 64)), hsize_t(std::min(g.nx, 64))};
+  return options;
+}
+
+void set_volume_attributes(const h5::Object& dataset, const VolumeGeometry& g) {
+  dataset.set_attribute("voxel_size", g.voxel_size);
+  const Vec3 origin = g.voxel_centre(0, 0, 0);
+  const double xyz[3] = {origin.x(), origin.y(), origin.z()};
+  dataset.set_attribute("origin", std::span<const double>(xyz, 3));
+}
+
+}  // namespace
+
+VolumeWriter::VolumeWriter(const h5::Object& group, std::string_view name, const VolumeGeometry& geometry)
+    : geometry_(geometry), group_(group.group(".")), name_(name) {
+  set_volume_attributes(group_.create_dataset<float>(name_, volume_dims(geometry_), volume_options(geometry_)), geometry_);
+}
+
+void VolumeWriter::write_slab(int z_begin, int z_end, std::span<const float> slab) const {
+  const std::size_t slice = std::size_t(geometry_.nx) * geometry_.ny;
+  if (z_begin < 0 || z_end > geometry_.nz || z_begin >= z_end || slab.size() != slice * (z_end - z_begin))
+    throw std::invalid_argument("VolumeWriter: slab does not match the volume");
+  group_.write_block<float>(name_, {hsize_t(z_begin), 0, 0},
+                              {hsize_t(z_end - z_begin), hsize_t(geometry_.ny), hsize_t(geometry_.nx)}, slab);
+}
+
+void write_volume(const h5::Object& group, std::string_view name, std::span<const float> volume,
+                  const VolumeGeometry& g, VolumeEncoding encoding) {
+  if (volume.size() != g.voxel_count()) throw std::invalid_argument("write_volume: size does not match the geometry");
+  const std::vector<hsize_t> dims = volume_dims(g);
+  const h5::WriteOptions options = volume_options(g);
   double scale = 1, offset = 0;
   if (encoding == VolumeEncoding::float32) {
     group.write<float>(name, volume, dims, options);
@@ -116,10 +217,7 @@ void write_volume(const h5::Object& group, std::string_view name, std::span<cons
     group.write<std::uint16_t>(name, stored, dims, options);
   }
   const h5::Object dataset = group.dataset(name);
-  dataset.set_attribute("voxel_size", g.voxel_size);
-  const Vec3 origin = g.voxel_centre(0, 0, 0);
-  const double xyz[3] = {origin.x(), origin.y(), origin.z()};
-  dataset.set_attribute("origin", std::span<const double>(xyz, 3));
+  set_volume_attributes(dataset, g);
   if (encoding == VolumeEncoding::uint16) {
     dataset.set_attribute("scale_factor", scale);
     dataset.set_attribute("add_offset", offset);
