@@ -261,7 +261,7 @@ void backproject_parallel_slice(const std::vector<VoxelMap>& maps, const RowWind
 
 #if defined(__AVX512F__)
 constexpr int kLanes = 16;          // slices per vector in the column kernel
-constexpr int kColumnViews = 8;     // views transposed and accumulated per pass
+constexpr int kColumnViews = 8;     // views accumulated per pass over a chunk of rows
 constexpr int kTopMargin = 2;       // zero rows above and below the window in the transposed
 constexpr int kBottomMargin = 2;    // block; a 32-sample read may run on into the next column,
 constexpr int kReadSlack = 32;      // whose samples are never selected (slack after the end)
@@ -272,26 +272,21 @@ bool is_column_constant(const VoxelMap& map) {
   return std::abs(map.dz.x()) + std::abs(map.dz.z()) <= 1e-12 * std::abs(map.dz.y());
 }
 
-// kColumnViews views' row windows transposed to [view][column + 1][margin + row]: a voxel
+// The views' row windows transposed to [view][column + 1][margin + row]: a voxel
 // column (16 slices of one (ix, iy)) then reads two contiguous runs of 32 samples, the
 // detector columns i0 and i0 + 1. Column -1 and columns >= columns are zero. Compact (4 zero
-// rows per column) so that a block stays in L2.
+// rows per column): kColumnViews views of it stay in L2.
 struct TransposedBlock {
   int columns = 0, row_begin = 0, rows = 0;
   int row_stride = 0;     // margin + rows + margin
   int column_count = 0;   // columns + 3: one zero column before, two after
   std::vector<float> data;
   std::size_t view_stride() const { return std::size_t(column_count) * row_stride; }
-  // Offset of (column i0 clamped to a zero pair when off the detector, row base).
-  std::size_t offset(int b, int i0, int base) const {
-    const int c = i0 < -1 || i0 >= columns ? columns : i0;
-    return b * view_stride() + std::size_t(c + 1) * row_stride + kTopMargin + (base - row_begin);
-  }
 };
 
 // Per view and voxel of a 16-voxel run along x: where its 16-slice column reads the block.
 struct ColumnStart {
-  alignas(64) std::int32_t offset[kColumnViews][kLanes];
+  alignas(64) std::int32_t offset[kColumnViews][kLanes];  // in the view's transposed rows
   alignas(64) float near[kColumnViews][kLanes];    // weight x (1 - fraction along the row): column i0
   alignas(64) float far[kColumnViews][kLanes];     // weight x fraction: column i0 + 1
   alignas(64) float j[kColumnViews][kLanes];       // row of slice 0 relative to the read base
@@ -366,9 +361,8 @@ void backproject_column_run(const std::vector<VoxelMap>& maps, int k0, int block
                           _mm512_cmp_epi32_mask(column, _mm512_set1_epi32(columns), _MM_CMPINT_NLT);
     column = _mm512_mask_mov_epi32(column, off, _mm512_set1_epi32(columns));
     const __mmask16 is_scalar = ~(rows_fit & base_fits) & in_run;
-    const __m512i offset = _mm512_add_epi32(
-        _mm512_mullo_epi32(_mm512_add_epi32(column, one), _mm512_set1_epi32(t.row_stride)),
-        _mm512_add_epi32(base, _mm512_set1_epi32(std::int32_t(b * t.view_stride()))));
+    const __m512i offset =
+        _mm512_add_epi32(_mm512_mullo_epi32(_mm512_add_epi32(column, one), _mm512_set1_epi32(t.row_stride)), base);
     _mm512_store_si512(s.offset[b], _mm512_mask_mov_epi32(offset, is_scalar, _mm512_setzero_si512()));
     const __m512 weight = m.is_cone ? _mm512_mul_ps(_mm512_set1_ps(float(m.kappa2) * scale), _mm512_mul_ps(inverse, inverse))
                                     : _mm512_set1_ps(scale);
@@ -381,16 +375,17 @@ void backproject_column_run(const std::vector<VoxelMap>& maps, int k0, int block
     any_scalar |= is_scalar;
   }
   const std::size_t view_size = std::size_t(window.row_end - window.row_begin) * columns;
-  const float* data = t.data.data();
+  const float* data[kColumnViews];
+  for (int b = 0; b < block; ++b) data[b] = t.data.data() + (k0 + b) * t.view_stride();
   for (int l = 0; l < run; ++l) {
     // Two accumulators (even and odd views) halve the dependency chain of the sums.
     __m512 even = _mm512_load_ps(acc + l * kLanes), odd = _mm512_setzero_ps();
     int b = 0;
     if (!((any_scalar >> l) & 1)) {
       for (; b + 1 < block; b += 2) {
-        even = _mm512_add_ps(even, column_term(data + s.offset[b][l], t.row_stride, s.near[b][l], s.far[b][l],
+        even = _mm512_add_ps(even, column_term(data[b] + s.offset[b][l], t.row_stride, s.near[b][l], s.far[b][l],
                                                s.j[b][l], s.slope[b][l]));
-        odd = _mm512_add_ps(odd, column_term(data + s.offset[b + 1][l], t.row_stride, s.near[b + 1][l],
+        odd = _mm512_add_ps(odd, column_term(data[b + 1] + s.offset[b + 1][l], t.row_stride, s.near[b + 1][l],
                                              s.far[b + 1][l], s.j[b + 1][l], s.slope[b + 1][l]));
       }
     }
@@ -405,7 +400,7 @@ void backproject_column_run(const std::vector<VoxelMap>& maps, int k0, int block
         }
         odd = _mm512_add_ps(odd, _mm512_load_ps(term));
       } else {
-        odd = _mm512_add_ps(odd, column_term(data + s.offset[b][l], t.row_stride, s.near[b][l], s.far[b][l],
+        odd = _mm512_add_ps(odd, column_term(data[b] + s.offset[b][l], t.row_stride, s.near[b][l], s.far[b][l],
                                              s.j[b][l], s.slope[b][l]));
       }
     }
@@ -413,41 +408,43 @@ void backproject_column_run(const std::vector<VoxelMap>& maps, int k0, int block
   }
 }
 
-// Slab [z_begin, z_end) by the column kernel: groups of 16 slices, rows (group, iy) taken
-// kChunkRows at a time, accumulated over all views in [row][ix][slice] (2 MiB, reused and
-// cleared as it is added to the slab: no large allocation or page faults per slab).
+// Slab [z_begin, z_end) by the column kernel. Every view's rows are transposed once (the block
+// is ~1.15 times the row window); then each thread takes kChunkRows rows (group, iy) at a time
+// and accumulates them over all views, kColumnViews at a time, in its own [row][ix][slice]
+// buffer: two barriers per slab, so a busy machine does not stall the threads view by view.
 void backproject_columns(const std::vector<VoxelMap>& maps, const RowWindow& window, int columns,
                          const VolumeGeometry& volume, int z_begin, int z_end, float scale, std::span<float> volume_slab) {
-  constexpr int kChunkRows = 64;
+  constexpr int kChunkRows = 32;
   const int nx = volume.nx, ny = volume.ny, views = static_cast<int>(maps.size());
   const int groups = (z_end - z_begin + kLanes - 1) / kLanes;
   const int runs = (nx + kLanes - 1) / kLanes;
   const std::size_t run_size = std::size_t(kLanes) * kLanes;  // 16 voxels x 16 slices
   const std::size_t row_size = runs * run_size;
-  std::vector<float, Eigen::aligned_allocator<float>> acc(kChunkRows * row_size, 0.0f);
   TransposedBlock t;
   t.columns = columns;
   t.row_begin = window.row_begin;
   t.rows = window.row_end - window.row_begin;
   t.row_stride = kTopMargin + t.rows + kBottomMargin;
   t.column_count = columns + 3;
-  t.data.assign(kColumnViews * t.view_stride() + kReadSlack, 0.0f);
+  t.data.assign(views * t.view_stride() + kReadSlack, 0.0f);
   const std::size_t view_size = std::size_t(t.rows) * columns;
 #pragma omp parallel
   {
+#pragma omp for schedule(static)
+    for (int k = 0; k < views; ++k)
+      for (int i = 0; i < columns; ++i) {
+        const float* from = window.data.data() + k * view_size + i;
+        float* to = t.data.data() + k * t.view_stride() + std::size_t(i + 1) * t.row_stride + kTopMargin;
+        for (int r = 0; r < t.rows; ++r) to[r] = from[std::size_t(r) * columns];
+      }
     auto starts = std::make_unique<ColumnStart>();
+    std::vector<float, Eigen::aligned_allocator<float>> acc(kChunkRows * row_size);
+#pragma omp for schedule(dynamic, 1)
     for (int chunk = 0; chunk < groups * ny; chunk += kChunkRows) {
       const int chunk_end = std::min(groups * ny, chunk + kChunkRows);
+      std::fill(acc.begin(), acc.end(), 0.0f);
       for (int k0 = 0; k0 < views; k0 += kColumnViews) {
         const int block = std::min(kColumnViews, views - k0);
-#pragma omp for schedule(static)
-        for (int bc = 0; bc < block * columns; ++bc) {
-          const int b = bc / columns, i = bc % columns;
-          const float* from = window.data.data() + (k0 + b) * view_size + i;
-          float* to = t.data.data() + b * t.view_stride() + std::size_t(i + 1) * t.row_stride + kTopMargin;
-          for (int r = 0; r < t.rows; ++r) to[r] = from[std::size_t(r) * columns];
-        }
-#pragma omp for schedule(dynamic, 1)
         for (int gy = chunk; gy < chunk_end; ++gy) {
           const int group = gy / ny, iy = gy % ny;
           const int z0 = z_begin + group * kLanes, count = std::min(kLanes, z_end - z0);
@@ -457,17 +454,15 @@ void backproject_columns(const std::vector<VoxelMap>& maps, const RowWindow& win
                                    acc.data() + std::size_t(gy - chunk) * row_size + r * run_size);
         }
       }
-      // Back to [slice][iy][ix], clearing the accumulator for the next chunk.
-#pragma omp for schedule(static)
+      // Back to [slice][iy][ix].
       for (int gy = chunk; gy < chunk_end; ++gy) {
         const int group = gy / ny, iy = gy % ny;
         const int z0 = group * kLanes, count = std::min(kLanes, z_end - z_begin - z0);
-        float* row = acc.data() + std::size_t(gy - chunk) * row_size;
+        const float* row = acc.data() + std::size_t(gy - chunk) * row_size;
         for (int ix = 0; ix < nx; ++ix) {
           const float* from = row + (ix / kLanes) * run_size + (ix % kLanes) * kLanes;
           for (int z = 0; z < count; ++z) volume_slab[(std::size_t(z0 + z) * ny + iy) * nx + ix] += from[z];
         }
-        std::fill(row, row + row_size, 0.0f);
       }
     }
   }

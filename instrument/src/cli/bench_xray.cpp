@@ -2,7 +2,8 @@
 // the same parallel-beam sinogram with vmst's FBP and skimage's iradon (ramp filter, linear
 // interpolation), compares both images, and measures vmst's back-projection rates (parallel
 // beam and FDK, one and two threads), the forward projection of 100 000 spheres onto a
-// 1024 x 1024 detector and the peak memory of a slab-wise 512^3 FDK from 800 projections.
+// 1024 x 1024 detector and the peak memory of a streamed 512^3 FDK from 800 projections
+// (optionally also of the same scan held in memory).
 // Rates are given by wall time and by CPU time: on a shared machine the CPU-time figure is the
 // one that says what a core does.
 #include <omp.h>
@@ -20,9 +21,12 @@
 
 #include "subcommands.h"
 #include "vmst/instrument/cli.h"
-#include "vmst/xray/backproject.h"
+#include "vmst/core/h5.h"
+#include "vmst/xray/acquire.h"
+#include "vmst/xray/io.h"
 #include "vmst/xray/project.h"
 #include "vmst/xray/reconstruct.h"
+#include "vmst/xray/workload.h"
 
 namespace vmst::cli {
 namespace {
@@ -172,24 +176,66 @@ Comparison compare(const std::vector<float>& ours, const std::vector<float>& the
   return {std::sqrt(sum / count), std::sqrt(reference / count)};
 }
 
-// Back-projection rate of a slab of `slices` near the volume top, from random rows.
+// Back-projection rate of the shared workload (a slab near the volume top, random rows).
 Timing time_backprojection(Beam beam, int n, int views, int slices, int threads) {
   omp_set_num_threads(threads);
-  ScanParams p;
-  p.beam = beam;
-  p.detector_columns = p.detector_rows = 2 * n;
-  p.view_count = views;
-  if (beam == Beam::parallel) p.detector_pixel_pitch = 1.1e-6;
-  const ScanGeometry g = make_geometry(p);
-  const VolumeGeometry volume{n, n, n, p.object_pixel_size(), Vec3::Zero()};
-  const int z_begin = n - slices - n / 16, z_end = z_begin + slices;
-  const auto [row_begin, row_end] = rows_for_slices(g, volume, z_begin, z_end);
-  std::vector<float> window(std::size_t(views) * (row_end - row_begin) * g.columns);
-  std::mt19937 rng(1);
-  std::uniform_real_distribution<float> unit(0, 1);
-  for (float& v : window) v = unit(rng);
-  std::vector<float> slab(std::size_t(n) * n * slices);
-  return best_of(3, [&] { backproject(g, volume, z_begin, z_end, RowWindow{row_begin, row_end, window}, 1.0f, slab); });
+  const BackprojectionWorkload workload = backprojection_workload(beam, n, views, slices);
+  std::vector<float> slab(workload.slab_size());
+  return best_of(3, [&] { workload.run(slab); });
+}
+
+// Peak memory of a 512^3 FDK from 800 projections, streamed: the scan is written frame by frame
+// to an NXtomo file, each slab reads only its rows from it, and the volume is written slab by
+// slab. With `in_memory` the same scan is then also taken the old way (all frames held,
+// corrected, the whole volume returned); ru_maxrss only grows, so the second figure is that run.
+struct MemoryRun {
+  double streamed_rss = 0, streamed_seconds = 0, in_memory_rss = 0, in_memory_seconds = 0;
+  double centre_value = 0;
+};
+
+MemoryRun memory_run(int n, int views, bool in_memory) {
+  CtParams ct;
+  ct.scan.detector_columns = ct.scan.detector_rows = 2 * n;
+  ct.scan.view_count = views;
+  ct.project.supersampling = 1;
+  Scene scene;
+  scene.materials.push_back({"glass", "Glass, Pyrex", 2230, 220});
+  scene.spheres.push_back({0, 0, 0, 0.3 * n * ct.scan.object_pixel_size(), 0, 0});
+  ReconParams recon;
+  recon.volume = {n, n, n, ct.scan.object_pixel_size(), Vec3::Zero()};
+  const ScanGeometry g = make_geometry(ct.scan);
+  const auto file_name =
+      (std::filesystem::temp_directory_path() / ("vmst_bench_xray_scan_" + std::to_string(::getpid()) + ".h5")).string();
+  MemoryRun run;
+  auto start = std::chrono::steady_clock::now();
+  {
+    h5::File file(file_name, h5::Mode::create_truncate);
+    acquire_nxtomo(scene, ct, file, "entry");
+    const NxtomoReader reader(file.group("entry"));
+    const VolumeWriter writer(file, "volume", recon.volume);
+    reconstruct(
+        g, recon,
+        [&](int view, int row_begin, int row_end, std::span<float> out) {
+          reader.line_integrals(view, row_begin, row_end, out);
+        },
+        [&](int z_begin, int z_end, std::span<const float> slab) {
+          writer.write_slab(z_begin, z_end, slab);
+          const int centre = n / 2;
+          if (centre >= z_begin && centre < z_end)
+            run.centre_value = slab[(std::size_t(centre - z_begin) * n + centre) * n + centre];
+        });
+  }
+  std::filesystem::remove(file_name);
+  run.streamed_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  run.streamed_rss = peak_rss_mb();
+  if (in_memory) {
+    start = std::chrono::steady_clock::now();
+    const Radiographs frames = acquire(scene, ct);
+    const std::vector<float> volume = reconstruct_volume(g, recon, corrected_line_integrals(frames));
+    run.in_memory_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    run.in_memory_rss = peak_rss_mb();
+  }
+  return run;
 }
 
 }  // namespace
@@ -201,45 +247,22 @@ int run_bench_xray(std::span<const std::string> args) {
   const int views = int(options.integer_or("angles", 360, "projection angles over 180 deg for the comparison"));
   const int memory_n = int(options.integer_or("memory-size", 512, "volume edge of the peak-memory FDK (0: skip)"));
   const int memory_views = int(options.integer_or("memory-views", 800, "projections of the peak-memory FDK"));
+  const bool memory_in_memory =
+      options.flag("memory-in-memory", "also run the peak-memory scan the old way (all projections in memory)");
   const bool skip_peer = options.flag("no-peer", "do not run skimage");
   if (!options.finish()) return 0;
   if (n < 16 || views < 2 || memory_n < 0 || memory_views < 2) throw UsageError("bench xray: sizes too small");
   const int max_threads = omp_get_max_threads();
 
-  // 1. Peak memory of a slab-wise 512^3 FDK first, while the process is still small.
-  double memory_rss = 0, memory_seconds = 0, baseline_rss = peak_rss_mb();
-  double memory_unbounded_mb = 0;
+  // 1. Peak memory of a streamed 512^3 FDK first, while the process is still small.
+  const double baseline_rss = peak_rss_mb();
+  MemoryRun memory;
   if (memory_n > 0) {
-    ScanParams p;
-    p.detector_columns = p.detector_rows = 2 * memory_n;
-    p.view_count = memory_views;
-    const ScanGeometry g = make_geometry(p);
-    Scene scene;
-    scene.materials.push_back({"glass", "Glass, Pyrex", 2230, 220});
-    scene.spheres.push_back({0, 0, 0, 0.3 * memory_n * p.object_pixel_size(), 0, 0});
-    Projector projector(scene, g, {.supersampling = 1});
-    ReconParams recon;
-    recon.volume = {memory_n, memory_n, memory_n, p.object_pixel_size(), Vec3::Zero()};
-    std::vector<float> paths;
-    double centre_value = 0;
-    const auto start = std::chrono::steady_clock::now();
-    reconstruct(
-        g, recon,
-        [&](int view, int row_begin, int row_end, std::span<float> out) {
-          paths.resize(std::size_t(row_end - row_begin) * g.columns);
-          projector.path_lengths(view, row_begin, row_end, paths);
-          for (std::size_t q = 0; q < paths.size(); ++q) out[q] = 220.0f * paths[q];
-        },
-        [&](int z_begin, int z_end, std::span<const float> slab) {
-          const int centre = memory_n / 2;
-          if (centre >= z_begin && centre < z_end)
-            centre_value = slab[(std::size_t(centre - z_begin) * memory_n + centre) * memory_n + centre];
-        });
-    memory_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    memory_rss = peak_rss_mb();
-    memory_unbounded_mb = (double(memory_views) * memory_n * memory_n + double(memory_n) * memory_n * memory_n) * 4 / 1048576.0;
-    if (!json) std::fprintf(stderr, "memory run: centre voxel %.1f /m (sphere of 220 /m)\n", centre_value);
+    memory = memory_run(memory_n, memory_views, memory_in_memory);
+    if (!json) std::fprintf(stderr, "memory run: centre voxel %.1f /m (sphere of 220 /m)\n", memory.centre_value);
   }
+  const double memory_unbounded_mb =
+      (double(memory_views) * memory_n * memory_n + double(memory_n) * memory_n * memory_n) * 4 / 1048576.0;
 
   // 2. The FBP comparison on the same sinogram.
   const double pixel = 2.2e-6;
@@ -275,17 +298,8 @@ int run_bench_xray(std::span<const std::string> args) {
   omp_set_num_threads(1);
   Timing forward;
   {
-    ScanParams p;  // cone beam, 2048^2 camera binned 2x, 2.2 um at the axis
-    p.view_count = 8;
-    const ScanGeometry cone = make_geometry(p);
-    Scene beads;
-    beads.materials.push_back({"glass", "Glass, Pyrex", 2230, 220});
-    std::mt19937 rng(3);
-    std::uniform_real_distribution<double> unit(-1, 1);
-    while (beads.spheres.size() < 100000) {
-      const double x = unit(rng) * 1e-3, y = unit(rng) * 1e-3, z = unit(rng) * 1.05e-3;
-      if (x * x + y * y < 0.97e-6) beads.spheres.push_back({x, y, z, 15e-6, 0, 0});
-    }
+    const ScanGeometry cone = make_geometry(instrument_scan(Beam::cone, 8));
+    const Scene beads = bead_pack(100000);
     Projector projector(beads, cone, {.supersampling = 1});
     std::vector<float> paths(std::size_t(cone.rows) * cone.columns);
     int view = 0;
@@ -301,15 +315,16 @@ int run_bench_xray(std::span<const std::string> args) {
         "   \"backproject_parallel_gups_cpu\": {\"1\": %.3f, \"2\": %.3f}, \"backproject_parallel_gups_wall\": {\"1\": %.3f, \"2\": %.3f},\n"
         "   \"fdk_gups_cpu\": {\"1\": %.3f, \"2\": %.3f}, \"fdk_gups_wall\": {\"1\": %.3f, \"2\": %.3f},\n"
         "   \"forward_ms_per_view_1024_100k_spheres\": {\"wall\": %.2f, \"cpu\": %.2f},\n"
-        "   \"fdk_memory\": {\"size\": %d, \"views\": %d, \"peak_rss_mb\": %.1f, \"baseline_rss_mb\": %.1f, "
-        "\"projections_plus_volume_mb\": %.1f, \"seconds\": %.1f}},\n"
+        "   \"fdk_memory\": {\"size\": %d, \"views\": %d, \"streamed_peak_rss_mb\": %.1f, \"baseline_rss_mb\": %.1f, "
+        "\"projections_plus_volume_mb\": %.1f, \"streamed_seconds\": %.1f, \"in_memory_peak_rss_mb\": %.1f, "
+        "\"in_memory_seconds\": %.1f}},\n"
         " \"peer\": {\"name\": \"skimage.transform.iradon\", \"ran\": %s, \"version\": \"%s\", \"seconds\": %.4f, \"gups\": %.3f},\n"
         " \"rms_difference_per_m\": %.4f, \"rms_image_per_m\": %.4f, \"rms_relative\": %.3e}\n",
         n, views, vmst_fbp.wall, gups(fbp_updates, vmst_fbp.wall), gups(fbp_updates, vmst_fbp.cpu),
         gups(bp_updates, bp1.cpu), gups(bp_updates, bp2.cpu), gups(bp_updates, bp1.wall), gups(bp_updates, bp2.wall),
         gups(bp_updates, fdk1.cpu), gups(bp_updates, fdk2.cpu), gups(bp_updates, fdk1.wall),
-        gups(bp_updates, fdk2.wall), 1e3 * forward.wall, 1e3 * forward.cpu, memory_n, memory_views, memory_rss,
-        baseline_rss, memory_unbounded_mb, memory_seconds, peer.ok ? "true" : "false", peer.version.c_str(),
+        gups(bp_updates, fdk2.wall), 1e3 * forward.wall, 1e3 * forward.cpu, memory_n, memory_views, memory.streamed_rss,
+        baseline_rss, memory_unbounded_mb, memory.streamed_seconds, memory.in_memory_rss, memory.in_memory_seconds, peer.ok ? "true" : "false", peer.version.c_str(),
         peer.seconds, peer.ok ? gups(fbp_updates, peer.seconds) : 0.0, comparison.rms, comparison.reference_rms,
         comparison.reference_rms > 0 ? comparison.rms / comparison.reference_rms : 0.0);
     return 0;
@@ -335,10 +350,14 @@ int run_bench_xray(std::span<const std::string> args) {
               gups(bp_updates, fdk2.wall));
   std::printf("\nforward projection, 100 000 spheres, 1024 x 1024, 1 thread: %.1f ms wall, %.1f ms cpu per view\n",
               1e3 * forward.wall, 1e3 * forward.cpu);
-  if (memory_n > 0)
-    std::printf("FDK %d^3 from %d projections, slab-wise: peak RSS %.0f MB (process start %.0f MB; projections + volume "
-                "would be %.0f MB), %.0f s\n",
-                memory_n, memory_views, memory_rss, baseline_rss, memory_unbounded_mb, memory_seconds);
+  if (memory_n > 0) {
+    std::printf("FDK %d^3 from %d projections, streamed (scan to NXtomo, slabs from its rows, volume to HDF5): "
+                "peak RSS %.0f MB (process start %.0f MB; projections + volume would be %.0f MB), %.0f s\n",
+                memory_n, memory_views, memory.streamed_rss, baseline_rss, memory_unbounded_mb, memory.streamed_seconds);
+    if (memory_in_memory)
+      std::printf("  the same scan held in memory (acquire, corrected_line_integrals, reconstruct_volume): peak RSS "
+                  "%.0f MB, %.0f s\n", memory.in_memory_rss, memory.in_memory_seconds);
+  }
   return 0;
 }
 
