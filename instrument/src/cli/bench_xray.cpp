@@ -190,7 +190,8 @@ Timing time_backprojection(Beam beam, int n, int views, int slices, int threads)
 // corrected, the whole volume returned); ru_maxrss only grows, so the second figure is that run.
 struct MemoryRun {
   double streamed_rss = 0, streamed_seconds = 0, in_memory_rss = 0, in_memory_seconds = 0;
-  double centre_value = 0;
+  double inner_sum = 0;
+  long inner_count = 0;
 };
 
 MemoryRun memory_run(int n, int views, bool in_memory) {
@@ -198,6 +199,8 @@ MemoryRun memory_run(int n, int views, bool in_memory) {
   ct.scan.detector_columns = ct.scan.detector_rows = 2 * n;
   ct.scan.view_count = views;
   ct.project.supersampling = 1;
+  ct.detector.photons = 5e4;  // 50 100 ADU open beam at gain 1: within uint16
+  ct.detector.readout.gain = 1;
   Scene scene;
   scene.materials.push_back({"glass", "Glass, Pyrex", 2230, 220});
   scene.spheres.push_back({0, 0, 0, 0.3 * n * ct.scan.object_pixel_size(), 0, 0});
@@ -220,9 +223,14 @@ MemoryRun memory_run(int n, int views, bool in_memory) {
         },
         [&](int z_begin, int z_end, std::span<const float> slab) {
           writer.write_slab(z_begin, z_end, slab);
-          const int centre = n / 2;
-          if (centre >= z_begin && centre < z_end)
-            run.centre_value = slab[(std::size_t(centre - z_begin) * n + centre) * n + centre];
+          // Mean over the inner half of the sphere's radius (noise averages out there).
+          for (int z = z_begin; z < z_end; ++z)
+            for (int y = 0; y < n; ++y)
+              for (int x = 0; x < n; ++x)
+                if (std::hypot(x - 0.5 * (n - 1), y - 0.5 * (n - 1), z - 0.5 * (n - 1)) < 0.15 * n) {
+                  run.inner_sum += slab[(std::size_t(z - z_begin) * n + y) * n + x];
+                  ++run.inner_count;
+                }
         });
   }
   std::filesystem::remove(file_name);
@@ -259,7 +267,9 @@ int run_bench_xray(std::span<const std::string> args) {
   MemoryRun memory;
   if (memory_n > 0) {
     memory = memory_run(memory_n, memory_views, memory_in_memory);
-    if (!json) std::fprintf(stderr, "memory run: centre voxel %.1f /m (sphere of 220 /m)\n", memory.centre_value);
+    if (!json)
+      std::fprintf(stderr, "memory run: %.1f /m inside the sphere (of 220 /m)\n",
+                   memory.inner_sum / std::max(1L, memory.inner_count));
   }
   const double memory_unbounded_mb =
       (double(memory_views) * memory_n * memory_n + double(memory_n) * memory_n * memory_n) * 4 / 1048576.0;
