@@ -498,7 +498,8 @@ void backproject(const ScanGeometry& scan, const VolumeGeometry& volume, int z_b
       window.data.size() < std::size_t(scan.view_count()) * (window.row_end - window.row_begin) * columns)
     throw std::invalid_argument("backproject: slab or row window too small");
   std::vector<VoxelMap> maps;
-  bool is_parallel_fast = kernel == Kernel::fastest, is_column_fast = kernel == Kernel::fastest;
+  bool is_parallel_fast = kernel == Kernel::fastest;
+  [[maybe_unused]] bool is_column_fast = kernel == Kernel::fastest;  // used with AVX-512 only
   for (int k = 0; k < scan.view_count(); ++k) {
     maps.push_back(voxel_map(scan, volume, k));
     is_parallel_fast = is_parallel_fast && is_row_constant(maps.back(), volume) &&
