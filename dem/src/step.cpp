@@ -29,15 +29,15 @@ void accumulate_forces(const Table& laws, const Model& model, State& state, Work
   double* const buffer = ws.force_buffer.data() + static_cast<std::size_t>(t) * kComponents * n;
   double *bfx = buffer, *bfy = buffer + n, *bfz = buffer + 2 * n;
   double *btx = buffer + 3 * n, *bty = buffer + 4 * n, *btz = buffer + 5 * n;
-  std::fill(buffer, buffer + kComponents * n, 0.0);
+  for (int c = 0; c < kComponents; ++c)
+    std::fill(buffer + c * n + ws.touched_begin[t], buffer + c * n + ws.touched_end[t], 0.0);
   double* const wall_load = ws.wall_buffer.data() + static_cast<std::size_t>(t) * kComponents * bodies;
   std::fill(wall_load, wall_load + kComponents * bodies, 0.0);
   double max_overlap = 0;
   std::int64_t worst_i = -1, worst_other = -1;
 
-  // Pairs: a static partition of the owners, so the order of every sum is fixed.
-#pragma omp for schedule(static) nowait
-  for (std::size_t i = 0; i < n; ++i) {
+  // Pairs: this thread's owners (Workspace::owner_begin), so the order of every sum is fixed.
+  for (std::size_t i = ws.owner_begin[t]; i < ws.owner_begin[t + 1]; ++i) {
     const Eigen::Vector3d xi(p.x[i], p.y[i], p.z[i]);
     const double ri = p.radius[i];
     const std::int32_t mi = p.material[i];
@@ -68,8 +68,7 @@ void accumulate_forces(const Table& laws, const Model& model, State& state, Work
 
   // Particle-wall contacts. The wall receives -F and the opposite of the particle's
   // angular-momentum change about the body origin, -((x_i - o) x F + tau_i).
-#pragma omp for schedule(static) nowait
-  for (std::size_t k = 0; k < list.wall_particle.size(); ++k) {
+  for (std::size_t k = ws.wall_begin[t]; k < ws.wall_begin[t + 1]; ++k) {
     const std::uint32_t i = list.wall_particle[k];
     const std::uint32_t f = list.wall_feature[k];
     const PlacedFeature& wall = ws.placed[f];
@@ -119,6 +118,7 @@ void reduce_forces(const Model& model, State& state, Workspace& ws, double half,
   for (std::size_t i = 0; i < n; ++i) {
     double sum[kComponents] = {0, 0, 0, 0, 0, 0};
     for (int u = 0; u < threads; ++u) {
+      if (i < ws.touched_begin[u] || i >= ws.touched_end[u]) continue;
       const double* b = ws.force_buffer.data() + static_cast<std::size_t>(u) * kComponents * n;
       for (int c = 0; c < kComponents; ++c) sum[c] += b[c * n + i];
     }
@@ -167,6 +167,47 @@ void update_image_shifts(const Model& model, Workspace& ws) {
 void size_buffers(const State& state, Workspace& ws) {
   const std::size_t needed = static_cast<std::size_t>(ws.threads) * kComponents * state.particles.size();
   if (ws.force_buffer.size() != needed) ws.force_buffer.resize(needed);  // only when particles were added
+}
+
+// The partition of the force loop for the current list (see Workspace::owner_begin). Owners
+// are split at equal shares of (list entries + owners): the pair loop's cost follows the
+// entries, not the particle count, which varies through a bed under load.
+void partition_work(const State& state, Workspace& ws) {
+  const ContactList& list = state.contacts;
+  const std::size_t n = state.particles.size(), walls = list.wall_particle.size();
+  const auto threads = static_cast<std::size_t>(ws.threads);
+  const bool has_list = list.offsets.size() == n + 1;
+  const std::size_t total = (has_list ? list.size() : 0) + n;
+  ws.owner_begin.assign(threads + 1, n);
+  ws.wall_begin.assign(threads + 1, walls);
+  ws.touched_begin.assign(threads, 0);
+  ws.touched_end.assign(threads, 0);
+  ws.owner_begin[0] = ws.wall_begin[0] = 0;
+  std::size_t i = 0;
+  for (std::size_t t = 1; t < threads; ++t) {
+    while (i < n && (has_list ? list.offsets[i] : 0) + i < total * t / threads) ++i;
+    ws.owner_begin[t] = i;
+    ws.wall_begin[t] = walls * t / threads;
+  }
+  for (std::size_t t = 0; t < threads; ++t) {
+    std::size_t lo = n, hi = 0;
+    const std::size_t first = ws.owner_begin[t], last = ws.owner_begin[t + 1];
+    if (first < last) lo = first, hi = last;
+    if (has_list)
+      for (std::uint32_t k = list.offsets[first]; k < list.offsets[last]; ++k)
+        lo = std::min<std::size_t>(lo, list.partner[k]), hi = std::max<std::size_t>(hi, list.partner[k] + 1);
+    for (std::size_t k = ws.wall_begin[t]; k < ws.wall_begin[t + 1]; ++k)
+      lo = std::min<std::size_t>(lo, list.wall_particle[k]), hi = std::max<std::size_t>(hi, list.wall_particle[k] + 1);
+    if (lo < hi) ws.touched_begin[t] = lo, ws.touched_end[t] = hi;
+  }
+  ws.partition_build = list.builds;
+}
+
+// The partition is made again when the list was rebuilt or replaced (a restart, a copy).
+bool has_stale_partition(const State& state, const Workspace& ws) {
+  const ContactList& list = state.contacts;
+  return ws.partition_build != list.builds || ws.owner_begin.size() != static_cast<std::size_t>(ws.threads) + 1 ||
+         ws.owner_begin.back() != state.particles.size() || ws.wall_begin.back() != list.wall_particle.size();
 }
 
 // Largest overlap of the last force evaluation, as a failure if beyond the limit.
@@ -222,6 +263,7 @@ std::size_t memory_bytes(const Workspace& w) {
   total += bytes(w.cell_of) + bytes(w.cell_start) + bytes(w.cell_items) + bytes(w.order) + bytes(w.index_of_id);
   total += bytes(w.carried) + bytes(w.carried_walls) + bytes(w.carried_start) + bytes(w.carried_wall_start);
   total += bytes(w.scratch_d) + bytes(w.scratch_id) + bytes(w.scratch_i);
+  total += bytes(w.owner_begin) + bytes(w.wall_begin) + bytes(w.touched_begin) + bytes(w.touched_end);
   return total + memory_bytes(w.last_good);
 }
 
@@ -271,6 +313,7 @@ Workspace::Workspace(const Model& model, const State& state, int thread_count) {
 void refresh(const Model& model, State& state, Workspace& ws) {
   build_contact_list(model, state, ws);
   size_buffers(state, ws);
+  partition_work(state, ws);
 #pragma omp parallel num_threads(ws.threads)
   {
     const int t = omp_get_thread_num();
@@ -288,6 +331,7 @@ StepReport step(const Model& model, State& state, Workspace& ws) {
   const double dt = ws.time_step, half = 0.5 * dt;
   const bool is_flat = model.domain.dimension == 2;
   size_buffers(state, ws);
+  if (has_stale_partition(state, ws)) partition_work(state, ws);
 
 #pragma omp parallel num_threads(ws.threads)
   {
@@ -326,6 +370,7 @@ StepReport step(const Model& model, State& state, Workspace& ws) {
       const double skin = model.neighbor.skin;
       if (2 * travel > skin || travel + wall_travel > skin) {
         build_contact_list(model, state, ws);
+        partition_work(state, ws);
         report.rebuilt = true;
       } else {
         place_walls(model, state, ws);

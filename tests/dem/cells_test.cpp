@@ -26,13 +26,19 @@ TEST(TorsionCell, PouredParticlesSettleInsideTheCell) {
   const Diagnostics d = diagnose(cell.model, cell.state);
   EXPECT_GT(d.coordination + 2.0 * static_cast<double>(d.touching_walls) / static_cast<double>(p.size()), 3.0)
       << "a packing, not a gas";
-  // The walls carry the weight of the settled bed: the lower piston and, by friction, the cylinder
-  // (within 2 %: what is left is the residual motion, KE ~ 1e-18 J per particle).
+  // The walls carry the weight of the settled bed: the lower piston and, by friction, the cylinder.
+  // The bed still rings (KE ~ 1e-18 J per particle), so the load of one step depends on the phase
+  // it is read at (2.5 % off the weight after a mere change of rounding in the force code); its
+  // mean over 1000 steps (0.2 ms) is the weight within 2 %, as the momentum stays bounded.
   double weight = 0;
   for (double m : p.mass) weight += m * 981;
-  const double carried = -cell.state.walls[cell.bodies.lower_piston].force.z() -
-                         cell.state.walls[cell.bodies.cylinder].force.z();
-  EXPECT_NEAR(carried / weight, 1, 0.02);
+  double carried = 0;
+  const int average_steps = 1000;
+  for (int s = 0; s < average_steps; ++s) {
+    ASSERT_FALSE(step(cell.model, cell.state, ws).failure.has_failed());
+    carried -= cell.state.walls[cell.bodies.lower_piston].force.z() + cell.state.walls[cell.bodies.cylinder].force.z();
+  }
+  EXPECT_NEAR(carried / average_steps / weight, 1, 0.02);
 }
 
 TEST(TorsionCell, InvalidParametersListEveryProblem) {

@@ -5,8 +5,9 @@
 //      loop is a template over the law), particle-wall contacts, gravity
 //   4. second half kick; failure checks (non-finite values, overlap, particles leaving)
 //
-// Threads (OpenMP): each thread accumulates forces into its own buffer over a fixed static
-// partition of the owners; the buffers are summed in thread order. Determinism rule: for a
+// Threads (OpenMP): each thread accumulates forces into its own buffer over a partition of the
+// owners that depends only on the contact list and the thread count (balanced by list
+// entries); the buffers are summed in thread order. Determinism rule: for a
 // fixed thread count a run is bitwise reproducible (also across checkpoint/restart); with
 // another thread count results agree to round-off only.
 #pragma once
@@ -58,6 +59,12 @@ struct Workspace {
   std::vector<std::int64_t> thread_overlap_pair;  // [thread][2]: particle index, other (id or -(f+1))
   std::vector<double> thread_travel;              // [thread]: largest squared travel since the build
   std::vector<std::size_t> thread_first_bad;      // [thread]: lowest index of a particle gone bad
+  // Work partition of the force loop, made for each list (ContactList::builds): thread t owns
+  // the particles [owner_begin[t], owner_begin[t+1]), balanced by list entries, and the wall
+  // candidates [wall_begin[t], wall_begin[t+1]); it writes its force buffer only within
+  // [touched_begin[t], touched_end[t]), so that is all it zeroes and all the sum reads.
+  std::vector<std::size_t> owner_begin, wall_begin, touched_begin, touched_end;
+  std::int64_t partition_build = -1;  // the ContactList::builds it was made for
   std::vector<PlacedFeature> placed;    // walls placed for the current step
   std::vector<Eigen::Vector3d> image_shift;  // 27 periodic image offsets [m]
 

@@ -61,7 +61,7 @@ class ElastoplasticCement {
       : k1_per_r_(p.sigma_pl * p.c_pl), k2_factor_(p.e_el * p.c_el), damping_(p.damping),
         adh_(p.sigma_adh * p.chi_adh), cem_(p.sigma_cem * p.chi_cem), decay_(p.t_c) {}
 
-  NormalForce normal_force(const PairKinematics& kin, double sqrt_m_eff, History& h) const {
+  [[gnu::always_inline]] NormalForce normal_force(const PairKinematics& kin, double sqrt_m_eff, History& h) const {
     if (!h.is_touching) {
       if (kin.xi <= 0) return {0, 0, false};
       h = History{};

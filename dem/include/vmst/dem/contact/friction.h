@@ -81,7 +81,8 @@ class Friction {
 
   // Adds the friction of one step to `out` (force and both torques) and updates the three
   // springs of `h`. `threshold` = |F_n + F_adh| [N]; `sqrt_m_eff` = sqrt(kin.m_eff).
-  void apply(const PairKinematics& kin, double threshold, double sqrt_m_eff, History& h,
+  // Forced inline: GCC judged it too large and kept a call per contact in the pair loop.
+  [[gnu::always_inline]] void apply(const PairKinematics& kin, double threshold, double sqrt_m_eff, History& h,
              ContactForce& out) const {
     const Eigen::Vector3d& n = kin.n;
     const double r = kin.r_eff;
@@ -138,7 +139,7 @@ class Friction {
  private:
   // Rotates s into the plane normal to n, keeping its length (the plane turned; the spring
   // did not stretch). A spring along n has no direction in the plane and is dropped.
-  static Eigen::Vector3d rotate_into_plane(const Eigen::Vector3d& s, const Eigen::Vector3d& n) {
+  [[gnu::always_inline]] static Eigen::Vector3d rotate_into_plane(const Eigen::Vector3d& s, const Eigen::Vector3d& n) {
     const double len2 = s.squaredNorm();
     Eigen::Vector3d p = s - n * n.dot(s);
     const double p2 = p.squaredNorm();
@@ -148,7 +149,7 @@ class Friction {
 
   // The force of a spring-dashpot capped at lim (see the top of this file); shortens the
   // spring s when the spring alone exceeds the cap.
-  static Eigen::Vector3d coulomb(double lim, const Eigen::Vector3d& spring, const Eigen::Vector3d& dashpot,
+  [[gnu::always_inline]] static Eigen::Vector3d coulomb(double lim, const Eigen::Vector3d& spring, const Eigen::Vector3d& dashpot,
                                  Eigen::Vector3d& s, double inv_k) {
     const Eigen::Vector3d f = spring + dashpot;
     const double lim2 = lim * lim;

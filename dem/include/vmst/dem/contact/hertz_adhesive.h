@@ -42,7 +42,7 @@ class HertzAdhesive {
         f_adh_per_r_(p.f_adh / scales.mean_r_eff) {}
 
   // The normal force; opens the contact when the spheres no longer overlap.
-  NormalForce normal_force(const PairKinematics& kin, double sqrt_m_eff, History& h) const {
+  [[gnu::always_inline]] NormalForce normal_force(const PairKinematics& kin, double sqrt_m_eff, History& h) const {
     if (kin.xi <= 0) return {0, 0, false};
     h.age = h.is_touching ? h.age + kin.dt : 0;
     h.is_touching = true;

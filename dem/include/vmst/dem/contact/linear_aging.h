@@ -43,7 +43,7 @@ class LinearAging {
       : k_(p.k_n), c_(p.damping * std::sqrt(p.k_n)), f_adh_per_r_(4 * p.f_adh_max / scales.mean_diameter),
         decay_(p.t_c) {}
 
-  NormalForce normal_force(const PairKinematics& kin, double sqrt_m_eff, History& h) const {
+  [[gnu::always_inline]] NormalForce normal_force(const PairKinematics& kin, double sqrt_m_eff, History& h) const {
     if (!h.is_touching) {
       if (kin.xi <= 0) return {0, 0, false};
       h.is_touching = true;

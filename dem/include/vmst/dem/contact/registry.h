@@ -97,7 +97,7 @@ ContactModel make_contact_model(const ContactParams& params);
 // friction with the threshold |F_n + F_adh|. Updates the history; when the contact opens,
 // the history is reset to a fresh record and is_closed is false (the caller may drop it).
 template <class Law>
-inline ContactForce interact(const PairModel<Law>& pair, const PairKinematics& kin, History& h) {
+[[gnu::always_inline]] inline ContactForce interact(const PairModel<Law>& pair, const PairKinematics& kin, History& h) {
   const double sqrt_m_eff = std::sqrt(kin.m_eff);
   const NormalForce normal = pair.normal.normal_force(kin, sqrt_m_eff, h);
   ContactForce out;
