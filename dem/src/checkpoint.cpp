@@ -119,6 +119,11 @@ void write_checkpoint(const h5::Object& group, const State& state) {
   walls.write(std::string("angular_velocity"), angular_velocity, with_units("rad/s"));
   walls.write(std::string("angle_ref"), angle_ref, with_units("rad"));
 
+  const h5::Object le = group.create_group("lees_edwards");
+  le.write_scalar<double>("offset", state.lees_edwards.offset, "m");
+  le.write_scalar<double>("velocity", state.lees_edwards.velocity, "m/s");
+  le.write_scalar<double>("offset_ref", state.lees_edwards.offset_ref, "m");
+
   group.write_scalar<double>("time", state.time, "s");
   group.write_scalar<std::int64_t>("step", state.step);
 }
@@ -164,6 +169,12 @@ State read_checkpoint(const h5::Object& group) {
     w.position = position[b], w.velocity = velocity[b], w.applied_force = applied[b], w.force = force[b];
     w.torque = torque[b], w.position_ref = position_ref[b], w.angle = angle[b];
     w.angular_velocity = angular_velocity[b], w.angle_ref = angle_ref[b];
+  }
+  if (group.exists("lees_edwards")) {  // checkpoints written before issue 8 have none
+    const h5::Object le = group.group("lees_edwards");
+    state.lees_edwards.offset = le.read_scalar<double>("offset");
+    state.lees_edwards.velocity = le.read_scalar<double>("velocity");
+    state.lees_edwards.offset_ref = le.read_scalar<double>("offset_ref");
   }
   state.time = group.read_scalar<double>("time");
   state.step = group.read_scalar<std::int64_t>("step");

@@ -20,11 +20,8 @@ Diagnostics diagnose(const Model& model, const State& state, const DiagnosticsOp
   }
 
   const Eigen::Vector3d length = model.domain.length();
-  std::vector<Eigen::Vector3d> shift(27);
-  for (int sx = -1; sx <= 1; ++sx)
-    for (int sy = -1; sy <= 1; ++sy)
-      for (int sz = -1; sz <= 1; ++sz)
-        shift[image_code(sx, sy, sz)] = Eigen::Vector3d(sx * length.x(), sy * length.y(), sz * length.z());
+  std::vector<Eigen::Vector3d> shift, image_velocity;
+  image_offsets(model, state, shift, image_velocity);
   if (options.age_bin_width > 0) d.age_histogram.assign(options.age_bins, 0);
   std::size_t caked = 0;
   std::visit([&](const auto& laws) {
@@ -36,7 +33,7 @@ Diagnostics diagnose(const Model& model, const State& state, const DiagnosticsOp
         const Eigen::Vector3d dv = Eigen::Vector3d(p.x[i], p.y[i], p.z[i]) - Eigen::Vector3d(p.x[j], p.y[j], p.z[j]) -
                                    shift[list.image[k]];
         const contact::PairKinematics kin =
-            pair_kinematics(p, static_cast<std::uint32_t>(i), j, dv, dv.norm(), 0.0);
+            pair_kinematics(p, static_cast<std::uint32_t>(i), j, dv, dv.norm(), 0.0, image_velocity[list.image[k]]);
         d.elastic_energy += contact::elastic_energy(laws.pair(p.material[i], p.material[j]), kin, h);
         d.stress += dv * list.force[k].transpose();
         ++d.touching_pairs;

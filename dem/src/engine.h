@@ -11,10 +11,25 @@ namespace vmst::dem {
 
 void place_walls(const Model& model, const State& state, Workspace& ws);
 
+// Offsets and velocities of the 27 periodic images (by image code) for the current box and
+// Lees-Edwards state; update_images writes them into ws.image_shift and ws.image_velocity
+// (lees_edwards.cpp).
+void image_offsets(const Model& model, const State& state, std::vector<Eigen::Vector3d>& shift,
+                   std::vector<Eigen::Vector3d>& velocity);
+void update_images(const Model& model, const State& state, Workspace& ws);
+
+// Periodic positions back into the box; a particle crossing a Lees-Edwards boundary moves by
+// the offset along x and takes the velocity jump. Reduces the offset into [-L_x/2, L_x/2)
+// and takes it as the new reference (lees_edwards.cpp). Only at a list build, so that image
+// codes stay valid between builds.
+void wrap_into_box(const Model& model, State& state);
+
 // Kinematics of the pair (i, j) with separation vector d = x_i - x_j (image applied) and
-// distance dist, in the conventions of contact.h.
+// distance dist, in the conventions of contact.h; v_image is the velocity of j's image
+// relative to j (zero but across a Lees-Edwards boundary).
 [[gnu::always_inline]] inline contact::PairKinematics pair_kinematics(const ParticleState& p, std::uint32_t i, std::uint32_t j,
-                                               const Eigen::Vector3d& d, double dist, double dt) {
+                                               const Eigen::Vector3d& d, double dist, double dt,
+                                               const Eigen::Vector3d& v_image) {
   contact::PairKinematics k;
   const double ri = p.radius[i], rj = p.radius[j];
   k.n = d / dist;
@@ -24,7 +39,8 @@ void place_walls(const Model& model, const State& state, Workspace& ws);
   k.lever_i = ri - 0.5 * k.xi;
   k.lever_j = rj - 0.5 * k.xi;
   const Eigen::Vector3d wi(p.wx[i], p.wy[i], p.wz[i]), wj(p.wx[j], p.wy[j], p.wz[j]);
-  const Eigen::Vector3d v_rel(p.vx[i] - p.vx[j], p.vy[i] - p.vy[j], p.vz[i] - p.vz[j]);
+  const Eigen::Vector3d v_rel =
+      Eigen::Vector3d(p.vx[i] - p.vx[j], p.vy[i] - p.vy[j], p.vz[i] - p.vz[j]) - v_image;
   k.xi_dot = -v_rel.dot(k.n);
   const Eigen::Vector3d v_c = v_rel - (k.lever_i * wi + k.lever_j * wj).cross(k.n);
   k.v_t = v_c - v_c.dot(k.n) * k.n;

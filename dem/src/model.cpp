@@ -18,6 +18,8 @@ std::vector<std::string> Domain::validate() const {
       problems.push_back("hi must exceed lo in direction " + std::to_string(k));
   if (dimension != 2 && dimension != 3) problems.push_back("dimension must be 2 or 3");
   if (dimension == 2 && is_periodic[2]) problems.push_back("a 2D domain cannot be periodic in z");
+  if (is_lees_edwards && !(is_periodic[0] && is_periodic[1]))
+    problems.push_back("Lees-Edwards in y needs periodic x and y");
   return problems;
 }
 

@@ -55,11 +55,9 @@ void build_contact_list(const Model& model, State& state, Workspace& ws) {
   const double skin = model.neighbor.skin;
 
   // 1. Periodic positions back into the box (only here, so image codes stay valid between builds).
-  for (int k = 0; k < 3; ++k) {
-    if (!domain.is_periodic[k]) continue;
-    std::vector<double>& c = k == 0 ? p.x : k == 1 ? p.y : p.z;
-    for (auto& v : c) v -= length[k] * std::floor((v - domain.lo[k]) / length[k]);
-  }
+  wrap_into_box(model, state);
+  const bool is_sheared = domain.is_lees_edwards;
+  const double le_offset = state.lees_edwards.offset;
 
   // 2. Collect the live histories by stable ids (owner = lower id, as stored).
   ws.carried.clear();
@@ -149,13 +147,24 @@ void build_contact_list(const Model& model, State& state, Workspace& ws) {
             }
           }
           if (!is_valid) continue;
+          // Across a Lees-Edwards boundary the partner row is displaced by the offset: search
+          // around x_i - sy offset, and take each partner at its nearest x image.
+          const bool is_across = is_sheared && s[1] != 0;
+          if (is_across) {
+            const double x_seen = xi.x() - s[1] * le_offset;
+            const double wrapped = x_seen - length.x() * std::floor((x_seen - domain.lo.x()) / length.x());
+            cn[0] = grid.coordinate(wrapped, 0) + ox;
+            cn[0] = (cn[0] + grid.cells[0]) % grid.cells[0];
+          }
           // A periodic direction with fewer than 3 cells is handled as images of one row:
           // Model::validate() rejects it, so s stays within {-1, 0, 1}.
           const std::uint32_t cell = grid.index(cn[0], cn[1], cn[2]);
-          const Eigen::Vector3d shift(s[0] * length.x(), s[1] * length.y(), s[2] * length.z());
           for (std::uint32_t q = ws.cell_start[cell]; q < ws.cell_start[cell + 1]; ++q) {
             const std::uint32_t j = ws.cell_items[q];
             if (p.id[j] <= p.id[i]) continue;
+            if (is_across) s[0] = static_cast<int>(std::lround((xi.x() - p.x[j] - s[1] * le_offset) / length.x()));
+            const Eigen::Vector3d shift(s[0] * length.x() + (is_sheared ? s[1] * le_offset : 0.0), s[1] * length.y(),
+                                        s[2] * length.z());
             const Eigen::Vector3d d = xi - Eigen::Vector3d(p.x[j], p.y[j], p.z[j]) - shift;
             const double cut = p.radius[i] + p.radius[j] + skin;
             if (d.squaredNorm() >= cut * cut) continue;
@@ -191,6 +200,7 @@ void build_contact_list(const Model& model, State& state, Workspace& ws) {
   p.y_ref = p.y;
   p.z_ref = p.z;
   for (auto& w : state.walls) w.position_ref = w.position, w.angle_ref = w.angle;
+  update_images(model, state, ws);
   ++list.builds;
 }
 

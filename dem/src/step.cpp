@@ -52,7 +52,8 @@ void accumulate_forces(const Table& laws, const Model& model, State& state, Work
         continue;
       }
       const double dist = std::sqrt(r2);
-      const contact::PairKinematics kin = pair_kinematics(p, static_cast<std::uint32_t>(i), j, d, dist, dt);
+      const contact::PairKinematics kin =
+          pair_kinematics(p, static_cast<std::uint32_t>(i), j, d, dist, dt, ws.image_velocity[list.image[k]]);
       const contact::ContactForce c = contact::interact(laws.pair(mi, p.material[j]), kin, h);
       list.force[k] = c.force;
       f_i += c.force;
@@ -155,15 +156,6 @@ void reduce_wall_loads(const Model& model, State& state, const Workspace& ws) {
   }
 }
 
-void update_image_shifts(const Model& model, Workspace& ws) {
-  const Eigen::Vector3d length = model.domain.length();
-  ws.image_shift.resize(27);
-  for (int sx = -1; sx <= 1; ++sx)
-    for (int sy = -1; sy <= 1; ++sy)
-      for (int sz = -1; sz <= 1; ++sz)
-        ws.image_shift[image_code(sx, sy, sz)] = Eigen::Vector3d(sx * length.x(), sy * length.y(), sz * length.z());
-}
-
 void size_buffers(const State& state, Workspace& ws) {
   const std::size_t needed = static_cast<std::size_t>(ws.threads) * kComponents * state.particles.size();
   if (ws.force_buffer.size() != needed) ws.force_buffer.resize(needed);  // only when particles were added
@@ -218,7 +210,8 @@ std::size_t memory_bytes(const State& state) {
 
 std::size_t memory_bytes(const Workspace& w) {
   std::size_t total = bytes(w.force_buffer) + bytes(w.wall_buffer) + bytes(w.thread_overlap) +
-                      bytes(w.thread_overlap_pair) + bytes(w.placed) + bytes(w.image_shift);
+                      bytes(w.thread_overlap_pair) + bytes(w.placed) + bytes(w.image_shift) +
+                      bytes(w.image_velocity);
   total += bytes(w.cell_of) + bytes(w.cell_start) + bytes(w.cell_items) + bytes(w.order) + bytes(w.index_of_id);
   total += bytes(w.carried) + bytes(w.carried_walls) + bytes(w.carried_start) + bytes(w.carried_wall_start);
   total += bytes(w.scratch_d) + bytes(w.scratch_id) + bytes(w.scratch_i);
@@ -262,7 +255,7 @@ Workspace::Workspace(const Model& model, const State& state, int thread_count) {
   thread_overlap_pair.assign(2 * static_cast<std::size_t>(threads), -1);
   thread_travel.assign(threads, 0.0);
   thread_first_bad.assign(threads, 0);
-  update_image_shifts(model, *this);
+  update_images(model, state, *this);
   collision_time = shortest_collision_time(model, state.particles);
   time_step = model.integration.time_step > 0 ? model.integration.time_step
                                               : model.integration.time_step_fraction * collision_time;
@@ -320,16 +313,21 @@ StepReport step(const Model& model, State& state, Workspace& ws) {
         wall_travel = std::max(wall_travel, (w.position - w.position_ref).norm() +
                                                 std::abs(w.angle - w.angle_ref) * model.bodies[b].reach);
       }
+      // The Lees-Edwards images move on; their drift since the build adds to a pair's travel.
+      LeesEdwardsState& le = state.lees_edwards;
+      if (model.domain.is_lees_edwards) le.offset += dt * le.velocity;
+      const double image_drift = std::abs(le.offset - le.offset_ref);
       // 2. Rebuild when a pair may have closed the skin (each partner moving skin/2), or a
       //    particle and a wall together travelled the skin.
       const double travel = std::sqrt(*std::max_element(ws.thread_travel.begin(), ws.thread_travel.end()));
       const double skin = model.neighbor.skin;
-      if (2 * travel > skin || travel + wall_travel > skin) {
+      if (2 * travel + image_drift > skin || travel + wall_travel > skin) {
         build_contact_list(model, state, ws);
         report.rebuilt = true;
       } else {
         place_walls(model, state, ws);
       }
+      update_images(model, state, ws);
     }
     // 3. Forces; 4. their sum, the second half kick and the checks.
     visit_forces(model, state, ws, t);

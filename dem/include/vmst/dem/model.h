@@ -23,13 +23,17 @@ struct Domain {
   Eigen::Vector3d hi = Eigen::Vector3d::Constant(1e-3);
   std::array<bool, 3> is_periodic{false, false, false};
   int dimension = 3;
+  // Lees-Edwards in y: the y images are sheared along x by State::lees_edwards (needs x and y
+  // periodic). Walls see plain periodic images; the 2D caking cell has none.
+  bool is_lees_edwards = false;
 
   Eigen::Vector3d length() const { return hi - lo; }
   std::vector<std::string> validate() const;
 };
 
 // Periodic image codes of the neighbour list: code = 9 (sx + 1) + 3 (sy + 1) + (sz + 1) with
-// s in {-1, 0, 1} means that the partner is taken at x_j + s * length.
+// s in {-1, 0, 1} means that the partner is taken at x_j + s * length (plus sy times the
+// Lees-Edwards offset along x, see State::lees_edwards).
 constexpr int image_code(int sx, int sy, int sz) { return 9 * (sx + 1) + 3 * (sy + 1) + (sz + 1); }
 constexpr int kNoImage = image_code(0, 0, 0);
 

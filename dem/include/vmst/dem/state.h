@@ -81,10 +81,21 @@ struct WallState {
   double angle_ref = 0;
 };
 
+// Lees-Edwards boundary in y (Domain::is_lees_edwards): the periodic image of the cell at
+// +L_y sits `offset` further along x and moves at `velocity` along x relative to the cell, so
+// a particle crossing the top re-enters at the bottom shifted by -offset with v_x - velocity.
+// step() advances the offset; the driver sets the velocity (gamma_dot L_y).
+struct LeesEdwardsState {
+  double offset = 0;      // [m]; reduced into [-L_x/2, L_x/2) at each list build
+  double velocity = 0;    // [m/s]
+  double offset_ref = 0;  // offset at the last list build (the rebuild criterion)
+};
+
 struct State {
   ParticleState particles;
   ContactList contacts;
   std::vector<WallState> walls;  // one per Model::bodies entry
+  LeesEdwardsState lees_edwards;
   double time = 0;               // simulated time [s]
   std::int64_t step = 0;
 };

@@ -59,7 +59,8 @@ struct Workspace {
   std::vector<double> thread_travel;              // [thread]: largest squared travel since the build
   std::vector<std::size_t> thread_first_bad;      // [thread]: lowest index of a particle gone bad
   std::vector<PlacedFeature> placed;    // walls placed for the current step
-  std::vector<Eigen::Vector3d> image_shift;  // 27 periodic image offsets [m]
+  std::vector<Eigen::Vector3d> image_shift;     // 27 periodic image offsets [m]
+  std::vector<Eigen::Vector3d> image_velocity;  // their velocities (Lees-Edwards) [m/s]
 
   // Neighbour grid and list rebuild.
   std::vector<std::uint32_t> cell_of, cell_start, cell_items, order;
