@@ -13,6 +13,7 @@ std::span<const Command> commands() {
   // One line per subcommand; the functions live in src/cli/<name>.cpp.
   static const Command table[] = {
       {"bench", "measure a module's speed against its peer code", run_bench},
+      {"caking", "2D caking study: sweep gamma_dot t_c and heights, write Figs. 7-8", run_caking},
       {"effects", "list the imperfections a protocol can switch on", run_effects},
       {"info", "print what a session file holds", run_info},
       {"analyze", "segment, track and fit the tomograms of a session (--truth: round-trip scores)", run_analyze},

@@ -1,0 +1,79 @@
+// The protocol of the 2D caking study (chapter section 3, issue 8 part 1), natural units
+// P = <d> = rho = 1. Per height L_y: prepare a steady sheared state with t_c = 0 (the
+// adhesion-dominated limit, which also gives tau_0 + tau_1), then for each gamma_dot t_c
+// shear the fully accommodated state on with that t_c, sampling the caked fraction (contacts
+// older than t_c) over strain and fitting eq. 8 to the local shear rate of each strain window.
+// One more run without adhesion gives the cohesionless stress tau_0. The theory of
+// analysis/caking_theory.h then takes these tau's and predicts w_sb against the measured one.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "vmst/analysis/caking.h"
+#include "vmst/analysis/caking_theory.h"
+#include "vmst/dem/caking_cell.h"
+
+namespace vmst::instrument {
+
+struct CakingStudyParams {
+  dem::CakingCellParams cell;                 // height is set per run from `heights`
+  std::vector<double> heights{10, 20};        // L_y [<d>]
+  std::vector<double> rate_times{0.3, 1, 3, 10, 80};  // gamma_dot t_c
+  double preparation_strain = 2;   // steady shear at t_c = 0 before each series
+  double total_strain = 10;        // per gamma_dot t_c (chapter: 30)
+  double sample_strain = 0.05;     // caked fraction every this much strain
+  double window_strain = 1;        // the shear-rate profile is averaged over windows of this strain
+  double steady_from = 0.3;        // windows after this fraction of total_strain give the w_sb statistics
+  double slab = 1;                 // slab height of the velocity profile [<d>]
+  int threads = 0;                 // DEM threads (0: automatic)
+  // Inertial slopes of eq. 11 (b_0, b_1): not measured here, see caking_study.cpp.
+  double b_0 = 1.1, b_1 = 0;
+
+  std::vector<std::string> validate() const;
+};
+
+struct CakingSeries {
+  double height = 0;      // mean L_y during the run [<d>]
+  double rate_time = 0;   // gamma_dot t_c
+  std::size_t particles = 0;
+  std::vector<double> strain, caked_fraction;         // Fig. 7 left
+  std::vector<double> window_end, window_w, window_y;  // fits of eq. 8 per window
+  std::vector<bool> window_homogeneous;
+  analysis::ShearRateProfile last_profile;            // Fig. 7 right
+  analysis::BandFit last_fit;
+  double final_caked_fraction = 0;                    // Fig. 7 inset
+  double w_median = 0, w_q10 = 0, w_q90 = 0;          // Fig. 8 right (steady windows)
+  double shear_stress = 0;                            // mean tau over the steady part [P]
+};
+
+struct CakingPreparation {
+  double height = 0;                 // mean L_y over the second half [<d>]
+  std::size_t particles = 0;
+  std::vector<double> strain, sigma_yy, tau, cell_height;  // sampled over the preparation
+  double shear_stress = 0;           // mean tau over the second half [P]
+  double max_overlap = 0;            // of a diameter
+};
+
+struct CakingStudy {
+  CakingStudyParams params;
+  double shear_rate = 0;       // gamma_dot [sqrt(P/(rho <d>^2))]
+  double inertial_number = 0;  // gamma_dot <d> / sqrt(P / rho)
+  double mean_mass = 0;
+  std::vector<CakingPreparation> preparations;  // per height
+  std::vector<CakingSeries> series;             // per height and gamma_dot t_c
+  double tau_adhesive = 0, tau_cohesionless = 0;  // steady shear stress at t_c = 0 / without adhesion [P]
+  analysis::CakingRheologyParams rheology;      // tau_0, tau_1 filled from them
+  double seconds = 0;                           // wall clock
+};
+
+// Runs the study; `report` (optional) receives one line per finished run.
+CakingStudy run_caking_study(const CakingStudyParams& params, const std::function<void(const std::string&)>& report = {});
+
+// Shears `cell` for `strain` (gamma_dot t) with its current laws; `on_sample` sees the cell
+// every `sample_steps` steps. Throws on a DEM failure, naming it.
+void shear_caking_cell(dem::CakingCell& cell, dem::Workspace& ws, double strain, std::int64_t sample_steps,
+                       const std::function<void(const dem::CakingCell&, const dem::CakingStepReport&)>& on_sample);
+
+}  // namespace vmst::instrument

@@ -1,0 +1,275 @@
+// `vmst caking`: the 2D caking study (issue 8 part 1, chapter section 3) — a sweep over
+// gamma_dot t_c and cell heights, the minimal-dissipation theory with tau_0, tau_1 measured
+// on the way, and the figures of the chapter's Figs. 7 and 8 as PNG with the numbers as JSON
+// and CSV. The default is a reduced run (stiffer rate, softer contacts, smaller cells, shorter
+// strain); --chapter takes the chapter's values (hours to days on 2 cores).
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "json.h"
+#include "subcommands.h"
+#include "vmst/analysis/figures.h"
+#include "vmst/instrument/caking_study.h"
+#include "vmst/instrument/cli.h"
+
+namespace vmst::cli {
+namespace {
+
+using instrument::CakingStudy;
+
+std::vector<double> numbers(const std::string& text, const std::string& option) {
+  std::vector<double> out;
+  std::stringstream s(text);
+  std::string item;
+  while (std::getline(s, item, ',')) {
+    try {
+      std::size_t used = 0;
+      out.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw UsageError("--" + option + ": not a comma-separated list of numbers: " + text);
+    }
+  }
+  if (out.empty()) throw UsageError("--" + option + ": empty list");
+  return out;
+}
+
+void write_json(const std::filesystem::path& path, const CakingStudy& s) {
+  JsonWriter json;
+  json.begin_object();
+  json.field("shear_rate", s.shear_rate).field("inertial_number", s.inertial_number);
+  json.field("stiffness_k_n_over_P", s.params.cell.stiffness).field("mean_mass", s.mean_mass);
+  json.field("width", s.params.cell.width).field("total_strain", s.params.total_strain);
+  json.field("preparation_strain", s.params.preparation_strain).field("seconds", s.seconds);
+  json.field("tau_adhesive", s.tau_adhesive).field("tau_cohesionless", s.tau_cohesionless);
+  json.key("rheology").begin_object();
+  json.field("tau_0", s.rheology.tau_0).field("tau_1", s.rheology.tau_1);
+  json.field("b_0", s.rheology.b_0).field("b_1", s.rheology.b_1).end_object();
+  json.key("preparations").begin_array();
+  for (const auto& p : s.preparations) {
+    json.begin_object().field("height", p.height).field("particles", static_cast<std::int64_t>(p.particles));
+    json.field("shear_stress", p.shear_stress).field("max_overlap", p.max_overlap);
+    json.field("final_sigma_yy", p.sigma_yy.empty() ? 0.0 : p.sigma_yy.back()).end_object();
+  }
+  json.end_array();
+  json.key("series").begin_array();
+  for (const auto& r : s.series) {
+    json.begin_object().field("height", r.height).field("rate_time", r.rate_time);
+    json.field("particles", static_cast<std::int64_t>(r.particles));
+    json.field("final_caked_fraction", r.final_caked_fraction).field("shear_stress", r.shear_stress);
+    json.field("w_median", r.w_median).field("w_q10", r.w_q10).field("w_q90", r.w_q90);
+    json.key("windows").begin_array();
+    for (std::size_t k = 0; k < r.window_end.size(); ++k)
+      json.begin_object().field("strain", r.window_end[k]).field("w_sb", r.window_w[k]).field("y_sb", r.window_y[k])
+          .field("homogeneous", static_cast<bool>(r.window_homogeneous[k])).end_object();
+    json.end_array().end_object();
+  }
+  json.end_array().end_object();
+  std::ofstream(path) << json.str() << "\n";
+}
+
+void write_csv(const std::filesystem::path& dir, const CakingStudy& s) {
+  std::ofstream runs(dir / "caking_runs.csv");
+  runs << "height,rate_time,particles,final_caked_fraction,w_median,w_q10,w_q90,shear_stress\n";
+  for (const auto& r : s.series)
+    runs << r.height << ',' << r.rate_time << ',' << r.particles << ',' << r.final_caked_fraction << ','
+         << r.w_median << ',' << r.w_q10 << ',' << r.w_q90 << ',' << r.shear_stress << '\n';
+  std::ofstream caked(dir / "caked_fraction.csv");
+  caked << "height,rate_time,strain,caked_fraction\n";
+  for (const auto& r : s.series)
+    for (std::size_t k = 0; k < r.strain.size(); ++k)
+      caked << r.height << ',' << r.rate_time << ',' << r.strain[k] << ',' << r.caked_fraction[k] << '\n';
+}
+
+analysis::Series named(std::string name, bool points = false) {
+  analysis::Series s;
+  s.name = std::move(name);
+  s.points = points;
+  return s;
+}
+
+std::string label(const char* format, double value) {
+  char text[64];
+  std::snprintf(text, sizeof text, format, value);
+  return text;
+}
+
+void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
+  using analysis::Series;
+  const double gamma_dot = s.shear_rate;
+  const double width = s.params.cell.width;
+  // Fig. 8 left: E_dis(w) / E_homogeneous at the largest height, for several gamma_dot t_c.
+  {
+    const double height = s.preparations.back().height;
+    std::vector<Series> curves;
+    for (const double rt : {0.1, 1.0, 3.0, 10.0, 100.0}) {
+      analysis::CakingRheologyParams rh = s.rheology;
+      rh.t_c = rt / gamma_dot;
+      const analysis::ShearBandGeometry g{.l_x = width, .l_y = height, .gamma_dot = gamma_dot, .y_sb = 0};
+      const double homogeneous = analysis::dissipation_rate_homogeneous(rh, g);
+      Series c = named(label("gamma_dot t_c = %g", rt));
+      for (int k = 0; k <= 80; ++k) {
+        const double w = 0.5 * std::pow(20 * height, k / 80.0);
+        c.x.push_back(std::log10(w));
+        c.y.push_back(analysis::dissipation_rate(rh, g, w) / homogeneous);
+      }
+      curves.push_back(std::move(c));
+    }
+    analysis::plot_lines((dir / "fig8_dissipation.png").string(),
+                         {.title = label("Dissipation rate vs band width (eq. 12), L_y = %.0f <d>", height),
+                          .x_label = "log10 w_sb [<d>]",
+                          .y_label = "E_dis / E_dis(homogeneous)"},
+                         curves);
+  }
+  // Fig. 8 right: measured median w_sb with the 0.1-0.9 quantiles, and the predicted width.
+  {
+    std::vector<Series> curves;
+    for (const auto& prep : s.preparations) {
+      Series median = named(label("measured, L_y = %.0f", prep.height), true);
+      Series q10 = named(label("q0.1, L_y = %.0f", prep.height)), q90 = named(label("q0.9, L_y = %.0f", prep.height));
+      for (const auto& r : s.series) {
+        if (std::abs(r.height - prep.height) > 0.2 * prep.height || !std::isfinite(r.w_median)) continue;
+        median.x.push_back(std::log10(r.rate_time)), median.y.push_back(std::log10(r.w_median));
+        q10.x.push_back(std::log10(r.rate_time)), q10.y.push_back(std::log10(r.w_q10));
+        q90.x.push_back(std::log10(r.rate_time)), q90.y.push_back(std::log10(r.w_q90));
+      }
+      Series theory = named(label("theory, L_y = %.0f", prep.height));
+      for (int k = 0; k <= 40; ++k) {
+        const double rt = std::pow(10.0, -1.5 + 4.0 * k / 40);
+        analysis::CakingRheologyParams rh = s.rheology;
+        rh.t_c = rt / gamma_dot;
+        const analysis::BandMinimum m = analysis::predicted_band_width(
+            rh, {.l_x = width, .l_y = prep.height, .gamma_dot = gamma_dot, .y_sb = 0});
+        if (m.has_finite_minimum) theory.x.push_back(std::log10(rt)), theory.y.push_back(std::log10(m.w_sb));
+      }
+      for (Series* c : {&median, &q10, &q90, &theory})
+        if (!c->x.empty()) curves.push_back(std::move(*c));
+    }
+    analysis::plot_lines((dir / "fig8_band_width.png").string(),
+                         {.title = "Shear band width: measured (median, 0.1-0.9 quantiles) and eq. 12 minimum",
+                          .x_label = "log10 gamma_dot t_c",
+                          .y_label = "log10 w_sb [<d>]"},
+                         curves);
+  }
+  // Fig. 7 left: caked fraction over strain for the largest gamma_dot t_c, per height.
+  {
+    std::vector<Series> curves;
+    const double largest = s.params.rate_times.back();
+    for (const auto& r : s.series)
+      if (r.rate_time == largest) {
+        Series c = named(label("L_y = %.0f", r.height));
+        c.x = r.strain, c.y = r.caked_fraction;
+        curves.push_back(std::move(c));
+      }
+    analysis::plot_lines((dir / "fig7_caked_fraction.png").string(),
+                         {.title = label("Caked fraction (t_k > t_c) over strain, gamma_dot t_c = %g", largest),
+                          .x_label = "strain gamma_dot t",
+                          .y_label = "caked fraction"},
+                         curves);
+  }
+  // Fig. 7 inset: caked fraction after the total strain against gamma_dot t_c.
+  {
+    std::vector<Series> curves;
+    for (const auto& prep : s.preparations) {
+      Series c = named(label("L_y = %.0f", prep.height), true);
+      for (const auto& r : s.series)
+        if (std::abs(r.height - prep.height) <= 0.2 * prep.height)
+          c.x.push_back(std::log10(r.rate_time)), c.y.push_back(r.final_caked_fraction);
+      curves.push_back(std::move(c));
+    }
+    analysis::plot_lines((dir / "fig7_caked_after_strain.png").string(),
+                         {.title = label("Caked fraction after strain %g", s.params.total_strain),
+                          .x_label = "log10 gamma_dot t_c",
+                          .y_label = "caked fraction"},
+                         curves);
+  }
+  // Fig. 7 right: the last local shear-rate profile of each run at the largest height, with its fit.
+  {
+    std::vector<Series> curves;
+    const double height = s.preparations.back().height;
+    for (const auto& r : s.series) {
+      if (std::abs(r.height - height) > 0.2 * height || r.last_profile.y.empty()) continue;
+      Series m = named(label("gamma_dot t_c = %g", r.rate_time), true);
+      Series f = named(label("eq. 8, w_sb = %.2f", r.last_fit.w_sb));
+      for (std::size_t k = 0; k < r.last_profile.y.size(); ++k) {
+        m.x.push_back(r.last_profile.y[k]), m.y.push_back(r.last_profile.rate[k] / gamma_dot);
+      }
+      for (int k = 0; k <= 200; ++k) {
+        const double y = r.last_profile.height * k / 200;
+        f.x.push_back(y);
+        f.y.push_back(analysis::band_profile(y, r.last_fit.y_sb, r.last_fit.w_sb, r.last_profile.height, gamma_dot) / gamma_dot);
+      }
+      curves.push_back(std::move(m));
+      curves.push_back(std::move(f));
+    }
+    analysis::plot_lines((dir / "fig7_shear_rate.png").string(),
+                         {.title = "Local shear rate (last window) and the fit of eq. 8",
+                          .x_label = "y [<d>]",
+                          .y_label = "Gamma(y) / gamma_dot"},
+                         curves);
+  }
+}
+
+}  // namespace
+
+int run_caking(std::span<const std::string> args) {
+  Options options("caking", "2D caking study: sweep gamma_dot t_c and heights, write Figs. 7-8 and the numbers", args);
+  const bool chapter = options.flag("chapter", "the chapter's values: k_n/P = 1e5, gamma_dot = 5e-4 sqrt(P/m), strain 30, heights 20,40,80 (very long)");
+  const std::string out = options.value_or("out", "out/caking", "output directory");
+  instrument::CakingStudyParams p;
+  if (chapter) {
+    p.cell.stiffness = 1e5;
+    p.cell.shear_rate = 5e-4;
+    p.total_strain = 30;
+    p.preparation_strain = 5;
+    p.heights = {20, 40, 80};
+    p.rate_times = {0.1, 0.3, 1, 3, 10, 30, 80};
+  } else {
+    // Reduced: softer contacts (k_n/P = 1e4: overlaps ~1e-4 <d> under P, ~1e-3 <d> at the
+    // adhesion F_adh_max), a 20x faster shear (I ~ 1e-2: dense flow, above the quasi-static
+    // 1e-3 and the chapter's 5e-4), smaller cells and a shorter strain. k_n/P = 1e3 lets
+    // adhesive force chains overlap 5 % of a small disk; a step of 0.1 collision times lets
+    // the summed rotational dashpots ring.
+    p.cell.stiffness = 1e4;
+    p.cell.shear_rate = 1e-2;
+    p.total_strain = 2;
+    p.preparation_strain = 1;
+    p.window_strain = 0.2;
+    p.heights = {6, 12};
+    p.rate_times = {0.3, 3, 10, 80};
+  }
+  const auto heights = options.value("heights", "comma-separated L_y [<d>]");
+  const auto rate_times = options.value("rate-times", "comma-separated gamma_dot t_c");
+  p.cell.shear_rate = options.number_or("shear-rate", p.cell.shear_rate, "gamma_dot [sqrt(P/m)]");
+  p.cell.stiffness = options.number_or("stiffness", p.cell.stiffness, "k_n / P");
+  p.cell.width = options.number_or("width", p.cell.width, "L_x [<d>]");
+  p.total_strain = options.number_or("strain", p.total_strain, "strain per gamma_dot t_c");
+  p.preparation_strain = options.number_or("prepare-strain", p.preparation_strain, "steady shear at t_c = 0 first");
+  p.window_strain = options.number_or("window-strain", p.window_strain, "strain per shear-rate profile");
+  p.threads = static_cast<int>(options.integer_or("threads", 0, "DEM threads (0: automatic)"));
+  p.cell.seed = static_cast<std::uint64_t>(options.integer_or("seed", 1, "seed of sizes and order"));
+  if (!options.finish()) return 0;
+  if (heights) p.heights = numbers(*heights, "heights");
+  if (rate_times) p.rate_times = numbers(*rate_times, "rate-times");
+  if (const auto problems = p.validate(); !problems.empty()) {
+    for (const auto& q : problems) std::fprintf(stderr, "vmst caking: %s\n", q.c_str());
+    return kExitUsage;
+  }
+  std::filesystem::create_directories(out);
+  const CakingStudy study = instrument::run_caking_study(p, [](const std::string& line) {
+    std::printf("%s\n", line.c_str());
+    std::fflush(stdout);
+  });
+  const std::filesystem::path dir(out);
+  write_json(dir / "caking.json", study);
+  write_csv(dir, study);
+  write_figures(dir, study);
+  std::printf("inertial number I = %.3g (gamma_dot = %.3g sqrt(P/(rho <d>^2))), %.0f s; wrote %s/{caking.json, *.csv, fig7_*.png, fig8_*.png}\n",
+              study.inertial_number, study.shear_rate, study.seconds, out.c_str());
+  return 0;
+}
+
+}  // namespace vmst::cli
