@@ -66,7 +66,8 @@ struct Workspace {
   std::vector<std::size_t> owner_begin, wall_begin, touched_begin, touched_end;
   std::int64_t partition_build = -1;  // the ContactList::builds it was made for
   std::vector<PlacedFeature> placed;    // walls placed for the current step
-  std::vector<Eigen::Vector3d> image_shift;  // 27 periodic image offsets [m]
+  std::vector<Eigen::Vector3d> image_shift;     // 27 periodic image offsets [m]
+  std::vector<Eigen::Vector3d> image_velocity;  // their velocities (Lees-Edwards) [m/s]
 
   // Neighbour grid and list rebuild.
   std::vector<std::uint32_t> cell_of, cell_start, cell_items, order;
