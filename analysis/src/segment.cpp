@@ -34,17 +34,83 @@ std::string join(const std::vector<std::string>& problems) {
   return text;
 }
 
-// Two-class histogram of the smoothed image: Otsu split, then the mode of each class.
-std::pair<double, double> estimate_levels(const std::vector<float>& image) {
-  float lo = image.front(), hi = image.front();
-  for (float v : image) {
+// The sample part of each image row: voxels i in [begin[j], end[j]) of row j (any slice) lie
+// inside the container; all of them when there is none.
+struct SampleRows {
+  std::vector<std::size_t> begin, end;
+  bool is_whole = true;
+};
+
+SampleRows sample_rows(const Volume& volume, const SegmentParams& params) {
+  const auto [nx, ny, nz] = volume.dims;
+  SampleRows rows;
+  rows.begin.assign(ny, 0);
+  rows.end.assign(ny, nx);
+  if (!(params.container_radius > 0)) return rows;
+  rows.is_whole = false;
+  const double r2 = params.container_radius * params.container_radius, v = volume.voxel_size;
+  for (std::size_t j = 0; j < ny; ++j) {
+    const double dy = volume.position(1, double(j)) - params.container_y;
+    rows.begin[j] = rows.end[j] = 0;
+    if (dy * dy > r2) continue;
+    const double half = std::sqrt(r2 - dy * dy);
+    const double first = std::ceil((params.container_x - half - volume.origin[0]) / v);
+    const double last = std::floor((params.container_x + half - volume.origin[0]) / v);
+    const double b = std::clamp(first, 0.0, double(nx)), e = std::clamp(last + 1, 0.0, double(nx));
+    if (b < e) rows.begin[j] = std::size_t(b), rows.end[j] = std::size_t(e);
+  }
+  return rows;
+}
+
+// Calls f(first, count) for each run of voxels outside the container (linear indices).
+template <typename F>
+void for_each_outside_run(const SampleRows& rows, std::array<std::size_t, 3> dims, F f) {
+  if (rows.is_whole) return;
+  const auto [nx, ny, nz] = dims;
+  for (std::size_t k = 0; k < nz; ++k)
+    for (std::size_t j = 0; j < ny; ++j) {
+      const std::size_t row = (k * ny + j) * nx;
+      if (rows.begin[j] > 0) f(row, rows.begin[j]);
+      if (rows.end[j] < nx) f(row + rows.end[j], nx - rows.end[j]);
+    }
+}
+
+// Calls f(value) for every voxel inside the container.
+template <typename F>
+void for_each_sample_voxel(const Volume& image, const SampleRows& rows, F f) {
+  const auto [nx, ny, nz] = image.dims;
+  for (std::size_t k = 0; k < nz; ++k)
+    for (std::size_t j = 0; j < ny; ++j) {
+      const float* row = image.data.data() + (k * ny + j) * nx;
+      for (std::size_t i = rows.begin[j]; i < rows.end[j]; ++i) f(row[i]);
+    }
+}
+
+// A first background level for the voxels outside the container, before the levels are
+// estimated: the mean of the sample voxels below the sample's mean (pores and particle rims).
+double provisional_background(const Volume& image, const SampleRows& rows) {
+  double sum = 0, count = 0;
+  for_each_sample_voxel(image, rows, [&](float v) { sum += v, count += 1; });
+  const double mean = count > 0 ? sum / count : 0.0;
+  double low = 0, low_count = 0;
+  for_each_sample_voxel(image, rows, [&](float v) {
+    if (v < mean) low += v, low_count += 1;
+  });
+  return low_count > 0 ? low / low_count : mean;
+}
+
+// Two-class histogram of the smoothed sample voxels: Otsu split, then the mode of each class.
+std::pair<double, double> estimate_levels(const Volume& image, const SampleRows& rows) {
+  float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
+  for_each_sample_voxel(image, rows, [&](float v) {
     lo = std::min(lo, v);
     hi = std::max(hi, v);
-  }
+  });
+  if (!(lo < hi)) throw std::invalid_argument("segment: the sample region holds no contrast");
   constexpr int kBins = 1024;
   std::vector<double> hist(kBins, 0.0);
   const double scale = (kBins - 1) / std::max(1e-30, double(hi - lo));
-  for (float v : image) hist[static_cast<int>((v - lo) * scale)] += 1.0;
+  for_each_sample_voxel(image, rows, [&](float v) { hist[static_cast<int>((v - lo) * scale)] += 1.0; });
   double total = 0, sum_all = 0;
   for (int b = 0; b < kBins; ++b) total += hist[b], sum_all += b * hist[b];
   double w0 = 0, sum0 = 0, best = -1;
@@ -112,8 +178,9 @@ struct Correlation {
   float at(std::size_t i, std::size_t j, std::size_t k) const { return data[(k * nyp + j) * row + i]; }
 };
 
-Correlation correlate_with_ball(const Volume& volume, double radius, float pad_value, int threads,
-                                std::span<const std::uint32_t> overwrite = {}, float overwrite_value = 0.0f) {
+Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, double radius, float pad_value,
+                                int threads, std::span<const std::uint32_t> overwrite = {},
+                                float overwrite_value = 0.0f) {
   const auto [nx, ny, nz] = volume.dims;
   const std::size_t pad = static_cast<std::size_t>(std::ceil(radius)) + 2;
   const std::size_t nxp = good_fft_size(nx + pad), nyp = good_fft_size(ny + pad),
@@ -131,15 +198,16 @@ Correlation correlate_with_ball(const Volume& volume, double radius, float pad_v
   fftwf_plan backward = fftwf_plan_dft_c2r_3d(int(nzp), int(nyp), int(nxp), spectrum, buf, FFTW_ESTIMATE);
   if (!forward || !backward) throw std::runtime_error("segment: FFTW could not plan the correlation");
 
-    // Image at the origin, padding (>= the ball radius) filled with background, so the
-    // circular correlation never mixes opposite faces.
+  // Image at the origin, padding (>= the ball radius) and voxels outside the container
+  // filled with background, so the circular correlation never mixes opposite faces.
 #pragma omp parallel for schedule(static)
   for (std::size_t k = 0; k < nzp; ++k)
     for (std::size_t j = 0; j < nyp; ++j) {
       float* dst = buf + (k * nyp + j) * row;
       if (k < nz && j < ny) {
         std::memcpy(dst, volume.data.data() + volume.index(0, j, k), nx * sizeof(float));
-        std::fill(dst + nx, dst + row, pad_value);
+        std::fill(dst, dst + rows.begin[j], pad_value);
+        std::fill(dst + rows.end[j], dst + row, pad_value);
       } else {
         std::fill(dst, dst + row, pad_value);
       }
@@ -261,6 +329,10 @@ void distance_transform(std::vector<std::uint16_t>& map, std::array<std::size_t,
 std::vector<std::string> SegmentParams::validate() const {
   std::vector<std::string> p;
   if (!(particle_diameter > 0)) p.push_back("segment: particle_diameter must be > 0 [m]");
+  if (!(std::isnan(mask_diameter) || mask_diameter > 0))
+    p.push_back("segment: mask_diameter must be > 0 [m] (or NaN for the nominal diameter)");
+  if (!(container_radius >= 0 && std::isfinite(container_radius)))
+    p.push_back("segment: container_radius must be >= 0 [m] (0: no container)");
   if (!(psf_sigma >= 0)) p.push_back("segment: psf_sigma must be >= 0 [m]");
   if (!(smoothing_sigma_voxels >= 0)) p.push_back("segment: smoothing_sigma_voxels must be >= 0");
   if (!(marker_min_distance > 0 && marker_min_distance < 1))
@@ -270,9 +342,9 @@ std::vector<std::string> SegmentParams::validate() const {
   if (!(min_diameter >= 0 && max_diameter > min_diameter))
     p.push_back("segment: need 0 <= min_diameter < max_diameter");
   if (band_voxels < 0 || band_voxels > 20) p.push_back("segment: band_voxels must be in [0, 20]");
-  if (std::isnan(background) != std::isnan(foreground))
-    p.push_back("segment: give both background and foreground, or neither");
-  if (!std::isnan(background) && !(foreground > background))
+  if (std::isnan(background) && !std::isnan(foreground))
+    p.push_back("segment: a given foreground needs the background too");
+  if (!std::isnan(background) && !std::isnan(foreground) && !(foreground > background))
     p.push_back("segment: foreground must be brighter than background");
   return p;
 }
@@ -298,6 +370,9 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   const std::size_t n = volume.size();
   const double v = volume.voxel_size;
   const double radius = 0.5 * params.particle_diameter / v;  // [voxels]
+  const double mask_radius =
+      0.5 * (std::isnan(params.mask_diameter) ? params.particle_diameter : params.mask_diameter) / v;
+  const SampleRows rows = sample_rows(volume, params);
   const double psf = params.psf_sigma / v;
   // Voxel integration adds the variance of a unit box (1/12) to the optical blur.
   const double sigma_raw = std::sqrt(psf * psf + 1.0 / 12.0);
@@ -315,13 +390,25 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   double bg = params.background, fg = params.foreground;
   {
     Volume smooth = volume;
+    if (!rows.is_whole) {
+      const float outside = static_cast<float>(std::isnan(bg) ? provisional_background(volume, rows) : bg);
+      for_each_outside_run(rows, volume.dims, [&](std::size_t first, std::size_t count) {
+        std::fill_n(smooth.data.begin() + std::ptrdiff_t(first), count, outside);
+      });
+    }
     gaussian_blur(smooth, params.smoothing_sigma_voxels);
-    if (std::isnan(bg)) std::tie(bg, fg) = estimate_levels(smooth.data);
+    if (std::isnan(bg))
+      std::tie(bg, fg) = estimate_levels(smooth, rows);
+    else if (std::isnan(fg))
+      fg = estimate_levels(smooth, rows).second;
     const double threshold = bg + (fg - bg) * blurred_ball_profile(radius, radius, sigma_smooth);
     out.threshold = threshold;
     const float t = static_cast<float>(threshold);
 #pragma omp parallel for schedule(static)
     for (std::size_t p = 0; p < n; ++p) map[p] = smooth.data[p] > t ? kInside : 0;
+    for_each_outside_run(rows, volume.dims, [&](std::size_t first, std::size_t count) {
+      std::fill_n(map.begin() + std::ptrdiff_t(first), count, std::uint16_t(0));
+    });
   }
 
   // 2. Holes (background not connected to the volume border) become foreground, so a hollow
@@ -358,24 +445,26 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       if (map[p] == kUnvisited) map[p] = kInside, hole_voxels.push_back(static_cast<std::uint32_t>(p));
   }
 
-  // 3. Markers: local maxima of the correlation with the ideal ball above half its ideal
-  //    peak, inside the foreground, at least marker_min_distance apart. Ties on plateaus go
-  //    to the lower linear index, so exactly one voxel of a plateau wins.
+  // 3. Markers: local maxima of the correlation with the ideal ball (the mask) above half its
+  //    ideal peak, inside the foreground, at least marker_min_distance apart. Ties on plateaus
+  //    go to the lower linear index, so exactly one voxel of a plateau wins.
   std::vector<std::uint32_t> markers;
   {
-    const double peak = ideal_peak(radius, sigma_raw);
+    const double peak = ideal_peak(mask_radius, sigma_raw);
     out.marker_threshold = bg + params.marker_fraction * peak * (fg - bg);
-    Correlation c = correlate_with_ball(volume, radius, static_cast<float>(bg), threads);
+    Correlation c = correlate_with_ball(volume, rows, mask_radius, static_cast<float>(bg), threads);
     const float mt = static_cast<float>(out.marker_threshold);
     // Filled holes count as solid: the correlation is taken again with them at the foreground
     // level, so a hollow particle's peak is a full particle's peak (otherwise the flank of a
     // solid neighbour outshines it and the shell loses its marker to that neighbour).
     if (!hole_voxels.empty()) {
       c.data.reset();
-      c = correlate_with_ball(volume, radius, static_cast<float>(bg), threads, hole_voxels,
+      c = correlate_with_ball(volume, rows, mask_radius, static_cast<float>(bg), threads, hole_voxels,
                               static_cast<float>(fg));
     }
-    const int window = std::max(1, static_cast<int>(std::lround(params.marker_min_distance * 2 * radius)));
+    // Relative to the mask, i.e. the smallest particles: two small ones in contact keep a
+    // marker each.
+    const int window = std::max(1, static_cast<int>(std::lround(params.marker_min_distance * 2 * mask_radius)));
     auto beats = [&](long i, long j, long k, float value, std::size_t p, long di, long dj, long dk) {
       const long a = i + di, b = j + dj, q = k + dk;
       if (a < 0 || b < 0 || q < 0 || a >= long(nx) || b >= long(ny) || q >= long(nz)) return false;
@@ -475,6 +564,11 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     }
   }
   out.markers = static_cast<std::size_t>(next_label);
+  // Voxels outside the container are set aside like contested ones: no band grows into them
+  // and neither the grey centres nor the background level see them.
+  for_each_outside_run(rows, volume.dims, [&](std::size_t first, std::size_t count) {
+    std::fill_n(labels.begin() + std::ptrdiff_t(first), count, kContested);
+  });
 
   // 5. Grey tail: each label grows band_voxels into the background, one layer at a time from
   //    the label surfaces. A voxel reached by two labels in the same layer is contested and
@@ -540,10 +634,8 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
       return double(s[s.size() / 2]);
     };
-    if (std::isnan(params.background)) {
-      if (far.size() >= 1000) bg = median(far);
-      if (inner.size() >= 1000) fg = median(inner);
-    }
+    if (std::isnan(params.background) && far.size() >= 1000) bg = median(far);
+    if (std::isnan(params.foreground) && inner.size() >= 1000) fg = median(inner);
   }
   out.background = bg, out.foreground = fg;
   const double contrast = fg - bg;

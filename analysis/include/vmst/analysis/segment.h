@@ -16,10 +16,20 @@
 namespace vmst::analysis {
 
 struct SegmentParams {
-  double particle_diameter = 30e-6;     // nominal d: the idealized mask and the size filter [m]
+  double particle_diameter = 30e-6;     // nominal d: the size filter [m]
+  // Diameter of the idealized particle mask the markers are correlated with [m]; NaN: the
+  // nominal d. Give the smallest diameter expected: a mask wider than a particle takes in the
+  // flank of a larger neighbour, which then swallows the small particle's peak (they merge).
+  double mask_diameter = std::numeric_limits<double>::quiet_NaN();
+  // The container (capillary) as a vertical cylinder of this inner radius about (x, y) [m];
+  // voxels outside it are not sample: they count as background everywhere (levels, binary,
+  // correlation, grey centres), so a wall the particles touch neither merges with them nor
+  // biases the grey levels. 0: no container, the whole volume is sample.
+  double container_radius = 0.0;
+  double container_x = 0.0, container_y = 0.0;
   double psf_sigma = 2.2e-6;            // Gaussian blur of the imaging system [m]
   double smoothing_sigma_voxels = 1.0;  // extra denoising blur before binarizing [voxels]
-  double marker_min_distance = 0.43;    // markers closer than this (x d) are suppressed [-]
+  double marker_min_distance = 0.43;    // markers closer than this (x mask diameter) are suppressed [-]
   double marker_fraction = 0.5;         // marker threshold: this fraction of the ideal peak contrast [-]
   double min_diameter = 0.5;            // size filter: keep d_eq in [min, max] x d [-]
   double max_diameter = 2.0;
@@ -27,7 +37,8 @@ struct SegmentParams {
   bool fill_holes = true;    // hollow particles become one solid label
   bool keep_labels = false;  // return the label volume (4 bytes per voxel)
   // Grey levels of background and particle; NaN: estimated from the image histogram, then
-  // refined from voxels far from and deep inside the particles.
+  // refined from voxels far from and deep inside the particles. The background may be given
+  // alone (a tomogram in attenuation units has air at 0, whatever else is in view).
   double background = std::numeric_limits<double>::quiet_NaN();
   double foreground = std::numeric_limits<double>::quiet_NaN();
 
