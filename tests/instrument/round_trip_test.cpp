@@ -42,11 +42,12 @@ steps:
         - scan
 )";
 
-// DISABLED until the round trip meets issue 6's thresholds. Measured on this tiny protocol
-// (600 beads of 27-32 um): recall 86-88 %, precision 94-96 %, centre RMS 1.0-1.2 voxel, link
-// efficiency/purity 95-96 %; the thresholds stay as the issue states them. Run it with
-// --gtest_also_run_disabled_tests while working on the segmentation of real tomograms.
-TEST(RoundTrip, DISABLED_TomogramsReproduceTheTruthWithinTheIssueThresholds) {
+// The analysis knows what an experimenter knows: the capillary radius and the protocol's size
+// distribution (the smallest beads set the marker mask); the truth only scores it. Before the
+// segmentation took the capillary and the smallest beads into account, this scored recall 87 %,
+// centre RMS 1.0-1.2 voxel (the wall merged with the beads touching it; a mask of the median
+// bead let larger neighbours swallow the small ones).
+TEST(RoundTrip, TomogramsReproduceTheTruthWithinTheIssueThresholds) {
   ProtocolResult parsed = parse_protocol(kTiny, "tiny.yaml");
   ASSERT_TRUE(parsed.is_valid()) << parsed.problems.front().to_string();
   const Protocol& protocol = parsed.protocol;

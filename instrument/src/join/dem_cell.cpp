@@ -39,15 +39,6 @@ double soft_modulus(double stress, double x50, double fraction) {
   return force / (4.0 / 3.0 * std::sqrt(0.25 * x50) * std::pow(xi, 1.5));
 }
 
-dem::SizeDistribution dem_sizes(const SizeDistribution& size) {
-  if (size.is_uniform) {
-    dem::SizeDistribution d;
-    d.kind = dem::SizeDistribution::Kind::uniform;
-    d.d_min = size.min, d.d_max = size.max;
-    return d;
-  }
-  return dem::SizeDistribution::from_x10_x50_x90(size.x10, size.x50, size.x90);
-}
 
 dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& scaled, const DemCellParams& params,
                            DemCellFigures& figures, dem::TorsionCellGeometry& geometry) {
@@ -94,6 +85,16 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
 }
 
 }  // namespace
+
+dem::SizeDistribution dem_sizes(const SizeDistribution& size) {
+  if (size.is_uniform) {
+    dem::SizeDistribution d;
+    d.kind = dem::SizeDistribution::Kind::uniform;
+    d.d_min = size.min, d.d_max = size.max;
+    return d;
+  }
+  return dem::SizeDistribution::from_x10_x50_x90(size.x10, size.x50, size.x90);
+}
 
 std::vector<std::string> DemCellParams::validate() const {
   std::vector<std::string> problems;

@@ -15,6 +15,8 @@
 #include "vmst/analysis/track.h"
 #include "vmst/core/h5.h"
 #include "vmst/instrument/join/ct_scanner.h"
+#include "vmst/instrument/join/dem_cell.h"
+#include "vmst/instrument/protocol.h"
 #include "vmst/instrument/session.h"
 
 namespace vmst::instrument::join {
@@ -81,9 +83,16 @@ RoundTrip analyze_session(const std::string& path, bool with_truth) {
   std::filesystem::create_directories(result.output_directory);
   const std::string out = result.output_directory + "/";
 
+  // What the experimenter knows without the truth: the capillary (centred on the grid's axis)
+  // and the beads' size distribution from the protocol the session holds.
+  const ProtocolResult protocol = parse_protocol(info.metadata.protocol_text, info.metadata.protocol_file);
+  if (!protocol.is_valid()) throw SessionError(path + ": the session's protocol does not parse");
   analysis::SegmentParams seg_params;
   seg_params.particle_diameter = d;
+  seg_params.mask_diameter = dem_sizes(protocol.protocol.sample.size).smallest();
   seg_params.psf_sigma = 0.8 * grid.voxel_size;  // the detector's blur, one binned pixel a voxel
+  seg_params.container_radius = radius;           // the capillary's inside; the wall is not sample
+  seg_params.background = 0;                      // tomograms in 1/m: the pores hold air
   analysis::LinkParams link_params{0.5 * d};
 
   std::vector<analysis::ParticleTable> frames, truths;

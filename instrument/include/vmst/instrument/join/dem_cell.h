@@ -38,6 +38,9 @@ struct DemCellFigures {
   std::int64_t fill_steps = 0;  // pour + settle + piston approach
 };
 
+// The protocol's size distribution as the DEM draws the diameters from it.
+dem::SizeDistribution dem_sizes(const SizeDistribution& size);
+
 class DemCell final : public Cell {
  public:
   // Pours and settles the sample of `protocol` in the cell `scaled` describes. Throws
