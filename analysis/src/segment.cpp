@@ -452,16 +452,13 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   {
     const double peak = ideal_peak(mask_radius, sigma_raw);
     out.marker_threshold = bg + params.marker_fraction * peak * (fg - bg);
-    Correlation c = correlate_with_ball(volume, rows, mask_radius, static_cast<float>(bg), threads);
+    // Filled holes count as solid: the correlation is taken with them at the foreground level,
+    // so a hollow particle's peak is a full particle's peak (otherwise the flank of a solid
+    // neighbour outshines it and the shell loses its marker to that neighbour). One FFT pair:
+    // a dense packing encloses pores, so there are holes in most volumes.
+    const Correlation c = correlate_with_ball(volume, rows, mask_radius, static_cast<float>(bg), threads,
+                                              hole_voxels, static_cast<float>(fg));
     const float mt = static_cast<float>(out.marker_threshold);
-    // Filled holes count as solid: the correlation is taken again with them at the foreground
-    // level, so a hollow particle's peak is a full particle's peak (otherwise the flank of a
-    // solid neighbour outshines it and the shell loses its marker to that neighbour).
-    if (!hole_voxels.empty()) {
-      c.data.reset();
-      c = correlate_with_ball(volume, rows, mask_radius, static_cast<float>(bg), threads, hole_voxels,
-                              static_cast<float>(fg));
-    }
     // Relative to the mask, i.e. the smallest particles: two small ones in contact keep a
     // marker each.
     const int window = std::max(1, static_cast<int>(std::lround(params.marker_min_distance * 2 * mask_radius)));
