@@ -19,7 +19,9 @@ vmst_module_tests(core vmst::core)
 vmst_module_tests(dem vmst::dem)
 vmst_module_tests(xray vmst::xray)
 vmst_module_tests(analysis vmst::analysis vmst::xray vmst::dem)
-vmst_module_tests(instrument vmst::instrument)
+# libxml2 parses what vmst export writes (XDMF), as an independent reader would.
+find_package(LibXml2 REQUIRED)
+vmst_module_tests(instrument vmst::instrument LibXml2::LibXml2)
 
 # The architecture rule is enforced by include paths: each file here includes a module its
 # module may not see, and building it must fail (DESIGN.md section 2).

@@ -6,6 +6,7 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 
@@ -44,11 +45,11 @@ std::string temporary(const std::string& file) {
 
 void sync_path(const std::string& path, bool is_directory) {
   const int fd = ::open(path.c_str(), is_directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
-  if (fd < 0) throw SessionError("cannot open " + path + " to sync it: " + std::strerror(errno));
+  if (fd < 0) throw SessionWriteError("cannot open " + path + " to sync it: " + std::strerror(errno));
   const int status = ::fsync(fd);
   const int error = errno;
   ::close(fd);
-  if (status != 0) throw SessionError("cannot sync " + path + ": " + std::strerror(error));
+  if (status != 0) throw SessionWriteError("cannot sync " + path + ": " + std::strerror(error));
 }
 
 // Renames a finished temporary file into place, durably.
@@ -158,6 +159,27 @@ h5::File open_master(const std::string& directory) {
   return file;
 }
 
+// The scalars every step file starts with, into a StepSummary or a StepRecord alike.
+template <typename Step>
+void read_header(const h5::Object& step, std::int64_t index, Step& out) {
+  out.index = index;
+  out.action = step.attribute_string("action");
+  out.instrument_start = step.read_scalar<double>("instrument_start");
+  out.instrument_end = step.read_scalar<double>("instrument_end");
+  out.simulated_time = step.read_scalar<double>("simulated_time");
+  out.angle = step.read_scalar<double>("angle");
+  out.stress_setpoint = step.read_scalar<double>("stress_setpoint");
+  out.has_checkpoint = step.read_scalar<std::int8_t>("has_checkpoint") != 0;
+}
+
+// The master of a session, checked to list step `index`.
+h5::File open_master_for_step(const std::string& directory, const std::string& path, std::int64_t index) {
+  h5::File master = open_master(directory);
+  if (index < 0 || index >= master.read_scalar<std::int64_t>("entry/vmst/completed_steps"))
+    throw SessionError(path + ": no completed step " + std::to_string(index));
+  return master;
+}
+
 void remove_leftovers(const std::string& directory) {
   for (const char* sub : {"", "steps", "truth"}) {
     const fs::path dir = fs::path(directory) / sub;
@@ -185,7 +207,7 @@ SessionWriter SessionWriter::create(const std::string& directory, const SessionM
     throw;
   } catch (const std::exception& failure) {
     remove_leftovers(directory);
-    throw SessionError("cannot create session " + directory + ": " + failure.what() + write_hint(directory));
+    throw SessionWriteError("cannot create session " + directory + ": " + failure.what() + write_hint(directory));
   }
 }
 
@@ -207,7 +229,7 @@ SessionWriter SessionWriter::resume(const std::string& path, std::int64_t keep_s
     try {
       writer.write_master(keep_steps);
     } catch (const std::exception& failure) {
-      throw SessionError("cannot rewind session " + directory + ": " + failure.what() +
+      throw SessionWriteError("cannot rewind session " + directory + ": " + failure.what() +
                          write_hint(directory));
     }
     writer.completed_ = keep_steps;
@@ -287,7 +309,7 @@ void SessionWriter::write_step(StepRecord step, const StepTruth& truth) {
     fs::remove(temporary(measured), ignored);
     fs::remove(temporary(hidden), ignored);
     fs::remove(temporary((fs::path(directory_) / kMaster).string()), ignored);
-    throw SessionError("cannot write " + step_name(step.index) + " of session " + directory_ + ": " +
+    throw SessionWriteError("cannot write " + step_name(step.index) + " of session " + directory_ + ": " +
                        failure.what() + write_hint(directory_) + "; the steps before it are intact");
   }
   ++completed_;
@@ -305,14 +327,7 @@ SessionInfo read_session_info(const std::string& path) {
     for (std::int64_t i = 0; i < completed; ++i) {
       h5::Object step = steps.group(step_name(i));
       StepSummary s;
-      s.index = i;
-      s.action = step.attribute_string("action");
-      s.instrument_start = step.read_scalar<double>("instrument_start");
-      s.instrument_end = step.read_scalar<double>("instrument_end");
-      s.simulated_time = step.read_scalar<double>("simulated_time");
-      s.angle = step.read_scalar<double>("angle");
-      s.stress_setpoint = step.read_scalar<double>("stress_setpoint");
-      s.has_checkpoint = step.read_scalar<std::int8_t>("has_checkpoint") != 0;
+      read_header(step, i, s);
       if (step.exists("data/tomogram")) {
         const auto dims = step.dims("data/tomogram");
         s.tomogram_dims.assign(dims.begin(), dims.end());
@@ -334,19 +349,10 @@ SessionInfo read_session_info(const std::string& path) {
 StepRecord read_step(const std::string& path, std::int64_t index) {
   const std::string directory = session_directory(path);
   try {
-    h5::File master = open_master(directory);
-    if (index < 0 || index >= master.read_scalar<std::int64_t>("entry/vmst/completed_steps"))
-      throw SessionError(path + ": no completed step " + std::to_string(index));
+    h5::File master = open_master_for_step(directory, path, index);
     h5::Object step = master.group("entry/steps/" + step_name(index));
     StepRecord r;
-    r.index = index;
-    r.action = step.attribute_string("action");
-    r.instrument_start = step.read_scalar<double>("instrument_start");
-    r.instrument_end = step.read_scalar<double>("instrument_end");
-    r.simulated_time = step.read_scalar<double>("simulated_time");
-    r.angle = step.read_scalar<double>("angle");
-    r.stress_setpoint = step.read_scalar<double>("stress_setpoint");
-    r.has_checkpoint = step.read_scalar<std::int8_t>("has_checkpoint") != 0;
+    read_header(step, index, r);
     for (int k = 0; k < kSensorCount; ++k) {
       h5::Object log = step.group(std::string("instrument/sensors/") + sensor_name(static_cast<SensorId>(k)));
       r.sensors[k].time = log.read<double>("time").data;
@@ -381,9 +387,7 @@ StepRecord read_step(const std::string& path, std::int64_t index) {
 StepTruth read_truth(const std::string& path, std::int64_t index) {
   const std::string directory = session_directory(path);
   try {
-    h5::File master = open_master(directory);
-    if (index < 0 || index >= master.read_scalar<std::int64_t>("entry/vmst/completed_steps"))
-      throw SessionError(path + ": no completed step " + std::to_string(index));
+    open_master_for_step(directory, path, index);
     h5::File file(step_file(directory, "truth", index), h5::Mode::read_only);
     StepTruth truth;
     h5::Object p = file.group("truth/particles");
@@ -398,6 +402,23 @@ StepTruth read_truth(const std::string& path, std::int64_t index) {
   } catch (const h5::Error& failure) {
     throw SessionError(path + ": a damaged session: " + failure.what());
   }
+}
+
+std::optional<double> SessionMetadata::parameter(std::string_view key) const {
+  std::size_t at = 0;
+  while (at < parameters.size()) {
+    std::size_t end = parameters.find('\n', at);
+    if (end == std::string::npos) end = parameters.size();
+    const std::string_view line = std::string_view(parameters).substr(at, end - at);
+    if (line.size() > key.size() + 3 && line.starts_with(key) && line.substr(key.size(), 3) == " = ") {
+      const std::string number(line.substr(key.size() + 3));
+      char* stop = nullptr;
+      const double value = std::strtod(number.c_str(), &stop);
+      if (stop != number.c_str()) return value;
+    }
+    at = end + 1;
+  }
+  return std::nullopt;
 }
 
 }  // namespace vmst::instrument

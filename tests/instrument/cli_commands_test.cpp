@@ -86,7 +86,7 @@ TEST(CliInfo, SessionIsDescribedAndANonSessionIsStatusOne) {
 
   std::ofstream(dir / "notes.txt") << "hello\n";
   testing::internal::CaptureStderr();
-  EXPECT_EQ(run_with({"info", (dir / "notes.txt").string()}), kExitFailure);
+  EXPECT_EQ(run_with({"info", (dir / "notes.txt").string()}), kExitNotASession);
   EXPECT_NE(testing::internal::GetCapturedStderr().find("is not a vmst session"), std::string::npos);
   fs::remove_all(dir);
 }

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "vmst/instrument/cli.h"
+#include "vmst/instrument/session.h"
 #include "vmst/instrument/version.h"
 #include "subcommands.h"
 
@@ -16,6 +17,7 @@ std::span<const Command> commands() {
       {"effects", "list the imperfections a protocol can switch on", run_effects},
       {"info", "print what a session file holds", run_info},
       {"analyze", "segment, track and fit the tomograms of a session (--truth: round-trip scores)", run_analyze},
+      {"export", "write a session as TIFF stacks, CSV tables and an XDMF file for ParaView", run_export},
       {"plan", "expand a protocol and estimate its cost, without running it", run_plan},
       {"run", "run a protocol on the virtual instrument and write a session", run_run},
       {"version", "print the version and build type", run_version},
@@ -58,6 +60,12 @@ int run(int argc, const char* const* argv) {
   } catch (const UsageError& error) {
     std::fprintf(stderr, "vmst: %s\n", error.what());
     return kExitUsage;
+  } catch (const instrument::SessionWriteError& error) {
+    std::fprintf(stderr, "vmst: cannot write: %s\n", error.what());
+    return kExitWriteFailed;
+  } catch (const instrument::SessionError& error) {
+    std::fprintf(stderr, "vmst: %s\n", error.what());
+    return kExitNotASession;
   } catch (const std::exception& error) {
     std::fprintf(stderr, "vmst: error: %s\n", error.what());
     return kExitFailure;

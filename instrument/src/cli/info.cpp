@@ -79,16 +79,11 @@ int run_info(std::span<const std::string> args) {
   const bool as_json = options.flag("json", "print JSON for scripts");
   const auto paths = options.positionals("SESSION", 1, 1);
   if (!options.finish()) return 0;
-  try {
-    const SessionInfo info = read_session_info(paths[0]);
-    if (as_json)
-      print_json(info);
-    else
-      print_text(info);
-  } catch (const SessionError& error) {
-    std::fprintf(stderr, "vmst: %s\n", error.what());
-    return kExitFailure;
-  }
+  const SessionInfo info = read_session_info(paths[0]);  // not a session: status 3 (commands.cpp)
+  if (as_json)
+    print_json(info);
+  else
+    print_text(info);
   return 0;
 }
 

@@ -13,6 +13,7 @@ int run_plan(std::span<const std::string> args);
 int run_run(std::span<const std::string> args);
 int run_analyze(std::span<const std::string> args);
 int run_info(std::span<const std::string> args);
+int run_export(std::span<const std::string> args);
 int run_effects(std::span<const std::string> args);
 int run_bench_dem(std::span<const std::string> args);
 int run_bench_xray(std::span<const std::string> args);

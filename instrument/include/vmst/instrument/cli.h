@@ -1,5 +1,6 @@
 // The `vmst` command line: a table of subcommands and a small option parser they share.
-// Exit status: 0 success, 1 a run failed (bad data, physics fault), 2 a usage error.
+// Exit status: 0 success, 1 a run failed (a physics fault, a refused command), 2 a usage error or
+// a protocol with problems, 3 a path that is not a readable session, 4 a write failed (full disk).
 #pragma once
 
 #include <optional>
@@ -13,6 +14,8 @@ namespace vmst::cli {
 
 inline constexpr int kExitFailure = 1;
 inline constexpr int kExitUsage = 2;
+inline constexpr int kExitNotASession = 3;
+inline constexpr int kExitWriteFailed = 4;
 
 // A wrong command line: unknown subcommand or option, missing or malformed value.
 class UsageError : public std::runtime_error {

@@ -20,6 +20,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "vmst/analysis/particles.h"
@@ -27,9 +28,16 @@
 
 namespace vmst::instrument {
 
+// A path that is not a readable session (missing, another file, a damaged or truncated file).
 class SessionError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+};
+
+// Writing failed (a full disk, a file size limit, no permission); what was there before is intact.
+class SessionWriteError : public SessionError {
+ public:
+  using SessionError::SessionError;
 };
 
 struct SessionMetadata {
@@ -42,6 +50,9 @@ struct SessionMetadata {
   std::uint64_t seed = 0;
   std::string parameters;  // every parameter of the run, `key = value` lines
   double time_compression = 1;
+
+  // The number of one `key = value unit` line of `parameters`; nullopt when absent.
+  std::optional<double> parameter(std::string_view key) const;
 };
 
 struct Volume {
