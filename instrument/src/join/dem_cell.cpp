@@ -120,9 +120,16 @@ DemCell::DemCell(const Protocol& protocol, const ScaledExperiment& scaled, const
   figures_.fill_steps = fill.steps_done;
   cell_.model.integration.gravity = Eigen::Vector3d(0, 0, -9.81);
   const dem::ParticleState& p = cell_.state.particles;
-  double top = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, p.z[i] + p.radius[i]);
-  figures_.fill_height = top - lower_face();
+  // The bed's height is twice the volume-weighted mean height of the bead centres (exact for a
+  // uniform bed, and not set by one bead resting on the rough surface as the highest top is).
+  double top = 0, volume = 0, moment = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    top = std::max(top, p.z[i] + p.radius[i]);
+    const double v = std::pow(p.radius[i], 3);
+    volume += v;
+    moment += v * (p.z[i] - lower_face());
+  }
+  figures_.fill_height = 2 * moment / volume;
   std::fprintf(stderr, "vmst run: sieved bed %.3f mm high after %lld DEM steps\n", figures_.fill_height * 1e3,
                static_cast<long long>(fill.steps_done));
   // The upper piston is put just above the bed (vane tips clear of it) and lowered until
