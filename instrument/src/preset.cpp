@@ -4,10 +4,16 @@
 #include <cmath>
 #include <numbers>
 
+#include "vmst/dem/size_distribution.h"
+
 namespace vmst::instrument {
 namespace {
 
-constexpr double kPackingFraction = 0.6;
+// Packing fraction the DEM's sieved bed reaches, phi = phi_bulk (1 - c x50 / D): looser near the
+// capillary wall. Fitted to the settled beds of protocols/short.yaml's beads (2<z> of the centres,
+// PouredBed test): phi = 0.469 at D = 9.5 x50 and 0.511 at D = 15.1 x50.
+constexpr double kBulkPacking = 0.582;
+constexpr double kWallLoss = 1.84;
 constexpr double kVolumeMargin = 1.15;  // the volume covers the cell plus the wall and some air
 
 constexpr Preset kPresets[] = {
@@ -17,17 +23,21 @@ constexpr Preset kPresets[] = {
      true},
 };
 
-// Mean particle volume over the number distribution.
+// Mean particle volume of the diameters the DEM draws (dem::SizeDistribution, by number):
+// for x10/x50/x90 the same tabulated inverse CDF that dem/ samples, integrated by the midpoint
+// rule, so that the planned count fills the planned height. (Reading x10/x50/x90 as a volume
+// distribution here while dem/ draws them by number made the poured bed ~1.6x too high.)
 double mean_particle_volume(const SizeDistribution& size) {
   if (size.is_uniform) {
     // <d^3> for diameters uniform in [a, b] = (b^4 - a^4) / (4 (b - a)).
     const double a = size.min, b = size.max;
     return std::numbers::pi / 6 * (std::pow(b, 4) - std::pow(a, 4)) / (4 * (b - a));
   }
-  // Log-normal Q3 with median x50 and ln-width from x10/x90 (z(0.9) = 1.2816); the number
-  // distribution is log-normal with ln-median shifted by -3 sigma^2, hence <V> below.
-  const double sigma = std::log(size.x90 / size.x10) / (2 * 1.2815516);
-  return std::numbers::pi / 6 * std::pow(size.x50, 3) * std::exp(-4.5 * sigma * sigma);
+  const dem::SizeDistribution drawn = dem::SizeDistribution::from_x10_x50_x90(size.x10, size.x50, size.x90);
+  constexpr int kPoints = 4096;
+  double sum = 0;
+  for (int k = 0; k < kPoints; ++k) sum += std::pow(drawn.diameter_at((k + 0.5) / kPoints), 3);
+  return std::numbers::pi / 6 * sum / kPoints;
 }
 
 }  // namespace
@@ -44,7 +54,8 @@ const Preset* find_preset(std::string_view name) {
 
 double estimate_particle_count(const SizeDistribution& size, double cell_diameter, double fill_height) {
   const double volume = std::numbers::pi / 4 * cell_diameter * cell_diameter * fill_height;
-  return kPackingFraction * volume / mean_particle_volume(size);
+  const double packing = kBulkPacking * std::max(0.5, 1 - kWallLoss * size.median() / cell_diameter);
+  return packing * volume / mean_particle_volume(size);
 }
 
 ScaledExperiment scale_experiment(const Protocol& protocol, const ScanSettings& scan, const Preset& preset) {
@@ -52,8 +63,14 @@ ScaledExperiment scale_experiment(const Protocol& protocol, const ScanSettings& 
   ScaledExperiment scaled;
   const double as_written = estimate_particle_count(sample.size, sample.cell_diameter, sample.fill_height);
   // Same particles, a geometrically similar smaller cell: N scales with the cube of lengths.
-  if (preset.particles > 0 && preset.particles < as_written)
+  if (preset.particles > 0 && preset.particles < as_written) {
+    // The packing depends on the cell's width, so the scale is refined until the count is met.
     scaled.cell_scale = std::cbrt(preset.particles / as_written);
+    for (int k = 0; k < 4; ++k)
+      scaled.cell_scale *= std::cbrt(preset.particles / estimate_particle_count(
+                                                           sample.size, sample.cell_diameter * scaled.cell_scale,
+                                                           sample.fill_height * scaled.cell_scale));
+  }
   scaled.cell_diameter = sample.cell_diameter * scaled.cell_scale;
   scaled.fill_height = sample.fill_height * scaled.cell_scale;
   scaled.particles = estimate_particle_count(sample.size, scaled.cell_diameter, scaled.fill_height);

@@ -14,15 +14,29 @@ namespace {
 const std::string kProtocols = std::string(VMST_SOURCE_DIR) + "/protocols/";
 
 TEST(Presets, ParticleCountOfUniformSizesIsTheClosedForm) {
-  // Diameters uniform in [a, b]: <d^3> = (b^4 - a^4) / (4 (b - a)); N = 0.6 V / (pi/6 <d^3>).
+  // Diameters uniform in [a, b]: <d^3> = (b^4 - a^4) / (4 (b - a)); N = phi V / (pi/6 <d^3>) with
+  // the sieved packing phi = 0.582 (1 - 1.84 x50 / D).
   SizeDistribution size{true, 0, 0, 0, 27e-6, 32e-6};
   const double d3 = (std::pow(32e-6, 4) - std::pow(27e-6, 4)) / (4 * 5e-6);
   const double volume = std::numbers::pi / 4 * 4e-6 * 2.1e-3;
-  EXPECT_NEAR(estimate_particle_count(size, 2e-3, 2.1e-3), 0.6 * volume / (std::numbers::pi / 6 * d3), 1e-6);
-  // Same median and no spread: the log-normal estimate tends to monodisperse spheres.
+  const double phi = 0.582 * (1 - 1.84 * 29.5e-6 / 2e-3);
+  EXPECT_NEAR(estimate_particle_count(size, 2e-3, 2.1e-3), phi * volume / (std::numbers::pi / 6 * d3), 1e-6);
+  // x10 = x50 = x90 (nearly): the tabulated distribution dem/ draws tends to monodisperse spheres.
   SizeDistribution narrow{false, 29.999e-6, 30e-6, 30.001e-6, 0, 0};
-  EXPECT_NEAR(estimate_particle_count(narrow, 2e-3, 2.1e-3), 0.6 * volume / (std::numbers::pi / 6 * 27e-15),
-              1e-3 * 0.6 * volume / (std::numbers::pi / 6 * 27e-15));
+  const double phi30 = 0.582 * (1 - 1.84 * 30e-6 / 2e-3);
+  EXPECT_NEAR(estimate_particle_count(narrow, 2e-3, 2.1e-3), phi30 * volume / (std::numbers::pi / 6 * 27e-15),
+              1e-3 * phi30 * volume / (std::numbers::pi / 6 * 27e-15));
+  // x10/x50/x90 are read by number, as dem/ draws them: <d^3> of the inverse CDF through
+  // (17.5, 20, 30, 40, 42.5) um at (0, 0.1, 0.5, 0.9, 1), integrated piecewise in closed form.
+  SizeDistribution sieve{false, 20e-6, 30e-6, 40e-6, 0, 0};
+  const double knots[] = {17.5e-6, 20e-6, 30e-6, 40e-6, 42.5e-6}, q[] = {0, 0.1, 0.5, 0.9, 1};
+  double mean_d3 = 0;  // over a linear piece from a to b of width w: w (a + b)(a^2 + b^2) / 4
+  for (int k = 0; k < 4; ++k) {
+    const double a = knots[k], b = knots[k + 1];
+    mean_d3 += (q[k + 1] - q[k]) * (a + b) * (a * a + b * b) / 4;
+  }
+  EXPECT_NEAR(estimate_particle_count(sieve, 2e-3, 2.1e-3), phi30 * volume / (std::numbers::pi / 6 * mean_d3),
+              1e-6 * phi30 * volume / (std::numbers::pi / 6 * mean_d3));
 }
 
 TEST(Presets, ScaleTheCellAndTheScanNotTheProtocol) {
@@ -39,13 +53,15 @@ TEST(Presets, ScaleTheCellAndTheScanNotTheProtocol) {
 
   const ScaledExperiment quick = scale_experiment(protocol, protocol.scan_defaults, *find_preset("quick"));
   EXPECT_NEAR(quick.particles, 3000, 1);
-  EXPECT_NEAR(quick.cell_scale, std::cbrt(3000 / full.particles), 1e-12);
+  // N ~ scale^3, a little more than that as the packing loosens in a narrower cell.
+  EXPECT_GT(quick.cell_scale, std::cbrt(3000 / full.particles));
+  EXPECT_LT(quick.cell_scale, 1.05 * std::cbrt(3000 / full.particles));
+  EXPECT_DOUBLE_EQ(quick.cell_diameter, 2e-3 * quick.cell_scale);
   EXPECT_NEAR(quick.fill_height / quick.cell_diameter, 2.1 / 2.0, 1e-12);  // geometrically similar
   EXPECT_EQ(quick.projections, 300);
   EXPECT_DOUBLE_EQ(quick.voxel_size, 2.2e-6);  // the particles keep their size and their voxels
-  EXPECT_LE(quick.voxels_x, 256);
-  EXPECT_LE(quick.voxels_z, 256);
-  EXPECT_GE(quick.voxels_x, 150);
+  EXPECT_NEAR(quick.voxels_x, 256, 0.1 * 256);  // the "~256^3 voxels"
+  EXPECT_NEAR(quick.voxels_z, 256, 0.1 * 256);
 
   const ScaledExperiment standard =
       scale_experiment(protocol, protocol.scan_defaults, *find_preset("standard"));

@@ -33,9 +33,9 @@ struct ScaledExperiment {
   std::int64_t voxels_x = 0, voxels_z = 0;  // reconstructed volume, voxels_x^2 * voxels_z
 };
 
-// Estimated number of particles in a cylinder of the given size, from the size distribution
-// (a log-normal volume distribution through x10/x50/x90, or uniform diameters) and a loose
-// random packing fraction of 0.6.
+// Estimated number of particles in a cylinder of the given size: the mean volume of the
+// diameters dem/ draws (x10/x50/x90 by number, or uniform) and the packing fraction its sieved
+// bed reaches (0.58 in bulk, looser by 1.84 x50/D near the wall; measured, see preset.cpp).
 double estimate_particle_count(const SizeDistribution& size, double cell_diameter, double fill_height);
 
 ScaledExperiment scale_experiment(const Protocol& protocol, const ScanSettings& scan, const Preset& preset);
