@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <stdexcept>
 #include <unistd.h>
 
@@ -57,20 +58,55 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
     throw std::invalid_argument(text);
   }
   const Sample& sample = protocol.sample;
-  if (sample.material.kind != MaterialKind::glass_beads)
-    throw std::invalid_argument("the DEM cell joins glass beads only (the KCl law is not wired yet)");
   const double x50 = sample.size.median(), stress = highest_stress(protocol);
-  figures.e_el = std::min(sample.material.youngs_modulus, soft_modulus(stress, x50, params.overlap_fraction));
-  figures.stiffness = 4.0 / 3.0 * figures.e_el * 0.5 * x50;
-  figures.stiffness_ratio = figures.stiffness / (stress * x50);
-
-  dem::contact::ContactLawParams<dem::contact::HertzAdhesiveParams> laws;
-  dem::contact::MaterialParams<dem::contact::HertzAdhesiveParams> glass;
-  glass.normal.e_el = figures.e_el;
   // Adhesion from the cohesion number at the lowest stress, F_c = eta sigma x50^2.
-  glass.normal.f_adh = sample.material.cohesion_number * protocol.limits.min_stress * x50 * x50;
-  glass.friction = dem::contact::glass_bead_friction(figures.e_el, x50, sample.material.friction);
-  laws.materials.push_back(glass);
+  const double f_adh = sample.material.cohesion_number * protocol.limits.min_stress * x50 * x50;
+  const double soft = soft_modulus(stress, x50, params.overlap_fraction);
+  dem::contact::ContactParams laws;
+  if (sample.material.kind == MaterialKind::glass_beads) {
+    figures.e_el = std::min(sample.material.youngs_modulus, soft);
+    figures.stiffness = 4.0 / 3.0 * figures.e_el * 0.5 * x50;
+    dem::contact::ContactLawParams<dem::contact::HertzAdhesiveParams> glass_laws;
+    dem::contact::MaterialParams<dem::contact::HertzAdhesiveParams> glass;
+    glass.normal.e_el = figures.e_el;
+    glass.normal.f_adh = f_adh;
+    glass.friction = dem::contact::glass_bead_friction(figures.e_el, x50, sample.material.friction);
+    glass_laws.materials.push_back(glass);
+    laws = glass_laws;
+    figures.contact_law = "hertz_adhesive";
+  } else {
+    // KCl, model 3 (chapter eqs. 6-7): plastic loading k_1 = sigma_pl 2 pi r_eff, softened as glass
+    // is (at most the same overlap at the highest stress) but never stiffer than the measured
+    // contact stiffness; elastic unloading 3x stiffer at that overlap; adhesion F_c at first contact
+    // turning into cement 10 F_c on the caking time, compressed with the clock (DESIGN.md 3).
+    // k_1 is linear, so unlike Hertz it does not stiffen in a hard impact: it is also kept stiff
+    // enough that two x50 beads meeting at the pour's speed (leaving the sieve, then falling
+    // twice the fill height under the fill gravity) overlap by at most 2 % of x50.
+    const double r_eff = 0.25 * x50, xi = params.overlap_fraction * x50;
+    const double m_eff = 0.5 * sample.material.density * M_PI / 6 * x50 * x50 * x50;
+    const double impact = params.pour_speed + std::sqrt(4 * params.fill_gravity * scaled.fill_height);
+    const double k1 = std::min(sample.material.contact_stiffness,
+                               std::max(stress * x50 * x50 / xi, m_eff * std::pow(impact / (0.02 * x50), 2)));
+    dem::contact::MaterialParams<dem::contact::ElastoplasticCementParams> kcl;
+    kcl.normal.sigma_pl = k1 / (kcl.normal.c_pl * r_eff);
+    kcl.normal.e_el = 3 * k1 / (kcl.normal.c_el * std::sqrt(r_eff * xi));
+    kcl.normal.sigma_adh = f_adh / (kcl.normal.chi_adh * r_eff * r_eff);
+    kcl.normal.sigma_cem = 10 * f_adh / (kcl.normal.chi_cem * r_eff * xi);
+    kcl.normal.t_c = sample.material.caking_time > 0 ? sample.material.caking_time / params.time_compression
+                                                      : std::numeric_limits<double>::infinity();
+    figures.stiffness = k1;
+    // Walls are Hertzian (model 1): the modulus glass would get, the same overlap at the highest
+    // stress. Friction springs from the Hertz modulus of the same k_n = 4/3 E x50/2 as k_1.
+    figures.e_el = soft;
+    kcl.wall.e_el = soft;
+    kcl.friction = dem::contact::glass_bead_friction(k1 / (4.0 / 3.0 * 0.5 * x50), x50, sample.material.friction);
+    dem::contact::ContactLawParams<dem::contact::ElastoplasticCementParams> kcl_laws;
+    kcl_laws.materials.push_back(kcl);
+    laws = kcl_laws;
+    figures.contact_law = "elastoplastic_cement";
+    figures.caking_time = kcl.normal.t_c;
+  }
+  figures.stiffness_ratio = figures.stiffness / (stress * x50);
 
   dem::TorsionCellParams cell;
   cell.geometry.cylinder_radius = 0.5 * scaled.cell_diameter;
@@ -105,6 +141,7 @@ std::vector<std::string> DemCellParams::validate() const {
   if (!(pour_speed >= 0)) problems.push_back("pour_speed must be >= 0");
   if (!(approach_speed > 0)) problems.push_back("approach_speed must be positive");
   if (threads < 0) problems.push_back("threads must be >= 0");
+  if (!(time_compression >= 1)) problems.push_back("time_compression must be >= 1");
   return problems;
 }
 

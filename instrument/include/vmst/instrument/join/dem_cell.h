@@ -1,8 +1,9 @@
 // The DEM torsion cell (dem/) as the instrument's Cell: prepared by sieving (pouring from a
-// lattice) from the protocol's seed and settled, then driven through the Plant calls. The
-// contacts are softened within DESIGN.md section 3's rule: the Hertz modulus is chosen so that
-// the typical overlap at the protocol's highest stress is `overlap_fraction` x50 (k_n/(P x50) is
-// reported), never stiffer than the material.
+// lattice) from the protocol's seed and settled, then driven through the Plant calls. Glass
+// beads contact by model 1 (Hertz with adhesion), KCl by model 3 (elastoplastic, adhesion turning
+// into cement). The contacts are softened within DESIGN.md section 3's rule: the stiffness is
+// chosen so that the typical overlap at the protocol's highest stress is `overlap_fraction` x50
+// (k_n/(P x50) is reported), never stiffer than the material.
 #pragma once
 
 #include <cstdint>
@@ -23,6 +24,7 @@ struct DemCellParams {
   double pour_speed = 1;               // the beads leave the sieve with this speed [m/s]
   double approach_speed = 0.05;        // upper piston lowered onto the bed at this speed [m/s]
   int threads = 0;                     // DEM threads; 0: dem's choice
+  double time_compression = 1;         // the run's clock: material times (KCl's t_c) divided by it
 
   std::vector<std::string> validate() const;
 };
@@ -30,7 +32,9 @@ struct DemCellParams {
 // The chosen contact softening, for the run summary and the session's parameters.
 struct DemCellFigures {
   std::size_t particles = 0;
-  double e_el = 0;              // Hertz modulus used [Pa]
+  std::string contact_law;      // hertz_adhesive (glass, model 1) or elastoplastic_cement (KCl, model 3)
+  double caking_time = 0;       // model 3's t_c in simulated time [s]; 0 for model 1
+  double e_el = 0;              // Hertz modulus used (KCl: of walls and friction) [Pa]
   double stiffness = 0;         // k_n = 4/3 E_el x50/2 [N/m]
   double stiffness_ratio = 0;   // k_n / (P_max x50)
   double time_step = 0;         // DEM dt [s]
