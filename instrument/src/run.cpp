@@ -57,6 +57,14 @@ constexpr std::uint64_t kCheckpointMagic = 0x766d73742d636b31ull;  // "vmst-ck1"
 
 }  // namespace
 
+void add_parameter(SessionMetadata& metadata, std::string_view key, double value, std::string_view unit) {
+  char number[32];
+  std::snprintf(number, sizeof number, "%.9g", value);
+  metadata.parameters.append(key).append(" = ").append(number);
+  if (!unit.empty()) metadata.parameters.append(" ").append(unit);
+  metadata.parameters += '\n';
+}
+
 RunConfig run_config(const PlanSummary& plan) {
   RunConfig config;
   config.time_compression = plan.compression.factor;
@@ -84,10 +92,7 @@ SessionMetadata session_metadata(const Protocol& protocol, const Timeline& timel
                   action_name(a.action), a.line, a.start, a.duration, a.angle, a.stress);
     m.protocol_expanded += line;
   }
-  auto add = [&](const char* key, double value, const char* unit) {
-    std::snprintf(line, sizeof line, "%s = %.9g %s\n", key, value, unit);
-    m.parameters += line;
-  };
+  auto add = [&](const std::string& key, double value, const std::string& unit) { add_parameter(m, key, value, unit); };
   const Material& material = protocol.sample.material;
   m.parameters += std::string("material = ") + material_name(material.kind) + "\n";
   add("material.density", material.density, "kg/m^3");
@@ -117,16 +122,15 @@ SessionMetadata session_metadata(const Protocol& protocol, const Timeline& timel
     const auto id = static_cast<SensorId>(i);
     const SensorParams& p = config.sensors.of(id);
     const std::string name = std::string("sensors.") + sensor_name(id);
-    add((name + ".noise_sd").c_str(), p.noise_sd, sensor_units(id));
-    add((name + ".resolution").c_str(), p.resolution, sensor_units(id));
-    add((name + ".bias").c_str(), p.bias, sensor_units(id));
-    add((name + ".drift_rate").c_str(), p.drift_rate, (std::string(sensor_units(id)) + "/s").c_str());
-    add((name + ".sample_rate").c_str(), p.sample_rate, "Hz");
+    add(name + ".noise_sd", p.noise_sd, sensor_units(id));
+    add(name + ".resolution", p.resolution, sensor_units(id));
+    add(name + ".bias", p.bias, sensor_units(id));
+    add(name + ".drift_rate", p.drift_rate, std::string(sensor_units(id)) + "/s");
+    add(name + ".sample_rate", p.sample_rate, "Hz");
   }
   for (const EffectSetting& setting : protocol.effects)
     for (std::size_t k = 0; k < setting.values.size(); ++k)
-      add(("effects." + setting.name + "." + std::string(find_effect_type(setting.name)->parameters[k].name))
-              .c_str(),
+      add("effects." + setting.name + "." + std::string(find_effect_type(setting.name)->parameters[k].name),
           setting.values[k], "SI");
   return m;
 }

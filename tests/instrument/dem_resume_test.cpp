@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -63,10 +64,12 @@ struct TinyRun {
   RunConfig config;
 };
 
-TinyRun setup(const fs::path& dir) {
+TinyRun setup(const fs::path& dir, const std::string& material = "glass_beads") {
   fs::create_directories(dir);
   const fs::path file = dir / "tiny_resume.yaml";
-  std::ofstream(file) << kTinyProtocol;
+  std::string text = kTinyProtocol;
+  text.replace(text.find("glass_beads"), 11, material);
+  std::ofstream(file) << text;
   TinyRun s;
   ProtocolResult loaded = load_protocol(file.string());
   EXPECT_TRUE(loaded.is_valid());
@@ -146,6 +149,32 @@ TEST(DemResume, AKilledRunResumedFromItsCheckpointEndsBitwiseLikeTheUninterrupte
   const StepRecord last = read_step(whole.string(), 7);
   EXPECT_NEAR(last.angle, 1.0 * M_PI / 180, 1e-12);
   EXPECT_NE(read_truth(whole.string(), 2).particles.x, read_truth(whole.string(), 8).particles.x);
+  fs::remove_all(root);
+}
+
+// KCl through the whole chain: model 3 contacts, the load reached and held, scans as rests that
+// age the contacts (the caking time compressed with the clock), the protocol to its end.
+TEST(DemResume, AKclProtocolRunsToTheEndOnTheElastoplasticCementLaw) {
+  const fs::path root = fs::temp_directory_path() / ("vmst_dem_kcl_" + std::to_string(getpid()));
+  fs::remove_all(root);
+  TinyRun s = setup(root, "kcl");
+  ASSERT_EQ(s.protocol.sample.material.kind, MaterialKind::kcl);
+  join::DemCellParams params;
+  params.time_compression = s.config.time_compression;
+  join::DemCell cell(s.protocol, s.plan.scaled, params);
+  EXPECT_EQ(cell.figures().contact_law, "elastoplastic_cement");
+  EXPECT_DOUBLE_EQ(cell.figures().caking_time, 15 * 60.0 / s.config.time_compression);
+  s.config.controller.cycle = kDemStepsPerCycle * cell.time_step();
+  FingerprintScanner scanner;
+  ProtocolRun run(s.protocol, s.timeline, s.config, cell, scanner);
+  SessionWriter session = SessionWriter::create((root / "kcl").string(), {});
+  run.execute(session);
+  EXPECT_EQ(session.completed_steps(), static_cast<std::int64_t>(s.timeline.actions.size()));
+  EXPECT_EQ(scanner.scans, 3);
+  // The servo holds 0.5 kPa on the upper piston (the set_load tolerance) through the shears.
+  const double area = M_PI * std::pow(0.5 * s.plan.scaled.cell_diameter, 2);
+  EXPECT_NEAR(cell.normal_force() / area, 500, 50);
+  EXPECT_NEAR(cell.upper_angle(), 1.0 * M_PI / 180, 1e-9);
   fs::remove_all(root);
 }
 

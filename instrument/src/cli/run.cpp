@@ -105,10 +105,20 @@ int run_run(std::span<const std::string> raw_args) {
   compression.max_inertial_number = levers.max_inertial_number;
   const PlanSummary plan = summarize(*protocol, timeline, preset, compression);
 
+  if (resume) {
+    // A resume continues the same experiment: the protocol and preset the session was started with.
+    const SessionMetadata started = read_session_info(session_dir).metadata;
+    if (started.protocol_text != protocol->text)
+      throw UsageError("run --resume: " + files[0] + " is not the protocol " + session_dir + " was started with (" +
+                       started.protocol_file + ")");
+    if (started.preset != plan.preset.name)
+      throw UsageError("run --resume: " + session_dir + " was started with --preset " + started.preset);
+  }
   std::fprintf(stderr, "vmst run: pouring %.0f beads into a %.3f mm cell ...\n", plan.scaled.particles,
                plan.scaled.cell_diameter * 1e3);
   join::DemCellParams cell_params;
   cell_params.threads = static_cast<int>(threads);
+  cell_params.time_compression = plan.compression.factor;
   join::DemCell cell(*protocol, plan.scaled, cell_params);
   const join::DemCellFigures& fig = cell.figures();
   std::fprintf(stderr, "vmst run: %zu beads settled in %lld DEM steps (dt %.3g s) after %.1f s\n", fig.particles,
@@ -118,15 +128,12 @@ int run_run(std::span<const std::string> raw_args) {
   join::CtScanner scanner(cell, grid, 50e-6 * plan.scaled.cell_scale, protocol->seed);
 
   RunConfig config = run_config(plan);
-  config.controller.cycle = kDemStepsPerCycle * cell.time_step();
-  config.controller.cell_radius = 0.5 * plan.scaled.cell_diameter;
+  config.controller.cycle = kDemStepsPerCycle * cell.time_step();  // dem's own dt, not the plan's estimate
   config.controller.servo.max_speed = levers.servo_max_speed;
   SessionMetadata metadata = session_metadata(*protocol, timeline, plan, config, kVersion);
-  char line[256];
-  auto add = [&](const char* key, double value, const char* unit) {
-    std::snprintf(line, sizeof line, "%s = %.9g %s\n", key, value, unit);
-    metadata.parameters += line;
-  };
+  auto add = [&](const char* key, double value, const char* unit) { add_parameter(metadata, key, value, unit); };
+  metadata.parameters += "dem.contact_law = " + fig.contact_law + "\n";
+  add("dem.caking_time", fig.caking_time, "s");
   add("dem.particles", static_cast<double>(fig.particles), "");
   add("dem.e_el", fig.e_el, "Pa");
   add("dem.stiffness", fig.stiffness, "N/m");

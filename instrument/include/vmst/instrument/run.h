@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <span>
 #include <stdexcept>
+#include <string_view>
 #include <vector>
 
 #include "vmst/analysis/particles.h"
@@ -53,6 +54,9 @@ struct RunConfig {
 // cell radius, and a controller cycle of kDemStepsPerCycle estimated DEM time steps.
 inline constexpr int kDemStepsPerCycle = 50;
 RunConfig run_config(const PlanSummary& plan);
+
+// Appends one `key = value unit` line to a session's parameters (SessionMetadata::parameter reads it).
+void add_parameter(SessionMetadata& metadata, std::string_view key, double value, std::string_view unit);
 
 // What the session records of a run: the protocol as given and expanded, every parameter.
 SessionMetadata session_metadata(const Protocol& protocol, const Timeline& timeline, const PlanSummary& plan,
