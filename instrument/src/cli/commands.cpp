@@ -16,6 +16,7 @@ std::span<const Command> commands() {
       {"effects", "list the imperfections a protocol can switch on", run_effects},
       {"info", "print what a session file holds", run_info},
       {"analyze", "segment, track and fit the tomograms of a session (--truth: round-trip scores)", run_analyze},
+      {"report", "write an HTML report of a session: analysis, instrument log, 3D views", run_report},
       {"plan", "expand a protocol and estimate its cost, without running it", run_plan},
       {"run", "run a protocol on the virtual instrument and write a session", run_run},
       {"version", "print the version and build type", run_version},

@@ -12,6 +12,7 @@ int run_bench(std::span<const std::string> args);
 int run_plan(std::span<const std::string> args);
 int run_run(std::span<const std::string> args);
 int run_analyze(std::span<const std::string> args);
+int run_report(std::span<const std::string> args);
 int run_info(std::span<const std::string> args);
 int run_effects(std::span<const std::string> args);
 int run_bench_dem(std::span<const std::string> args);
