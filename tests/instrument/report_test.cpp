@@ -53,7 +53,8 @@ std::string ReportOnTinySession::dir_;
 
 TEST_F(ReportOnTinySession, EveryImageIsAReadablePngAndTheBandIsRecovered) {
   ReportParams params;
-  params.view_width = 240, params.view_height = 340;  // small views: the test's time goes into rendering
+  params.view_width = 240, params.view_height = 340;  // small figures: the time goes into drawing them
+  params.max_map_cells = 40;
   const ReportSummary summary = write_report(dir_, params);
   EXPECT_EQ(summary.directory, dir_ + "/report");
   EXPECT_EQ(summary.tomograms, 3u);
@@ -101,6 +102,7 @@ TEST_F(ReportOnTinySession, WithoutTruthThereIsNoScoreTableAndOutputGoesWhereAsk
   ReportParams params;
   params.use_truth = false;
   params.view_width = 160, params.view_height = 220;
+  params.max_map_cells = 24;
   params.output = dir_ + "/elsewhere";
   const ReportSummary summary = write_report(dir_, params);
   EXPECT_FALSE(summary.with_truth);
@@ -116,7 +118,8 @@ TEST(Report, RefusesWhatIsNotASessionAndBadParameters) {
   ReportParams params;
   params.view_width = 10;
   params.view_height = 100000;
-  EXPECT_EQ(params.validate().size(), 2u);
+  params.max_map_cells = 0;
+  EXPECT_EQ(params.validate().size(), 3u);
   EXPECT_THROW(write_report("/nonexistent", params), std::invalid_argument);
 }
 

@@ -19,12 +19,14 @@ int run_report(std::span<const std::string> args) {
   const bool no_truth = options.flag("no-truth", "leave out the round-trip scores even when the session has a truth");
   const long width = options.integer_or("view-width", 420, "width of the 3D views [pixels]");
   const long height = options.integer_or("view-height", 620, "height of the 3D views [pixels]");
+  const long cells = options.integer_or("map-cells", 160, "cells a side of the slice and radiograph maps");
   const auto files = options.positionals("SESSION", 1, 1);
   if (!options.finish()) return 0;
   instrument::report::ReportParams params;
   params.output = output.value_or("");
   params.use_truth = !no_truth;
   params.view_width = static_cast<int>(width), params.view_height = static_cast<int>(height);
+  params.max_map_cells = static_cast<int>(cells);
   if (const auto problems = params.validate(); !problems.empty()) throw UsageError("report: " + problems.front());
   const auto summary = instrument::report::write_report(files[0], params);
   std::printf("report     %s\n", summary.index.c_str());

@@ -168,9 +168,10 @@ analysis::Axes map_axes(std::string title, std::string x, std::string y, std::si
 }
 
 // The vertical slice through the axis (x-z at y = 0) and a horizontal one at height z.
-void plot_slices(const std::string& vertical, const std::string& horizontal, const analysis::Volume& v, double z) {
+void plot_slices(const std::string& vertical, const std::string& horizontal, const analysis::Volume& v, double z,
+                 std::size_t max_cells) {
   const std::size_t nx = v.dims[0], ny = v.dims[1], nz = v.dims[2];
-  const std::size_t stride = std::max<std::size_t>(1, std::max(nx, nz) / 400);
+  const std::size_t stride = std::max<std::size_t>(1, (std::max(nx, nz) + max_cells - 1) / max_cells);
   const std::size_t j = ny / 2;
   std::vector<double> values;
   for (std::size_t k = 0; k < nz; k += stride)
@@ -190,7 +191,7 @@ void plot_slices(const std::string& vertical, const std::string& horizontal, con
 }
 
 // The first projection as -ln of the flat- and dark-corrected transmission (raw counts without flats).
-void plot_radiograph(const std::string& path, const ProjectionStack& stack) {
+void plot_radiograph(const std::string& path, const ProjectionStack& stack, std::size_t max_cells) {
   const std::size_t frames = stack.dims[0], rows = stack.dims[1], cols = stack.dims[2], pixels = rows * cols;
   std::vector<double> flat(pixels, 0), dark(pixels, 0);
   std::size_t flats = 0, darks = 0, first = frames;
@@ -203,7 +204,7 @@ void plot_radiograph(const std::string& path, const ProjectionStack& stack) {
     ++(key == 1 ? flats : darks);
   }
   if (first == frames) throw std::runtime_error("radiograph: the stack holds no projection");
-  const std::size_t stride = std::max<std::size_t>(1, std::max(rows, cols) / 400);
+  const std::size_t stride = std::max<std::size_t>(1, (std::max(rows, cols) + max_cells - 1) / max_cells);
   std::vector<double> xs, ys, values;
   for (std::size_t c = 0; c < cols; c += stride) xs.push_back(double(c) * stack.pixel_size * 1e6);
   for (std::size_t r = 0; r < rows; r += stride) ys.push_back(double(r) * stack.pixel_size * 1e6);
@@ -244,8 +245,8 @@ std::string fmt(const char* format, double v) {
   return buf;
 }
 
-std::string figure(const std::string& file, const std::string& caption) {
-  return "<figure><img src=\"" + escape(file) + "\" alt=\"" + escape(caption) + "\"><figcaption>" + escape(caption) +
+std::string figure(const std::string& file, const std::string& caption, bool is_view = false) {
+  return std::string(is_view ? "<figure class=\"view\">" : "<figure>") + "<img src=\"" + escape(file) + "\" alt=\"" + escape(caption) + "\"><figcaption>" + escape(caption) +
          "</figcaption></figure>\n";
 }
 
@@ -255,7 +256,8 @@ table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #ccc;padding
 th{background:#eee}td:first-child,th:first-child{text-align:left}
 pre{background:#f6f6f6;padding:.8em;overflow-x:auto;font-size:.85em;max-height:30em}
 .figs{display:flex;flex-wrap:wrap;gap:1em;align-items:flex-start}
-figure{margin:0}figure img{max-width:100%;height:auto;max-height:560px;border:1px solid #ddd}
+figure{margin:0;flex:0 1 440px}figure img{width:100%;height:auto;border:1px solid #ddd}
+figure.view{flex:0 1 300px}
 figcaption{font-size:.85em;color:#555}.note{color:#a40;font-style:italic}
 )";
 
@@ -274,6 +276,7 @@ std::vector<std::string> ReportParams::validate() const {
   std::vector<std::string> problems;
   if (view_width < 64 || view_width > 4096) problems.push_back("view_width must be 64 to 4096 pixels");
   if (view_height < 64 || view_height > 4096) problems.push_back("view_height must be 64 to 4096 pixels");
+  if (max_map_cells < 16) problems.push_back("max_map_cells must be >= 16");
   return problems;
 }
 
@@ -337,6 +340,7 @@ ReportSummary write_report(const std::string& session, const ReportParams& param
   const std::optional<std::array<double, 2>> band =
       has_band ? std::optional<std::array<double, 2>>({analysis.band.z_sb, analysis.band.w_sb}) : std::nullopt;
   const double slice_z = has_band ? analysis.band.z_sb : grid.centre_z;
+  const auto max_cells = static_cast<std::size_t>(params.max_map_cells);
 
   // Every step once: the sensor log of all, the images of those with a tomogram.
   std::array<std::vector<double>, kSensorCount> sensor_t, sensor_v;
@@ -358,7 +362,7 @@ ReportSummary write_report(const std::string& session, const ReportParams& param
     const std::string prefix = stem;
 
     if (record.projections) {
-      plot_radiograph(out + prefix + "radiograph.png", *record.projections);
+      plot_radiograph(out + prefix + "radiograph.png", *record.projections, max_cells);
       f.html.push_back(figure(prefix + "radiograph.png", "radiograph, first projection"));
       ++summary.images;
       any_radiograph = true;
@@ -367,7 +371,7 @@ ReportSummary write_report(const std::string& session, const ReportParams& param
                        "(the protocol's scan did not ask to store them).</p>\n");
     }
     plot_slices(out + prefix + "slice_xz.png", out + prefix + "slice_xy.png", grid.to_analysis(*record.tomogram),
-                slice_z);
+                slice_z, max_cells);
     f.html.push_back(figure(prefix + "slice_xz.png", "reconstructed slice through the axis"));
     f.html.push_back(figure(prefix + "slice_xy.png", has_band ? "reconstructed slice at z_sb" : "reconstructed slice, mid height"));
     summary.images += 2;
@@ -425,8 +429,10 @@ ReportSummary write_report(const std::string& session, const ReportParams& param
       char title[96];
       std::snprintf(title, sizeof title, "%.2f deg, %s", s.angle / kDeg, cut ? "cut through the axis" : "the cell");
       write_packing_view(out + file, scene, title);
-      f.html.push_back(figure(file, cut ? "3D, cut through the axis: displacement since the first scan"
-                                        : "3D, the packing in the cell: displacement since the first scan"));
+      f.html.push_back(figure(file,
+                              cut ? "3D, cut through the axis: displacement since the first scan"
+                                  : "3D, the packing in the cell: displacement since the first scan",
+                              true));
       ++summary.images;
     }
     steps.push_back(std::move(f));

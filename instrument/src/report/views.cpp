@@ -18,12 +18,20 @@ cv::Scalar bgr(const Rgb& c) { return {255.0 * c[2], 255.0 * c[1], 255.0 * c[0]}
 
 }  // namespace
 
-Rgb displacement_colour(double t) {
-  cv::Mat one(1, 1, CV_8UC1, cv::Scalar(std::clamp(std::isfinite(t) ? t : 0.0, 0.0, 1.0) * 255.0));
-  cv::Mat c;
-  cv::applyColorMap(one, c, cv::COLORMAP_VIRIDIS);
-  const cv::Vec3b v = c.at<cv::Vec3b>(0, 0);
-  return {float(v[2]) / 255.0f, float(v[1]) / 255.0f, float(v[0]) / 255.0f};
+std::array<Rgb, 256> viridis_table() {
+  cv::Mat ramp(256, 1, CV_8UC1), c;
+  for (int i = 0; i < 256; ++i) ramp.at<std::uint8_t>(i) = std::uint8_t(i);
+  cv::applyColorMap(ramp, c, cv::COLORMAP_VIRIDIS);  // one call: OpenCV builds its table on each
+  std::array<Rgb, 256> table;
+  for (int i = 0; i < 256; ++i) {
+    const cv::Vec3b v = c.at<cv::Vec3b>(i);
+    table[std::size_t(i)] = {float(v[2]) / 255.0f, float(v[1]) / 255.0f, float(v[0]) / 255.0f};
+  }
+  return table;
+}
+
+Rgb displacement_colour(const std::array<Rgb, 256>& table, double t) {
+  return table[std::size_t(std::lround(std::clamp(std::isfinite(t) ? t : 0.0, 0.0, 1.0) * 255.0))];
 }
 
 ViewScene packing_scene(const analysis::ParticleTable& particles, std::span<const double> displacement,
@@ -40,10 +48,11 @@ ViewScene packing_scene(const analysis::ParticleTable& particles, std::span<cons
       if (std::isfinite(d)) out.max_displacement = std::max(out.max_displacement, d);
   if (!(out.max_displacement > 0)) out.max_displacement = 1;  // nothing moved: everything at the bottom of the scale
 
+  const auto viridis = viridis_table();
   const double toward[2] = {std::cos(view.azimuth), std::sin(view.azimuth)};
   for (std::size_t i = 0; i < particles.size(); ++i) {
     if (view.cut && particles.x[i] * toward[0] + particles.y[i] * toward[1] > 0) continue;
-    const Rgb c = std::isfinite(displacement[i]) ? displacement_colour(displacement[i] / out.max_displacement)
+    const Rgb c = std::isfinite(displacement[i]) ? displacement_colour(viridis, displacement[i] / out.max_displacement)
                                                  : kUntracked;
     out.scene.spheres.add({particles.x[i], particles.y[i], particles.z[i]}, particles.radius[i], c);
   }
@@ -72,10 +81,11 @@ void write_packing_view(const std::string& path, const ViewScene& view, const st
   cv::putText(canvas, title, {10, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.6, {0, 0, 0}, 1, cv::LINE_AA);
 
   // Colour bar: displacement since the first scan, in um.
+  const auto viridis = viridis_table();
   const cv::Rect bar(image.width + 20, header + 40, 22, image.height - 120);
   for (int r = 0; r < bar.height; ++r)
     cv::line(canvas, {bar.x, bar.y + r}, {bar.x + bar.width, bar.y + r},
-             bgr(displacement_colour(1.0 - double(r) / (bar.height - 1))));
+             bgr(displacement_colour(viridis, 1.0 - double(r) / (bar.height - 1))));
   cv::rectangle(canvas, bar, {0, 0, 0});
   for (int k = 0; k <= 4; ++k) {
     const double value = view.max_displacement * 1e6 * k / 4;

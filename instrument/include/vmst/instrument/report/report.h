@@ -23,6 +23,9 @@ struct ReportParams {
   std::string output;        // the report folder; empty: SESSION/report
   bool use_truth = true;     // score against the truth when the session has it
   int view_width = 420, view_height = 620;  // 3D views [pixels]
+  // Slices and radiographs are shown on at most this many cells a side (voxels are binned):
+  // analysis::plot_map colours cell by cell at ~0.2 ms a cell on this machine.
+  int max_map_cells = 160;
   std::vector<std::string> validate() const;
 };
 

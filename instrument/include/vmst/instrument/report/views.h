@@ -25,8 +25,9 @@ struct PackingView {
   int width = 520, height = 760;  // [pixels]
 };
 
-// Viridis, as the 2D figures use it; t in [0, 1].
-Rgb displacement_colour(double t);
+// Viridis, as the 2D figures use it, in 256 steps; t in [0, 1] (NaN: 0).
+std::array<Rgb, 256> viridis_table();
+Rgb displacement_colour(const std::array<Rgb, 256>& table, double t);
 // Untracked particles (displacement NaN) are drawn in this grey.
 inline constexpr Rgb kUntracked{0.72f, 0.72f, 0.72f};
 
