@@ -37,3 +37,11 @@ target_link_libraries(architecture_instrument_includes_all PRIVATE vmst::instrum
 add_test(NAME architecture.instrument_includes_all_builds
          COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target architecture_instrument_includes_all)
 set_tests_properties(architecture.instrument_includes_all_builds PROPERTIES LABELS architecture)
+
+# vmst report in a real browser (headless Chromium): its own program, so that the module's
+# suite does not need a browser; it reports itself skipped when chromium is not installed.
+add_executable(vmst_report_browser_test instrument/report_browser_check.cpp)
+target_link_libraries(vmst_report_browser_test PRIVATE vmst::instrument GTest::gtest GTest::gtest_main vmst_warnings)
+add_test(NAME instrument.report_in_headless_chromium COMMAND vmst_report_browser_test)
+set_tests_properties(instrument.report_in_headless_chromium PROPERTIES LABELS instrument TIMEOUT 300
+                     SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
