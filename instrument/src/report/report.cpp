@@ -162,7 +162,7 @@ std::vector<double> positions_um(const analysis::Volume& v, int axis, std::size_
 analysis::Axes map_axes(std::string title, std::string x, std::string y, std::size_t nx, std::size_t ny) {
   analysis::Axes axes{std::move(title), std::move(x), std::move(y)};
   // The plot area (the figure less 230 x 120 pixels of margins) keeps the grid's aspect ratio.
-  const double area_h = 500, area_w = std::clamp(area_h * double(nx) / double(ny), 200.0, 900.0);
+  const double area_h = 500, area_w = std::clamp(area_h * double(nx) / double(ny), 300.0, 900.0);
   axes.width = int(area_w) + 230, axes.height = int(area_h) + 120;
   return axes;
 }
