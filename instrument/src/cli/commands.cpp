@@ -19,6 +19,7 @@ std::span<const Command> commands() {
       {"info", "print what a session file holds", run_info},
       {"analyze", "segment, track and fit the tomograms of a session (--truth: round-trip scores)", run_analyze},
       {"export", "write a session as TIFF stacks, CSV tables and an XDMF file for ParaView", run_export},
+      {"report", "write an HTML report of a session: analysis, instrument log, 3D views", run_report},
       {"plan", "expand a protocol and estimate its cost, without running it", run_plan},
       {"run", "run a protocol on the virtual instrument and write a session", run_run},
       {"version", "print the version and build type", run_version},
