@@ -141,6 +141,12 @@ void Controller::reset() {
   plant_.set_angular_velocities(0, 0);
 }
 
+void Controller::stop() {
+  if (m_.state != ControllerState::shearing) return;
+  m_.target_angle = m_.angle;
+  m_.state = ControllerState::holding;
+}
+
 void Controller::enter_fault(std::string reason) {
   m_.state = ControllerState::fault;
   m_.fault = std::move(reason);

@@ -86,6 +86,8 @@ class Controller {
   std::string scan(double duration);                                // [s instrument]; a rest at the held load
   std::string hold(double duration);                                // [s instrument]; a rest, done at once
   void reset();                                                     // fault (or anything) -> idle, load off
+  // Ends a move at the angle reached: shearing -> holding at once, without another cycle.
+  void stop();
 
   // One controller cycle: servo, drive, plant.advance, clock, sensors, transitions.
   void cycle();
