@@ -203,8 +203,25 @@ std::int64_t ProtocolRun::restore_from(const std::string& session_path) {
   return info.last_checkpoint + 1;
 }
 
-std::string ProtocolRun::wait() {
-  const ControllerState state = controller_.run_until_done(config_.max_cycles_per_action);
+std::string ProtocolRun::wait(const std::function<bool()>& on_cycle) {
+  ControllerState state = controller_.state();
+  if (on_cycle) {
+    // Controller::run_until_done, one cycle at a time, with the caller asked after each.
+    for (std::int64_t i = 0; i < config_.max_cycles_per_action; ++i) {
+      if (state == ControllerState::idle || state == ControllerState::holding || state == ControllerState::fault)
+        break;
+      controller_.cycle();
+      if (!on_cycle()) {
+        controller_.stop();
+        state = controller_.state();
+        if (state == ControllerState::loading) return "interrupted while loading";
+        break;
+      }
+      state = controller_.state();
+    }
+  } else {
+    state = controller_.run_until_done(config_.max_cycles_per_action);
+  }
   if (state == ControllerState::fault) return "fault: " + controller_.fault_reason();
   if (state != ControllerState::holding && state != ControllerState::idle)
     return "not done after " + std::to_string(config_.max_cycles_per_action) + " cycles";
@@ -215,43 +232,48 @@ void ProtocolRun::execute(SessionWriter& session) {
   const auto total = static_cast<std::int64_t>(timeline_.actions.size());
   for (std::int64_t index = session.completed_steps(); index < total; ++index) {
     const PlannedAction& planned = timeline_.actions[static_cast<std::size_t>(index)];
-    StepRecord step;
-    StepTruth truth;
-    step.action = action_name(planned.action);
-    step.instrument_start = clock_.instrument_time();
-    std::string failure;  // a refused command or a fault; the step is recorded, then the run stops
-    if (const auto* load = std::get_if<SetLoad>(&planned.action)) {
-      failure = controller_.set_load(*load);
-      if (failure.empty()) failure = wait();
-    } else if (const auto* hold = std::get_if<Hold>(&planned.action)) {
-      failure = controller_.hold(hold->duration);
-    } else if (const auto* move = std::get_if<ShearMove>(&planned.action)) {
-      failure = controller_.shear(move->to, move->angular_velocity);
-      if (failure.empty()) failure = wait();
-    } else if (const auto* scan = std::get_if<Scan>(&planned.action)) {
-      // The radiographs see the sample as it is when the scan starts; the scan time is a rest.
-      truth.particles = cell_.particles();
-      const std::int64_t projections =
-          config_.projections > 0 ? config_.projections : scan->settings.projections;
-      step.tomogram = scanner_.scan(truth.particles, scan->settings, projections, effects_.rotation_axis());
-      failure = controller_.scan(scan->settings.duration());
-      if (failure.empty()) failure = wait();
-    } else if (std::holds_alternative<Checkpoint>(planned.action)) {
-      truth.particles = cell_.particles();
-      truth.checkpoint = save();
-    } else if (const auto* change = std::get_if<ChangeEffects>(&planned.action)) {
-      for (const EffectSetting& setting : change->settings) effects_.set(setting);
-    }
-    step.instrument_end = clock_.instrument_time();
-    step.simulated_time = clock_.simulated_time();
-    step.angle = controller_.commanded_angle();
-    step.stress_setpoint = controller_.stress_setpoint();
-    step.sensors = sensors_.take_series();
-    session.write_step(std::move(step), truth);
+    const std::string failure = execute_action(planned, session);
     if (!failure.empty())
       throw RunError("step " + std::to_string(index) + " (" + action_name(planned.action) + ", line " +
                      std::to_string(planned.line) + "): " + failure);
   }
+}
+
+std::string ProtocolRun::execute_action(const PlannedAction& planned, SessionWriter& session,
+                                        const std::function<bool()>& on_cycle) {
+  StepRecord step;
+  StepTruth truth;
+  step.action = action_name(planned.action);
+  step.instrument_start = clock_.instrument_time();
+  std::string failure;  // a refused command or a fault; the step is recorded either way
+  if (const auto* load = std::get_if<SetLoad>(&planned.action)) {
+    failure = controller_.set_load(*load);
+    if (failure.empty()) failure = wait(on_cycle);
+  } else if (const auto* hold = std::get_if<Hold>(&planned.action)) {
+    failure = controller_.hold(hold->duration);
+  } else if (const auto* move = std::get_if<ShearMove>(&planned.action)) {
+    failure = controller_.shear(move->to, move->angular_velocity);
+    if (failure.empty()) failure = wait(on_cycle);
+  } else if (const auto* scan = std::get_if<Scan>(&planned.action)) {
+    // The radiographs see the sample as it is when the scan starts; the scan time is a rest.
+    truth.particles = cell_.particles();
+    const std::int64_t projections = config_.projections > 0 ? config_.projections : scan->settings.projections;
+    step.tomogram = scanner_.scan(truth.particles, scan->settings, projections, effects_.rotation_axis());
+    failure = controller_.scan(scan->settings.duration());
+    if (failure.empty()) failure = wait(on_cycle);
+  } else if (std::holds_alternative<Checkpoint>(planned.action)) {
+    truth.particles = cell_.particles();
+    truth.checkpoint = save();
+  } else if (const auto* change = std::get_if<ChangeEffects>(&planned.action)) {
+    for (const EffectSetting& setting : change->settings) effects_.set(setting);
+  }
+  step.instrument_end = clock_.instrument_time();
+  step.simulated_time = clock_.simulated_time();
+  step.angle = controller_.commanded_angle();
+  step.stress_setpoint = controller_.stress_setpoint();
+  step.sensors = sensors_.take_series();
+  session.write_step(std::move(step), truth);
+  return failure;
 }
 
 }  // namespace vmst::instrument

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <stdexcept>
 #include <vector>
@@ -65,6 +66,12 @@ class ProtocolRun {
 
   // Executes the actions from session.completed_steps() on, one session step each.
   void execute(SessionWriter& session);
+  // One action as execute() runs it, recorded as the session's next step; returns "" or why it
+  // failed (the step is recorded either way). `on_cycle` is called after every controller
+  // cycle; when it returns false a move stops at the angle reached and the action ends there.
+  // For a command server, which appends actions as they come.
+  std::string execute_action(const PlannedAction& planned, SessionWriter& session,
+                             const std::function<bool()>& on_cycle = {});
   // Restores cell and instrument from the last checkpoint of `session_path` and returns the
   // number of steps to keep (the checkpoint step and those before); 0 and a fresh start when
   // the session has no checkpoint.
@@ -72,11 +79,13 @@ class ProtocolRun {
 
   const Clock& clock() const { return clock_; }
   const Controller& controller() const { return controller_; }
+  Controller& controller() { return controller_; }
+  const SensorSuite& sensors() const { return sensors_; }
 
  private:
   std::vector<std::uint8_t> save() const;
   void restore(std::span<const std::uint8_t> bytes);
-  std::string wait();  // until the controller is done; "" or why it failed
+  std::string wait(const std::function<bool()>& on_cycle);  // until the controller is done; "" or why it failed
 
   const Protocol& protocol_;
   const Timeline& timeline_;
