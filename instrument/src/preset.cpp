@@ -11,10 +11,15 @@ constexpr double kPackingFraction = 0.6;
 constexpr double kVolumeMargin = 1.15;  // the volume covers the cell plus the wall and some air
 
 constexpr Preset kPresets[] = {
-    {"quick", "a scaled cell of ~3000 particles, ~256^3 voxels, 15 % of the projections", 3000, 0.15, false},
-    {"standard", "a scaled cell of ~30 000 particles, 40 % of the projections", 30000, 0.4, false},
+    {"quick", "a scaled cell of ~3000 particles, ~256^3 voxels, 15 % of the projections", 3000, 0.15, false,
+     {5e-3, 0.25, 0.02}},
+    {"standard", "a scaled cell of ~30 000 particles, 40 % of the projections", 30000, 0.4, false, {}},
     {"full", "the protocol's cell as written (~300 000 particles for 2 mm) and every projection", 0, 1.0,
-     true},
+     true, {}},
+    // For tests of the whole chain in seconds (vmst serve's real-client test): a handful of
+    // beads across the cell, a coarse scan; the quick levers.
+    {"tiny", "a test cell of ~300 particles and 5 % of the projections (tests only)", 300, 0.05, false,
+     {5e-3, 0.25, 0.02}},
 };
 
 // Mean particle volume over the number distribution.

@@ -58,19 +58,6 @@ class ProgressCell final : public Cell {
   std::chrono::steady_clock::time_point last_log_ = std::chrono::steady_clock::now();
 };
 
-// The quick preset's levers (DESIGN.md section 3): a looser quasi-static bound and a shorter
-// load settle. Both are recorded in the session's parameters.
-struct QuickLevers {
-  double max_inertial_number = 1e-3;
-  double settle_fraction = 1;     // of each set_load's settle time
-  double servo_max_speed = 5e-3;  // [m/s, simulated]: compacting the sieved bed
-};
-
-QuickLevers levers_for(const Preset& preset) {
-  if (preset.name == "quick") return {5e-3, 0.25, 0.02};
-  return {};
-}
-
 }  // namespace
 
 int run_run(std::span<const std::string> raw_args) {
@@ -96,7 +83,7 @@ int run_run(std::span<const std::string> raw_args) {
     throw UsageError("run: '" + session_dir + "' exists and is not empty (use --resume or another -o)");
 
   const auto wall_start = std::chrono::steady_clock::now();
-  const QuickLevers levers = levers_for(preset);
+  const RunLevers& levers = preset.levers;
   std::vector<Problem> problems;
   Timeline timeline = expand(*protocol, problems);
   for (PlannedAction& a : timeline.actions)

@@ -11,15 +11,26 @@
 
 namespace vmst::instrument {
 
+// How a run departs from DESIGN.md to be fast (the quick preset's levers, DESIGN.md section
+// 3): a looser quasi-static bound, a shorter load settle, a faster servo while the sieved bed
+// is compacted. Every run that uses a preset (vmst run, vmst serve) applies them; the session
+// records them.
+struct RunLevers {
+  double max_inertial_number = 1e-3;
+  double settle_fraction = 1;     // of each set_load's settle time
+  double servo_max_speed = 5e-3;  // [m/s, simulated]
+};
+
 struct Preset {
   std::string_view name;
   std::string_view summary;
   double particles = 0;                // the cell is scaled to about this many particles; 0: as written
   double projection_fraction = 1;      // share of the protocol's projections that are simulated
   bool needs_explicit_option = false;  // `full` runs only with --allow-full
+  RunLevers levers;
 };
 
-std::span<const Preset> presets();  // quick, standard, full
+std::span<const Preset> presets();  // quick, standard, full, tiny (for tests)
 const Preset* find_preset(std::string_view name);
 
 // The sample and scan a preset makes of a protocol's.
