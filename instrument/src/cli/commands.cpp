@@ -18,6 +18,7 @@ std::span<const Command> commands() {
       {"analyze", "segment, track and fit the tomograms of a session (--truth: round-trip scores)", run_analyze},
       {"plan", "expand a protocol and estimate its cost, without running it", run_plan},
       {"run", "run a protocol on the virtual instrument and write a session", run_run},
+      {"serve", "serve the virtual instrument over TCP (SCPI) and record the session", run_serve},
       {"version", "print the version and build type", run_version},
   };
   return table;

@@ -11,6 +11,7 @@ int run_version(std::span<const std::string> args);
 int run_bench(std::span<const std::string> args);
 int run_plan(std::span<const std::string> args);
 int run_run(std::span<const std::string> args);
+int run_serve(std::span<const std::string> args);
 int run_analyze(std::span<const std::string> args);
 int run_info(std::span<const std::string> args);
 int run_effects(std::span<const std::string> args);
