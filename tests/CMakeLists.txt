@@ -37,3 +37,10 @@ target_link_libraries(architecture_instrument_includes_all PRIVATE vmst::instrum
 add_test(NAME architecture.instrument_includes_all_builds
          COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target architecture_instrument_includes_all)
 set_tests_properties(architecture.instrument_includes_all_builds PROPERTIES LABELS architecture)
+
+# vmst serve driven by a real instrument client (PyVISA over TCP) on the tiny preset; the session
+# must match `vmst run` of the replay protocol it writes. Exit 77 (skipped) without pyvisa.
+add_test(NAME instrument.serve_pyvisa
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/instrument/serve_pyvisa_test.py $<TARGET_FILE:vmst>
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(instrument.serve_pyvisa PROPERTIES LABELS instrument SKIP_RETURN_CODE 77 TIMEOUT 300)
