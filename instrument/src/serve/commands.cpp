@@ -486,8 +486,8 @@ ControlChannel::ControlChannel(Instrument& instrument) : instrument_(instrument)
       if (setting.is_off()) continue;
       for (std::size_t k = 0; k < setting.values.size(); ++k)
         setting.values[k] = find_effect_type(name)->parameters[k].off;
-      if (!in.wait_idle(3600)) throw ScpiException(kSettingsConflict, "busy");
       in.start_effect(setting);
+      in.wait_idle(60);
     }
     return std::string();
   }, {});
@@ -532,6 +532,7 @@ void ControlChannel::set_effect_value(const std::string& effect, std::size_t par
   EffectSetting setting = instrument_.effect(effect);
   setting.values[parameter] = value;
   instrument_.start_effect(setting);
+  instrument_.wait_idle(60);  // an effect step is instantaneous: done before the next command
 }
 
 std::string ControlChannel::execute(std::string_view line) { return table_.execute(line, status_); }

@@ -168,7 +168,7 @@ void Instrument::start(Kind kind, const std::string& step) {
   if (!problems.empty()) throw ScpiException(kDataOutOfRange, problems.front().field + ": " + problems.front().message);
   if (timeline.actions.size() != steps_.size() + 1)
     throw ScpiException(kSystemError, "the step expanded to " + std::to_string(timeline.actions.size() - steps_.size()) + " actions");
-  PlannedAction action = std::move(timeline.actions.back());
+  PlannedAction& action = timeline.actions.back();
   if (auto* load = std::get_if<SetLoad>(&action.action)) load->settle_time *= setup_.levers.settle_fraction;
   if (const auto* change = std::get_if<ChangeEffects>(&action.action))
     for (const EffectSetting& setting : change->settings) {
@@ -193,8 +193,9 @@ void Instrument::worker() {
   while (true) {
     wake_.wait(lock, [&] { return pending_.has_value() || is_shut_down_; });
     if (!pending_) return;
-    const PlannedAction action = std::move(*pending_);
-    pending_.reset();
+    std::optional<PlannedAction> taken;
+    taken.swap(pending_);
+    const PlannedAction& action = *taken;
     lock.unlock();
     std::string failure;
     try {

@@ -1,0 +1,340 @@
+// Conformance of every command of vmst serve's instrument channel, table-driven: a valid use,
+// an out-of-range value (-222), a use in the wrong state (-221), an unknown header (-113); the
+// control channel; and the served session against a protocol run of its replay protocol.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <numbers>
+#include <set>
+#include <thread>
+
+#include "serve_fixture.h"
+
+namespace vmst::instrument::serve {
+namespace {
+
+using namespace error_code;
+using testing::ServedModel;
+constexpr double kDeg = std::numbers::pi / 180;
+
+enum class State { idle, holding };
+
+void bring_to(ServedModel& m, State state) {
+  if (state == State::holding) {
+    m.send("LOAD:SETT 2;:LOAD:STR 500");
+    ASSERT_EQ(m.send("*OPC?"), "1");
+    ASSERT_EQ(m.send("INST:STAT?"), "HOLDING");
+  }
+  while (m.error() != 0) {
+  }
+}
+
+struct Case {
+  const char* pattern;       // the table entry it covers
+  State state;               // where the valid use is tried
+  const char* valid;         // accepted without error
+  const char* out_of_range;  // -222, or nullptr when no value can be out of range
+  const char* wrong_state;   // -221 when tried idle (or, for loads, while a move runs), or nullptr
+  int other_code = 0;        // a further error of the command: `other` gives it
+  const char* other = nullptr;
+};
+
+const Case kCases[] = {
+    {"*IDN", State::idle, "*IDN?", nullptr, nullptr, kParameterNotAllowed, "*IDN? 1"},
+    {"*CLS", State::idle, "*CLS", nullptr, nullptr},
+    {"*ESR", State::idle, "*ESR?", nullptr, nullptr},
+    {"*ESE", State::idle, "*ESE 36;*ESE?", "*ESE 256", nullptr, kMissingParameter, "*ESE"},
+    {"*SRE", State::idle, "*SRE 32;*SRE?", "*SRE -1", nullptr},
+    {"*STB", State::idle, "*STB?", nullptr, nullptr},
+    {"SYSTem:ERRor[:NEXT]", State::idle, "SYST:ERR?;:SYSTEM:ERROR:NEXT?", nullptr, nullptr},
+    {"SYSTem:ERRor:COUNt", State::idle, "SYST:ERR:COUN?", nullptr, nullptr},
+    {"SYSTem:VERSion", State::idle, "SYST:VERS?", nullptr, nullptr},
+    {"SYSTem:HELP:HEADers", State::idle, "SYST:HELP:HEAD?", nullptr, nullptr},
+    {"*RST", State::holding, "*RST", nullptr, nullptr},
+    {"*OPC", State::idle, "*OPC;*OPC?", nullptr, nullptr},
+    {"*WAI", State::holding, "SHE:STEP 0.2;*WAI", nullptr, nullptr},
+    {"*TST", State::idle, "*TST?", nullptr, nullptr},
+    {"STATus:OPERation[:EVENt]", State::idle, "STAT:OPER?;:STAT:OPER:EVEN?", nullptr, nullptr},
+    {"STATus:OPERation:CONDition", State::idle, "STAT:OPER:COND?", nullptr, nullptr},
+    {"STATus:OPERation:ENABle", State::idle, "STAT:OPER:ENAB 8;ENAB?", "STAT:OPER:ENAB 40000", nullptr},
+    {"STATus:QUEStionable[:EVENt]", State::idle, "STAT:QUES?", nullptr, nullptr},
+    {"STATus:QUEStionable:CONDition", State::idle, "STAT:QUES:COND?", nullptr, nullptr},
+    {"STATus:QUEStionable:ENABle", State::idle, "STAT:QUES:ENAB #H200", "STAT:QUES:ENAB -3", nullptr},
+    {"STATus:PRESet", State::idle, "STAT:PRES", nullptr, nullptr},
+    {"LOAD:MODE", State::holding, "LOAD:MODE POS;*WAI;:LOAD:MODE?", nullptr, "LOAD:MODE POS",
+     kIllegalParameterValue, "LOAD:MODE STRAIN"},
+    {"LOAD:STRess[:SETPoint]", State::idle, "LOAD:STR 0.6 kPa;STR?", "LOAD:STR 45 kPa", nullptr,
+     kInvalidSuffix, "LOAD:STR 0.6 kPa/s"},
+    {"LOAD:RATE", State::idle, "LOAD:RATE 50;RATE?", "LOAD:RATE -1", nullptr},
+    {"LOAD:TOLerance", State::idle, "LOAD:TOL 10;TOL?", "LOAD:TOL -1", nullptr},
+    {"LOAD:SETTle[:TIME]", State::idle, "LOAD:SETT 10;SETT:TIME?", "LOAD:SETT -5", nullptr},
+    {"SHEar:VELocity", State::idle, "SHE:VEL 0.5;VEL?", "SHE:VEL 0", nullptr},
+    {"SHEar:ANGLe[:TARGet]", State::holding, "SHE:ANGL 1;*WAI;:SHE:ANGL?", "SHE:ANGL 4000", "SHE:ANGL 1"},
+    {"SHEar:STEP", State::holding, "SHE:STEP 0.5", "SHE:STEP 5000", "SHE:STEP 0.5", kDataTypeError,
+     "SHE:STEP \"1\""},
+    {"SHEar:STOP", State::holding, "SHE:STOP", nullptr, nullptr},
+    {"HOLD", State::holding, "HOLD 10 s", "HOLD 0", "HOLD 10"},
+    {"SCAN:PROJections", State::idle, "SCAN:PROJ 50;PROJ?", "SCAN:PROJ 0", nullptr},
+    {"SCAN:EXPosure", State::idle, "SCAN:EXP 1;EXP?", "SCAN:EXP 0", nullptr},
+    {"SCAN:ARC", State::idle, "SCAN:ARC 180;ARC?", "SCAN:ARC -1", nullptr},
+    {"SCAN:VOXel", State::idle, "SCAN:VOX 3 um;VOX?", "SCAN:VOX 0", nullptr},
+    {"SCAN:PHOTons", State::idle, "SCAN:PHOT 1e4;PHOT?", "SCAN:PHOT 0", nullptr},
+    {"SCAN:STARt", State::holding, "SCAN:STAR", "SCAN:EXP 1000;STAR", "SCAN:STAR"},
+    {"SCAN:STATe", State::idle, "SCAN:STAT?", nullptr, nullptr},
+    {"SCAN:RESult", State::idle, "SCAN:RES?", nullptr, nullptr},
+    {"MEASure:FORCe", State::idle, "MEAS:FORC?", nullptr, nullptr},
+    {"MEASure:STRess", State::idle, "MEAS:STR?", nullptr, nullptr},
+    {"MEASure:TORQue", State::idle, "MEAS:TORQ?", nullptr, nullptr},
+    {"MEASure:SHEar:STRess", State::idle, "MEAS:SHE:STR?", nullptr, nullptr},
+    {"MEASure:POSition", State::idle, "MEAS:POS?", nullptr, nullptr},
+    {"MEASure:ANGLe[:UPPer]", State::idle, "MEAS:ANGL?;ANGL:UPP?", nullptr, nullptr},
+    {"MEASure:ANGLe:LOWer", State::idle, "MEAS:ANGL:LOW?", nullptr, nullptr},
+    {"INSTrument:STATe", State::idle, "INST:STAT?", nullptr, nullptr},
+    {"INSTrument:FAULt", State::idle, "INST:FAUL?", nullptr, nullptr},
+    {"INSTrument:TIME", State::idle, "INST:TIME?", nullptr, nullptr},
+    {"SESSion:LOG", State::idle, "SESS:LOG?", nullptr, nullptr},
+    {"SESSion:STEPs", State::idle, "SESS:STEP?", nullptr, nullptr},
+    {"SESSion:CHECkpoint", State::idle, "SESS:CHEC", nullptr, nullptr},
+};
+
+TEST(ServeConformance, EveryCommandOfTheTableHasACase) {
+  ServedModel m("table");
+  std::set<std::string> covered;
+  for (const Case& c : kCases) covered.insert(c.pattern);
+  for (const CommandEntry& e : m.channel->table().entries())
+    EXPECT_TRUE(covered.count(e.pattern.text())) << e.pattern.text() << " has no conformance case";
+  EXPECT_EQ(covered.size(), m.channel->table().entries().size());
+}
+
+TEST(ServeConformance, ValidOutOfRangeWrongStateAndUnknown) {
+  for (const Case& c : kCases) {
+    SCOPED_TRACE(c.pattern);
+    {
+      ServedModel m("valid");
+      bring_to(m, c.state);
+      m.send(c.valid);
+      m.instrument->wait_idle(60);
+      EXPECT_EQ(m.error(), 0) << c.valid;
+      if (c.out_of_range) {
+        m.send(c.out_of_range);
+        EXPECT_EQ(m.error(), kDataOutOfRange) << c.out_of_range;
+        EXPECT_EQ(m.error(), 0) << "one error only";
+      }
+      if (c.other) {
+        m.send(c.other);
+        EXPECT_EQ(m.error(), c.other_code) << c.other;
+      }
+      // Unknown: the first mnemonic misspelt, and the query or command form that does not exist.
+      std::string header = c.valid;
+      header = header.substr(0, header.find_first_of(" ;?"));
+      std::string misspelt = header[0] == '*' ? "*X" : "X";
+      misspelt.append(header, header[0] == '*' ? 1 : 0);
+      m.send(misspelt + "?");
+      EXPECT_EQ(m.error(), kUndefinedHeader) << misspelt;
+      const CommandEntry* entry = m.channel->table().find(parse_message(header).commands.at(0));
+      ASSERT_NE(entry, nullptr) << header;
+      if (!entry->query) {
+        m.send(header + "?");
+        EXPECT_EQ(m.error(), kUndefinedHeader) << header << "?";
+      }
+      if (!entry->set) {
+        m.send(header);
+        EXPECT_EQ(m.error(), kUndefinedHeader) << header;
+      }
+      m.send(header + " 1;;");
+      EXPECT_NE(m.error(), 0) << header << " 1;;";
+    }
+    if (c.wrong_state) {
+      ServedModel m("wrong");
+      bring_to(m, State::idle);
+      m.send(c.wrong_state);
+      EXPECT_EQ(m.error(), kSettingsConflict) << c.wrong_state;
+      EXPECT_EQ(m.send("SESS:STEP?"), "0") << "a refused command records nothing";
+    }
+  }
+}
+
+TEST(ServeConformance, ALoadOrAMoveWhileAMoveRunsIsASettingsConflict) {
+  ServedModel m("busy");
+  bring_to(m, State::holding);
+  m.backdoor("SIM:SPE 20");  // 20 instrument s per wall s: a 10 s move takes half a second
+  m.send("SHE:VEL 0.1;STEP 1");
+  EXPECT_EQ(m.send("INST:STAT?"), "SHEARING");
+  EXPECT_EQ(std::stoi(m.send("STAT:OPER:COND?")) & operation::kSweeping, operation::kSweeping);
+  for (const char* command : {"LOAD:STR 600", "SHE:STEP 1", "SCAN:STAR", "HOLD 5", "SESS:CHEC"}) {
+    m.send(command);
+    EXPECT_EQ(m.error(), kSettingsConflict) << command;
+  }
+  EXPECT_EQ(m.send("*OPC?"), "1");
+  EXPECT_EQ(m.send("INST:STAT?"), "HOLDING");
+  EXPECT_NEAR(std::stod(m.send("SHE:ANGL?")), 1.0, 1e-9);
+  // The encoder's latest sample: taken at 0.5 Hz, so up to 2 s x 0.1 deg/s before the end.
+  EXPECT_NEAR(std::stod(m.send("MEAS:ANGL?")), 0.9, 0.1 + 0.001);
+  EXPECT_EQ(std::stoi(m.send("STAT:OPER?")) & operation::kSweeping, operation::kSweeping);  // latched
+  EXPECT_EQ(std::stoi(m.send("STAT:OPER?")) & operation::kSweeping, 0);                     // read clears
+}
+
+TEST(ServeConformance, ErrorsQueueInOrderAndOverflow) {
+  ServedModel m("queue");
+  m.send("*CLS");
+  m.send("FOO");
+  m.send("LOAD:STR 45 kPa");
+  m.send("SHE:STEP 1");
+  EXPECT_EQ(m.send("SYST:ERR:COUN?"), "3");
+  EXPECT_EQ(std::stoi(m.send("*ESR?")), esr::kCommandError | esr::kExecutionError);
+  EXPECT_EQ(m.send("SYST:ERR?"), "-113,\"Undefined header;FOO\"");
+  EXPECT_EQ(m.send("SYST:ERR?").substr(0, 5), "-222,");
+  EXPECT_EQ(m.send("SYST:ERR?").substr(0, 5), "-221,");
+  EXPECT_EQ(m.send("SYST:ERR?"), "0,\"No error\"");
+  for (int i = 0; i < 50; ++i) m.send("NOPE");
+  EXPECT_EQ(m.send("SYST:ERR:COUN?"), std::to_string(kErrorQueueDepth));
+  for (std::size_t i = 0; i + 1 < kErrorQueueDepth; ++i) m.send("SYST:ERR?");
+  EXPECT_EQ(m.send("SYST:ERR?"), "-350,\"Queue overflow\"");
+  // A command error ends the message: the query after it is not answered.
+  EXPECT_EQ(m.send("*IDN?;NOPE;*IDN?").find(';'), std::string::npos);
+  EXPECT_EQ(m.error(), kUndefinedHeader);
+  // An execution error does not: both replies arrive.
+  EXPECT_EQ(m.send("SHE:VEL?;:LOAD:STR 45 kPa;:SHE:VEL?"), "0.1;0.1");
+}
+
+TEST(ServeControl, DropoutStallTruthAndSpeed) {
+  ServedModel m("control");
+  bring_to(m, State::holding);
+  EXPECT_EQ(m.send("TRUT:FORC?"), "");  // no truth on the instrument channel
+  EXPECT_EQ(m.error(), kUndefinedHeader);
+  const double truth = std::stod(m.backdoor("TRUT:FORC?"));
+  EXPECT_NEAR(truth, std::stod(m.send("MEAS:FORC?")), 2e-5);  // noise 2 uN, resolution 1 uN
+  EXPECT_EQ(m.backdoor("TRUT:PART?"), "8");
+
+  m.backdoor("FAUL:DROP FORC,ON");
+  m.send("MEAS:FORC?");
+  EXPECT_EQ(m.error(), kDataStale);
+  m.send("MEAS:STR?");
+  EXPECT_EQ(m.error(), kDataStale);
+  EXPECT_EQ(std::stoi(m.send("STAT:QUES:COND?")), questionable::kDropout);
+  m.backdoor("FAUL:DROP FORC,OFF");
+  m.send("MEAS:FORC?");
+  EXPECT_EQ(m.error(), 0);
+
+  m.backdoor("FAUL:STAL ON");
+  m.send("SHE:STEP 2;*WAI");
+  EXPECT_EQ(m.send("INST:STAT?"), "FAULT");
+  EXPECT_EQ(m.error(), kDriveStall);
+  EXPECT_EQ(std::stoi(m.send("STAT:QUES:COND?")), questionable::kFault);
+  EXPECT_EQ(m.send("*TST?"), "1");
+  const double stalled_at = std::stod(m.send("SHE:ANGL?"));
+  EXPECT_GT(stalled_at, 0);
+  EXPECT_LT(stalled_at, 2);
+  m.send("SHE:STEP 1");
+  EXPECT_EQ(m.error(), kSettingsConflict);
+  m.send("*RST");  // the injection is still on: the fault stays
+  EXPECT_EQ(m.send("INST:STAT?"), "FAULT");
+  m.backdoor("FAUL:STAL OFF");
+  m.send("*RST");
+  EXPECT_EQ(m.send("INST:STAT?"), "IDLE");
+  m.send("LOAD:STR 500;*WAI");
+  EXPECT_EQ(m.send("INST:STAT?"), "HOLDING");
+  const std::string replay = m.instrument->replay_protocol();
+  EXPECT_NE(replay.find("a reset or fault"), std::string::npos) << replay;
+
+  EXPECT_EQ(m.backdoor("SIM:SPE?"), "0");
+  m.backdoor("SIM:SPE -1");
+  EXPECT_EQ(m.control->status().pop_error().code, kDataOutOfRange);
+  m.backdoor("FAUL:DRAG 2");
+  EXPECT_EQ(m.control->status().pop_error().code, kDataOutOfRange);  // the effect's own range
+}
+
+TEST(ServeInstrument, StopEndsAMoveAndTheReplayShearsToTheAngleReached) {
+  ServedModel m("stop");
+  bring_to(m, State::holding);
+  m.backdoor("SIM:SPE 10");
+  m.send("SHE:VEL 0.1;STEP 5");  // 50 s of instrument time: 5 s of wall time
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  m.send("SHE:STOP");
+  EXPECT_EQ(m.send("*OPC?"), "1");
+  const double angle = std::stod(m.send("SHE:ANGL?"));
+  EXPECT_GT(angle, 0.05);
+  EXPECT_LT(angle, 4.5);
+  EXPECT_EQ(m.send("INST:STAT?"), "HOLDING");
+  EXPECT_EQ(m.error(), 0);
+  const std::string replay = m.instrument->replay_protocol();
+  char expected[64];
+  std::snprintf(expected, sizeof expected, "to: %.17g rad", m.instrument->snapshot().commanded_angle);
+  EXPECT_NE(replay.find(expected), std::string::npos) << replay;
+  EXPECT_NEAR(m.instrument->snapshot().commanded_angle, angle * kDeg, 1e-9);
+}
+
+TEST(ServeInstrument, ShutdownDuringAMoveRecordsTheStepAndStops) {
+  ServedModel m("shutdown");
+  bring_to(m, State::holding);
+  m.backdoor("SIM:SPE 1");
+  m.send("SHE:VEL 0.1;STEP 5");
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  m.instrument->shutdown();
+  const Snapshot s = m.instrument->snapshot();
+  EXPECT_FALSE(s.is_busy);
+  EXPECT_EQ(s.steps, 2);  // the load and the stopped move
+  EXPECT_LT(s.commanded_angle, 5 * kDeg);
+  m.send("SHE:STEP 1");
+  EXPECT_EQ(m.error(), kExecutionError);  // shutting down
+}
+
+// The served session is a protocol run of its replay protocol: same sensor series, same truth.
+TEST(ServeInstrument, TheReplayProtocolReproducesTheServedSession) {
+  ServedModel m("replay");
+  const char* script[] = {
+      "*RST;*CLS", "LOAD:RATE 100;TOL 10;SETT 5", "LOAD:STR 500", "*OPC?", "SHE:VEL 1;STEP 2", "*OPC?",
+      "SCAN:PROJ 30;EXP 0.2;STAR", "*OPC?", "SESS:CHEC", "*OPC?", "HOLD 30", "*OPC?",
+  };
+  for (const char* line : script) m.send(line);
+  m.backdoor("FAUL:DRAG 0.3;BIAS:FORC 1e-5");
+  m.instrument->wait_idle(60);
+  for (const char* line : {"SHE:ANGL 0.5 deg", "*OPC?", "LOAD:STR 0.8 kPa", "*OPC?", "SCAN:STAR", "*OPC?"}) m.send(line);
+  EXPECT_EQ(m.error(), 0);
+  EXPECT_EQ(m.control->status().pop_error().code, 0);
+  const std::string replay = m.instrument->replay_protocol();
+  m.instrument->shutdown();
+
+  ProtocolResult parsed = parse_protocol(replay, "replay.yaml");
+  ASSERT_TRUE(parsed.is_valid()) << replay << parsed.problems.front().to_string();
+  std::vector<Problem> problems;
+  const Timeline timeline = expand(parsed.protocol, problems);
+  testing::ServeModelCell cell;
+  testing::ServeModelScanner scanner;
+  ProtocolRun run(parsed.protocol, timeline, testing::serve_model_config(), cell, scanner);
+  const auto directory = testing::fresh_directory("replayed");
+  {
+    SessionWriter session = SessionWriter::create(directory.string(), {});
+    run.execute(session);
+  }
+  const SessionInfo served = read_session_info(m.directory.string());
+  const SessionInfo replayed = read_session_info(directory.string());
+  ASSERT_EQ(served.steps.size(), 10u);
+  ASSERT_EQ(replayed.steps.size(), served.steps.size());
+  for (std::size_t i = 0; i < served.steps.size(); ++i) {
+    const StepRecord a = read_step(m.directory.string(), static_cast<std::int64_t>(i));
+    const StepRecord b = read_step(directory.string(), static_cast<std::int64_t>(i));
+    EXPECT_EQ(a.action, b.action) << i;
+    EXPECT_EQ(a.instrument_end, b.instrument_end) << i;
+    EXPECT_EQ(a.angle, b.angle) << i;
+    for (int k = 0; k < kSensorCount; ++k) {
+      EXPECT_EQ(a.sensors[k].time, b.sensors[k].time) << i << " " << k;
+      EXPECT_EQ(a.sensors[k].value, b.sensors[k].value) << i << " " << k;
+    }
+    EXPECT_EQ(a.tomogram.has_value(), b.tomogram.has_value());
+    if (a.tomogram && b.tomogram) {
+      EXPECT_EQ(a.tomogram->data, b.tomogram->data) << i;
+    }
+    const StepTruth ta = read_truth(m.directory.string(), static_cast<std::int64_t>(i));
+    const StepTruth tb = read_truth(directory.string(), static_cast<std::int64_t>(i));
+    EXPECT_EQ(ta.particles.x, tb.particles.x) << i;
+    EXPECT_EQ(ta.particles.y, tb.particles.y) << i;
+    EXPECT_EQ(ta.checkpoint, tb.checkpoint) << i;
+  }
+  // The drag and the bias are in the session: the lower piston turned, the force reads high.
+  EXPECT_GT(std::fabs(cell.lower), 0.1 * kDeg);
+  std::filesystem::remove_all(directory);
+}
+
+}  // namespace
+}  // namespace vmst::instrument::serve
