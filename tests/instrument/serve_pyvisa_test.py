@@ -78,7 +78,8 @@ check(abs(stress - 500) < 50, "normal stress %.1f Pa within the tolerance of 500
 inst.write("SHE:VEL 0.5;STEP 1")
 check(inst.query("*OPC?") == "1", "sheared")
 angle = float(inst.query("MEAS:ANGL?"))
-check(abs(angle - 1) < 0.002, "upper piston at %.4f deg" % angle)
+# The encoder's latest sample (10 Hz): up to 0.1 s x 0.5 deg/s before the end of the move.
+check(0.95 - 0.002 <= angle <= 1 + 0.002, "upper piston at %.4f deg" % angle)
 torque = float(inst.query("MEAS:TORQ?"))
 check(torque == torque, "torque %.3g N m" % torque)
 inst.write("SCAN:STAR")
