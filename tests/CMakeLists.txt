@@ -47,3 +47,10 @@ target_link_libraries(vmst_report_browser_test PRIVATE vmst::instrument GTest::g
 add_test(NAME instrument.report_in_headless_chromium COMMAND vmst_report_browser_test)
 set_tests_properties(instrument.report_in_headless_chromium PROPERTIES LABELS instrument TIMEOUT 300
                      SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+
+# vmst serve driven by a real instrument client (PyVISA over TCP) on the tiny preset; the session
+# must match `vmst run` of the replay protocol it writes. Exit 77 (skipped) without pyvisa.
+add_test(NAME instrument.serve_pyvisa
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/instrument/serve_pyvisa_test.py $<TARGET_FILE:vmst>
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(instrument.serve_pyvisa PROPERTIES LABELS instrument SKIP_RETURN_CODE 77 TIMEOUT 300)
