@@ -306,7 +306,7 @@ inline __m512 column_term(const float* p, int row_stride, float near_weight, flo
       _mm512_fmadd_ps(far, _mm512_loadu_ps(p + row_stride + 16), _mm512_mul_ps(near, _mm512_loadu_ps(p + 16)));
   // Interpolate along the 32 rows: index floor(j) and fraction j - floor(j) (vreduceps).
   const __m512 j = _mm512_fmadd_ps(lane, _mm512_set1_ps(slope_value), _mm512_set1_ps(j_value));
-  const __m512i index = _mm512_mask_cvt_roundps_epi32(one, 0xffff, j, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+  const __m512i index = _mm512_mask_cvt_roundps_epi32(one, __mmask16(-1), j, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
   const __m512 fraction = _mm512_mask_reduce_ps(j, 0xffff, j, _MM_FROUND_TO_NEG_INF);
   const __m512 row0 = _mm512_permutex2var_ps(lo, index, hi);
   const __m512 row1 = _mm512_permutex2var_ps(lo, _mm512_add_epi32(index, one), hi);
