@@ -448,7 +448,11 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   // 3. Markers: local maxima of the correlation with the ideal ball (the mask) above half its
   //    ideal peak, inside the foreground, at least marker_min_distance apart. Ties on plateaus
   //    go to the lower linear index, so exactly one voxel of a plateau wins.
-  std::vector<std::uint32_t> markers;
+  struct Candidate {
+    float value;
+    std::uint32_t p;
+  };
+  std::vector<Candidate> candidates;
   {
     const double peak = ideal_peak(mask_radius, sigma_raw);
     out.marker_threshold = bg + params.marker_fraction * peak * (fg - bg);
@@ -468,7 +472,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       const float w = c.at(a, b, q);
       return w > value || (w == value && volume.index(a, b, q) < p);
     };
-    std::vector<std::vector<std::uint32_t>> per_slice(nz);
+    std::vector<std::vector<Candidate>> per_slice(nz);
 #pragma omp parallel for schedule(dynamic, 1)
     for (std::size_t k = 0; k < nz; ++k)
       for (std::size_t j = 0; j < ny; ++j)
@@ -487,14 +491,48 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
                     break;
                   }
                 }
-          if (is_max) per_slice[k].push_back(static_cast<std::uint32_t>(p));
+          if (is_max) per_slice[k].push_back({value, static_cast<std::uint32_t>(p)});
         }
-    for (auto& s : per_slice) markers.insert(markers.end(), s.begin(), s.end());
+    for (auto& s : per_slice) candidates.insert(candidates.end(), s.begin(), s.end());
   }
 
   // 4. Distance map and marker-based watershed on -distance (priority flood, 6-connected,
   //    FIFO within a level, so the result depends on nothing but the data).
   distance_transform(map, volume.dims);
+  // One marker per particle whatever its size: a particle much wider than the mask has a flat
+  // correlation that can peak twice. A candidate within the larger of its own and a stronger
+  // marker's distance to the background lies in that marker's particle; two particles in
+  // contact have their centres r1 + r2 apart, beyond either radius.
+  std::vector<std::uint32_t> markers;
+  {
+    std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
+      return a.value > b.value || (a.value == b.value && a.p < b.p);
+    });
+    std::uint16_t reach2 = 1;
+    for (const Candidate& m : candidates) reach2 = std::max(reach2, map[m.p]);
+    const std::size_t cell = static_cast<std::size_t>(std::ceil(std::sqrt(double(reach2))));
+    const std::size_t cx = nx / cell + 1, cy = ny / cell + 1, cz = nz / cell + 1;
+    std::vector<std::vector<std::uint32_t>> cells(cx * cy * cz);
+    for (const Candidate& m : candidates) {
+      const long i = long(m.p % nx), j = long((m.p / nx) % ny), k = long(m.p / (nx * ny));
+      const long ci = i / long(cell), cj = j / long(cell), ck = k / long(cell);
+      bool is_inside_another = false;
+      for (long c3 = std::max(0L, ck - 1); c3 <= std::min(long(cz) - 1, ck + 1) && !is_inside_another; ++c3)
+        for (long c2 = std::max(0L, cj - 1); c2 <= std::min(long(cy) - 1, cj + 1) && !is_inside_another; ++c2)
+          for (long c1 = std::max(0L, ci - 1); c1 <= std::min(long(cx) - 1, ci + 1) && !is_inside_another; ++c1)
+            for (std::uint32_t q : cells[(std::size_t(c3) * cy + std::size_t(c2)) * cx + std::size_t(c1)]) {
+              const long di = long(q % nx) - i, dj = long((q / nx) % ny) - j, dk = long(q / (nx * ny)) - k;
+              if (di * di + dj * dj + dk * dk < long(std::max(map[q], map[m.p]))) {
+                is_inside_another = true;
+                break;
+              }
+            }
+      if (is_inside_another) continue;
+      cells[(std::size_t(ck) * cy + std::size_t(cj)) * cx + std::size_t(ci)].push_back(m.p);
+      markers.push_back(m.p);
+    }
+  }
+  std::sort(markers.begin(), markers.end());  // labels in scan order, as before
   std::vector<std::int32_t> labels(n, 0);
   std::uint16_t max_d2 = 0;
   for (auto d : map) max_d2 = std::max(max_d2, d);

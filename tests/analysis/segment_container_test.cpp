@@ -116,6 +116,36 @@ TEST(SegmentContainer, MaskOfTheSmallestBeadsKeepsThemApartFromLargerNeighbours)
   EXPECT_LT(nominal.recall, 0.99);
 }
 
+TEST(SegmentContainer, PolydisperseBeadsAreFoundOnceEach) {
+  // Diameters 8-19 voxels (17.5-42.5 um at 2.2 um, the DEM's range for x10/x50/x90 =
+  // 20/30/40 um), mask of the smallest: the largest beads are far wider than the mask, and
+  // their flat correlation must still give one marker each.
+  auto s = synthetic::pack_box({96, 96, 96}, kD, 200, 2.0, 31);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> diameter(8.0, 19.0);
+  for (auto& q : s) q.r = 0.5 * diameter(rng);
+  synthetic::relax(s, 19.0, 0.005, [](synthetic::Sphere& q) {
+    q.x = std::clamp(q.x, q.r + 1, 95 - q.r - 1);
+    q.y = std::clamp(q.y, q.r + 1, 95 - q.r - 1);
+    q.z = std::clamp(q.z, q.r + 1, 95 - q.r - 1);
+  });
+  synthetic::Imaging im;
+  im.cnr = 8;
+  const Volume v = synthetic::render(s, {96, 96, 96}, kVoxel, im);
+  SegmentParams p = params();
+  p.mask_diameter = 8.0 * kVoxel;
+  p.min_diameter = 0.4;
+  const DetectionScore score = score_detection(synthetic::to_table(s, kVoxel), segment(v, p).particles, 4.0 * kVoxel);
+  std::printf("polydisperse: truth %zu found %zu matched %zu rms %.3f %.3f %.3f vx\n", score.truth, score.found,
+              score.matched, score.rms[0] / kVoxel, score.rms[1] / kVoxel, score.rms[2] / kVoxel);
+  // Issue 6's detection threshold for the round trip, whose beads span this range. Measured:
+  // 199 of 200 (one of the smallest merges into a neighbour). Before the inscribed-ball rule a
+  // large bead peaked twice and was split (centre RMS 0.18 voxel).
+  EXPECT_GE(score.recall, 0.995);
+  EXPECT_GE(score.precision, 0.995);
+  for (int a = 0; a < 3; ++a) EXPECT_LE(score.rms[a] / kVoxel, 0.15) << "axis " << a;
+}
+
 TEST(SegmentContainer, RejectsBadMaskAndContainer) {
   SegmentParams p = params();
   p.mask_diameter = -1e-6;
