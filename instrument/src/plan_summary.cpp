@@ -13,6 +13,23 @@ constexpr double kCheckpointBytesPerParticle = 600;                 // state plu
 
 }  // namespace
 
+Envelope run_envelope(const Protocol& protocol, const Timeline& timeline) {
+  double fastest = 0, lowest = std::numeric_limits<double>::infinity(), highest = protocol.limits.min_stress;
+  for (const PlannedAction& planned : timeline.actions) {
+    if (const auto* move = std::get_if<ShearMove>(&planned.action))
+      fastest = std::max(fastest, move->angular_velocity);
+    if (const auto* load = std::get_if<SetLoad>(&planned.action); load && load->mode == LoadMode::stress) {
+      lowest = std::min(lowest, load->target);
+      highest = std::max(highest, load->target);
+    }
+  }
+  if (!std::isfinite(lowest)) lowest = protocol.limits.min_stress;
+  const Envelope& pinned = protocol.envelope;
+  return {pinned.lowest_stress > 0 ? pinned.lowest_stress : lowest,
+          pinned.highest_stress > 0 ? pinned.highest_stress : highest,
+          pinned.fastest_rotation > 0 ? pinned.fastest_rotation : fastest};
+}
+
 PlanSummary summarize(const Protocol& protocol, const Timeline& timeline, const Preset& preset,
                       const TimeCompressionParams& compression_params) {
   PlanSummary summary;
@@ -20,14 +37,8 @@ PlanSummary summarize(const Protocol& protocol, const Timeline& timeline, const 
   summary.scaled = scale_experiment(protocol, protocol.scan_defaults, preset);
 
   // The most demanding moment sets the compression: the fastest rotation at the lowest load.
-  double fastest = 0, lowest = std::numeric_limits<double>::infinity();
-  for (const PlannedAction& planned : timeline.actions) {
-    if (const auto* move = std::get_if<ShearMove>(&planned.action))
-      fastest = std::max(fastest, move->angular_velocity);
-    if (const auto* load = std::get_if<SetLoad>(&planned.action); load && load->mode == LoadMode::stress)
-      lowest = std::min(lowest, load->target);
-  }
-  if (!std::isfinite(lowest)) lowest = protocol.limits.min_stress;
+  const Envelope envelope = run_envelope(protocol, timeline);
+  const double fastest = envelope.fastest_rotation, lowest = envelope.lowest_stress;
   const Material& material = protocol.sample.material;
   summary.dem = estimate_dem_time_step(material, protocol.sample.size, lowest);
   summary.compression =

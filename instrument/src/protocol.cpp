@@ -471,7 +471,7 @@ class Reader {
       problem(root, "", "a protocol is a map with sample and steps");
       return;
     }
-    only_keys(root, "", {"name", "description", "seed", "sample", "limits", "scan", "effects", "steps"});
+    only_keys(root, "", {"name", "description", "seed", "sample", "limits", "envelope", "scan", "effects", "steps"});
     if (auto name = scalar(root, "name", "")) protocol.name = *name;
     if (auto text = scalar(root, "description", "")) protocol.description = *text;
     if (auto seed = integer(root, "seed", "", 0, std::int64_t{1} << 53))
@@ -486,6 +486,16 @@ class Reader {
       read_quantity(protocol.limits.max_stress, limits, "max_stress", "limits", Dimension::stress, 1.0, 1e6);
       if (protocol.limits.min_stress >= protocol.limits.max_stress)
         problem(limits, "limits", "min_stress must be below max_stress");
+    }
+    if (YAML::Node envelope = root["envelope"]; envelope.IsDefined() && is_map(envelope, "envelope")) {
+      Envelope& e = protocol.envelope;
+      only_keys(envelope, "envelope", {"lowest_stress", "highest_stress", "fastest_rotation"});
+      read_quantity(e.lowest_stress, envelope, "lowest_stress", "envelope", Dimension::stress, 1.0, 1e6);
+      read_quantity(e.highest_stress, envelope, "highest_stress", "envelope", Dimension::stress, 1.0, 1e6);
+      read_quantity(e.fastest_rotation, envelope, "fastest_rotation", "envelope", Dimension::angular_velocity,
+                    1e-4 * kDeg, 10 * kDeg);
+      if (e.lowest_stress > 0 && e.highest_stress > 0 && e.lowest_stress > e.highest_stress)
+        problem(envelope, "envelope", "lowest_stress must not exceed highest_stress");
     }
     if (root["scan"].IsDefined()) scan_settings(root["scan"], protocol.scan_defaults, "scan");
     if (root["effects"].IsDefined()) protocol.effects = effects(root["effects"], "effects");

@@ -17,6 +17,7 @@ namespace vmst::instrument::join {
 namespace {
 
 double highest_stress(const Protocol& protocol) {
+  if (protocol.envelope.highest_stress > 0) return protocol.envelope.highest_stress;
   double stress = protocol.limits.min_stress;
   std::vector<const Step*> stack;
   for (const Step& step : protocol.steps) stack.push_back(&step);

@@ -35,6 +35,11 @@ struct PlanSummary {
 inline constexpr double kAssumedParticleStepsPerSecond = 2e6;
 inline constexpr double kAssumedVoxelUpdatesPerSecond = 5e8;
 
+// The envelope a run is prepared for: the protocol's `envelope:` where given, else the lowest
+// and highest stress of the loads (at least limits.min_stress) and the fastest rotation of the
+// timeline's moves.
+Envelope run_envelope(const Protocol& protocol, const Timeline& timeline);
+
 PlanSummary summarize(const Protocol& protocol, const Timeline& timeline, const Preset& preset,
                       const TimeCompressionParams& compression = {});
 

@@ -62,6 +62,16 @@ struct Limits {
   double max_stress = 30e3;  // [Pa]
 };
 
+// What a run is prepared for: the contact stiffness is softened for the highest stress, the
+// time compression chosen for the fastest rotation at the lowest stress (plan_summary.h). By
+// default (0) these are the extremes of the steps; `envelope:` pins them, so that a protocol
+// written by vmst serve is prepared as the served session was, whatever its steps reach.
+struct Envelope {
+  double lowest_stress = 0;     // [Pa]
+  double highest_stress = 0;    // [Pa]
+  double fastest_rotation = 0;  // [rad/s]
+};
+
 enum class LoadMode { stress, strain };
 
 struct SetLoad {
@@ -141,6 +151,7 @@ struct Protocol {
   std::uint64_t seed = 1;
   Sample sample;
   Limits limits;
+  Envelope envelope;
   ScanSettings scan_defaults;
   std::vector<EffectSetting> effects;  // active from the start
   std::vector<Step> steps;
