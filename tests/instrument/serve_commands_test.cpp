@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "serve_fixture.h"
+#include "vmst/instrument/plan_summary.h"
 
 namespace vmst::instrument::serve {
 namespace {
@@ -242,6 +243,65 @@ TEST(ServeControl, DropoutStallTruthAndSpeed) {
   EXPECT_EQ(m.control->status().pop_error().code, kDataOutOfRange);
   m.backdoor("FAUL:DRAG 2");
   EXPECT_EQ(m.control->status().pop_error().code, kDataOutOfRange);  // the effect's own range
+}
+
+TEST(ServeInstrument, LoadsAndMovesOutsideTheEnvelopeAreRefusedAndTheReplayPinsIt) {
+  ServedModel m("envelope");
+  m.send("LOAD:STR 1.5 kPa");  // within the instrument's limits, above the envelope's 1 kPa
+  EXPECT_EQ(m.error(), kDataOutOfRange);
+  m.send("LOAD:STR 0.4 kPa;*WAI");  // below its lowest
+  EXPECT_EQ(m.error(), kDataOutOfRange);
+  m.send("LOAD:STR 1 kPa;*WAI");
+  EXPECT_EQ(m.error(), 0);
+  m.send("SHE:VEL 2;STEP 1");
+  EXPECT_EQ(m.error(), kDataOutOfRange);
+  m.send("SHE:VEL 1;STEP 1;*WAI");
+  EXPECT_EQ(m.error(), 0);
+  EXPECT_EQ(m.send("SESS:STEP?"), "2");
+  const ProtocolResult replay = parse_protocol(m.instrument->replay_protocol(), "replay.yaml");
+  ASSERT_TRUE(replay.is_valid());
+  EXPECT_DOUBLE_EQ(replay.protocol.envelope.lowest_stress, 500);
+  EXPECT_DOUBLE_EQ(replay.protocol.envelope.highest_stress, 1000);
+  EXPECT_DOUBLE_EQ(replay.protocol.envelope.fastest_rotation, 1 * kDeg);
+}
+
+// A pinned envelope sizes the run whatever the steps reach: the same compression and the same
+// DEM stiffness as the steps that reach it.
+TEST(ServeInstrument, APinnedEnvelopeSizesTheRunAsTheStepsThatReachIt) {
+  const std::string head = R"(name: e
+sample: {material: glass_beads, size: {x10: 20 um, x50: 30 um, x90: 40 um}}
+)";
+  const ProtocolResult reaching = parse_protocol(head + R"(steps:
+  - set_load: {mode: stress, target: 0.5 kPa}
+  - shear: {by: 1 deg, velocity: 1 deg/s}
+  - set_load: {mode: stress, target: 2 kPa}
+)", "a.yaml");
+  const ProtocolResult pinned = parse_protocol(head + R"(envelope: {lowest_stress: 0.5 kPa, highest_stress: 2 kPa, fastest_rotation: 1 deg/s}
+steps:
+  - set_load: {mode: stress, target: 1 kPa}
+  - shear: {by: 1 deg, velocity: 0.1 deg/s}
+)", "b.yaml");
+  ASSERT_TRUE(reaching.is_valid() && pinned.is_valid());
+  std::vector<Problem> problems;
+  const Timeline ta = expand(reaching.protocol, problems), tb = expand(pinned.protocol, problems);
+  const Envelope ea = run_envelope(reaching.protocol, ta), eb = run_envelope(pinned.protocol, tb);
+  EXPECT_EQ(ea.lowest_stress, eb.lowest_stress);
+  EXPECT_EQ(ea.highest_stress, eb.highest_stress);
+  EXPECT_EQ(ea.fastest_rotation, eb.fastest_rotation);
+  const Preset& quick = *find_preset("quick");
+  EXPECT_EQ(summarize(reaching.protocol, ta, quick).compression.factor,
+            summarize(pinned.protocol, tb, quick).compression.factor);
+  // Without the envelope the same steps give another compression: the pin is what matters.
+  const ProtocolResult unpinned = parse_protocol(head + R"(steps:
+  - set_load: {mode: stress, target: 1 kPa}
+  - shear: {by: 1 deg, velocity: 0.1 deg/s}
+)", "c.yaml");
+  const Timeline tc = expand(unpinned.protocol, problems);
+  EXPECT_NE(summarize(unpinned.protocol, tc, quick).compression.factor,
+            summarize(pinned.protocol, tb, quick).compression.factor);
+  const ProtocolResult bad =
+      parse_protocol(head + "envelope: {lowest_stress: 3 kPa, highest_stress: 2 kPa}\nsteps: [checkpoint]\n", "d.yaml");
+  EXPECT_FALSE(bad.is_valid());
 }
 
 TEST(ServeInstrument, StopEndsAMoveAndTheReplayShearsToTheAngleReached) {

@@ -69,6 +69,7 @@ sample:
   cell_diameter: 2 mm
   fill_height: 2.1 mm
 scan: {projections: 100, exposure: 0.5 s}
+envelope: {lowest_stress: 0.5 kPa, highest_stress: 1 kPa, fastest_rotation: 1 deg/s}
 steps:
   - set_load: {mode: stress, target: 0.5 kPa}
 )";

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cstdio>
 
+#include "vmst/instrument/plan_summary.h"
+
 namespace vmst::instrument::serve {
 namespace {
 
@@ -43,14 +45,23 @@ std::string shear_step(double to, double angular_velocity) {
   return "shear: {to: " + si(to, "rad") + ", velocity: " + si(angular_velocity, "rad/s") + "}";
 }
 
-// The setup's protocol as YAML without its steps: the head of every protocol text built here.
-std::string protocol_header(const Protocol& protocol) {
+// The setup's protocol as YAML without its steps, its envelope pinned: the head of every
+// protocol text built here, so that a replay is prepared as the served run was.
+std::string protocol_header(const Protocol& protocol, const Envelope& envelope) {
   YAML::Node root = YAML::Load(protocol.text);
   root.remove("steps");
+  root["envelope"]["lowest_stress"] = si(envelope.lowest_stress, "Pa");
+  root["envelope"]["highest_stress"] = si(envelope.highest_stress, "Pa");
+  if (envelope.fastest_rotation > 0) root["envelope"]["fastest_rotation"] = si(envelope.fastest_rotation, "rad/s");
   YAML::Emitter out;
   out << root;
   return "# Written by vmst serve: replays a served session (vmst run on it gives the same session).\n" +
          std::string(out.c_str()) + "\n";
+}
+
+Envelope template_envelope(const Protocol& protocol) {
+  std::vector<Problem> problems;
+  return run_envelope(protocol, expand(protocol, problems));
 }
 
 }  // namespace
@@ -77,7 +88,8 @@ Instrument::Instrument(InstrumentSetup setup, Cell& cell, Scanner& scanner, Sess
       cell_(cell),
       session_(session),
       status_(status),
-      header_(protocol_header(setup_.protocol)),
+      envelope_(template_envelope(setup_.protocol)),
+      header_(protocol_header(setup_.protocol, envelope_)),
       run_(setup_.protocol, timeline_, setup_.config, cell, scanner),
       effects_(setup_.protocol.effects) {
   truth_.particles = cell_.particles().size();
@@ -169,6 +181,22 @@ void Instrument::start(Kind kind, const std::string& step) {
   if (timeline.actions.size() != steps_.size() + 1)
     throw ScpiException(kSystemError, "the step expanded to " + std::to_string(timeline.actions.size() - steps_.size()) + " actions");
   PlannedAction& action = timeline.actions.back();
+  // The run is prepared for its envelope (contact stiffness, time compression): outside it the
+  // DEM would leave the regime the preset was sized for.
+  if (const auto* load = std::get_if<SetLoad>(&action.action);
+      load && load->mode == LoadMode::stress &&
+      (load->target < envelope_.lowest_stress || load->target > envelope_.highest_stress))
+    throw ScpiException(kDataOutOfRange, format_quantity(load->target, Dimension::stress) +
+                                             " is outside the stresses the run is prepared for (" +
+                                             format_quantity(envelope_.lowest_stress, Dimension::stress) + " to " +
+                                             format_quantity(envelope_.highest_stress, Dimension::stress) +
+                                             "; serve a protocol whose steps or envelope reach it)");
+  if (const auto* move = std::get_if<ShearMove>(&action.action);
+      move && move->angular_velocity > envelope_.fastest_rotation * (1 + 1e-12))
+    throw ScpiException(kDataOutOfRange, format_quantity(move->angular_velocity, Dimension::angular_velocity) +
+                                             " is faster than the run is prepared for (" +
+                                             format_quantity(envelope_.fastest_rotation, Dimension::angular_velocity) +
+                                             "; serve a protocol whose steps or envelope reach it)");
   if (auto* load = std::get_if<SetLoad>(&action.action)) load->settle_time *= setup_.levers.settle_fraction;
   if (const auto* change = std::get_if<ChangeEffects>(&action.action))
     for (const EffectSetting& setting : change->settings) {

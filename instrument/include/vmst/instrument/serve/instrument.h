@@ -8,6 +8,9 @@
 // So the session is a protocol run of the steps recorded, and replay_protocol() is a protocol
 // file that `vmst run` turns into the same session (the test compares the sensor series and
 // the truth tables). What the protocol code refuses is refused as -222 with its message.
+// The run is prepared for the setup protocol's envelope (protocol.h: the contact stiffness
+// for its highest load, the clock for its fastest rotation at its lowest load); loads and
+// moves outside it are refused (-222) and the replay protocol pins it.
 //
 // Asynchronous, as the real instrument: start_*() returns at once and a worker thread runs the
 // action in instrument time, one at a time (a second one while one runs is -221). After every
@@ -128,7 +131,8 @@ class Instrument {
   Cell& cell_;
   SessionWriter& session_;
   StatusModel& status_;
-  std::string header_;  // the setup's protocol as YAML, without steps
+  Envelope envelope_;   // what the run is prepared for: loads and moves outside are refused
+  std::string header_;  // the setup's protocol as YAML, without steps, its envelope pinned
   Timeline timeline_;   // unused by execute_action; ProtocolRun holds a reference
   ProtocolRun run_;
 
