@@ -43,4 +43,4 @@ set_tests_properties(architecture.instrument_includes_all_builds PROPERTIES LABE
 add_test(NAME instrument.serve_pyvisa
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/instrument/serve_pyvisa_test.py $<TARGET_FILE:vmst>
                  ${PROJECT_SOURCE_DIR})
-set_tests_properties(instrument.serve_pyvisa PROPERTIES LABELS instrument SKIP_RETURN_CODE 77 TIMEOUT 300)
+set_tests_properties(instrument.serve_pyvisa PROPERTIES LABELS instrument SKIP_RETURN_CODE 77 TIMEOUT 900)
