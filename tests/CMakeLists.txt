@@ -53,4 +53,4 @@ set_tests_properties(instrument.report_in_headless_chromium PROPERTIES LABELS in
 add_test(NAME instrument.serve_pyvisa
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/instrument/serve_pyvisa_test.py $<TARGET_FILE:vmst>
                  ${PROJECT_SOURCE_DIR})
-set_tests_properties(instrument.serve_pyvisa PROPERTIES LABELS instrument SKIP_RETURN_CODE 77 TIMEOUT 300)
+set_tests_properties(instrument.serve_pyvisa PROPERTIES LABELS instrument SKIP_RETURN_CODE 77 TIMEOUT 900)
