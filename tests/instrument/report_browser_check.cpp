@@ -17,6 +17,10 @@
 #include "report_session.h"
 #include "vmst/instrument/report/report.h"
 
+// Mesa's OSMesa keeps every framebuffer it made in its own list, for reuse, and never frees it:
+// LeakSanitizer (debug builds) reports those few kB at exit. They are the library's, not ours.
+extern "C" const char* __lsan_default_suppressions() { return "leak:libOSMesa.so\n"; }
+
 namespace vmst::instrument::report {
 namespace {
 

@@ -84,8 +84,12 @@ std::vector<float> icosphere(int subdivisions) {
   return out;
 }
 
+// Unbinds before destroying, so that no destroyed context stays current on this thread.
 struct ContextDeleter {
-  void operator()(osmesa_context* c) const { OSMesaDestroyContext(c); }
+  void operator()(osmesa_context* c) const {
+    OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
+    OSMesaDestroyContext(c);
+  }
 };
 
 void throw_problems(const std::string& what, const std::vector<std::string>& problems) {
