@@ -3,6 +3,7 @@
 // erf band, with sensor logs, the ground truth and, for the first scan, a small radiograph stack.
 #pragma once
 
+#include <cstdio>
 #include <filesystem>
 #include <string>
 
@@ -43,7 +44,16 @@ inline void write_tiny_session(const std::string& dir, const TinySession& t = {}
   SessionMetadata meta;
   meta.name = "tiny";
   meta.protocol_file = "tiny.yaml";
-  meta.protocol_text = "name: tiny\nsteps:\n  - set_load: {mode: stress, target: 0.5 kPa}\n  - scan\n";
+  // A valid protocol: the analysis takes the beads' size distribution from it (the cell itself
+  // is the scaled one of the parameters below).
+  char protocol[512];
+  std::snprintf(protocol, sizeof protocol,
+                "name: tiny\nseed: 7\nsample:\n  material: glass_beads\n  size: {uniform: [%.6g um, %.6g um]}\n"
+                "  cell_diameter: 2 mm\n  fill_height: 2 mm\nsteps:\n"
+                "  - set_load: {mode: stress, target: 0.5 kPa, rate: 0.5 kPa/s, tolerance: 0.05 kPa, settle: 5 s}\n"
+                "  - scan\n",
+                0.99e6 * t.d * t.voxel, 1e6 * t.d * t.voxel);
+  meta.protocol_text = protocol;
   meta.protocol_expanded = "set_load\nscan\nshear\nscan\nshear\nscan\n";
   meta.preset = "test";
   meta.vmst_version = "test";
@@ -97,6 +107,7 @@ inline void write_tiny_session(const std::string& dir, const TinySession& t = {}
       in_voxels[i].z += 0.5 * double(t.nz - 1) - z_offset;
     }
     syn::Imaging imaging;
+    imaging.background = 0;  // air, as in a session's tomograms (attenuation units)
     imaging.seed = 100 + scan;
     const analysis::Volume v = syn::render(in_voxels, dims, t.voxel, imaging);
     StepRecord record;

@@ -77,7 +77,7 @@ TEST_F(ReportOnTinySession, EveryImageIsAReadablePngAndTheBandIsRecovered) {
   EXPECT_NE(html.find("Round trip"), std::string::npos);
   EXPECT_NE(html.find("step_0001_radiograph.png"), std::string::npos);
   EXPECT_NE(html.find("No radiograph"), std::string::npos);  // the later scans kept no projections
-  EXPECT_NE(html.find("set_load: {mode: stress, target: 0.5 kPa}"), std::string::npos);
+  EXPECT_NE(html.find("set_load: {mode: stress, target: 0.5 kPa,"), std::string::npos);
 
   // The beads turned by angle * v(z) with v the erf of z_sb = 30, w_sb = 14 voxels of the bed,
   // which sits centred on the tomogram: z_sb at centre_z.
