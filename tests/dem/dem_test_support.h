@@ -12,16 +12,6 @@
 
 namespace vmst::dem::testing {
 
-// Under the sanitizers (scripts/build.sh debug; GCC defines __SANITIZE_ADDRESS__) the engine runs
-// several times slower: tests that need many particle-steps take a smaller system there, with
-// the same assertions and tolerances.
-#if defined(__SANITIZE_ADDRESS__)
-inline constexpr bool kIsSanitized = true;
-#else
-inline constexpr bool kIsSanitized = false;
-#endif
-constexpr std::size_t sized(std::size_t full, std::size_t sanitized) { return kIsSanitized ? sanitized : full; }
-
 // Friction switched off entirely (no springs, no thresholds).
 inline contact::FrictionParams frictionless() {
   contact::FrictionParams f;

@@ -40,7 +40,7 @@ void expect_same_histories(const ContactList& a, const ContactList& b) {
 // `threads` threads with the cylinder turning fast enough to force list rebuilds.
 TorsionCell sheared_cell(int threads, std::int64_t steps) {
   static const TorsionCell settled = [] {
-    TorsionCell cell = testing::small_torsion_cell(testing::sized(300, 200), 21);
+    TorsionCell cell = testing::small_torsion_cell(300, 21);
     Workspace ws(cell.model, cell.state, 1);
     refresh(cell.model, cell.state, ws);
     const RunReport r = run(cell.model, cell.state, ws, 7000);
@@ -75,7 +75,7 @@ TEST(Restart, CheckpointRoundTripsTheFullState) {
   EXPECT_EQ(file.group("entry/dem/checkpoint/particles").dataset("x").attribute_string("units"), "m");
   std::size_t touching = 0;
   for (const auto& h : back.contacts.history) touching += h.is_touching;
-  EXPECT_GT(touching, back.particles.size()) << "histories with content were round-tripped (over one per particle)";
+  EXPECT_GT(touching, 300u) << "histories with content were round-tripped";
 }
 
 TEST(Restart, RestartedRunContinuesBitwise) {
