@@ -23,8 +23,10 @@ namespace vmst::analysis {
 // Eq. 11. b_0, b_1 are the slopes of mu(I) = mu_min + b I (I = G sqrt(m/P) in 2D) of [Rog08]
 // (Rognon et al. 2008, dense flows of cohesive granular materials); the chapter quotes no
 // numbers for them nor for tau_0, tau_1 (it measured tau_0, tau_1 in its own runs). The
-// defaults are therefore illustrative values of the right order, in units of P, not
-// calibrated: set them from steady-flow runs of the 2D cell.
+// defaults here are illustrative values of the right order, in units of P, kept for the
+// constructed cases of the tests. `vmst caking` (instrument/caking_study.h) measures tau_0
+// (steady flow without adhesion) and tau_0 + tau_1 (steady flow at t_c = 0) on the 2D cell and
+// uses those; its b_0, b_1 and their source are documented in instrument/src/caking_study.cpp.
 struct CakingRheologyParams {
   double tau_0 = 0.26;  // yield stress without cohesion [P]
   double tau_1 = 0.30;  // increment of the yield stress when fully accommodated [P]
