@@ -13,9 +13,33 @@ constexpr double kCheckpointBytesPerParticle = 600;                 // state plu
 
 }  // namespace
 
+Timeline expand_for(const Protocol& protocol, const Preset& preset) {
+  std::vector<Problem> problems;  // a loaded protocol is valid: none
+  Timeline timeline = expand(protocol, problems);
+  double shift = 0;
+  for (PlannedAction& a : timeline.actions) {
+    a.start -= shift;
+    if (auto* load = std::get_if<SetLoad>(&a.action)) {
+      const double cut = (1 - preset.settle_fraction) * load->settle_time;
+      load->settle_time -= cut;
+      a.duration -= cut;
+      shift += cut;
+    }
+  }
+  timeline.total_time -= shift;
+  return timeline;
+}
+
+TimeCompressionParams time_compression_for(const Preset& preset) {
+  TimeCompressionParams params;
+  params.max_inertial_number = preset.max_inertial_number;
+  return params;
+}
+
 PlanSummary summarize(const Protocol& protocol, const Timeline& timeline, const Preset& preset,
-                      const TimeCompressionParams& compression_params) {
+                      const TimeCompressionParams& compression_params, const Throughput& throughput) {
   PlanSummary summary;
+  summary.throughput = throughput;
   summary.preset = preset;
   summary.scaled = scale_experiment(protocol, protocol.scan_defaults, preset);
 
@@ -36,7 +60,7 @@ PlanSummary summarize(const Protocol& protocol, const Timeline& timeline, const 
 
   const ScaledExperiment& scaled = summary.scaled;
   const double voxels = static_cast<double>(scaled.voxels_x * scaled.voxels_x * scaled.voxels_z);
-  double ct_voxel_updates = 0;
+  double backprojection_updates = 0, bead_views = 0;
   for (const PlannedAction& planned : timeline.actions) {
     ActionCost cost;
     const bool is_driven =
@@ -51,8 +75,9 @@ PlanSummary summarize(const Protocol& protocol, const Timeline& timeline, const 
       cost.bytes += 4 * voxels + kTruthBytesPerParticle * scaled.particles;
       if (scan->settings.keep_projections)
         cost.bytes += 4.0 * static_cast<double>(cost.projections * scaled.voxels_x * scaled.voxels_z);
-      // Forward projection (rays through the volume) and back projection, each ~voxels per view.
-      ct_voxel_updates += 2 * voxels * static_cast<double>(cost.projections);
+      // Forward projection bead by bead (exact chords), back projection voxel by voxel.
+      bead_views += scaled.particles * static_cast<double>(cost.projections);
+      backprojection_updates += voxels * static_cast<double>(cost.projections);
     }
     if (std::holds_alternative<Checkpoint>(planned.action))
       cost.bytes += kCheckpointBytesPerParticle * scaled.particles;
@@ -63,8 +88,11 @@ PlanSummary summarize(const Protocol& protocol, const Timeline& timeline, const 
     summary.bytes += cost.bytes;
     summary.costs.push_back(cost);
   }
-  summary.run_time = summary.dem_steps * scaled.particles / kAssumedParticleStepsPerSecond +
-                     ct_voxel_updates / kAssumedVoxelUpdatesPerSecond;
+  summary.run_time_dem =
+      (throughput.preparation_steps + summary.dem_steps) * scaled.particles / throughput.particle_steps_per_second;
+  summary.run_time_ct = bead_views / throughput.bead_views_per_second +
+                        backprojection_updates / throughput.backprojection_updates_per_second;
+  summary.run_time = summary.run_time_dem + summary.run_time_ct;
   return summary;
 }
 

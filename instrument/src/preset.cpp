@@ -17,10 +17,12 @@ constexpr double kWallLoss = 1.84;
 constexpr double kVolumeMargin = 1.15;  // the volume covers the cell plus the wall and some air
 
 constexpr Preset kPresets[] = {
-    {"quick", "a scaled cell of ~3000 particles, ~256^3 voxels, 15 % of the projections", 3000, 0.15, false},
-    {"standard", "a scaled cell of ~30 000 particles, 40 % of the projections", 30000, 0.4, false},
-    {"full", "the protocol's cell as written (~300 000 particles for 2 mm) and every projection", 0, 1.0,
-     true},
+    // quick: I <= 5e-3 (looser than DESIGN.md's 1e-3), a quarter of each load settle.
+    {"quick", "a scaled cell of ~3000 particles, ~256^3 voxels, 15 % of the projections", 3000, 0.15, false, 5e-3,
+     0.25, 0.02},
+    {"standard", "a scaled cell of ~30 000 particles, 40 % of the projections", 30000, 0.4, false, 1e-3, 1, 5e-3},
+    {"full", "the protocol's cell as written (~300 000 particles for 2 mm) and every projection", 0, 1.0, true,
+     1e-3, 1, 5e-3},
 };
 
 // Mean particle volume of the diameters the DEM draws (dem::SizeDistribution, by number):

@@ -71,6 +71,7 @@ RunConfig run_config(const PlanSummary& plan) {
   config.projections = plan.scaled.projections;
   config.controller.cell_radius = 0.5 * plan.scaled.cell_diameter;
   config.controller.cycle = kDemStepsPerCycle * plan.dem.time_step;
+  config.controller.servo.max_speed = plan.preset.servo_max_speed;
   return config;
 }
 

@@ -78,9 +78,8 @@ TinyRun setup(const fs::path& dir, const std::string& material = "glass_beads") 
   s.timeline = expand(s.protocol, problems);
   TimeCompressionParams compression;
   compression.max_inertial_number = 5e-3;  // the quick preset's bound
-  s.plan = summarize(s.protocol, s.timeline, Preset{"tiny", "", 300, 0.05, false}, compression);
+  s.plan = summarize(s.protocol, s.timeline, Preset{"tiny", "", 300, 0.05, false, 5e-3, 1, 0.02}, compression);
   s.config = run_config(s.plan);
-  s.config.controller.servo.max_speed = 0.02;
   return s;
 }
 

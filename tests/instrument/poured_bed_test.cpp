@@ -19,7 +19,7 @@ TEST(PouredBed, SettledFillHeightMatchesTheProtocolWithinTenPercent) {
     ProtocolResult loaded = load_protocol(kProtocols + file);
     ASSERT_TRUE(loaded.is_valid());
     const Protocol& protocol = loaded.protocol;
-    const Preset tiny{"tiny", "a few hundred beads", 500, 0.05, false};
+    const Preset tiny{"tiny", "a few hundred beads", 500, 0.05, false, 1e-3, 1, 5e-3};
     const ScaledExperiment scaled = scale_experiment(protocol, protocol.scan_defaults, tiny);
     join::DemCell cell(protocol, scaled, {});
     const auto table = cell.particles();

@@ -109,6 +109,20 @@ TEST(Presets, PlanSummaryCountsDemStepsFromTheCompressedTime) {
   EXPECT_EQ(s.projections, projections);
   EXPECT_NEAR(s.compression.inertial_number, 1e-3, 1e-12);
   EXPECT_GT(s.bytes, 6 * 4.0 * s.scaled.voxels_x * s.scaled.voxels_x * s.scaled.voxels_z);
+
+  // Run time from the given throughputs: DEM (pour included) per particle-step, CT per bead-view
+  // and per back-projected voxel and view. Halving every throughput doubles every part.
+  Throughput t;
+  t.particle_steps_per_second = 1e6, t.bead_views_per_second = 2e6, t.backprojection_updates_per_second = 1e9;
+  t.preparation_steps = 1e5;
+  const PlanSummary a = summarize(result.protocol, timeline, *find_preset("quick"), {}, t);
+  const double voxels = static_cast<double>(a.scaled.voxels_x * a.scaled.voxels_x * a.scaled.voxels_z);
+  EXPECT_NEAR(a.run_time_dem, (1e5 + a.dem_steps) * a.scaled.particles / 1e6, 1e-9 * a.run_time_dem);
+  EXPECT_NEAR(a.run_time_ct, 1800 * (a.scaled.particles / 2e6 + voxels / 1e9), 1e-9 * a.run_time_ct);
+  EXPECT_DOUBLE_EQ(a.run_time, a.run_time_dem + a.run_time_ct);
+  t.particle_steps_per_second /= 2, t.bead_views_per_second /= 2, t.backprojection_updates_per_second /= 2;
+  EXPECT_NEAR(summarize(result.protocol, timeline, *find_preset("quick"), {}, t).run_time, 2 * a.run_time,
+              1e-9 * a.run_time);
 }
 
 }  // namespace

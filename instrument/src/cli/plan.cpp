@@ -65,10 +65,12 @@ void print_text(const Protocol& protocol, const Timeline& timeline, const PlanSu
   }
   std::printf(
       "\ntotal      instrument %s, simulated %.4g s, %.4g DEM steps, %lld projections, disk ~%s,\n"
-      "           run time ~%s on 2 cores (assumed %.0e particle-steps/s, %.0e voxel-updates/s)\n",
+      "           run time ~%s on 2 cores: DEM %s (with the pour), CT %s\n"
+      "           (vmst bench figures: %.2g particle-steps/s, %.2g bead-views/s, %.2g back-projection updates/s)\n",
       duration(timeline.total_time).c_str(), s.simulated_time, s.dem_steps,
       static_cast<long long>(s.projections), bytes(s.bytes).c_str(), duration(s.run_time).c_str(),
-      kAssumedParticleStepsPerSecond, kAssumedVoxelUpdatesPerSecond);
+      duration(s.run_time_dem).c_str(), duration(s.run_time_ct).c_str(), s.throughput.particle_steps_per_second,
+      s.throughput.bead_views_per_second, s.throughput.backprojection_updates_per_second);
 }
 
 void print_json(const Protocol& protocol, const Timeline& timeline, const PlanSummary& s) {
@@ -95,6 +97,7 @@ void print_json(const Protocol& protocol, const Timeline& timeline, const PlanSu
       .field("inertial_number", s.compression.inertial_number);
   json.field("simulated_time_s", s.simulated_time).field("dem_steps", s.dem_steps);
   json.field("projections", s.projections).field("disk_bytes", s.bytes).field("run_time_s", s.run_time);
+  json.field("run_time_dem_s", s.run_time_dem).field("run_time_ct_s", s.run_time_ct);
   json.key("steps").begin_array();
   for (std::size_t i = 0; i < timeline.actions.size(); ++i) {
     const PlannedAction& a = timeline.actions[i];
@@ -122,9 +125,9 @@ int run_plan(std::span<const std::string> args) {
   const Preset& preset = choose_preset(preset_name, allow_full);
   auto protocol = read_protocol(files[0]);
   if (!protocol) return kExitUsage;
-  std::vector<Problem> problems;
-  const Timeline timeline = expand(*protocol, problems);  // already validated: no problems
-  const PlanSummary summary = summarize(*protocol, timeline, preset);
+  // The timeline and clock the run will use under this preset (settle share, quasi-static bound).
+  const Timeline timeline = expand_for(*protocol, preset);
+  const PlanSummary summary = summarize(*protocol, timeline, preset, time_compression_for(preset));
   if (as_json)
     print_json(*protocol, timeline, summary);
   else

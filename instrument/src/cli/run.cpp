@@ -58,19 +58,6 @@ class ProgressCell final : public Cell {
   std::chrono::steady_clock::time_point last_log_ = std::chrono::steady_clock::now();
 };
 
-// The quick preset's levers (DESIGN.md section 3): a looser quasi-static bound and a shorter
-// load settle. Both are recorded in the session's parameters.
-struct QuickLevers {
-  double max_inertial_number = 1e-3;
-  double settle_fraction = 1;     // of each set_load's settle time
-  double servo_max_speed = 5e-3;  // [m/s, simulated]: compacting the sieved bed
-};
-
-QuickLevers levers_for(const Preset& preset) {
-  if (preset.name == "quick") return {5e-3, 0.25, 0.02};
-  return {};
-}
-
 }  // namespace
 
 int run_run(std::span<const std::string> raw_args) {
@@ -96,14 +83,9 @@ int run_run(std::span<const std::string> raw_args) {
     throw UsageError("run: '" + session_dir + "' exists and is not empty (use --resume or another -o)");
 
   const auto wall_start = std::chrono::steady_clock::now();
-  const QuickLevers levers = levers_for(preset);
-  std::vector<Problem> problems;
-  Timeline timeline = expand(*protocol, problems);
-  for (PlannedAction& a : timeline.actions)
-    if (auto* load = std::get_if<SetLoad>(&a.action)) load->settle_time *= levers.settle_fraction;
-  TimeCompressionParams compression;
-  compression.max_inertial_number = levers.max_inertial_number;
-  const PlanSummary plan = summarize(*protocol, timeline, preset, compression);
+  const Preset& levers = preset;  // its quasi-static bound, settle share and servo speed
+  const Timeline timeline = expand_for(*protocol, preset);
+  const PlanSummary plan = summarize(*protocol, timeline, preset, time_compression_for(preset));
 
   if (resume) {
     // A resume continues the same experiment: the protocol and preset the session was started with.
@@ -129,7 +111,6 @@ int run_run(std::span<const std::string> raw_args) {
 
   RunConfig config = run_config(plan);
   config.controller.cycle = kDemStepsPerCycle * cell.time_step();  // dem's own dt, not the plan's estimate
-  config.controller.servo.max_speed = levers.servo_max_speed;
   SessionMetadata metadata = session_metadata(*protocol, timeline, plan, config, kVersion);
   auto add = [&](const char* key, double value, const char* unit) { add_parameter(metadata, key, value, unit); };
   metadata.parameters += "dem.contact_law = " + fig.contact_law + "\n";

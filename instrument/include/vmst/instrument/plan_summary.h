@@ -19,6 +19,20 @@ struct ActionCost {
   double bytes = 0;              // written to the session
 };
 
+// Throughputs of vmst's own kernels on this 2-core machine, measured by `vmst bench` (the README's
+// benchmark table, quieter-machine figures) and recorded here: plan does not time anything itself.
+struct Throughput {
+  // vmst bench dem: 0.186 us per particle-step on 1 thread, 1.39x on 2 threads.
+  double particle_steps_per_second = 7.5e6;
+  // vmst bench xray: FDK back-projection 1.0 G voxel updates/s per core, 2.2x on 2 threads.
+  double backprojection_updates_per_second = 2.2e9;
+  // vmst bench xray: forward projection 24 ms per view of 100 000 beads on 1 thread, ~2x on 2.
+  double bead_views_per_second = 8e6;
+  // The DEM cell's pour and settle before the protocol starts, in DEM steps (PouredBed test:
+  // 2.1-2.3e5; join::DemCellParams::max_fill_steps bounds it at 2.5e5).
+  double preparation_steps = 2.3e5;
+};
+
 struct PlanSummary {
   Preset preset;
   ScaledExperiment scaled;
@@ -27,15 +41,19 @@ struct PlanSummary {
   std::vector<ActionCost> costs;  // one per timeline action
   double simulated_time = 0, dem_steps = 0, bytes = 0;
   std::int64_t projections = 0;
-  double run_time = 0;  // estimated wall time on 2 cores [s]
+  Throughput throughput;  // what the run-time estimate used
+  double run_time = 0;    // estimated wall time on 2 cores [s]: preparation + DEM + CT
+  double run_time_dem = 0, run_time_ct = 0;  // its parts [s] (preparation counted in run_time_dem)
 };
 
-// Throughputs the run-time estimate assumes for a 2-core machine; replaced by measured
-// figures once dem/ and xray/ have benchmarks.
-inline constexpr double kAssumedParticleStepsPerSecond = 2e6;
-inline constexpr double kAssumedVoxelUpdatesPerSecond = 5e8;
+
+// The timeline a run under `preset` executes: expand(protocol) with each set_load's settle time
+// cut to the preset's settle_fraction (durations and later start times follow).
+Timeline expand_for(const Protocol& protocol, const Preset& preset);
+// The time compression a run under `preset` uses (its quasi-static bound).
+TimeCompressionParams time_compression_for(const Preset& preset);
 
 PlanSummary summarize(const Protocol& protocol, const Timeline& timeline, const Preset& preset,
-                      const TimeCompressionParams& compression = {});
+                      const TimeCompressionParams& compression = {}, const Throughput& throughput = {});
 
 }  // namespace vmst::instrument

@@ -17,6 +17,12 @@ struct Preset {
   double particles = 0;                // the cell is scaled to about this many particles; 0: as written
   double projection_fraction = 1;      // share of the protocol's projections that are simulated
   bool needs_explicit_option = false;  // `full` runs only with --allow-full
+  // The run's levers (DESIGN.md section 3), the same for `vmst plan` and `vmst run` and recorded
+  // in the session's parameters: the quasi-static bound, the share of each set_load's settle time
+  // that is simulated, and the servo's top speed while it compacts the sieved bed [m/s, simulated].
+  double max_inertial_number = 1e-3;
+  double settle_fraction = 1;
+  double servo_max_speed = 5e-3;
 };
 
 std::span<const Preset> presets();  // quick, standard, full

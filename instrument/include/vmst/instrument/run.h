@@ -50,8 +50,8 @@ struct RunConfig {
   std::int64_t max_cycles_per_action = 100000000;
 };
 
-// The run configuration a plan implies: its time compression, the preset's projections and
-// cell radius, and a controller cycle of kDemStepsPerCycle estimated DEM time steps.
+// The run configuration a plan implies: its time compression, the preset's projections, cell
+// radius and servo speed, and a controller cycle of kDemStepsPerCycle estimated DEM time steps.
 inline constexpr int kDemStepsPerCycle = 50;
 RunConfig run_config(const PlanSummary& plan);
 
