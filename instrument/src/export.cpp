@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <sstream>
+#include <tuple>
 #include <unordered_map>
 
 #include "vmst/core/h5.h"
@@ -227,15 +228,16 @@ void write_xdmf(const std::string& path, const std::vector<Frame>& frames, doubl
       std::fprintf(out, "        <Geometry GeometryType=\"XYZ\">\n");
       std::fprintf(out, "          <DataItem Format=\"HDF\" NumberType=\"Float\" Precision=\"8\" Dimensions=\"%llu 3\">%s/position</DataItem>\n", n, at.c_str());
       std::fprintf(out, "        </Geometry>\n");
-      std::fprintf(out, "        <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n");
-      std::fprintf(out, "          <DataItem Format=\"HDF\" NumberType=\"Float\" Precision=\"8\" Dimensions=\"%llu\">%s/radius</DataItem>\n", n, at.c_str());
-      std::fprintf(out, "        </Attribute>\n");
-      std::fprintf(out, "        <Attribute Name=\"id\" AttributeType=\"Scalar\" Center=\"Node\">\n");
-      std::fprintf(out, "          <DataItem Format=\"HDF\" NumberType=\"Int\" Precision=\"8\" Dimensions=\"%llu\">%s/id</DataItem>\n", n, at.c_str());
-      std::fprintf(out, "        </Attribute>\n");
-      std::fprintf(out, "        <Attribute Name=\"displacement\" AttributeType=\"Vector\" Center=\"Node\">\n");
-      std::fprintf(out, "          <DataItem Format=\"HDF\" NumberType=\"Float\" Precision=\"8\" Dimensions=\"%llu 3\">%s/displacement</DataItem>\n", n, at.c_str());
-      std::fprintf(out, "        </Attribute>\n      </Grid>\n");
+      // Node attributes of the points: (name, XDMF type, number type, columns).
+      for (const auto& [field, type, number, columns] :
+           {std::tuple{"radius", "Scalar", "Float", ""}, std::tuple{"id", "Scalar", "Int", ""},
+            std::tuple{"displacement", "Vector", "Float", " 3"}}) {
+        std::fprintf(out, "        <Attribute Name=\"%s\" AttributeType=\"%s\" Center=\"Node\">\n", field, type);
+        std::fprintf(out, "          <DataItem Format=\"HDF\" NumberType=\"%s\" Precision=\"8\" Dimensions=\"%llu%s\">%s/%s</DataItem>\n",
+                     number, n, columns, at.c_str(), field);
+        std::fprintf(out, "        </Attribute>\n");
+      }
+      std::fprintf(out, "      </Grid>\n");
     }
     std::fprintf(out, "    </Grid>\n");
   };

@@ -110,6 +110,9 @@ SessionMetadata session_metadata(const Protocol& protocol, const Timeline& timel
   add("scan.voxel_size", plan.scaled.voxel_size, "m");
   add("dem.stiffness_estimated", plan.dem.stiffness, "N/m");
   add("dem.time_step_estimated", plan.dem.time_step, "s");
+  add("run.max_inertial_number", plan.preset.max_inertial_number, "");
+  add("run.settle_fraction", plan.preset.settle_fraction, "");
+  add("run.servo_max_speed", plan.preset.servo_max_speed, "m/s");
   add("clock.time_compression", config.time_compression, "");
   add("clock.inertial_number", plan.compression.inertial_number, "");
   add("controller.cycle", config.controller.cycle, "s");

@@ -83,7 +83,6 @@ int run_run(std::span<const std::string> raw_args) {
     throw UsageError("run: '" + session_dir + "' exists and is not empty (use --resume or another -o)");
 
   const auto wall_start = std::chrono::steady_clock::now();
-  const Preset& levers = preset;  // its quasi-static bound, settle share and servo speed
   const Timeline timeline = expand_for(*protocol, preset);
   const PlanSummary plan = summarize(*protocol, timeline, preset, time_compression_for(preset));
 
@@ -121,9 +120,6 @@ int run_run(std::span<const std::string> raw_args) {
   add("dem.stiffness_ratio", fig.stiffness_ratio, "");
   add("dem.time_step", fig.time_step, "s");
   add("dem.fill_height", fig.fill_height, "m");
-  add("run.max_inertial_number", levers.max_inertial_number, "");
-  add("run.settle_fraction", levers.settle_fraction, "");
-  add("run.servo_max_speed", levers.servo_max_speed, "m/s");
   add("tomogram.nx", static_cast<double>(grid.nx), "");
   add("tomogram.nz", static_cast<double>(grid.nz), "");
   add("tomogram.voxel_size", grid.voxel_size, "m");
@@ -165,8 +161,8 @@ int run_run(std::span<const std::string> raw_args) {
     std::printf("contacts   E_el %.3g Pa (k_n/(P x50) = %.3g, overlap ~%.1e x50), dt %.3g s\n", fig.e_el,
                 fig.stiffness_ratio, cell_params.overlap_fraction, fig.time_step);
     std::printf("clock      compression %.4g, inertial number %.2g (bound %.0e), settle x%.2f\n",
-                plan.compression.factor, plan.compression.inertial_number, levers.max_inertial_number,
-                levers.settle_fraction);
+                plan.compression.factor, plan.compression.inertial_number, preset.max_inertial_number,
+                preset.settle_fraction);
     std::printf("tomograms  %lld x %lld x %lld voxels of %.3g um, %lld projections\n\n",
                 static_cast<long long>(grid.nx), static_cast<long long>(grid.nx), static_cast<long long>(grid.nz),
                 grid.voxel_size * 1e6, static_cast<long long>(config.projections));
