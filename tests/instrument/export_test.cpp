@@ -244,5 +244,33 @@ TEST(Export, NotASessionIsStatusThreeAndWritesNothing) {
   fs::remove_all(dir);
 }
 
+// info, analyze and export on what is not a (complete) session: a message naming the path and
+// status 3, never a crash, for a random file, an empty directory, a truncated step file and a
+// truncated session.h5.
+TEST(Export, DamagedOrForeignSessionsAreStatusThreeForEveryReader) {
+  const fs::path dir = fresh("damaged");
+  fs::create_directories(dir / "empty");
+  std::ofstream(dir / "random.bin") << "not a session at all";
+  const fs::path step_cut = make_session("damaged_step"), master_cut = make_session("damaged_master");
+  fs::resize_file(step_cut / "steps" / "step_0002.h5", fs::file_size(step_cut / "steps" / "step_0002.h5") / 2);
+  fs::resize_file(master_cut / "session.h5", fs::file_size(master_cut / "session.h5") / 2);
+  for (const char* command : {"info", "analyze", "export"}) {
+    for (const fs::path& path : {dir / "random.bin", dir / "empty", step_cut, master_cut}) {
+      const std::string arg = path.string();
+      const char* argv[] = {"vmst", command, arg.c_str()};
+      testing::internal::CaptureStderr();
+      testing::internal::CaptureStdout();
+      const int status = cli::run(3, argv);
+      const std::string err = testing::internal::GetCapturedStderr();
+      testing::internal::GetCapturedStdout();
+      EXPECT_EQ(status, cli::kExitNotASession) << command << " " << arg << ": " << err;
+      EXPECT_NE(err.find(arg), std::string::npos) << command << ": " << err;
+    }
+  }
+  fs::remove_all(dir);
+  fs::remove_all(step_cut);
+  fs::remove_all(master_cut);
+}
+
 }  // namespace
 }  // namespace vmst::instrument
