@@ -4,7 +4,11 @@
 #include <gtest/gtest.h>
 #include <libxml/parser.h>
 #include <libxml/tree.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <csignal>
 
 #include <cmath>
 #include <filesystem>
@@ -270,6 +274,39 @@ TEST(Export, DamagedOrForeignSessionsAreStatusThreeForEveryReader) {
   fs::remove_all(dir);
   fs::remove_all(step_cut);
   fs::remove_all(master_cut);
+}
+
+// A full disk during an export (a 4 kB file size limit in a child, SIGXFSZ ignored so that the
+// write fails instead of killing it): status 4 with a message, and the session untouched.
+TEST(Export, AFullDiskIsStatusFourAndLeavesTheSessionIntact) {
+  const fs::path dir = make_session("full_disk");
+  const SessionInfo before = read_session_info(dir.string());
+  const std::string arg = dir.string(), out = (dir / "export").string();
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    signal(SIGXFSZ, SIG_IGN);
+    rlimit limit{4096, 4096};
+    setrlimit(RLIMIT_FSIZE, &limit);
+    std::freopen("/dev/null", "w", stdout);
+    std::freopen((out + ".stderr").c_str(), "w", stderr);  // created before the limit bites: tiny
+    const char* argv[] = {"vmst", "export", arg.c_str()};
+    const int code = cli::run(3, argv);
+    std::fflush(stderr);  // _exit flushes nothing
+    _exit(code);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status)) << status;
+  EXPECT_EQ(WEXITSTATUS(status), cli::kExitWriteFailed);
+  std::ifstream in(out + ".stderr");
+  const std::string message((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(message.find("vmst: cannot write"), std::string::npos) << message;
+  EXPECT_NE(message.find(out), std::string::npos) << message;
+  const SessionInfo after = read_session_info(dir.string());
+  EXPECT_EQ(after.steps.size(), before.steps.size());
+  EXPECT_EQ(read_step(dir.string(), 2).tomogram->data, volume(2).data);
+  fs::remove_all(dir);
 }
 
 }  // namespace
