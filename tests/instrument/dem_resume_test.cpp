@@ -9,9 +9,11 @@
 #include <filesystem>
 #include <fstream>
 
+#include "vmst/instrument/join/ct_scanner.h"
 #include "vmst/instrument/join/dem_cell.h"
 #include "vmst/instrument/plan_summary.h"
 #include "vmst/instrument/run.h"
+#include "vmst/xray/materials.h"
 
 namespace vmst::instrument {
 namespace {
@@ -162,6 +164,9 @@ TEST(DemResume, AKclProtocolRunsToTheEndOnTheElastoplasticCementLaw) {
   params.time_compression = s.config.time_compression;
   join::DemCell cell(s.protocol, s.plan.scaled, params);
   EXPECT_EQ(cell.figures().contact_law, "elastoplastic_cement");
+  // The virtual CT sees KCl beads (7.5 /cm at 27.5 keV), not glass.
+  const join::CtScanner ct(cell, join::tomogram_grid(s.plan.scaled, cell), 50e-6, 1);
+  EXPECT_EQ(ct.scene(cell.particles()).materials.at(0).formula, xray::potassium_chloride().formula);
   EXPECT_DOUBLE_EQ(cell.figures().caking_time, 15 * 60.0 / s.config.time_compression);
   s.config.controller.cycle = kDemStepsPerCycle * cell.time_step();
   FingerprintScanner scanner;

@@ -34,7 +34,9 @@ TomogramGrid tomogram_grid(const ScaledExperiment& scaled, const DemCell& cell) 
 
 xray::Scene CtScanner::scene(const analysis::ParticleTable& particles) const {
   xray::Scene scene;
-  scene.materials = {xray::soda_lime_glass(), xray::borosilicate(), xray::peek()};
+  const bool is_kcl = cell_.figures().material == MaterialKind::kcl;
+  scene.materials = {is_kcl ? xray::potassium_chloride() : xray::soda_lime_glass(), xray::borosilicate(),
+                     xray::peek()};
   constexpr int kBead = 0, kWall = 1, kPiston = 2;
   for (std::size_t i = 0; i < particles.size(); ++i)
     scene.spheres.push_back({particles.x[i], particles.y[i], particles.z[i], particles.radius[i], 0, kBead});

@@ -58,6 +58,7 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
     throw std::invalid_argument(text);
   }
   const Sample& sample = protocol.sample;
+  figures.material = sample.material.kind;
   const double x50 = sample.size.median(), stress = highest_stress(protocol);
   // Adhesion from the cohesion number at the lowest stress, F_c = eta sigma x50^2.
   const double f_adh = sample.material.cohesion_number * protocol.limits.min_stress * x50 * x50;

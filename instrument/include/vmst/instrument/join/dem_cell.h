@@ -32,6 +32,7 @@ struct DemCellParams {
 // The chosen contact softening, for the run summary and the session's parameters.
 struct DemCellFigures {
   std::size_t particles = 0;
+  MaterialKind material = MaterialKind::glass_beads;  // of the beads (the scanner's attenuation)
   std::string contact_law;      // hertz_adhesive (glass, model 1) or elastoplastic_cement (KCl, model 3)
   double caking_time = 0;       // model 3's t_c in simulated time [s]; 0 for model 1
   double e_el = 0;              // Hertz modulus used (KCl: of walls and friction) [Pa]
