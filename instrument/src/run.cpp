@@ -71,6 +71,7 @@ RunConfig run_config(const PlanSummary& plan) {
   config.projections = plan.scaled.projections;
   config.controller.cell_radius = 0.5 * plan.scaled.cell_diameter;
   config.controller.cycle = kDemStepsPerCycle * plan.dem.time_step;
+  config.controller.servo.max_speed = plan.preset.levers.servo_max_speed;
   return config;
 }
 
@@ -109,6 +110,9 @@ SessionMetadata session_metadata(const Protocol& protocol, const Timeline& timel
   add("scan.voxel_size", plan.scaled.voxel_size, "m");
   add("dem.stiffness_estimated", plan.dem.stiffness, "N/m");
   add("dem.time_step_estimated", plan.dem.time_step, "s");
+  add("run.max_inertial_number", plan.preset.levers.max_inertial_number, "");
+  add("run.settle_fraction", plan.preset.levers.settle_fraction, "");
+  add("run.servo_max_speed", plan.preset.levers.servo_max_speed, "m/s");
   add("clock.time_compression", config.time_compression, "");
   add("clock.inertial_number", plan.compression.inertial_number, "");
   add("controller.cycle", config.controller.cycle, "s");

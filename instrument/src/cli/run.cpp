@@ -83,14 +83,8 @@ int run_run(std::span<const std::string> raw_args) {
     throw UsageError("run: '" + session_dir + "' exists and is not empty (use --resume or another -o)");
 
   const auto wall_start = std::chrono::steady_clock::now();
-  const RunLevers& levers = preset.levers;
-  std::vector<Problem> problems;
-  Timeline timeline = expand(*protocol, problems);
-  for (PlannedAction& a : timeline.actions)
-    if (auto* load = std::get_if<SetLoad>(&a.action)) load->settle_time *= levers.settle_fraction;
-  TimeCompressionParams compression;
-  compression.max_inertial_number = levers.max_inertial_number;
-  const PlanSummary plan = summarize(*protocol, timeline, preset, compression);
+  const Timeline timeline = expand_for(*protocol, preset);
+  const PlanSummary plan = summarize(*protocol, timeline, preset, time_compression_for(preset));
 
   if (resume) {
     // A resume continues the same experiment: the protocol and preset the session was started with.
@@ -116,7 +110,6 @@ int run_run(std::span<const std::string> raw_args) {
 
   RunConfig config = run_config(plan);
   config.controller.cycle = kDemStepsPerCycle * cell.time_step();  // dem's own dt, not the plan's estimate
-  config.controller.servo.max_speed = levers.servo_max_speed;
   SessionMetadata metadata = session_metadata(*protocol, timeline, plan, config, kVersion);
   auto add = [&](const char* key, double value, const char* unit) { add_parameter(metadata, key, value, unit); };
   metadata.parameters += "dem.contact_law = " + fig.contact_law + "\n";
@@ -127,9 +120,6 @@ int run_run(std::span<const std::string> raw_args) {
   add("dem.stiffness_ratio", fig.stiffness_ratio, "");
   add("dem.time_step", fig.time_step, "s");
   add("dem.fill_height", fig.fill_height, "m");
-  add("run.max_inertial_number", levers.max_inertial_number, "");
-  add("run.settle_fraction", levers.settle_fraction, "");
-  add("run.servo_max_speed", levers.servo_max_speed, "m/s");
   add("tomogram.nx", static_cast<double>(grid.nx), "");
   add("tomogram.nz", static_cast<double>(grid.nz), "");
   add("tomogram.voxel_size", grid.voxel_size, "m");
@@ -171,8 +161,8 @@ int run_run(std::span<const std::string> raw_args) {
     std::printf("contacts   E_el %.3g Pa (k_n/(P x50) = %.3g, overlap ~%.1e x50), dt %.3g s\n", fig.e_el,
                 fig.stiffness_ratio, cell_params.overlap_fraction, fig.time_step);
     std::printf("clock      compression %.4g, inertial number %.2g (bound %.0e), settle x%.2f\n",
-                plan.compression.factor, plan.compression.inertial_number, levers.max_inertial_number,
-                levers.settle_fraction);
+                plan.compression.factor, plan.compression.inertial_number, preset.levers.max_inertial_number,
+                preset.levers.settle_fraction);
     std::printf("tomograms  %lld x %lld x %lld voxels of %.3g um, %lld projections\n\n",
                 static_cast<long long>(grid.nx), static_cast<long long>(grid.nx), static_cast<long long>(grid.nz),
                 grid.voxel_size * 1e6, static_cast<long long>(config.projections));

@@ -59,13 +59,8 @@ int run_serve(std::span<const std::string> raw_args) {
 
   // The run as `vmst run` prepares it for this protocol and preset.
   const RunLevers& levers = preset.levers;
-  std::vector<Problem> problems;
-  Timeline timeline = expand(*protocol, problems);
-  for (PlannedAction& a : timeline.actions)
-    if (auto* load = std::get_if<SetLoad>(&a.action)) load->settle_time *= levers.settle_fraction;
-  TimeCompressionParams compression;
-  compression.max_inertial_number = levers.max_inertial_number;
-  const PlanSummary plan = summarize(*protocol, timeline, preset, compression);
+  const Timeline timeline = expand_for(*protocol, preset);
+  const PlanSummary plan = summarize(*protocol, timeline, preset, time_compression_for(preset));
   std::fprintf(stderr, "vmst serve: pouring %.0f beads into a %.3f mm cell ...\n", plan.scaled.particles,
                plan.scaled.cell_diameter * 1e3);
   join::DemCellParams cell_params;
@@ -78,7 +73,6 @@ int run_serve(std::span<const std::string> raw_args) {
   setup.config = run_config(plan);
   setup.config.controller.cycle = kDemStepsPerCycle * cell.time_step();
   setup.config.controller.cell_radius = 0.5 * plan.scaled.cell_diameter;
-  setup.config.controller.servo.max_speed = levers.servo_max_speed;
   setup.levers = levers;
   setup.session_directory = session_dir;
   SessionMetadata metadata = session_metadata(*protocol, timeline, plan, setup.config, kVersion);
