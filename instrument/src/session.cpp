@@ -421,4 +421,9 @@ std::optional<double> SessionMetadata::parameter(std::string_view key) const {
   return std::nullopt;
 }
 
+double SessionMetadata::required_parameter(std::string_view key, const std::string& session) const {
+  if (const std::optional<double> value = parameter(key)) return *value;
+  throw SessionError(session + ": parameter '" + std::string(key) + "' missing (not a session of vmst run)");
+}
+
 }  // namespace vmst::instrument

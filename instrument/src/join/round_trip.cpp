@@ -22,28 +22,6 @@
 namespace vmst::instrument::join {
 namespace {
 
-// The `key = value unit` lines of the session's parameters.
-std::map<std::string, double> parameters(const std::string& text) {
-  std::map<std::string, double> out;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    const auto eq = line.find(" = ");
-    if (eq == std::string::npos) continue;
-    try {
-      out[line.substr(0, eq)] = std::stod(line.substr(eq + 3));
-    } catch (const std::exception&) {
-    }
-  }
-  return out;
-}
-
-double need(const std::map<std::string, double>& p, const std::string& key, const std::string& path) {
-  const auto it = p.find(key);
-  if (it == p.end()) throw SessionError(path + ": parameter '" + key + "' missing (not a session of vmst run)");
-  return it->second;
-}
-
 // Links of true particles by identity, a -> b.
 analysis::Links links_by_id(const analysis::ParticleTable& a, const analysis::ParticleTable& b) {
   std::unordered_map<std::int64_t, std::int64_t> row;
@@ -69,14 +47,13 @@ struct Pooled {
 
 RoundTrip analyze_session(const std::string& path, bool with_truth) {
   const SessionInfo info = read_session_info(path);
-  const auto p = parameters(info.metadata.parameters);
   TomogramGrid grid;
-  grid.nx = static_cast<std::int64_t>(need(p, "tomogram.nx", path));
-  grid.nz = static_cast<std::int64_t>(need(p, "tomogram.nz", path));
-  grid.voxel_size = need(p, "tomogram.voxel_size", path);
-  grid.centre_z = need(p, "tomogram.centre_z", path);
-  const double d = need(p, "tomogram.particle_diameter", path);
-  const double radius = 0.5 * need(p, "cell.diameter", path);
+  grid.nx = static_cast<std::int64_t>(info.metadata.required_parameter("tomogram.nx", path));
+  grid.nz = static_cast<std::int64_t>(info.metadata.required_parameter("tomogram.nz", path));
+  grid.voxel_size = info.metadata.required_parameter("tomogram.voxel_size", path);
+  grid.centre_z = info.metadata.required_parameter("tomogram.centre_z", path);
+  const double d = info.metadata.required_parameter("tomogram.particle_diameter", path);
+  const double radius = 0.5 * info.metadata.required_parameter("cell.diameter", path);
 
   RoundTrip result;
   result.output_directory = (std::filesystem::path(info.directory) / "analysis").string();

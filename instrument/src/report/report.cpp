@@ -26,28 +26,6 @@ constexpr double kDeg = std::numbers::pi / 180;
 
 // ---- reading what the session and its analysis hold ----
 
-// The `key = value unit` lines of the session's parameters (the same lines analyze_session reads).
-std::map<std::string, double> numeric_parameters(const std::string& text) {
-  std::map<std::string, double> out;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    const auto eq = line.find(" = ");
-    if (eq == std::string::npos) continue;
-    char* end = nullptr;
-    const std::string value = line.substr(eq + 3);
-    const double v = std::strtod(value.c_str(), &end);
-    if (end != value.c_str()) out[line.substr(0, eq)] = v;
-  }
-  return out;
-}
-
-double need(const std::map<std::string, double>& p, const std::string& key, const std::string& session) {
-  const auto it = p.find(key);
-  if (it == p.end()) throw SessionError(session + ": parameter '" + key + "' missing (not a session of vmst run)");
-  return it->second;
-}
-
 // A CSV file of numbers with a header line, as analysis/io writes them: columns by name.
 struct Csv {
   std::map<std::string, std::vector<double>> columns;
@@ -287,13 +265,12 @@ ReportSummary write_report(const std::string& session, const ReportParams& param
     throw std::invalid_argument(message);
   }
   const SessionInfo info = read_session_info(session);
-  const auto p = numeric_parameters(info.metadata.parameters);
   join::TomogramGrid grid;
-  grid.nx = static_cast<std::int64_t>(need(p, "tomogram.nx", session));
-  grid.nz = static_cast<std::int64_t>(need(p, "tomogram.nz", session));
-  grid.voxel_size = need(p, "tomogram.voxel_size", session);
-  grid.centre_z = need(p, "tomogram.centre_z", session);
-  const double cell_radius = 0.5 * need(p, "cell.diameter", session);
+  grid.nx = static_cast<std::int64_t>(info.metadata.required_parameter("tomogram.nx", session));
+  grid.nz = static_cast<std::int64_t>(info.metadata.required_parameter("tomogram.nz", session));
+  grid.voxel_size = info.metadata.required_parameter("tomogram.voxel_size", session);
+  grid.centre_z = info.metadata.required_parameter("tomogram.centre_z", session);
+  const double cell_radius = 0.5 * info.metadata.required_parameter("cell.diameter", session);
 
   std::vector<std::int64_t> tomogram_steps;
   for (const StepSummary& s : info.steps)
@@ -381,7 +358,7 @@ ReportSummary write_report(const std::string& session, const ReportParams& param
       f.step_angle = s.angle - steps.back().angle;
       const analysis::Links links = links_between(frames, frame - 1, frame);
       const analysis::StepPairs pair{&frames.tables[frame - 1], &frames.tables[frame], &links};
-      const double d = 2 * need(p, "tomogram.particle_diameter", session);
+      const double d = 2 * info.metadata.required_parameter("tomogram.particle_diameter", session);
       const analysis::AxisFit axis = analysis::fit_axis(std::span(&pair, 1), d, 0.025 * d);
       const analysis::AngularDisplacement v = analysis::normalized_angular_displacement(
           frames.tables[frame - 1], frames.tables[frame], links, axis, 0, f.step_angle);

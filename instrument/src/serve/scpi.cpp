@@ -321,7 +321,10 @@ std::size_t choice_parameter(const std::string& text, const std::vector<std::str
   for (std::size_t i = 0; i < choices.size(); ++i)
     if (matches_mnemonic(s, choices[i])) return i;
   std::string known;
-  for (std::string_view c : choices) known += (known.empty() ? "" : "|") + std::string(c);
+  for (std::string_view c : choices) {
+    if (!known.empty()) known += '|';
+    known += c;
+  }
   throw ScpiException(kIllegalParameterValue, "'" + std::string(s) + "'; expected " + known);
 }
 

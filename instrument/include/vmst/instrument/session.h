@@ -53,6 +53,8 @@ struct SessionMetadata {
 
   // The number of one `key = value unit` line of `parameters`; nullopt when absent.
   std::optional<double> parameter(std::string_view key) const;
+  // The same, for a parameter an analysis cannot do without: SessionError naming the session.
+  double required_parameter(std::string_view key, const std::string& session) const;
 };
 
 struct Volume {
