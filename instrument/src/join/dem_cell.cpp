@@ -103,14 +103,17 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
 
   dem::TorsionCellParams cell;
   cell.geometry.cylinder_radius = 0.5 * scaled.cell_diameter;
-  // The chapter's 0.1 mm gap and 60 um vanes scaled with the cell, but never below the
-  // largest bead (a narrower gap jams) and one x50 of vane.
-  const double largest = sample.size.largest();
-  cell.geometry.gap = std::max(0.1e-3 * scaled.cell_scale, largest);
+  // The chapter's 0.1 mm gap and 60 um vanes scaled with the cell, but the vanes never below
+  // one x50 and the gap never below two of the largest beads: beads keep their size in a scaled
+  // cell, and two beads side by side across a narrower gap lock between a vane tip and the
+  // turning wall until their overlap runs away (the quick reference run stopped at 12.3 deg with
+  // beads of 18.6 and 27.7 um across a gap of one x90, 40 um). The chapter's gap is 2.4 of its
+  // largest beads.
+  cell.sizes = dem_sizes(sample.size);
+  cell.geometry.gap = std::max(0.1e-3 * scaled.cell_scale, 2 * cell.sizes.largest());
   cell.geometry.vane_height = std::max(60e-6 * scaled.cell_scale, x50);
   cell.geometry.vane_thickness = std::max(40e-6 * scaled.cell_scale, x50);
   cell.geometry.upper_z = scaled.fill_height;
-  cell.sizes = dem_sizes(sample.size);
   cell.particle_count = static_cast<std::size_t>(std::llround(scaled.particles));
   cell.density = sample.material.density;
   cell.pour_speed = params.pour_speed;
