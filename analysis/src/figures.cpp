@@ -77,11 +77,18 @@ void draw_axes(cv::Mat& img, const Frame& f, const Axes& axes) {
   if (y + label.rows <= img.rows) label.copyTo(img(cv::Rect(x, y, label.cols, label.rows)));
 }
 
+// Viridis for t in [0, 1]. OpenCV builds its colour map object on every applyColorMap call
+// (85 % of a report's CPU when called per pixel), so its 256 entries are looked up once, on
+// first use (a function-local static: initialised once, thread-safe, immutable after).
 cv::Scalar colour(double t) {
-  cv::Mat one(1, 1, CV_8UC1, cv::Scalar(std::clamp(t, 0.0, 1.0) * 255.0));
-  cv::Mat c;
-  cv::applyColorMap(one, c, cv::COLORMAP_VIRIDIS);
-  const cv::Vec3b v = c.at<cv::Vec3b>(0, 0);
+  static const cv::Mat table = [] {
+    cv::Mat ramp(1, 256, CV_8UC1), c;
+    for (int i = 0; i < 256; ++i) ramp.at<unsigned char>(0, i) = static_cast<unsigned char>(i);
+    cv::applyColorMap(ramp, c, cv::COLORMAP_VIRIDIS);
+    return c;
+  }();
+  const int i = static_cast<int>(std::lround(std::clamp(t, 0.0, 1.0) * 255.0));  // as the 8-bit cast rounds
+  const cv::Vec3b v = table.at<cv::Vec3b>(0, i);
   return {double(v[0]), double(v[1]), double(v[2])};
 }
 
