@@ -252,9 +252,60 @@ Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, do
   return c;
 }
 
+// Lower envelope along one contiguous line, in place: f[q] <- min_p (q - p)^2 + f[p], with
+// background (0) beyond both ends. Only the foreground run holding q matters (a site beyond a
+// background voxel b is farther than b itself), so each run is solved alone between its two
+// background sites (Felzenszwalb-Huttenlocher), and background voxels cost nothing.
+struct EnvelopeScratch {
+  std::vector<double> f, z;
+  std::vector<long> v;
+  explicit EnvelopeScratch(std::size_t n) : f(n + 2), z(n + 3), v(n + 2) {}
+};
+
+void lower_envelope(std::uint16_t* line, std::size_t n, EnvelopeScratch& s) {
+  for (std::size_t a = 0; a < n;) {
+    if (!line[a]) {
+      ++a;
+      continue;
+    }
+    std::size_t b = a;
+    while (b < n && line[b]) ++b;
+    // Sites a - 1 .. b at local positions 0 .. m - 1 (background at both ends).
+    const long m = long(b - a) + 2;
+    s.f[0] = 0, s.f[std::size_t(m - 1)] = 0;
+    for (std::size_t q = a; q < b; ++q) s.f[q - a + 1] = line[q];
+    int k = 0;
+    s.v[0] = 0, s.z[0] = -1e300, s.z[1] = 1e300;
+    for (long q = 1; q < m; ++q) {
+      const double fq = s.f[std::size_t(q)] + double(q) * double(q);
+      double x;
+      for (;;) {
+        const long p = s.v[std::size_t(k)];
+        x = (fq - (s.f[std::size_t(p)] + double(p) * double(p))) / (2.0 * double(q - p));
+        if (x <= s.z[std::size_t(k)] && k > 0) {
+          --k;
+          continue;
+        }
+        break;
+      }
+      ++k;
+      s.v[std::size_t(k)] = q, s.z[std::size_t(k)] = x, s.z[std::size_t(k) + 1] = 1e300;
+    }
+    k = 0;
+    for (long q = 1; q < m - 1; ++q) {
+      while (s.z[std::size_t(k) + 1] < double(q)) ++k;
+      const long p = s.v[std::size_t(k)];
+      const double d = double(q - p) * double(q - p) + s.f[std::size_t(p)];
+      line[a + std::size_t(q - 1)] = static_cast<std::uint16_t>(std::min<double>(d, kMaxDistance2));
+    }
+    a = b;
+  }
+}
+
 // Squared Euclidean distance to the nearest background voxel, in place on a map where the
 // foreground holds kInside and background 0. Outside the volume counts as background.
-// Separable exact transform (Felzenszwalb-Huttenlocher lower envelope of parabolas).
+// Separable exact transform: 1D distances along x, then lower envelopes along y and z on
+// tiles of kTile lines gathered into contiguous scratch (strided lines miss the cache).
 void distance_transform(std::vector<std::uint16_t>& map, std::array<std::size_t, 3> dims) {
   const auto [nx, ny, nz] = dims;
   // x: 1D distance by two scans.
@@ -273,55 +324,29 @@ void distance_transform(std::vector<std::uint16_t>& map, std::array<std::size_t,
       row[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(m * m, kMaxDistance2));
     }
   }
-  // y and z: lower envelope over sites with virtual background at -1 and n.
-  auto pass = [&](std::size_t n, std::size_t stride, std::size_t lines, auto start_of) {
+  constexpr std::size_t kTile = 16;
+  // Lines along an axis of length n and stride `stride`; `outer` groups of nx lines, group g
+  // starting at g * group_stride; within a group, line i starts at i (x runs fastest).
+  auto pass = [&](std::size_t n, std::size_t stride, std::size_t outer, std::size_t group_stride) {
 #pragma omp parallel
     {
-      std::vector<double> f(n + 2), zb(n + 3);
-      std::vector<long> v(n + 2);
-      std::vector<std::uint32_t> out(n);
+      EnvelopeScratch scratch(n);
+      std::vector<std::uint16_t> tile(kTile * n);
 #pragma omp for schedule(static)
-      for (std::size_t line = 0; line < lines; ++line) {
-        std::uint16_t* base = map.data() + start_of(line);
-        // Sites q = -1 .. n, stored at q + 1.
-        f[0] = 0;
-        f[n + 1] = 0;
-        for (std::size_t q = 0; q < n; ++q) f[q + 1] = base[q * stride];
-        int k = 0;
-        v[0] = -1;
-        zb[0] = -1e300;
-        zb[1] = 1e300;
-        for (long q = 0; q <= long(n); ++q) {
-          const double fq = f[q + 1];
-          double s;
-          for (;;) {
-            const long p = v[k];
-            s = ((fq + double(q) * q) - (f[p + 1] + double(p) * p)) / (2.0 * (q - p));
-            if (s <= zb[k] && k > 0) {
-              --k;
-              continue;
-            }
-            break;
-          }
-          ++k;
-          v[k] = q;
-          zb[k] = s;
-          zb[k + 1] = 1e300;
+      for (std::size_t g = 0; g < outer; ++g)
+        for (std::size_t i0 = 0; i0 < nx; i0 += kTile) {
+          const std::size_t w = std::min(kTile, nx - i0);
+          std::uint16_t* base = map.data() + g * group_stride + i0;
+          for (std::size_t q = 0; q < n; ++q)
+            for (std::size_t t = 0; t < w; ++t) tile[t * n + q] = base[q * stride + t];
+          for (std::size_t t = 0; t < w; ++t) lower_envelope(tile.data() + t * n, n, scratch);
+          for (std::size_t q = 0; q < n; ++q)
+            for (std::size_t t = 0; t < w; ++t) base[q * stride + t] = tile[t * n + q];
         }
-        k = 0;
-        for (long q = 0; q < long(n); ++q) {
-          while (zb[k + 1] < q) ++k;
-          const long p = v[k];
-          const double d = double(q - p) * (q - p) + f[p + 1];
-          out[q] = static_cast<std::uint32_t>(std::min<double>(d, kMaxDistance2));
-        }
-        for (std::size_t q = 0; q < n; ++q)
-          if (base[q * stride]) base[q * stride] = static_cast<std::uint16_t>(out[q]);
-      }
     }
   };
-  pass(ny, nx, nx * nz, [nx, ny](std::size_t l) { return (l % nx) + (l / nx) * nx * ny; });
-  pass(nz, nx * ny, nx * ny, [](std::size_t l) { return l; });
+  pass(ny, nx, nz, nx * ny);  // y: one group per slice
+  pass(nz, nx * ny, ny, nx);  // z: one group per row index j
 }
 
 }  // namespace
@@ -533,60 +558,67 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     }
   }
   std::sort(markers.begin(), markers.end());  // labels in scan order, as before
-  std::vector<std::int32_t> labels(n, 0);
+  // While flooding, a voxel's label word holds what the flood asks of it, so each neighbour
+  // costs one random read (the flood waits on memory: a level's voxels lie on shells all over
+  // the volume): kNotForeground on the background, -1 - level on foreground not yet reached,
+  // the label once reached. Levels are the squared distances, highest first.
+  constexpr std::int32_t kNotForeground = INT32_MIN + 1;
+  std::vector<std::int32_t> labels(n);
   std::uint16_t max_d2 = 0;
-  for (auto d : map) max_d2 = std::max(max_d2, d);
-  auto key = [&](std::size_t p) { return std::size_t(max_d2 - map[p]); };
+#pragma omp parallel for schedule(static) reduction(max : max_d2)
+  for (std::size_t p = 0; p < n; ++p) max_d2 = std::max(max_d2, map[p]);
+  std::vector<std::size_t> level_count(std::size_t(max_d2) + 1, 0);
+  for (std::size_t p = 0; p < n; ++p) {
+    const std::int32_t level = std::int32_t(max_d2) - std::int32_t(map[p]);
+    labels[p] = map[p] ? -1 - level : kNotForeground;
+    level_count[std::size_t(level)] += map[p] != 0;
+  }
+  auto is_unreached = [](std::int32_t l) { return l < 0 && l != kNotForeground; };
   std::int32_t next_label = 0;
   const std::uint32_t nx32 = std::uint32_t(nx), plane32 = std::uint32_t(nx * ny);  // 32-bit index arithmetic
   {
-    std::vector<std::vector<std::uint32_t>> buckets(std::size_t(max_d2) + 1);
     // Most voxels wait in the bucket of their own level: reserving those sizes avoids the
     // doubling copies (reserved pages are only touched, so counted, when filled).
-    {
-      std::vector<std::size_t> count(buckets.size(), 0);
-      for (std::size_t p = 0; p < n; ++p)
-        if (map[p]) ++count[key(p)];
-      for (std::size_t b = 0; b < buckets.size(); ++b) buckets[b].reserve(count[b]);
-    }
+    std::vector<std::vector<std::uint32_t>> buckets(level_count.size());
+    for (std::size_t b = 0; b < buckets.size(); ++b) buckets[b].reserve(level_count[b]);
     for (auto m : markers) {
+      buckets[std::size_t(-1 - labels[m])].push_back(m);
       labels[m] = ++next_label;
-      buckets[key(m)].push_back(m);
     }
     auto flood_from = [&](std::uint32_t p, std::size_t level) {
       // 32-bit division: the volume is below 2^32 voxels, and this runs once per voxel.
       const std::uint32_t k = p / plane32, rest = p - k * plane32, j = rest / nx32, i = rest - j * nx32;
       const std::int32_t l = labels[p];
-      auto visit = [&](std::size_t q) {
-        if (map[q] && !labels[q]) {
+      auto visit = [&](std::uint32_t q) {
+        const std::int32_t lq = labels[q];
+        if (is_unreached(lq)) {
           labels[q] = l;
-          buckets[std::max(level, key(q))].push_back(static_cast<std::uint32_t>(q));
+          buckets[std::max(level, std::size_t(-1 - lq))].push_back(q);
         }
       };
       if (i > 0) visit(p - 1);
       if (i + 1 < nx) visit(p + 1);
-      if (j > 0) visit(p - nx);
-      if (j + 1 < ny) visit(p + nx);
-      if (k > 0) visit(p - nx * ny);
-      if (k + 1 < nz) visit(p + nx * ny);
+      if (j > 0) visit(p - nx32);
+      if (j + 1 < ny) visit(p + nx32);
+      if (k > 0) visit(p - plane32);
+      if (k + 1 < nz) visit(p + plane32);
     };
     for (std::size_t level = 0; level < buckets.size(); ++level) {
-      for (std::size_t head = 0; head < buckets[level].size(); ++head)
-        flood_from(buckets[level][head], level);
+      for (std::size_t head = 0; head < buckets[level].size(); ++head) flood_from(buckets[level][head], level);
       std::vector<std::uint32_t>().swap(buckets[level]);
     }
     // Foreground components no marker reached (hollow shells with a weak correlation, small
     // fragments) get one label each; the size filter decides on them.
     std::vector<std::uint32_t> component;
     for (std::size_t p = 0; p < n; ++p) {
-      if (!map[p] || labels[p]) continue;
+      if (!is_unreached(labels[p])) continue;
       labels[p] = ++next_label;
       component.assign(1, static_cast<std::uint32_t>(p));
       for (std::size_t head = 0; head < component.size(); ++head) {
         const std::size_t q = component[head];
         const std::size_t i = q % nx, j = (q / nx) % ny, k = q / (nx * ny);
         auto visit = [&](std::size_t r) {
-          if (map[r] && !labels[r])
+          if (is_unreached(labels[r]))
             labels[r] = next_label, component.push_back(static_cast<std::uint32_t>(r));
         };
         if (i > 0) visit(q - 1);
@@ -599,6 +631,9 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     }
   }
   out.markers = static_cast<std::size_t>(next_label);
+#pragma omp parallel for schedule(static)
+  for (std::size_t p = 0; p < n; ++p)
+    if (labels[p] == kNotForeground) labels[p] = 0;
   // Voxels outside the container are set aside like contested ones: no band grows into them
   // and neither the grey centres nor the background level see them.
   for_each_outside_run(rows, volume.dims, [&](std::size_t first, std::size_t count) {
