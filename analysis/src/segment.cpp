@@ -525,18 +525,49 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   //    FIFO within a level, so the result depends on nothing but the data).
   distance_transform(map, volume.dims);
   // One marker per particle whatever its size: a particle much wider than the mask has a flat
-  // correlation that can peak twice. A candidate within the larger of its own and a stronger
-  // marker's distance to the background lies in that marker's particle; two particles in
-  // contact have their centres r1 + r2 apart, beyond either radius.
+  // correlation that peaks wherever the noise puts it. A candidate lies in a stronger marker's
+  // particle when it is within the larger of their distances to the background (two particles
+  // in contact have their centres r1 + r2 apart, beyond either radius), or when the straight
+  // line between them never comes closer to the background than the nearer of the two ends,
+  // less kChordSlack voxels (a quarter of it for small ones): inside a convex particle the distance to the surface is concave
+  // along any chord, while between two particles it falls to the neck between them. (The
+  // first rule alone left markers on both sides of the centre of the largest beads, a third
+  // of a radius off: split beads were most of the false positives of the widest size range.)
   std::vector<std::uint32_t> markers;
   {
+    constexpr double kChordSlack = 1.0, kChordMinimum = 2.0;  // [voxels]: the integer map's rounding
     std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
       return a.value > b.value || (a.value == b.value && a.p < b.p);
     });
     std::uint16_t reach2 = 1;
     for (const Candidate& m : candidates) reach2 = std::max(reach2, map[m.p]);
-    const std::size_t cell = static_cast<std::size_t>(std::ceil(std::sqrt(double(reach2))));
+    // Candidates further apart than the sum of their distances to the background are in
+    // different particles; the cells cover that range.
+    const std::size_t cell = static_cast<std::size_t>(std::ceil(2.0 * std::sqrt(double(reach2)) + 1.0));
     const std::size_t cx = nx / cell + 1, cy = ny / cell + 1, cz = nz / cell + 1;
+    auto at = [&](long i, long j, long k) { return map[(std::size_t(k) * ny + std::size_t(j)) * nx + std::size_t(i)]; };
+    auto same_particle = [&](long i, long j, long k, std::uint32_t q) {
+      const long qi = long(q % nx), qj = long((q / nx) % ny), qk = long(q / (nx * ny));
+      const long di = qi - i, dj = qj - j, dk = qk - k;
+      const long dist2 = di * di + dj * dj + dk * dk;
+      const long own2 = long(at(i, j, k)), other2 = long(map[q]);
+      if (dist2 < std::max(own2, other2)) return true;
+      const double own = std::sqrt(double(own2)), other = std::sqrt(double(other2));
+      const double dist = std::sqrt(double(dist2));
+      if (dist > own + other + 1.0) return false;
+      // Ends this close to the background (specks, slivers) have no interior to test a chord in.
+      const double low = std::min(own, other);
+      if (low < kChordMinimum) return false;
+      const double floor2 = std::pow(low - std::min(kChordSlack, 0.25 * low), 2);
+      const int steps = static_cast<int>(std::ceil(2.0 * dist));  // half-voxel steps
+      for (int s = 1; s < steps; ++s) {
+        const double t = double(s) / steps;
+        const long a = std::lround(double(i) + t * double(di)), b = std::lround(double(j) + t * double(dj)),
+                   c = std::lround(double(k) + t * double(dk));
+        if (double(at(a, b, c)) < floor2) return false;
+      }
+      return true;
+    };
     std::vector<std::vector<std::uint32_t>> cells(cx * cy * cz);
     for (const Candidate& m : candidates) {
       const long i = long(m.p % nx), j = long((m.p / nx) % ny), k = long(m.p / (nx * ny));
@@ -545,13 +576,11 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       for (long c3 = std::max(0L, ck - 1); c3 <= std::min(long(cz) - 1, ck + 1) && !is_inside_another; ++c3)
         for (long c2 = std::max(0L, cj - 1); c2 <= std::min(long(cy) - 1, cj + 1) && !is_inside_another; ++c2)
           for (long c1 = std::max(0L, ci - 1); c1 <= std::min(long(cx) - 1, ci + 1) && !is_inside_another; ++c1)
-            for (std::uint32_t q : cells[(std::size_t(c3) * cy + std::size_t(c2)) * cx + std::size_t(c1)]) {
-              const long di = long(q % nx) - i, dj = long((q / nx) % ny) - j, dk = long(q / (nx * ny)) - k;
-              if (di * di + dj * dj + dk * dk < long(std::max(map[q], map[m.p]))) {
+            for (std::uint32_t q : cells[(std::size_t(c3) * cy + std::size_t(c2)) * cx + std::size_t(c1)])
+              if (same_particle(i, j, k, q)) {
                 is_inside_another = true;
                 break;
               }
-            }
       if (is_inside_another) continue;
       cells[(std::size_t(ck) * cy + std::size_t(cj)) * cx + std::size_t(ci)].push_back(m.p);
       markers.push_back(m.p);

@@ -69,13 +69,15 @@ TEST(Segment, HollowParticleIsOneParticle) {
 
 TEST(Segment, SizeFilterRemovesArtefactsAndDeterministicOverThreads) {
   auto s = synthetic::pack_box({80, 80, 80}, kD, 60, 3.0, 91);
-  // Two artefacts: a speck of 3 voxels diameter and a blob of 2.5 d (a fused clump).
-  s.push_back({70.0, 70.0, 70.0, 1.5});
+  // Two artefacts: a speck of 5 voxels diameter and a blob of 2.5 d (a fused clump). (A speck
+  // of 3 voxels does not reach the threshold after the blur: it was never segmented, and the
+  // small fragment this test counted was a piece of the split blob.)
+  s.push_back({70.0, 70.0, 70.0, 2.5});
   s.push_back({20.0, 20.0, 20.0, 1.25 * kD});
   std::vector<synthetic::Sphere> clean;
   for (const auto& p : s) {
     bool near_blob = std::hypot(p.x - 20, p.y - 20, p.z - 20) < 1.25 * kD + 0.5 * kD + 1 && p.r < kD;
-    bool near_speck = std::hypot(p.x - 70, p.y - 70, p.z - 70) < 0.5 * kD + 3 && p.r > 2;
+    bool near_speck = std::hypot(p.x - 70, p.y - 70, p.z - 70) < 0.5 * kD + 4 && p.r > 3;
     if (!near_blob && !near_speck) clean.push_back(p);
   }
   synthetic::Imaging im;
