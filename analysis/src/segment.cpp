@@ -529,13 +529,13 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   // particle when it is within the larger of their distances to the background (two particles
   // in contact have their centres r1 + r2 apart, beyond either radius), or when the straight
   // line between them never comes closer to the background than the nearer of the two ends,
-  // less kChordSlack voxels (a quarter of it for small ones): inside a convex particle the distance to the surface is concave
+  // less kChordSlack voxels: inside a convex particle the distance to the surface is concave
   // along any chord, while between two particles it falls to the neck between them. (The
   // first rule alone left markers on both sides of the centre of the largest beads, a third
   // of a radius off: split beads were most of the false positives of the widest size range.)
   std::vector<std::uint32_t> markers;
   {
-    constexpr double kChordSlack = 1.0, kChordMinimum = 2.0;  // [voxels]: the integer map's rounding
+    constexpr double kChordSlack = 0.5, kChordMinimum = 2.0;  // [voxels]: the integer map's rounding
     std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
       return a.value > b.value || (a.value == b.value && a.p < b.p);
     });
@@ -558,7 +558,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       // Ends this close to the background (specks, slivers) have no interior to test a chord in.
       const double low = std::min(own, other);
       if (low < kChordMinimum) return false;
-      const double floor2 = std::pow(low - std::min(kChordSlack, 0.25 * low), 2);
+      const double floor2 = std::pow(low - kChordSlack, 2);
       const int steps = static_cast<int>(std::ceil(2.0 * dist));  // half-voxel steps
       for (int s = 1; s < steps; ++s) {
         const double t = double(s) / steps;
