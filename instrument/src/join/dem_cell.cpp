@@ -13,6 +13,7 @@
 #include "vmst/core/h5.h"
 #include "vmst/dem/checkpoint.h"
 #include "vmst/dem/contact/registry.h"
+#include "vmst/instrument/join/material_laws.h"
 
 namespace vmst::instrument::join {
 namespace {
@@ -34,14 +35,6 @@ double highest_stress(const Protocol& protocol) {
   return stress;
 }
 
-// Hertz modulus giving an overlap of `fraction` x50 between two x50 beads carrying P x50^2:
-// F = 4/3 E sqrt(r_eff) xi^(3/2) with r_eff = x50/4.
-double soft_modulus(double stress, double x50, double fraction) {
-  const double force = stress * x50 * x50, xi = fraction * x50;
-  return force / (4.0 / 3.0 * std::sqrt(0.25 * x50) * std::pow(xi, 1.5));
-}
-
-
 dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& scaled, const DemCellParams& params,
                            DemCellFigures& figures, dem::TorsionCellGeometry& geometry) {
   if (const auto problems = params.validate(); !problems.empty()) {
@@ -52,53 +45,19 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
   const Sample& sample = protocol.sample;
   figures.material = sample.material.kind;
   const double x50 = sample.size.median(), stress = highest_stress(protocol);
-  // Adhesion from the cohesion number at the lowest stress, F_c = eta sigma x50^2.
-  const double f_adh = sample.material.cohesion_number * protocol.limits.min_stress * x50 * x50;
-  const double soft = soft_modulus(stress, x50, params.overlap_fraction);
-  dem::contact::ContactParams laws;
-  if (sample.material.kind == MaterialKind::glass_beads) {
-    figures.e_el = std::min(sample.material.youngs_modulus, soft);
-    figures.stiffness = 4.0 / 3.0 * figures.e_el * 0.5 * x50;
-    dem::contact::ContactLawParams<dem::contact::HertzAdhesiveParams> glass_laws;
-    dem::contact::MaterialParams<dem::contact::HertzAdhesiveParams> glass;
-    glass.normal.e_el = figures.e_el;
-    glass.normal.f_adh = f_adh;
-    glass.friction = dem::contact::glass_bead_friction(figures.e_el, x50, sample.material.friction);
-    glass_laws.materials.push_back(glass);
-    laws = glass_laws;
-    figures.contact_law = "hertz_adhesive";
-  } else {
-    // KCl, model 3 (chapter eqs. 6-7): plastic loading k_1 = sigma_pl 2 pi r_eff, softened as glass
-    // is (at most the same overlap at the highest stress) but never stiffer than the measured
-    // contact stiffness; elastic unloading 3x stiffer at that overlap; adhesion F_c at first contact
-    // turning into cement 10 F_c on the caking time, compressed with the clock (DESIGN.md 3).
-    // k_1 is linear, so unlike Hertz it does not stiffen in a hard impact: it is also kept stiff
-    // enough that two x50 beads meeting at the pour's speed (leaving the sieve, then falling
-    // twice the fill height under the fill gravity) overlap by at most 2 % of x50.
-    const double r_eff = 0.25 * x50, xi = params.overlap_fraction * x50;
-    const double m_eff = 0.5 * sample.material.density * M_PI / 6 * x50 * x50 * x50;
-    const double impact = params.pour_speed + std::sqrt(4 * params.fill_gravity * scaled.fill_height);
-    const double k1 = std::min(sample.material.contact_stiffness,
-                               std::max(stress * x50 * x50 / xi, m_eff * std::pow(impact / (0.02 * x50), 2)));
-    dem::contact::MaterialParams<dem::contact::ElastoplasticCementParams> kcl;
-    kcl.normal.sigma_pl = k1 / (kcl.normal.c_pl * r_eff);
-    kcl.normal.e_el = 3 * k1 / (kcl.normal.c_el * std::sqrt(r_eff * xi));
-    kcl.normal.sigma_adh = f_adh / (kcl.normal.chi_adh * r_eff * r_eff);
-    kcl.normal.sigma_cem = 10 * f_adh / (kcl.normal.chi_cem * r_eff * xi);
-    kcl.normal.t_c = sample.material.caking_time > 0 ? sample.material.caking_time / params.time_compression
-                                                      : std::numeric_limits<double>::infinity();
-    figures.stiffness = k1;
-    // Walls are Hertzian (model 1): the modulus glass would get, the same overlap at the highest
-    // stress. Friction springs from the Hertz modulus of the same k_n = 4/3 E x50/2 as k_1.
-    figures.e_el = soft;
-    kcl.wall.e_el = soft;
-    kcl.friction = dem::contact::glass_bead_friction(k1 / (4.0 / 3.0 * 0.5 * x50), x50, sample.material.friction);
-    dem::contact::ContactLawParams<dem::contact::ElastoplasticCementParams> kcl_laws;
-    kcl_laws.materials.push_back(kcl);
-    laws = kcl_laws;
-    figures.contact_law = "elastoplastic_cement";
-    figures.caking_time = kcl.normal.t_c;
-  }
+  MaterialLawsInput input;
+  input.x50 = x50;
+  input.lowest_stress = protocol.limits.min_stress;
+  input.highest_stress = stress;
+  input.overlap_fraction = params.overlap_fraction;
+  // The pour's impacts: leaving the sieve, then falling twice the fill height under the fill gravity.
+  input.impact_speed = params.pour_speed + std::sqrt(4 * params.fill_gravity * scaled.fill_height);
+  input.time_compression = params.time_compression;
+  const MaterialLaws laws = material_laws(sample.material, input);
+  figures.contact_law = laws.contact_law;
+  figures.e_el = laws.e_el;
+  figures.stiffness = laws.stiffness;
+  figures.caking_time = laws.caking_time;
   figures.stiffness_ratio = figures.stiffness / (stress * x50);
 
   dem::TorsionCellParams cell;
@@ -116,7 +75,7 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
   cell.pour_speed = params.pour_speed;
   cell.seed = protocol.seed;
   geometry = cell.geometry;
-  dem::TorsionCell made = dem::make_torsion_cell(cell, dem::contact::make_contact_model(laws));
+  dem::TorsionCell made = dem::make_torsion_cell(cell, dem::contact::make_contact_model(laws.params));
   made.model.integration.gravity = Eigen::Vector3d(0, 0, -params.fill_gravity);
   figures.particles = made.state.particles.size();
   return made;

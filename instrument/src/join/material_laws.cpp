@@ -1,0 +1,67 @@
+#include "vmst/instrument/join/material_laws.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace vmst::instrument::join {
+namespace {
+
+// Hertz modulus giving an overlap of `fraction` x50 between two x50 beads carrying P x50^2:
+// F = 4/3 E sqrt(r_eff) xi^(3/2) with r_eff = x50/4.
+double soft_modulus(double stress, double x50, double fraction) {
+  const double force = stress * x50 * x50, xi = fraction * x50;
+  return force / (4.0 / 3.0 * std::sqrt(0.25 * x50) * std::pow(xi, 1.5));
+}
+
+}  // namespace
+
+MaterialLaws material_laws(const Material& material, const MaterialLawsInput& in) {
+  MaterialLaws out;
+  const double x50 = in.x50, stress = in.highest_stress;
+  // Adhesion from the cohesion number at the lowest stress, F_c = eta sigma x50^2.
+  const double f_adh = material.cohesion_number * in.lowest_stress * x50 * x50;
+  const double soft = soft_modulus(stress, x50, in.overlap_fraction);
+  if (material.kind == MaterialKind::glass_beads) {
+    out.e_el = std::min(material.youngs_modulus, soft);
+    out.stiffness = 4.0 / 3.0 * out.e_el * 0.5 * x50;
+    dem::contact::ContactLawParams<dem::contact::HertzAdhesiveParams> glass_laws;
+    dem::contact::MaterialParams<dem::contact::HertzAdhesiveParams> glass;
+    glass.normal.e_el = out.e_el;
+    glass.normal.f_adh = f_adh;
+    glass.friction = dem::contact::glass_bead_friction(out.e_el, x50, material.friction);
+    glass_laws.materials.push_back(glass);
+    out.params = glass_laws;
+    out.contact_law = "hertz_adhesive";
+    return out;
+  }
+  // KCl, model 3 (chapter eqs. 6-7): plastic loading k_1 = sigma_pl 2 pi r_eff, softened as glass
+  // is (at most the same overlap at the highest stress) but never stiffer than the measured
+  // contact stiffness; elastic unloading 3x stiffer at that overlap; adhesion F_c at first contact
+  // turning into cement 10 F_c on the caking time, compressed with the clock (DESIGN.md 3).
+  const double r_eff = 0.25 * x50, xi = in.overlap_fraction * x50;
+  const double m_eff = 0.5 * material.density * M_PI / 6 * x50 * x50 * x50;
+  const double k1 = std::min(material.contact_stiffness,
+                             std::max(stress * x50 * x50 / xi, m_eff * std::pow(in.impact_speed / (0.02 * x50), 2)));
+  dem::contact::MaterialParams<dem::contact::ElastoplasticCementParams> kcl;
+  kcl.normal.sigma_pl = k1 / (kcl.normal.c_pl * r_eff);
+  kcl.normal.e_el = 3 * k1 / (kcl.normal.c_el * std::sqrt(r_eff * xi));
+  kcl.normal.sigma_adh = f_adh / (kcl.normal.chi_adh * r_eff * r_eff);
+  kcl.normal.sigma_cem = 10 * f_adh / (kcl.normal.chi_cem * r_eff * xi);
+  kcl.normal.t_c = material.caking_time > 0 ? material.caking_time / in.time_compression
+                                            : std::numeric_limits<double>::infinity();
+  out.stiffness = k1;
+  // Walls are Hertzian (model 1): the modulus glass would get, the same overlap at the highest
+  // stress. Friction springs from the Hertz modulus of the same k_n = 4/3 E x50/2 as k_1.
+  out.e_el = soft;
+  kcl.wall.e_el = soft;
+  kcl.friction = dem::contact::glass_bead_friction(k1 / (4.0 / 3.0 * 0.5 * x50), x50, material.friction);
+  dem::contact::ContactLawParams<dem::contact::ElastoplasticCementParams> kcl_laws;
+  kcl_laws.materials.push_back(kcl);
+  out.params = kcl_laws;
+  out.contact_law = "elastoplastic_cement";
+  out.caking_time = kcl.normal.t_c;
+  return out;
+}
+
+}  // namespace vmst::instrument::join
