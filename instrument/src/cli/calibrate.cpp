@@ -1,0 +1,210 @@
+// `vmst calibrate`: the plane-shear calibration experiments of issue 8 part 2 (chapter
+// sections 2.3.2-2.3.4) on the 3D vane-wall cell (instrument/calibration.h).
+//   vmst calibrate friction --target-mu-macro 0.45 [--normal-stress 5kPa] [--material glass]
+//     the contact friction mu giving a macroscopic tau/sigma, by a bracketed root search
+//   vmst calibrate yield-locus [--material kcl] [--preshear-stress 2kPa]
+//     the Schulze/Jenike yield locus: cohesion, sigma_c, sigma_1, ff_c and Jenike's class
+// The default is reduced (a few hundred beads, I = 1e-2, strain 2: minutes on 2 cores);
+// --chapter takes a larger cell at I = 1e-3 (hours).
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "json.h"
+#include "subcommands.h"
+#include "vmst/instrument/calibration.h"
+#include "vmst/instrument/cli.h"
+#include "vmst/instrument/units.h"
+
+namespace vmst::cli {
+namespace {
+
+using instrument::Dimension;
+using instrument::PlaneShearParams;
+
+std::vector<double> numbers(const std::string& text, const std::string& option) {
+  std::vector<double> out;
+  std::stringstream s(text);
+  std::string item;
+  while (std::getline(s, item, ',')) {
+    try {
+      std::size_t used = 0;
+      out.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw UsageError("--" + option + ": not a comma-separated list of numbers: " + text);
+    }
+  }
+  if (out.empty()) throw UsageError("--" + option + ": empty list");
+  return out;
+}
+
+double quantity(const std::string& text, Dimension dimension, const std::string& option) {
+  try {
+    return instrument::parse_quantity(text, dimension);
+  } catch (const instrument::UnitError& e) {
+    throw UsageError("--" + option + ": " + e.what());
+  }
+}
+
+// The options both experiments share: material, cell size, rate, strain.
+PlaneShearParams shear_options(Options& options, double default_stress, const char* stress_option,
+                               const char* stress_help) {
+  PlaneShearParams p;
+  const std::string material = options.value_or("material", "glass", "glass (glass_beads) or kcl");
+  const bool chapter = options.flag("chapter", "larger cell (4000 beads, 20 x 10 x50) at I = 1e-3, strain 3 (hours)");
+  const std::string stress = options.value_or(stress_option, instrument::format_quantity(default_stress, Dimension::stress), stress_help);
+  if (material == "kcl") {
+    p.material = instrument::material_defaults(instrument::MaterialKind::kcl);
+    // KCl's x10 = 3 um, x50 = 20 um, x90 = 50 um: the fines set the time step (t ~ d with a
+    // linear law) and dominate the count, so the distribution is cut to [x50/2, x90].
+    p.x50 = 20e-6;
+    p.sizes = dem::SizeDistribution::from_x10_x50_x90(3e-6, 20e-6, 50e-6);
+    p.sizes.d_min = 10e-6, p.sizes.d_max = 50e-6;
+  } else if (material == "glass" || material == "glass_beads") {
+    p.material = instrument::material_defaults(instrument::MaterialKind::glass_beads);
+    p.x50 = 30e-6;
+    p.sizes = dem::SizeDistribution::from_x10_x50_x90(20e-6, 30e-6, 40e-6);
+  } else {
+    throw UsageError("--material: '" + material + "' is not one of: glass, kcl");
+  }
+  if (chapter) {
+    p.particle_count = 4000, p.length_x = 20, p.length_y = 10;
+    p.inertial_number = 1e-3, p.strain = 3;
+  }
+  p.particle_count = static_cast<std::size_t>(options.integer_or("particles", static_cast<long>(p.particle_count), "beads"));
+  p.length_x = options.number_or("length-x", p.length_x, "periodic length along the shear [x50]");
+  p.length_y = options.number_or("length-y", p.length_y, "periodic width [x50]");
+  p.inertial_number = options.number_or("inertial-number", p.inertial_number, "I = gamma_dot x50 / sqrt(sigma/rho)");
+  p.strain = options.number_or("strain", p.strain, "shear strain of each run");
+  p.block_strain = options.number_or("block-strain", p.block_strain, "averaging block");
+  p.material.cohesion_number = options.number_or("cohesion-number", p.material.cohesion_number, "eta = F_c/(sigma x50^2) at 0.5 kPa");
+  p.seed = static_cast<std::uint64_t>(options.integer_or("seed", 1, "seed of sizes and the initial gas"));
+  p.threads = static_cast<int>(options.integer_or("threads", 0, "DEM threads (0: automatic)"));
+  p.normal_stress = quantity(stress, Dimension::stress, stress_option);
+  return p;
+}
+
+void print_run(const char* label, double mu, const instrument::PlaneShearResult& r) {
+  std::printf("  %-8s mu = %.4f  mu_macro = %.4f +- %.4f  (warm-up %zu of %zu blocks, I = %.2g, solid fraction %.3f, "
+              "max overlap %.2g d, %.0f s)\n",
+              label, mu, r.mu_macro, r.mu_uncertainty, r.warmup_blocks, r.block_mu.size(), r.inertial_number,
+              r.solid_fraction, r.max_overlap_fraction, r.seconds);
+  std::fflush(stdout);
+}
+
+void report_setup(const instrument::PlaneShearBench& bench, const instrument::PlaneShearResult& first) {
+  const PlaneShearParams& p = bench.params();
+  std::printf("plane shear: %s, %zu beads, box %.0f x %.0f x50, gap %.1f x50 between vane tips, sigma = %s,\n"
+              "  k_n/(sigma x50) = %.3g, gamma_dot = %.3g 1/s (I = %.2g), strain %.2g in blocks of %.2g, compaction %.0f s\n",
+              instrument::material_name(p.material.kind), p.particle_count, p.length_x, p.length_y, first.gap / p.x50,
+              instrument::format_quantity(p.normal_stress, Dimension::stress).c_str(), first.stiffness_ratio,
+              first.shear_rate, p.inertial_number, p.strain, p.block_strain, bench.compaction_seconds());
+}
+
+int calibrate_friction(std::span<const std::string> args) {
+  Options options("calibrate", "contact friction mu giving a target mu_macro = tau/sigma in plane shear", args);
+  const auto target = options.value("target-mu-macro", "the macroscopic friction coefficient wanted (required)");
+  const std::string bracket = options.value_or("bracket", "0.05,1", "mu_low,mu_high of the search");
+  const long runs = options.integer_or("max-runs", 6, "plane-shear runs at most, the bracket's ends included");
+  const double tolerance = options.number_or("tolerance", 0.005, "stop when |mu_macro - target| <= max(this, its uncertainty)");
+  const auto json_path = options.value("json", "also write the curve and the answer to this file");
+  PlaneShearParams p = shear_options(options, 5e3, "normal-stress", "normal stress of the calibration (chapter: 5 kPa)");
+  options.positionals("friction", 1, 1);
+  if (!options.finish()) return 0;
+  if (!target) throw UsageError("--target-mu-macro is required");
+  instrument::FrictionSearchParams search;
+  search.target = quantity(*target, Dimension::dimensionless, "target-mu-macro");
+  const std::vector<double> ends = numbers(bracket, "bracket");
+  if (ends.size() != 2) throw UsageError("--bracket: two numbers, mu_low,mu_high");
+  search.mu_low = ends[0], search.mu_high = ends[1];
+  search.max_evaluations = static_cast<int>(runs);
+  search.tolerance = tolerance;
+  std::vector<std::string> problems = p.validate();
+  for (const auto& q : search.validate()) problems.push_back(q);
+  if (!problems.empty()) {
+    for (const auto& q : problems) std::fprintf(stderr, "vmst calibrate friction: %s\n", q.c_str());
+    return kExitUsage;
+  }
+
+  const instrument::PlaneShearBench bench(p);
+  std::vector<instrument::PlaneShearResult> results;
+  const instrument::FrictionCalibration cal = instrument::find_friction(search, [&](double mu) {
+    results.push_back(bench.shear(mu));
+    if (results.size() == 1) report_setup(bench, results.front());
+    print_run(("run " + std::to_string(results.size())).c_str(), mu, results.back());
+    return instrument::FrictionPoint{mu, results.back().mu_macro, results.back().mu_uncertainty};
+  });
+  std::printf("curve mu_macro(mu), sorted:\n");
+  std::vector<instrument::FrictionPoint> sorted = cal.curve;
+  std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.mu < b.mu; });
+  for (const auto& q : sorted) std::printf("  %.4f  %.4f +- %.4f\n", q.mu, q.mu_macro, q.uncertainty);
+  double inertial = 0;
+  for (const auto& r : results) inertial += r.inertial_number / static_cast<double>(results.size());
+  if (!cal.is_bracketed)
+    std::printf("target mu_macro = %.4f is outside [%.4f, %.4f] of the bracket: widen --bracket\n", search.target,
+                cal.curve[0].mu_macro, cal.curve[1].mu_macro);
+  std::printf("mu = %.4f +- %.4f for mu_macro = %.4f at sigma = %s (%s, inertial number I = %.2g)\n", cal.mu,
+              cal.mu_uncertainty, search.target, instrument::format_quantity(p.normal_stress, Dimension::stress).c_str(),
+              cal.is_converged ? "converged" : "not converged: interpolated in the last bracket", inertial);
+  if (json_path) {
+    JsonWriter json;
+    json.begin_object().field("material", instrument::material_name(p.material.kind));
+    json.field("normal_stress", p.normal_stress).field("particles", static_cast<std::int64_t>(p.particle_count));
+    json.field("inertial_number", inertial).field("target_mu_macro", search.target);
+    json.field("mu", cal.mu).field("mu_uncertainty", cal.mu_uncertainty);
+    json.field("bracketed", cal.is_bracketed).field("converged", cal.is_converged);
+    json.key("curve").begin_array();
+    for (std::size_t k = 0; k < cal.curve.size(); ++k)
+      json.begin_object().field("mu", cal.curve[k].mu).field("mu_macro", cal.curve[k].mu_macro)
+          .field("uncertainty", cal.curve[k].uncertainty).field("solid_fraction", results[k].solid_fraction)
+          .field("warmup_blocks", static_cast<std::int64_t>(results[k].warmup_blocks)).end_object();
+    json.end_array().end_object();
+    std::ofstream(*json_path) << json.str() << "\n";
+  }
+  return cal.is_bracketed ? 0 : kExitFailure;
+}
+
+int calibrate_yield_locus(std::span<const std::string> args) {
+  Options options("calibrate", "Schulze/Jenike yield locus on the 3D plane-shear cell: cohesion, ff_c, Jenike's class", args);
+  const std::string fractions = options.value_or("failure-fractions", "0.25,0.5,0.75", "sigma_i / sigma_pre");
+  const double failure_strain = options.number_or("failure-strain", 0.2, "shear strain to failure");
+  const double window = options.number_or("window-strain", 0.02, "the peak is the largest mean over this strain");
+  const double relax = options.number_or("relax-time", 10, "at rest at sigma_i before shearing [x50 sqrt(rho/sigma_pre)]");
+  PlaneShearParams p = shear_options(options, 2e3, "preshear-stress", "sigma_pre");
+  options.positionals("yield-locus", 1, 1);
+  if (!options.finish()) return 0;
+  if (const auto problems = p.validate(); !problems.empty()) {
+    for (const auto& q : problems) std::fprintf(stderr, "vmst calibrate yield-locus: %s\n", q.c_str());
+    return kExitUsage;
+  }
+  const instrument::PlaneShearBench bench(p);
+  const instrument::YieldTestResult r = bench.yield_test(numbers(fractions, "failure-fractions"), failure_strain, window, relax);
+  const auto kpa = [](double pa) { return pa / 1e3; };
+  std::printf("%s, %zu beads, sigma_pre = %.3g kPa, I = %.2g, eta = %.2g at 0.5 kPa\n",
+              instrument::material_name(p.material.kind), p.particle_count, kpa(p.normal_stress), p.inertial_number,
+              p.material.cohesion_number);
+  std::printf("  preshear (sigma, tau) = (%.3f, %.3f) kPa\n", kpa(r.preshear.sigma), kpa(r.preshear.tau));
+  for (const auto& f : r.failure) std::printf("  failure  (sigma, tau) = (%.3f, %.3f) kPa\n", kpa(f.sigma), kpa(f.tau));
+  const auto& l = r.locus;
+  std::printf("  cohesion c = %.3f kPa, phi_i = %.1f deg, sigma_c = %.3f kPa, sigma_1 = %.3f kPa, phi_e = %.1f deg\n",
+              kpa(l.cohesion), l.friction_angle * 180 / M_PI, kpa(l.sigma_c), kpa(l.sigma_1), l.effective_angle * 180 / M_PI);
+  std::printf("  ff_c = %.3g: %s%s\n", l.ff_c, std::string(analysis::name(l.flowability)).c_str(),
+              l.is_valid ? "" : " (locus not valid)");
+  return l.is_valid ? 0 : kExitFailure;
+}
+
+}  // namespace
+
+int run_calibrate(std::span<const std::string> args) {
+  if (!args.empty() && args[0] == "friction") return calibrate_friction(args);
+  if (!args.empty() && args[0] == "yield-locus") return calibrate_yield_locus(args);
+  if (!args.empty() && (args[0] == "--help" || args[0] == "-h")) {
+    std::printf("usage: vmst calibrate friction|yield-locus [options]  (--help after the experiment lists them)\n");
+    return 0;
+  }
+  throw UsageError("calibrate: expected an experiment, friction or yield-locus");
+}
+
+}  // namespace vmst::cli
