@@ -194,12 +194,13 @@ PlaneShearBench::PlaneShearBench(const PlaneShearParams& params) : packing_(std:
   c.model.integration.time_step_fraction = params.time_step_fraction;
   pk.area = cp.geometry.length_x * cp.geometry.length_y;
 
-  // A gas: random velocities up to the closing speed, so that the packing forgets the lattice.
+  // A gas: random velocities up to half the closing speed, so that the packing forgets the lattice.
   std::mt19937_64 generator(params.seed ^ 0x5deece66dULL);
   std::uniform_real_distribution<double> u(-1, 1);
-  const double v_c = params.closing_speed * pk.stress_speed;
+  const double v_c = params.closing_speed * pk.stress_speed, v_gas = 0.5 * v_c;
   dem::ParticleState& p = c.state.particles;
-  for (std::size_t i = 0; i < p.size(); ++i) p.vx[i] = v_c * u(generator), p.vy[i] = v_c * u(generator), p.vz[i] = v_c * u(generator);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    p.vx[i] = v_gas * u(generator), p.vy[i] = v_gas * u(generator), p.vz[i] = v_gas * u(generator);
 
   // Closing: the upper wall moves down at v_c until it carries a fifth of the load (mean over
   // a chunk of steps, not a single impact of the gas).

@@ -48,6 +48,27 @@ double quantity(const std::string& text, Dimension dimension, const std::string&
   }
 }
 
+// A tabulated distribution conditioned on [lo, hi]: the same piecewise-linear CDF between
+// the knots, renormalised (dem's tabulated kind draws from its whole table).
+dem::SizeDistribution truncated(const dem::SizeDistribution& t, double lo, double hi) {
+  const auto cdf = [&](double d) {
+    for (std::size_t k = 1; k < t.table_diameter.size(); ++k)
+      if (d <= t.table_diameter[k]) {
+        const double a = t.table_diameter[k - 1], b = t.table_diameter[k];
+        return t.table_cumulative[k - 1] + (d - a) / (b - a) * (t.table_cumulative[k] - t.table_cumulative[k - 1]);
+      }
+    return 1.0;
+  };
+  dem::SizeDistribution out = t;
+  out.table_diameter = {lo};
+  for (double d : t.table_diameter)
+    if (d > lo && d < hi) out.table_diameter.push_back(d);
+  out.table_diameter.push_back(hi);
+  out.table_cumulative.clear();
+  for (double d : out.table_diameter) out.table_cumulative.push_back((cdf(d) - cdf(lo)) / (cdf(hi) - cdf(lo)));
+  return out;
+}
+
 // The options both experiments share: material, cell size, rate, strain.
 PlaneShearParams shear_options(Options& options, double default_stress, const char* stress_option,
                                const char* stress_help) {
@@ -58,10 +79,14 @@ PlaneShearParams shear_options(Options& options, double default_stress, const ch
   if (material == "kcl") {
     p.material = instrument::material_defaults(instrument::MaterialKind::kcl);
     // KCl's x10 = 3 um, x50 = 20 um, x90 = 50 um: the fines set the time step (t ~ d with a
-    // linear law) and dominate the count, so the distribution is cut to [x50/2, x90].
+    // linear law) and dominate the count, the coarse set the smallest periodic box, so the
+    // distribution is cut to [x50/2, 2 x50]; the box is then at least 3 (d_max + skin) wide.
     p.x50 = 20e-6;
-    p.sizes = dem::SizeDistribution::from_x10_x50_x90(3e-6, 20e-6, 50e-6);
-    p.sizes.d_min = 10e-6, p.sizes.d_max = 50e-6;
+    p.sizes = truncated(dem::SizeDistribution::from_x10_x50_x90(3e-6, 20e-6, 50e-6), 10e-6, 40e-6);
+    p.length_x = 12, p.length_y = 7, p.particle_count = 400;
+    // Model 3's linear loading does not stiffen as Hertz does: force chains and the small
+    // pairs overlap several times the typical overlap, so it is halved (as a run's cell does).
+    p.overlap_fraction = 5e-4;
   } else if (material == "glass" || material == "glass_beads") {
     p.material = instrument::material_defaults(instrument::MaterialKind::glass_beads);
     p.x50 = 30e-6;
@@ -78,6 +103,7 @@ PlaneShearParams shear_options(Options& options, double default_stress, const ch
   p.length_y = options.number_or("length-y", p.length_y, "periodic width [x50]");
   p.inertial_number = options.number_or("inertial-number", p.inertial_number, "I = gamma_dot x50 / sqrt(sigma/rho)");
   p.strain = options.number_or("strain", p.strain, "shear strain of each run");
+  p.overlap_fraction = options.number_or("overlap-fraction", p.overlap_fraction, "contacts softened to this overlap / x50 at the stress");
   p.block_strain = options.number_or("block-strain", p.block_strain, "averaging block");
   p.material.cohesion_number = options.number_or("cohesion-number", p.material.cohesion_number, "eta = F_c/(sigma x50^2) at 0.5 kPa");
   p.seed = static_cast<std::uint64_t>(options.integer_or("seed", 1, "seed of sizes and the initial gas"));

@@ -51,10 +51,10 @@ struct PlaneShearParams {
   double vane_height = 1, vane_thickness = 1;  // [x50]
   std::size_t particle_count = 500;
   double closing_speed = 0.3;               // of the upper wall before it is loaded [sqrt(sigma/rho)]
-  double ramp_time = 20, hold_time = 20;    // load ramp and hold before shearing [t_0]
+  double ramp_time = 10, hold_time = 10;    // load ramp and hold before shearing [t_0]
   double strain = 2;                        // shear strain of a run
   double block_strain = 0.1;                // averaging blocks
-  double time_step_fraction = 0.05;         // of the shortest collision time
+  double time_step_fraction = 0.1;          // of the shortest contact time (the friction springs')
   std::uint64_t seed = 1;
   int threads = 0;                          // DEM threads (0: dem's choice)
 

@@ -1,0 +1,208 @@
+// The plane-shear calibration (issue 8 part 2): the steady-state rule on constructed series,
+// the root search on a closed-form curve, and on a small 3D vane cell of glass beads: mu_macro
+// rises with the contact friction, is low without it, and the search recovers a friction
+// from its own mu_macro.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "vmst/instrument/calibration.h"
+
+namespace vmst::instrument {
+namespace {
+
+// A transient decaying onto 0.4 with a fixed +-0.01 alternation: MSER cuts the transient and
+// the mean is the plateau; the standard error is that of the alternation.
+TEST(SteadyState, CutsTheTransientAndAveragesThePlateau) {
+  std::vector<double> x;
+  for (int i = 0; i < 30; ++i) x.push_back(0.4 + 0.3 * std::exp(-i / 1.5) + (i % 2 ? 0.01 : -0.01));
+  const SteadyState s = steady_state(x);
+  EXPECT_GE(s.warmup, 4u) << "0.3 exp(-i/1.5) is below the noise only from i ~ 5";
+  EXPECT_LE(s.warmup, 15u);
+  EXPECT_NEAR(s.mean, 0.4, 0.003);
+  const double m = static_cast<double>(x.size() - s.warmup);
+  EXPECT_NEAR(s.standard_error, 0.01 / std::sqrt(m), 0.5 * 0.01 / std::sqrt(m));
+  EXPECT_THROW(steady_state({1, 2, 3}), std::invalid_argument);
+}
+
+TEST(SteadyState, AStationarySeriesKeepsEveryBlock) {
+  const std::vector<double> x{0.50, 0.52, 0.49, 0.51, 0.50, 0.48, 0.52, 0.50};
+  const SteadyState s = steady_state(x);
+  EXPECT_LE(s.warmup, 1u);
+  EXPECT_NEAR(s.mean, 0.5025, 0.005);
+}
+
+// mu_macro = 0.1 + 0.5 mu / (0.2 + mu) reaches 0.4 at mu = 0.3 exactly.
+FrictionPoint closed_form(double mu) { return {mu, 0.1 + 0.5 * mu / (0.2 + mu), 0.002}; }
+
+TEST(FrictionSearch, FindsTheRootOfAClosedFormCurve) {
+  FrictionSearchParams p;
+  p.target = 0.4;
+  p.mu_low = 0.02, p.mu_high = 1.5;
+  p.max_evaluations = 10;
+  p.tolerance = 1e-4;
+  const FrictionCalibration c = find_friction(p, closed_form);
+  ASSERT_TRUE(c.is_bracketed);
+  ASSERT_TRUE(c.is_converged) << c.curve.size() << " evaluations";
+  // |f| <= 0.002 (the point's uncertainty) and the slope at 0.3 is 0.5 * 0.2 / 0.25 = 0.4.
+  EXPECT_NEAR(c.mu, 0.3, 0.002 / 0.4 * 1.01);
+  EXPECT_NEAR(c.mu_uncertainty, 0.002 / 0.4, 0.002 / 0.4 * 0.8) << "the point's uncertainty over a secant slope";
+  EXPECT_LE(c.curve.size(), 10u);
+}
+
+TEST(FrictionSearch, ReportsATargetOutsideTheBracket) {
+  FrictionSearchParams p;
+  p.target = 0.7;  // the curve never exceeds 0.6
+  const FrictionCalibration c = find_friction(p, closed_form);
+  EXPECT_FALSE(c.is_bracketed);
+  EXPECT_FALSE(c.is_converged);
+  EXPECT_EQ(c.curve.size(), 2u) << "only the ends were run";
+  EXPECT_DOUBLE_EQ(c.mu, p.mu_high) << "the nearer end";
+  p.mu_low = -1;
+  EXPECT_THROW(find_friction(p, closed_form), std::invalid_argument);
+}
+
+// A small cell of glass beads at 5 kPa: 8 x 5 x50 periodic box, 150 beads, short runs.
+PlaneShearParams small_glass() {
+  PlaneShearParams p;
+  p.material = material_defaults(MaterialKind::glass_beads);
+  p.sizes = dem::SizeDistribution::from_x10_x50_x90(20e-6, 30e-6, 40e-6);
+  p.length_x = 8, p.length_y = 5;  // periodic lengths >= 3 (d_max + skin)
+  p.particle_count = 150;
+  p.strain = 0.6;
+  p.block_strain = 0.075;
+  return p;
+}
+
+class PlaneShear : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { bench_ = new PlaneShearBench(small_glass()); }
+  static void TearDownTestSuite() {
+    delete bench_;
+    bench_ = nullptr;
+  }
+  static const PlaneShearResult& at(double mu) {
+    for (auto& [m, r] : runs())
+      if (m == mu) return r;
+    runs().emplace_back(mu, bench_->shear(mu));
+    const PlaneShearResult& r = runs().back().second;
+    std::printf("mu = %.3f: mu_macro = %.4f +- %.4f (warm-up %zu of %zu), sigma = %.0f Pa, I = %.3g, phi = %.3f, %.1f s\n",
+                mu, r.mu_macro, r.mu_uncertainty, r.warmup_blocks, r.block_mu.size(), r.sigma, r.inertial_number,
+                r.solid_fraction, r.seconds);
+    return r;
+  }
+  static std::vector<std::pair<double, PlaneShearResult>>& runs() {
+    static std::vector<std::pair<double, PlaneShearResult>> cache;
+    return cache;
+  }
+  static PlaneShearBench* bench_;
+};
+PlaneShearBench* PlaneShear::bench_ = nullptr;
+
+TEST_F(PlaneShear, HoldsTheNormalStressAndShearsQuasiStatically) {
+  const PlaneShearResult& r = at(0.1);
+  EXPECT_NEAR(r.sigma / 5e3, 1, 0.03) << "the force-controlled wall holds sigma";
+  EXPECT_NEAR(r.inertial_number, 1e-2, 1e-3);
+  EXPECT_GT(r.solid_fraction, 0.45);
+  EXPECT_LT(r.solid_fraction, 0.66);
+  EXPECT_GE(r.block_mu.size() - r.warmup_blocks, 4u) << "MSER searches the first half only";
+}
+
+// Frictionless spheres flow at mu_macro ~ 0.1 in the quasi-static limit (Peyneau & Roux,
+// PRE 77, 011307, 2008); the rolling arm sqrt(2 r_eff xi) the chapter keeps at mu = 0, the
+// vanes and I = 1e-2 add a little, so "a few tenths at most": below 0.3.
+TEST_F(PlaneShear, MacroscopicFrictionRisesWithContactFrictionFromALowValue) {
+  const PlaneShearResult& r0 = at(0);
+  const PlaneShearResult& r05 = at(0.05);
+  const PlaneShearResult& r1 = at(0.1);
+  EXPECT_GT(r0.mu_macro, 0.03);
+  EXPECT_LT(r0.mu_macro, 0.3);
+  const auto rises = [](const PlaneShearResult& a, const PlaneShearResult& b) {
+    return b.mu_macro - a.mu_macro > 2 * std::hypot(a.mu_uncertainty, b.mu_uncertainty);
+  };
+  EXPECT_TRUE(rises(r0, r05)) << r0.mu_macro << " -> " << r05.mu_macro;
+  EXPECT_TRUE(rises(r0, r1)) << r0.mu_macro << " -> " << r1.mu_macro;
+  EXPECT_GE(r1.mu_macro, r05.mu_macro - 2 * std::hypot(r05.mu_uncertainty, r1.mu_uncertainty));
+}
+
+// The calibration run backwards: the target is mu_macro measured at mu = 0.05 on the same
+// packing (the runs are deterministic), the search starts from [0, 0.1], where the curve is
+// steep; above mu ~ 0.15 it flattens into the noise of this small cell.
+TEST_F(PlaneShear, RootSearchRecoversAFrictionFromItsOwnMacroscopicFriction) {
+  const double truth = 0.05;
+  FrictionSearchParams p;
+  p.target = at(truth).mu_macro;
+  p.mu_low = 0, p.mu_high = 0.1;
+  p.max_evaluations = 4;
+  p.tolerance = 0.005;
+  const FrictionCalibration c = find_friction(p, [](double mu) {
+    const PlaneShearResult& r = at(mu);
+    return FrictionPoint{mu, r.mu_macro, r.mu_uncertainty};
+  });
+  ASSERT_TRUE(c.is_bracketed);
+  std::printf("recovered mu = %.4f +- %.4f (truth %.2f) after %zu runs\n", c.mu, c.mu_uncertainty, truth, c.curve.size());
+  EXPECT_NEAR(c.mu, truth, std::max(3 * c.mu_uncertainty, 0.01));
+  EXPECT_LT(c.mu_uncertainty, 0.02);
+}
+
+}  // namespace
+}  // namespace vmst::instrument
+
+namespace vmst::instrument {
+namespace {
+
+// The yield locus on the 3D cell with the real parameter sets (chapter: ring shear tests found
+// the glass beads free flowing, KCl very cohesive to cohesive). KCl's adhesion is eta = 1 at
+// 0.5 kPa on x50 = 20 um (F_adh / (sigma_pre x50^2) = 0.5 at sigma_pre = 1 kPa), the glass
+// beads' eta = 0.2 on x50 = 30 um (0.1): KCl's cohesion is clearly positive, the glass beads'
+// a fraction of it and small against sigma_pre.
+PlaneShearParams small(MaterialKind kind) {
+  PlaneShearParams p;
+  p.material = material_defaults(kind);
+  p.normal_stress = 1e3;
+  p.strain = 0.6;
+  p.block_strain = 0.05;
+  if (kind == MaterialKind::kcl) {
+    // KCl cut to [x50/2, 2 x50] (x10 = 3 um would set a 7x shorter step), as vmst calibrate does.
+    p.x50 = 20e-6;
+    p.sizes.kind = dem::SizeDistribution::Kind::tabulated;
+    p.sizes.table_diameter = {10e-6, 20e-6, 40e-6};
+    p.sizes.table_cumulative = {0, 0.47, 1};
+    p.length_x = 10, p.length_y = 7, p.particle_count = 220;
+    p.overlap_fraction = 5e-4;  // the linear law does not stiffen in force chains (as vmst calibrate)
+  } else {
+    p.sizes = dem::SizeDistribution::from_x10_x50_x90(20e-6, 30e-6, 40e-6);
+    p.length_x = 10, p.length_y = 5, p.particle_count = 250;
+  }
+  return p;
+}
+
+TEST(PlaneShearYieldLocus, KclIsCohesiveGlassBeadsNearlyCohesionless) {
+  YieldTestResult r[2];
+  const MaterialKind kinds[2] = {MaterialKind::kcl, MaterialKind::glass_beads};
+  for (int k = 0; k < 2; ++k) {
+    const PlaneShearBench bench(small(kinds[k]));
+    r[k] = bench.yield_test({0.25, 0.5, 0.75}, 0.2, 0.04, 5);
+    const auto& l = r[k].locus;
+    std::printf("%s: preshear (%.0f, %.0f) Pa, failure", material_name(kinds[k]), r[k].preshear.sigma, r[k].preshear.tau);
+    for (const auto& f : r[k].failure) std::printf(" (%.0f, %.0f)", f.sigma, f.tau);
+    std::printf(" Pa; c = %.0f Pa, phi_i = %.1f deg, sigma_c = %.0f Pa, sigma_1 = %.0f Pa, ff_c = %.3g (%s)\n", l.cohesion,
+                l.friction_angle * 180 / M_PI, l.sigma_c, l.sigma_1, l.ff_c, std::string(analysis::name(l.flowability)).c_str());
+    EXPECT_NEAR(r[k].preshear.sigma / 1e3, 1, 0.03) << "the wall holds sigma_pre";
+  }
+  const auto& kcl = r[0].locus;
+  const auto& glass = r[1].locus;
+  EXPECT_GT(kcl.cohesion, 0.1e3) << "clearly cohesive: 10 % of sigma_pre";
+  EXPECT_LT(std::abs(glass.cohesion), 0.05e3) << "nearly cohesionless";
+  EXPECT_GT(kcl.cohesion, 2 * std::abs(glass.cohesion));
+  // KCl: Jenike's cohesive or very cohesive (ff_c < 4), as the ring shear test found. The
+  // glass beads' steady-flow circle is not asserted: in this 250-bead cell their preshear
+  // point lies above the line through the failure points (no tangent circle); the larger
+  // cell of vmst calibrate yield-locus gives ff_c > 10 (README).
+  ASSERT_TRUE(kcl.is_valid);
+  EXPECT_LT(kcl.ff_c, 4);
+}
+
+}  // namespace
+}  // namespace vmst::instrument
