@@ -1,0 +1,185 @@
+#include "vmst/analysis/observables.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "vmst/analysis/density.h"
+#include "vmst/analysis/kinematics.h"
+#include "vmst/analysis/shear.h"
+
+namespace vmst::analysis {
+namespace {
+
+// Mean of the samples in each of `bins` equal time parts of the trace; an empty part takes the
+// sample nearest its centre (a short move may hold fewer samples than bins).
+std::vector<double> binned_means(const Trace& trace, int bins) {
+  std::vector<double> mean(static_cast<std::size_t>(bins), 0.0);
+  if (trace.time.empty()) return mean;
+  const double t0 = trace.time.front(), t1 = trace.time.back();
+  const double width = std::max(t1 - t0, 1e-300) / bins;
+  std::vector<int> count(static_cast<std::size_t>(bins), 0);
+  for (std::size_t i = 0; i < trace.time.size(); ++i) {
+    const int b = std::clamp(static_cast<int>((trace.time[i] - t0) / width), 0, bins - 1);
+    mean[static_cast<std::size_t>(b)] += trace.value[i];
+    ++count[static_cast<std::size_t>(b)];
+  }
+  for (int b = 0; b < bins; ++b) {
+    const auto k = static_cast<std::size_t>(b);
+    if (count[k] > 0) {
+      mean[k] /= count[k];
+      continue;
+    }
+    const double centre = t0 + (b + 0.5) * width;
+    std::size_t nearest = 0;
+    for (std::size_t i = 1; i < trace.time.size(); ++i)
+      if (std::abs(trace.time[i] - centre) < std::abs(trace.time[nearest] - centre)) nearest = i;
+    mean[k] = trace.value[nearest];
+  }
+  return mean;
+}
+
+double change_over(const Trace& trace) {
+  return trace.value.empty() ? 0.0 : trace.value.back() - trace.value.front();
+}
+
+double finite_or(double value, double fallback) {
+  return std::isfinite(value) ? value : fallback;
+}
+
+// Slices of `volume` covering heights [z0, z1], clamped to the volume.
+std::pair<std::size_t, std::size_t> slab(const Volume& volume, double z0, double z1) {
+  const double last = static_cast<double>(volume.dims[2] - 1);
+  const auto k = [&](double z) {
+    return static_cast<std::size_t>(std::clamp(std::round((z - volume.origin[2]) / volume.voxel_size), 0.0, last));
+  };
+  return {k(z0), k(z1)};
+}
+
+}  // namespace
+
+std::vector<std::string> ObservableParams::validate() const {
+  std::vector<std::string> problems;
+  if (!(cell_radius > 0)) problems.push_back("cell_radius must be positive");
+  if (!(particle_diameter > 0)) problems.push_back("particle_diameter must be positive");
+  if (!(z_high > z_low)) problems.push_back("z_high must lie above z_low");
+  if (angle_bins < 1) problems.push_back("angle_bins must be at least 1");
+  if (band_bins < 1) problems.push_back("band_bins must be at least 1");
+  if (density_r < 1 || density_z < 1) problems.push_back("density_r and density_z must be at least 1");
+  if (grey_bins < 1) problems.push_back("grey_bins must be at least 1");
+  if (!(grey_extent > 0)) problems.push_back("grey_extent must be positive");
+  return problems;
+}
+
+Observables compute_observables(const SessionView& view, const ObservableParams& p) {
+  if (const auto problems = p.validate(); !problems.empty())
+    throw std::invalid_argument("compute_observables: " + problems.front());
+  Observables out;
+  const double d = p.particle_diameter, height = p.z_high - p.z_low, z_mid = 0.5 * (p.z_low + p.z_high);
+
+  // Sensor logs over the shear angle.
+  for (const ShearLog& move : view.shears) {
+    const std::vector<double> torque = binned_means(move.torque, p.angle_bins);
+    const std::vector<double> axial = binned_means(move.axial_position, p.angle_bins);
+    for (int b = 0; b < p.angle_bins; ++b) {
+      const double angle = move.from + (b + 0.5) / p.angle_bins * (move.to - move.from);
+      out.add("torque", move.step, angle, torque[static_cast<std::size_t>(b)]);
+      out.add("axial_position", move.step, angle, axial[static_cast<std::size_t>(b)]);
+    }
+  }
+
+  for (std::size_t s = 0; s < view.scans.size(); ++s) {
+    const ScanView& scan = view.scans[s];
+    if (scan.has_links && s > 0) {
+      const ScanView& previous = view.scans[s - 1];
+      const double step_angle = scan.angle - previous.angle;
+      // The shear band per radial bin (eq. 13) about the axis the displacements imply.
+      const StepPairs pair{&previous.particles, &scan.particles, &scan.links};
+      AxisFit axis = fit_axis(std::span(&pair, 1), 2 * d, 0.05 * d);
+      if (!std::isfinite(axis.x0) || !std::isfinite(axis.y0) || !std::isfinite(axis.tx) || !std::isfinite(axis.ty))
+        axis = AxisFit{};
+      const AngularDisplacement v =
+          normalized_angular_displacement(previous.particles, scan.particles, scan.links, axis, 0, step_angle);
+      for (int b = 0; b < p.band_bins; ++b) {
+        // Equal-area bins: each holds about as many particles.
+        const double r0 = p.cell_radius * std::sqrt(double(b) / p.band_bins);
+        const double r1 = p.cell_radius * std::sqrt(double(b + 1) / p.band_bins);
+        std::vector<double> z, value;
+        for (std::size_t i = 0; i < v.r.size(); ++i)
+          if (v.r[i] >= r0 && v.r[i] < r1 && v.z[i] >= p.z_low && v.z[i] <= p.z_high && std::isfinite(v.v[i]))
+            z.push_back(v.z[i]), value.push_back(v.v[i]);
+        ErfFit fit;
+        if (z.size() >= 8) fit = fit_erf(z, value);
+        const bool usable = fit.converged && std::isfinite(fit.z_sb) && std::isfinite(fit.w_sb);
+        const double z_sb = usable ? std::clamp(fit.z_sb, p.z_low, p.z_high) : z_mid;
+        const double w_sb = usable ? std::clamp(std::abs(fit.w_sb), 0.1 * d, height) : 0.25 * height;
+        const double r = 0.5 * (r0 + r1);
+        out.add("band_height", scan.step, r, z_sb);
+        out.add("band_width", scan.step, r, w_sb);
+      }
+      // The first azimuthal harmonic of the displacements, as the axis it implies.
+      out.add("axis_harmonic", scan.step, 0, finite_or(axis.x0 + axis.tx * z_mid, 0));
+      out.add("axis_harmonic", scan.step, 1, finite_or(axis.y0 + axis.ty * z_mid, 0));
+      out.add("axis_harmonic", scan.step, 2, finite_or(axis.tx * height, 0));
+      out.add("axis_harmonic", scan.step, 3, finite_or(axis.ty * height, 0));
+
+      // Piston rotations: the lowest and highest layer of particles in the images (eq. 1 on
+      // their slabs), and the angle sensors of both pistons over the moves since the last scan.
+      double z_min = std::numeric_limits<double>::max(), z_max = std::numeric_limits<double>::lowest();
+      for (double zi : previous.particles.z) z_min = std::min(z_min, zi), z_max = std::max(z_max, zi);
+      if (previous.particles.size() == 0) z_min = p.z_low, z_max = p.z_high;
+      ShearDeformationParams shear;
+      shear.axis_x = 0, shear.axis_y = 0;
+      shear.radius = p.cell_radius;
+      shear.applied_angle = step_angle;
+      shear.resolution = 0.01 * kDegree;
+      const auto [l0, l1] = slab(scan.tomogram, z_min - 0.5 * d, z_min + 0.5 * d);
+      const auto [u0, u1] = slab(scan.tomogram, z_max - 0.5 * d, z_max + 0.5 * d);
+      double sensor_lower = 0, sensor_upper = 0;
+      for (int m = previous.shear_before + 1; m <= scan.shear_before; ++m) {
+        if (m < 0 || m >= static_cast<int>(view.shears.size())) continue;
+        sensor_lower += change_over(view.shears[static_cast<std::size_t>(m)].lower_angle);
+        sensor_upper += change_over(view.shears[static_cast<std::size_t>(m)].upper_angle);
+      }
+      out.add("piston_rotation", scan.step, 0, piston_rotation(previous.tomogram, scan.tomogram, l0, l1, shear));
+      out.add("piston_rotation", scan.step, 1, piston_rotation(previous.tomogram, scan.tomogram, u0, u1, shear));
+      out.add("piston_rotation", scan.step, 2, sensor_lower);
+      out.add("piston_rotation", scan.step, 3, sensor_upper);
+    }
+
+    // Packing fraction n(r, z) on a coarse grid.
+    DensityParams density;
+    for (int i = 0; i < p.density_r; ++i) density.r.push_back((i + 0.5) / p.density_r * p.cell_radius);
+    for (int k = 0; k < p.density_z; ++k) density.z.push_back(p.z_low + (k + 0.5) / p.density_z * height);
+    const DensityField field = coarse_grain(scan.particles, density);
+    for (int k = 0; k < p.density_z; ++k)
+      for (int i = 0; i < p.density_r; ++i)
+        out.add("density", scan.step, density.z[static_cast<std::size_t>(k)],
+                field.packing[static_cast<std::size_t>(k * p.density_r + i)]);
+
+    // Grey values in rings over the middle half of the bed, out past the capillary wall.
+    const Volume& t = scan.tomogram;
+    std::vector<double> sum(static_cast<std::size_t>(p.grey_bins), 0.0);
+    std::vector<std::size_t> count(sum.size(), 0);
+    const double extent = p.grey_extent * p.cell_radius;
+    const auto [k0, k1] = slab(t, p.z_low + 0.25 * height, p.z_high - 0.25 * height);
+    for (std::size_t k = k0; k <= k1 && t.size() > 0; ++k)
+      for (std::size_t j = 0; j < t.dims[1]; ++j)
+        for (std::size_t i = 0; i < t.dims[0]; ++i) {
+          const double x = t.position(0, double(i)), y = t.position(1, double(j));
+          const double r = std::hypot(x, y);
+          if (r >= extent) continue;
+          const auto b = static_cast<std::size_t>(r / extent * p.grey_bins);
+          sum[b] += t.at(i, j, k);
+          ++count[b];
+        }
+    for (int b = 0; b < p.grey_bins; ++b) {
+      const auto k = static_cast<std::size_t>(b);
+      out.add("grey_profile", scan.step, (b + 0.5) / p.grey_bins * extent, count[k] ? sum[k] / double(count[k]) : 0.0);
+    }
+  }
+  return out;
+}
+
+}  // namespace vmst::analysis
