@@ -57,6 +57,28 @@ std::pair<std::size_t, std::size_t> slab(const Volume& volume, double z0, double
   return {k(z0), k(z1)};
 }
 
+// Slices [k0 - margin, k1 + margin] of a volume: the piston's correlation blurs what it is
+// given, so it is given only its slab.
+Volume crop(const Volume& v, std::size_t k0, std::size_t k1, std::size_t margin) {
+  const std::size_t from = k0 > margin ? k0 - margin : 0, to = std::min(v.dims[2] - 1, k1 + margin);
+  Volume out;
+  out.dims = {v.dims[0], v.dims[1], to - from + 1};
+  out.voxel_size = v.voxel_size;
+  out.origin = {v.origin[0], v.origin[1], v.origin[2] + static_cast<double>(from) * v.voxel_size};
+  const std::size_t plane = v.dims[0] * v.dims[1];
+  out.data.assign(v.data.begin() + static_cast<std::ptrdiff_t>(from * plane),
+                  v.data.begin() + static_cast<std::ptrdiff_t>((to + 1) * plane));
+  return out;
+}
+
+// Eq. 1 on slices [k0, k1] of both tomograms.
+double slab_rotation(const Volume& a, const Volume& b, std::size_t k0, std::size_t k1,
+                     const ShearDeformationParams& params) {
+  constexpr std::size_t kMargin = 4;  // beyond the blur's reach
+  const std::size_t from = k0 > kMargin ? k0 - kMargin : 0;
+  return piston_rotation(crop(a, k0, k1, kMargin), crop(b, k0, k1, kMargin), k0 - from, k1 - from, params);
+}
+
 }  // namespace
 
 std::vector<std::string> ObservableParams::validate() const {
@@ -142,8 +164,8 @@ Observables compute_observables(const SessionView& view, const ObservableParams&
         sensor_lower += change_over(view.shears[static_cast<std::size_t>(m)].lower_angle);
         sensor_upper += change_over(view.shears[static_cast<std::size_t>(m)].upper_angle);
       }
-      out.add("piston_rotation", scan.step, 0, piston_rotation(previous.tomogram, scan.tomogram, l0, l1, shear));
-      out.add("piston_rotation", scan.step, 1, piston_rotation(previous.tomogram, scan.tomogram, u0, u1, shear));
+      out.add("piston_rotation", scan.step, 0, slab_rotation(previous.tomogram, scan.tomogram, l0, l1, shear));
+      out.add("piston_rotation", scan.step, 1, slab_rotation(previous.tomogram, scan.tomogram, u0, u1, shear));
       out.add("piston_rotation", scan.step, 2, sensor_lower);
       out.add("piston_rotation", scan.step, 3, sensor_upper);
     }

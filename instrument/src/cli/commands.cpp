@@ -15,6 +15,7 @@ std::span<const Command> commands() {
   static const Command table[] = {
       {"bench", "measure a module's speed against its peer code", run_bench},
       {"caking", "2D caking study: sweep gamma_dot t_c and heights, write Figs. 7-8", run_caking},
+      {"diagnose", "find where a model and a measured session disagree and name the missing effect", run_diagnose},
       {"effects", "list the imperfections a protocol can switch on", run_effects},
       {"info", "print what a session file holds", run_info},
       {"analyze", "segment, track and fit the tomograms of a session (--truth: round-trip scores)", run_analyze},

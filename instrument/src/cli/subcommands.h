@@ -21,5 +21,6 @@ int run_bench_dem(std::span<const std::string> args);
 int run_bench_xray(std::span<const std::string> args);
 int run_bench_analysis(std::span<const std::string> args);
 int run_caking(std::span<const std::string> args);
+int run_diagnose(std::span<const std::string> args);
 
 }  // namespace vmst::cli

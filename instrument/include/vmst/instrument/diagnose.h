@@ -1,0 +1,134 @@
+// The discrepancy workflow `vmst diagnose` (issue 9): a measured session against a model (the
+// protocol, run on the virtual instrument), with the statistics of analysis/discrepancy.h.
+//
+// Cost decides the shape. Every model run is a DEM run; a diagnosis needs an ensemble of seeds
+// of the base model, about one run per candidate effect and seed, and the runs of the fits.
+// Common random numbers: every candidate uses the same seeds and the same prepared packings as
+// the base, so that candidates differ by their physics only. The expensive shared part, pouring
+// and loading the bed, runs once per seed: the timeline gets a checkpoint after the first
+// set_load, and every candidate restarts from it with its effects switched on there (an effect
+// that acts on the preparation is set in the protocol instead and gets a preparation of its
+// own). Observables of every (model, effects, seed) are cached in the work directory, so a
+// re-run, and every LM evaluation that revisits a point, costs nothing.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "vmst/analysis/discrepancy.h"
+#include "vmst/analysis/observables.h"
+#include "vmst/instrument/effects.h"
+#include "vmst/instrument/preset.h"
+#include "vmst/instrument/protocol.h"
+
+namespace vmst::instrument::diagnose {
+
+// --- Observables of a session on disk (measured or simulated, the same code) ---
+
+// The observable grid a session implies: capillary radius, bead size and the bed's height
+// range, from the session's parameters (what an experimenter knows: no truth).
+analysis::ObservableParams observable_params(const std::string& session);
+// Sensor logs of its shear moves, and its tomograms segmented and linked as `vmst analyze` does.
+analysis::SessionView read_session_view(const std::string& session);
+analysis::Observables session_observables(const std::string& session, const analysis::ObservableParams& params);
+
+// --- Model runs ---
+
+// The candidates of the library: effects of the model (or of its imaging), not sensor faults.
+std::vector<std::string> library_candidates();
+
+struct SimulatorParams {
+  std::string work_directory;                    // cache/ and the runs' scratch sessions
+  std::vector<std::string> preparation_effects;  // effects that act on pouring/loading
+  int threads = 0;                               // DEM threads; 0: dem's choice
+  bool verbose = false;                          // a line per run on stderr
+};
+
+class Simulator {
+ public:
+  // `model`: the protocol the measurement followed (its seed is replaced by each run's seed).
+  Simulator(const Protocol& model, const Preset& preset, const analysis::ObservableParams& observables,
+            SimulatorParams params);
+  ~Simulator();
+  Simulator(const Simulator&) = delete;
+  Simulator& operator=(const Simulator&) = delete;
+
+  // The observables of the model with `effects` switched on after the load, at `seed`: from
+  // the cache, or run from the seed's prepared bed.
+  analysis::Observables observables(const std::vector<EffectSetting>& effects, std::uint64_t seed);
+  // The same run written as a session into `directory` (kept), with the effects hidden: the
+  // session's protocol and parameters are the model's, as a measurement's would be.
+  void write_session(const std::vector<EffectSetting>& effects, std::uint64_t seed, const std::string& directory);
+
+  int runs() const { return runs_; }
+  int cache_hits() const { return cache_hits_; }
+  int preparations() const { return preparations_; }
+
+ private:
+  struct Prepared;
+  Prepared& prepared(const std::vector<EffectSetting>& preparation, std::uint64_t seed);
+  void run_into(const std::vector<EffectSetting>& effects, std::uint64_t seed, const std::string& directory);
+  std::string cache_key(const std::vector<EffectSetting>& effects, std::uint64_t seed) const;
+
+  Protocol model_;
+  const Preset& preset_;
+  analysis::ObservableParams observable_params_;
+  SimulatorParams params_;
+  std::string model_fingerprint_;
+  std::map<std::string, std::unique_ptr<Prepared>> prepared_;
+  int runs_ = 0, cache_hits_ = 0, preparations_ = 0;
+};
+
+// --- The workflow ---
+
+struct DiagnoseOptions {
+  int seeds = 4;                       // ensemble size (common random numbers)
+  std::uint64_t first_seed = 1000;     // seeds first_seed, first_seed + 1, ...
+  double false_alarm = 0.01;           // family-wise, shared over the tests and the library
+  double variance_pooling = 0.5;       // each variance pulled this far towards its group's median
+  double probe_fraction = 0.05;        // a candidate's probe: off + this x (max - off) of its first parameter
+  std::map<std::string, double> probe; // per effect, the probe value itself [SI] (overrides the fraction)
+  int fit_top = 2;                     // candidates fitted fully by LM
+  int max_iterations = 4;              // of each LM fit
+  std::vector<std::string> candidates; // empty: library_candidates()
+  double ambiguity_overlap = 0.9;
+};
+
+struct FittedEffect {
+  std::string name, parameter;
+  double value = 0, sigma = 0, interval_low = 0, interval_high = 0;  // SI
+  double chi2 = 0, aic = 0, bic = 0;
+  int evaluations = 0;
+  bool converged = false;
+};
+
+struct GroupMisfit {
+  std::string group;
+  double before = 0, after = 0;  // chi^2 per observable, fitted data
+};
+
+struct DiagnoseReport {
+  analysis::Observables measured;   // all observables
+  Eigen::VectorXd base, fitted;     // model means before and after (= base when nothing is added)
+  Eigen::VectorXd sigma;            // per observable, the fixed covariance's diagonal, sqrt
+  std::vector<bool> held_out;       // observables not used for detection, ranking or fitting
+  analysis::DetectionThresholds thresholds;
+  analysis::Decision decision;
+  analysis::Ranking ranking;
+  std::vector<analysis::MisfitCell> cells;  // localisation of the fitted data's misfit
+  std::vector<FittedEffect> fits;           // best AIC first
+  double base_aic = 0, base_bic = 0;
+  std::vector<GroupMisfit> groups;
+  double held_out_before = 0, held_out_after = 0;  // chi^2 per observable
+  int simulations = 0, cache_hits = 0;
+};
+
+DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measured, const DiagnoseOptions& options);
+
+// The figures: measured vs model before/after in units of sigma, and the discrepancy map.
+void write_figures(const DiagnoseReport& report, const std::string& directory);
+
+}  // namespace vmst::instrument::diagnose

@@ -1,0 +1,168 @@
+// `vmst diagnose MEASURED_SESSION [--model PROTOCOL] [--seeds N] [--preset P] [-o DIR] [--json]`:
+// the discrepancy workflow of issue 9 on a measured session against the model (the session's
+// own protocol unless --model names another): detect, localise, rank the library's candidate
+// effects, fit the best, decide, and show the misfit before and after. Writes DIR/report.json,
+// DIR/observables.png, DIR/discrepancy_map.png; DIR/cache keeps every model run's observables.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "json.h"
+#include "protocol_input.h"
+#include "subcommands.h"
+#include "vmst/instrument/diagnose.h"
+#include "vmst/instrument/session.h"
+
+namespace vmst::cli {
+namespace {
+
+using namespace vmst::instrument;
+
+std::string report_json(const diagnose::DiagnoseReport& r, const std::string& session, double wall) {
+  JsonWriter json;
+  json.begin_object().field("session", session);
+  json.key("decision").begin_object();
+  json.field("verdict", std::string(analysis::to_string(r.decision.verdict)));
+  json.field("effect", r.decision.verdict == analysis::Verdict::consistent ? std::string() : r.decision.effect);
+  json.key("ambiguous_with").begin_array();
+  for (const std::string& a : r.decision.ambiguous_with) json.value(a);
+  json.end_array().end_object();
+  const auto statistics = [&](const char* name, const analysis::MisfitStatistics& s) {
+    json.key(name).begin_object().field("chi2_per_dof", s.chi2_per_dof).field("p_value", s.p_value);
+    json.field("z_along_position", s.z_along_position).field("group_along_position", s.group_along_position);
+    json.field("z_along_steps", s.z_along_steps).field("group_along_steps", s.group_along_steps);
+    json.field("dof", s.dof).end_object();
+  };
+  json.key("detection").begin_object();
+  statistics("before", r.decision.before);
+  statistics("after_linear_refit", r.decision.after);
+  json.key("thresholds").begin_object().field("chi2_per_dof", r.thresholds.chi2_per_dof);
+  json.field("z_structure", r.thresholds.z_structure).end_object().end_object();
+  json.key("localisation").begin_array();
+  std::vector<analysis::MisfitCell> cells = r.cells;
+  std::sort(cells.begin(), cells.end(), [](const auto& a, const auto& b) { return a.share > b.share; });
+  for (std::size_t i = 0; i < std::min<std::size_t>(5, cells.size()); ++i)
+    json.begin_object().field("group", cells[i].group).field("step", cells[i].step).field("region", cells[i].region)
+        .field("share", cells[i].share).end_object();
+  json.end_array();
+  json.key("ranking").begin_array();
+  for (const analysis::CandidateScore& s : r.ranking.scores)
+    json.begin_object().field("effect", s.name).field("score", s.score).field("p_value", s.p_value)
+        .field("alpha_hat", s.alpha_hat).field("alpha_sigma", s.alpha_sigma).field("explained", s.explained)
+        .field("delta_aic", s.delta_aic).end_object();
+  json.end_array();
+  json.key("ambiguous_pairs").begin_array();
+  for (const auto& [a, b] : r.ranking.ambiguous) json.begin_array().value(a).value(b).end_array();
+  json.end_array();
+  json.key("fits").begin_array();
+  for (const diagnose::FittedEffect& f : r.fits) {
+    json.begin_object().field("effect", f.name).field("parameter", f.parameter).field("value", f.value);
+    json.field("sigma", f.sigma).key("interval").begin_array().value(f.interval_low).value(f.interval_high).end_array();
+    json.field("chi2", f.chi2).field("aic", f.aic).field("bic", f.bic).field("evaluations", f.evaluations);
+    json.field("converged", f.converged).end_object();
+  }
+  json.end_array();
+  json.key("base").begin_object().field("aic", r.base_aic).field("bic", r.base_bic).end_object();
+  json.key("misfit").begin_object();
+  for (const char* which : {"before", "after"}) {
+    json.key(which).begin_object();
+    for (const diagnose::GroupMisfit& g : r.groups) json.field(g.group, which[0] == 'b' ? g.before : g.after);
+    json.end_object();
+  }
+  json.end_object();
+  json.key("held_out_misfit").begin_object().field("before", r.held_out_before).field("after", r.held_out_after);
+  json.end_object();
+  json.field("model_runs", r.simulations).field("cache_hits", r.cache_hits).field("wall_time_s", wall);
+  json.end_object();
+  return json.str();
+}
+
+}  // namespace
+
+int run_diagnose(std::span<const std::string> raw_args) {
+  std::vector<std::string> args(raw_args.begin(), raw_args.end());
+  for (auto& a : args)
+    if (a == "-o") a = "--output";
+  Options options("diagnose",
+                  "Finds where a model and a measured session disagree, names the missing effect from the library "
+                  "(or says 'unexplained'), fits it and shows the misfit before and after.",
+                  args);
+  const auto model_file = options.value("model", "model protocol; default: the session's own protocol");
+  const auto output = options.value("output", "work directory (-o); default: SESSION/diagnose");
+  const auto preset_name = options.value("preset", "preset of the model runs; default: the session's");
+  const long seeds = options.integer_or("seeds", 4, "seeds of the ensemble (common random numbers)");
+  const long first_seed = options.integer_or("first-seed", 1000, "the ensemble's seeds are first-seed, +1, ...");
+  const double false_alarm = options.number_or("false-alarm", 0.01, "family-wise false-alarm rate");
+  const long fit_top = options.integer_or("fit-top", 2, "candidates fitted fully by Levenberg-Marquardt");
+  const long threads = options.integer_or("threads", 0, "DEM threads (0: automatic)");
+  const bool as_json = options.flag("json", "print the report as JSON");
+  const auto files = options.positionals("MEASURED_SESSION", 1, 1);
+  if (!options.finish()) return 0;
+  const std::string session = files[0];
+  const auto wall_start = std::chrono::steady_clock::now();
+
+  const SessionInfo info = read_session_info(session);
+  std::optional<Protocol> model;
+  if (model_file) {
+    model = read_protocol(*model_file);
+  } else {
+    const ProtocolResult parsed = parse_protocol(info.metadata.protocol_text, info.metadata.protocol_file);
+    if (!parsed.is_valid()) throw SessionError(session + ": the session's protocol does not parse");
+    model = parsed.protocol;
+  }
+  if (!model) return kExitUsage;
+  const Preset& preset = choose_preset(preset_name ? *preset_name : info.metadata.preset, false);
+  if (seeds < 3) throw UsageError("diagnose: --seeds must be at least 3");
+  const std::string dir = output ? *output : (std::filesystem::path(session) / "diagnose").string();
+
+  const analysis::ObservableParams params = diagnose::observable_params(session);
+  std::fprintf(stderr, "vmst diagnose: observables of %s ...\n", session.c_str());
+  const analysis::Observables measured = diagnose::session_observables(session, params);
+  diagnose::SimulatorParams sim;
+  sim.work_directory = dir;
+  sim.threads = static_cast<int>(threads);
+  sim.verbose = true;
+  diagnose::Simulator simulator(*model, preset, params, sim);
+  diagnose::DiagnoseOptions o;
+  o.seeds = static_cast<int>(seeds);
+  o.first_seed = static_cast<std::uint64_t>(first_seed);
+  o.false_alarm = false_alarm;
+  o.fit_top = static_cast<int>(fit_top);
+  const diagnose::DiagnoseReport r = diagnose::diagnose(simulator, measured, o);
+  diagnose::write_figures(r, dir);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  const std::string json = report_json(r, session, wall);
+  std::ofstream(dir + "/report.json") << json << '\n';
+
+  if (as_json) {
+    std::printf("%s\n", json.c_str());
+    return 0;
+  }
+  std::printf("measured   %s: %zu observables (%zu held out)\n", session.c_str(), measured.size(),
+              static_cast<std::size_t>(std::count(r.held_out.begin(), r.held_out.end(), true)));
+  std::printf("detection  chi2/dof %.3g (threshold %.3g), structure z %.3g along position, %.3g along steps "
+              "(threshold %.3g)\n",
+              r.decision.before.chi2_per_dof, r.thresholds.chi2_per_dof, r.decision.before.z_along_position,
+              r.decision.before.z_along_steps, r.thresholds.z_structure);
+  std::printf("\n%-28s %10s %10s %12s %10s\n", "candidate", "score", "p", "alpha_hat", "explained");
+  for (const analysis::CandidateScore& s : r.ranking.scores)
+    std::printf("%-28s %10.3g %10.2g %12.4g %9.1f%%\n", s.name.c_str(), s.score, s.p_value, s.alpha_hat,
+                100 * s.explained);
+  for (const diagnose::FittedEffect& f : r.fits)
+    std::printf("fit        %s.%s = %.4g [%.4g, %.4g] (95 %%), AIC %.1f vs base %.1f, BIC %.1f vs %.1f\n",
+                f.name.c_str(), f.parameter.c_str(), f.value, f.interval_low, f.interval_high, f.aic, r.base_aic,
+                f.bic, r.base_bic);
+  std::printf("\ndecision   %s%s%s\n", std::string(analysis::to_string(r.decision.verdict)).c_str(),
+              r.decision.verdict == analysis::Verdict::add_effect ? ": " : "",
+              r.decision.verdict == analysis::Verdict::add_effect ? r.decision.effect.c_str() : "");
+  for (const std::string& a : r.decision.ambiguous_with) std::printf("           not told apart from %s\n", a.c_str());
+  std::printf("\n%-18s %14s %14s   (chi2 per observable, fitted data)\n", "group", "before", "after");
+  for (const diagnose::GroupMisfit& g : r.groups) std::printf("%-18s %14.3g %14.3g\n", g.group.c_str(), g.before, g.after);
+  std::printf("%-18s %14.3g %14.3g\n", "held out", r.held_out_before, r.held_out_after);
+  std::printf("\nmodel runs %d (%d from the cache), wall time %.0f s; report %s/report.json\n", r.simulations,
+              r.cache_hits, wall, dir.c_str());
+  return 0;
+}
+
+}  // namespace vmst::cli

@@ -1,0 +1,108 @@
+// A session on disk as the observables see it: the sensor logs of its shear moves, and its
+// tomograms segmented and linked with the settings `vmst analyze` uses (join/round_trip.cpp):
+// the capillary's inner radius, the smallest bead of the protocol's size distribution as the
+// marker mask, air at 0; small steps linked directly, large ones through the image's local
+// shear field. Nothing here reads the truth.
+#include <cmath>
+
+#include "vmst/analysis/segment.h"
+#include "vmst/analysis/shear.h"
+#include "vmst/instrument/diagnose.h"
+#include "vmst/instrument/join/ct_scanner.h"
+#include "vmst/instrument/join/dem_cell.h"
+#include "vmst/instrument/session.h"
+
+namespace vmst::instrument::diagnose {
+namespace {
+
+analysis::Trace trace_of(const SensorSeries& series) {
+  return {series.time, series.value};
+}
+
+}  // namespace
+
+analysis::ObservableParams observable_params(const std::string& session) {
+  const SessionInfo info = read_session_info(session);
+  const SessionMetadata& m = info.metadata;
+  analysis::ObservableParams p;
+  p.cell_radius = 0.5 * m.required_parameter("cell.diameter", session);
+  p.particle_diameter = m.required_parameter("tomogram.particle_diameter", session);
+  // The bed as filled, centred where the tomograms are: the profiles' height range.
+  const double centre = m.required_parameter("tomogram.centre_z", session);
+  const double fill = m.required_parameter("cell.fill_height", session);
+  p.z_low = centre - 0.5 * fill, p.z_high = centre + 0.5 * fill;
+  return p;
+}
+
+analysis::SessionView read_session_view(const std::string& path) {
+  const SessionInfo info = read_session_info(path);
+  const SessionMetadata& m = info.metadata;
+  join::TomogramGrid grid;
+  grid.nx = static_cast<std::int64_t>(m.required_parameter("tomogram.nx", path));
+  grid.nz = static_cast<std::int64_t>(m.required_parameter("tomogram.nz", path));
+  grid.voxel_size = m.required_parameter("tomogram.voxel_size", path);
+  grid.centre_z = m.required_parameter("tomogram.centre_z", path);
+  const double d = m.required_parameter("tomogram.particle_diameter", path);
+  const double radius = 0.5 * m.required_parameter("cell.diameter", path);
+  const ProtocolResult protocol = parse_protocol(m.protocol_text, m.protocol_file);
+  if (!protocol.is_valid()) throw SessionError(path + ": the session's protocol does not parse");
+
+  analysis::SegmentParams seg;
+  seg.particle_diameter = d;
+  seg.mask_diameter = join::dem_sizes(protocol.protocol.sample.size).smallest();
+  seg.psf_sigma = 0.8 * grid.voxel_size;
+  seg.container_radius = radius;
+  seg.background = 0;
+  const analysis::LinkParams link{0.5 * d};
+
+  analysis::SessionView view;
+  for (const StepSummary& s : info.steps) {
+    if (s.action == "shear") {
+      const StepRecord record = read_step(path, s.index);
+      analysis::ShearLog move;
+      move.step = static_cast<int>(view.shears.size());
+      move.to = s.angle;
+      move.torque = trace_of(record.sensors[static_cast<int>(SensorId::torque)]);
+      move.axial_position = trace_of(record.sensors[static_cast<int>(SensorId::axial_position)]);
+      move.upper_angle = trace_of(record.sensors[static_cast<int>(SensorId::upper_angle)]);
+      move.lower_angle = trace_of(record.sensors[static_cast<int>(SensorId::lower_angle)]);
+      view.shears.push_back(std::move(move));
+      continue;
+    }
+    if (s.tomogram_dims.empty()) continue;
+    const StepRecord record = read_step(path, s.index);
+    analysis::ScanView scan;
+    scan.step = static_cast<int>(view.scans.size());
+    scan.angle = s.angle;
+    scan.tomogram = grid.to_analysis(*record.tomogram);
+    scan.particles = analysis::segment(scan.tomogram, seg).particles;
+    scan.shear_before = static_cast<int>(view.shears.size()) - 1;
+    if (!view.scans.empty()) {
+      const analysis::ScanView& previous = view.scans.back();
+      const double step_angle = scan.angle - previous.angle;
+      scan.has_links = true;
+      if (std::abs(step_angle) <= 1.0 * analysis::kDegree + 1e-12) {
+        scan.links = analysis::link_frames(previous.particles, scan.particles, link);
+      } else {
+        analysis::ShearDeformationParams shear;
+        shear.rings = 5;
+        shear.axis_x = 0, shear.axis_y = 0;
+        shear.radius = radius;
+        shear.applied_angle = step_angle;
+        shear.z_step = 2;
+        const auto field = analysis::local_shear_2d(previous.tomogram, scan.tomogram, shear);
+        scan.links = analysis::link_frames(analysis::predict(previous.particles, field), scan.particles, link);
+      }
+    }
+    view.scans.push_back(std::move(scan));
+  }
+  // Each move starts where the one before it ended.
+  for (std::size_t i = 1; i < view.shears.size(); ++i) view.shears[i].from = view.shears[i - 1].to;
+  return view;
+}
+
+analysis::Observables session_observables(const std::string& session, const analysis::ObservableParams& params) {
+  return analysis::compute_observables(read_session_view(session), params);
+}
+
+}  // namespace vmst::instrument::diagnose

@@ -1,0 +1,252 @@
+// Model runs for the discrepancy workflow: one prepared bed per seed (pour, settle, first load),
+// restarted for every candidate from the checkpoint the timeline gets after that load, and a
+// disk cache of observables keyed by (model, effects, seed).
+#include <cinttypes>
+#include <ctime>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <unistd.h>
+
+#include "vmst/instrument/diagnose.h"
+#include "vmst/instrument/join/ct_scanner.h"
+#include "vmst/instrument/join/dem_cell.h"
+#include "vmst/instrument/plan_summary.h"
+#include "vmst/instrument/run.h"
+#include "vmst/instrument/session.h"
+#include "vmst/instrument/version.h"
+
+namespace vmst::instrument::diagnose {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::uint64_t fnv1a(std::string_view text) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const char c : text) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
+  return h;
+}
+
+std::string hex(std::uint64_t value) {
+  char s[17];
+  std::snprintf(s, sizeof s, "%016" PRIx64, value);
+  return s;
+}
+
+std::string describe(const std::vector<EffectSetting>& effects) {
+  std::string text;
+  char number[32];
+  for (const EffectSetting& e : effects) {
+    if (e.is_off()) continue;
+    text += e.name + "=";
+    for (std::size_t k = 0; k < e.values.size(); ++k) {
+      std::snprintf(number, sizeof number, "%s%.17g", k ? "," : "", e.values[k]);
+      text += number;
+    }
+    text += ";";
+  }
+  return text;
+}
+
+void write_cache(const std::string& file, const std::string& key, const analysis::Observables& o) {
+  const std::string temporary = file + ".tmp" + std::to_string(getpid());
+  {
+    std::ofstream out(temporary);
+    out << key << '\n';
+    char line[256];
+    for (std::size_t i = 0; i < o.size(); ++i) {
+      std::snprintf(line, sizeof line, "%s %d %.17g %.17g\n", o.keys[i].group.c_str(), o.keys[i].step,
+                    o.keys[i].position, o.values[i]);
+      out << line;
+    }
+    if (!out) throw std::runtime_error("diagnose: cannot write the cache file " + temporary);
+  }
+  fs::rename(temporary, file);
+}
+
+// The cached observables, or nullopt when the file is absent or holds another key.
+std::optional<analysis::Observables> read_cache(const std::string& file, const std::string& key) {
+  std::ifstream in(file);
+  std::string first;
+  if (!in || !std::getline(in, first) || first != key) return std::nullopt;
+  analysis::Observables o;
+  std::string group;
+  int step = 0;
+  double position = 0, value = 0;
+  while (in >> group >> step >> position >> value) o.add(group, step, position, value);
+  return o;
+}
+
+}  // namespace
+
+// A seed's poured and loaded bed: the cell (kept in memory, restored for every run) and a
+// session holding the steps up to the checkpoint after the first load.
+struct Simulator::Prepared {
+  Protocol protocol;
+  Timeline timeline;  // with [checkpoint, effects] after the first set_load
+  std::size_t checkpoint = 0;  // index of that checkpoint
+  PlanSummary plan;
+  RunConfig config;
+  std::unique_ptr<join::DemCell> cell;
+  join::TomogramGrid grid;
+  std::unique_ptr<join::CtScanner> scanner;
+  SessionMetadata metadata;
+  std::string session;
+};
+
+Simulator::Simulator(const Protocol& model, const Preset& preset, const analysis::ObservableParams& observables,
+                     SimulatorParams params)
+    : model_(model), preset_(preset), observable_params_(observables), params_(std::move(params)) {
+  char grid[256];
+  std::snprintf(grid, sizeof grid, "|%s|%.17g %.17g %.17g %.17g %d %d %d %d %d %.17g", std::string(preset.name).c_str(),
+                observables.cell_radius, observables.particle_diameter, observables.z_low, observables.z_high,
+                observables.angle_bins, observables.band_bins, observables.density_r, observables.density_z,
+                observables.grey_bins, observables.grey_extent);
+  model_fingerprint_ = hex(fnv1a(model.text + grid + kVersion));
+  fs::create_directories(fs::path(params_.work_directory) / "cache");
+}
+
+Simulator::~Simulator() = default;
+
+std::string Simulator::cache_key(const std::vector<EffectSetting>& effects, std::uint64_t seed) const {
+  return "model=" + model_fingerprint_ + " seed=" + std::to_string(seed) + " effects=" + describe(effects);
+}
+
+Simulator::Prepared& Simulator::prepared(const std::vector<EffectSetting>& preparation, std::uint64_t seed) {
+  const std::string key = std::to_string(seed) + "|" + describe(preparation);
+  if (auto it = prepared_.find(key); it != prepared_.end()) return *it->second;
+  auto p = std::make_unique<Prepared>();
+  p->protocol = model_;
+  p->protocol.seed = seed;
+  for (const EffectSetting& e : preparation) p->protocol.effects.push_back(e);
+  p->timeline = expand_for(p->protocol, preset_);
+  std::size_t first_load = 0;
+  while (first_load < p->timeline.actions.size() &&
+         !std::holds_alternative<SetLoad>(p->timeline.actions[first_load].action))
+    ++first_load;
+  if (first_load == p->timeline.actions.size())
+    throw std::invalid_argument("diagnose: the model protocol has no set_load to prepare the bed with");
+  PlannedAction checkpoint = p->timeline.actions[first_load];
+  checkpoint.action = Checkpoint{};
+  checkpoint.duration = 0;
+  PlannedAction effects = checkpoint;
+  effects.action = ChangeEffects{};
+  const auto at = p->timeline.actions.begin() + static_cast<std::ptrdiff_t>(first_load + 1);
+  p->timeline.actions.insert(at, {checkpoint, effects});
+  p->checkpoint = first_load + 1;
+  p->plan = summarize(p->protocol, p->timeline, preset_, time_compression_for(preset_));
+
+  // A bed another process (or an earlier diagnosis) prepared is on disk: its cell is made
+  // without pouring (one fill step) and restored from the checkpoint by every run anyway.
+  p->session = (fs::path(params_.work_directory) / "prepared" / (hex(fnv1a(key)) + "_" + model_fingerprint_)).string();
+  const bool on_disk = fs::exists(fs::path(p->session) / "complete");
+  join::DemCellParams cell_params;
+  cell_params.threads = params_.threads;
+  cell_params.time_compression = p->plan.compression.factor;
+  if (on_disk) cell_params.max_fill_steps = 1;
+  const std::clock_t cpu_start = std::clock();
+  p->cell = std::make_unique<join::DemCell>(p->protocol, p->plan.scaled, cell_params);
+  p->config = run_config(p->plan);
+  p->config.controller.cycle = kDemStepsPerCycle * p->cell->time_step();
+  if (on_disk) {
+    const SessionInfo info = read_session_info(p->session);
+    p->metadata = info.metadata;
+    p->grid.nx = static_cast<std::int64_t>(p->metadata.required_parameter("tomogram.nx", p->session));
+    p->grid.nz = static_cast<std::int64_t>(p->metadata.required_parameter("tomogram.nz", p->session));
+    p->grid.voxel_size = p->metadata.required_parameter("tomogram.voxel_size", p->session);
+    p->grid.centre_z = p->metadata.required_parameter("tomogram.centre_z", p->session);
+    p->scanner = std::make_unique<join::CtScanner>(*p->cell, p->grid, 50e-6 * p->plan.scaled.cell_scale, seed);
+    return *prepared_.emplace(key, std::move(p)).first->second;
+  }
+  p->grid = join::tomogram_grid(p->plan.scaled, *p->cell);
+  p->scanner = std::make_unique<join::CtScanner>(*p->cell, p->grid, 50e-6 * p->plan.scaled.cell_scale, seed);
+
+  // What the session records is the model alone (its protocol, the run's parameters): the
+  // effects switched on later are not written anywhere a measurement's reader would see them.
+  p->metadata = session_metadata(model_, p->timeline, p->plan, p->config, kVersion);
+  p->metadata.seed = seed;
+  add_parameter(p->metadata, "dem.particles", static_cast<double>(p->cell->figures().particles), "");
+  add_parameter(p->metadata, "tomogram.nx", static_cast<double>(p->grid.nx), "");
+  add_parameter(p->metadata, "tomogram.nz", static_cast<double>(p->grid.nz), "");
+  add_parameter(p->metadata, "tomogram.voxel_size", p->grid.voxel_size, "m");
+  add_parameter(p->metadata, "tomogram.centre_z", p->grid.centre_z, "m");
+  add_parameter(p->metadata, "tomogram.particle_diameter", model_.sample.size.median(), "m");
+
+  // Written under a name of this process and renamed into place: processes sharing the work
+  // directory (the tests) never see half a preparation.
+  const std::string scratch = p->session + ".tmp" + std::to_string(getpid());
+  fs::remove_all(scratch);
+  fs::create_directories(fs::path(p->session).parent_path());
+  {
+    ProtocolRun run(p->protocol, p->timeline, p->config, *p->cell, *p->scanner);
+    SessionWriter session = SessionWriter::create(scratch, p->metadata);
+    for (std::size_t i = 0; i <= p->checkpoint; ++i) {
+      const std::string failure = run.execute_action(p->timeline.actions[i], session);
+      if (!failure.empty()) throw RunError("diagnose: preparing seed " + std::to_string(seed) + ": " + failure);
+    }
+  }
+  std::ofstream(fs::path(scratch) / "complete") << "prepared\n";
+  std::error_code taken;
+  fs::rename(scratch, p->session, taken);  // fails when another process was first: theirs is the same bed
+  if (taken) fs::remove_all(scratch);
+  ++preparations_;
+  if (params_.verbose)
+    std::fprintf(stderr, "diagnose: prepared the bed of seed %" PRIu64 " (%.1f s CPU)\n", seed,
+                 double(std::clock() - cpu_start) / CLOCKS_PER_SEC);
+  return *prepared_.emplace(key, std::move(p)).first->second;
+}
+
+void Simulator::run_into(const std::vector<EffectSetting>& effects, std::uint64_t seed, const std::string& directory) {
+  // Effects that act on the preparation are part of the bed; the others start after the load.
+  std::vector<EffectSetting> preparation, after_load;
+  for (const EffectSetting& e : effects) {
+    if (e.is_off()) continue;
+    const bool on_preparation = std::find(params_.preparation_effects.begin(), params_.preparation_effects.end(),
+                                          e.name) != params_.preparation_effects.end();
+    (on_preparation ? preparation : after_load).push_back(e);
+  }
+  Prepared& p = prepared(preparation, seed);
+  const std::clock_t cpu_start = std::clock();
+  Timeline timeline = p.timeline;
+  timeline.actions[p.checkpoint + 1].action = ChangeEffects{after_load};
+  fs::remove_all(directory);
+  fs::create_directories(fs::path(directory).parent_path());
+  fs::copy(p.session, directory, fs::copy_options::recursive);
+  ProtocolRun run(p.protocol, timeline, p.config, *p.cell, *p.scanner);
+  const std::int64_t keep = run.restore_from(directory);
+  SessionWriter session = SessionWriter::resume(directory, keep);
+  run.execute(session);
+  ++runs_;
+  if (params_.verbose)
+    std::fprintf(stderr, "diagnose: run %d (seed %" PRIu64 ", %s): %.1f s CPU\n", runs_, seed,
+                 after_load.empty() && preparation.empty() ? "base" : describe(effects).c_str(),
+                 double(std::clock() - cpu_start) / CLOCKS_PER_SEC);
+}
+
+analysis::Observables Simulator::observables(const std::vector<EffectSetting>& effects, std::uint64_t seed) {
+  const std::string key = cache_key(effects, seed);
+  const std::string file = (fs::path(params_.work_directory) / "cache" / (hex(fnv1a(key)) + ".obs")).string();
+  if (auto cached = read_cache(file, key)) {
+    ++cache_hits_;
+    return *cached;
+  }
+  const std::string directory =
+      (fs::path(params_.work_directory) / "runs" / (hex(fnv1a(key)) + "_" + std::to_string(getpid()))).string();
+  run_into(effects, seed, directory);
+  const std::clock_t cpu_start = std::clock();
+  analysis::Observables o = session_observables(directory, observable_params_);
+  if (params_.verbose)
+    std::fprintf(stderr, "diagnose: observables %.1f s CPU\n", double(std::clock() - cpu_start) / CLOCKS_PER_SEC);
+  write_cache(file, key, o);
+  fs::remove_all(directory);  // the observables are what is kept
+  return o;
+}
+
+void Simulator::write_session(const std::vector<EffectSetting>& effects, std::uint64_t seed,
+                              const std::string& directory) {
+  run_into(effects, seed, directory);
+}
+
+}  // namespace vmst::instrument::diagnose

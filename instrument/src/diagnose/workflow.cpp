@@ -1,0 +1,252 @@
+// The steps of issue 9 on top of the simulator: the base ensemble and its fixed covariance,
+// detection with thresholds from the ensemble's own null residuals, localisation, the ranking
+// of the library's candidates by their signatures (one probe run per candidate and seed), LM
+// fits of the best few, AIC/BIC, and the misfit before and after on fitted and held-out data.
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <stdexcept>
+
+#include "vmst/instrument/diagnose.h"
+
+namespace vmst::instrument::diagnose {
+namespace {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+struct Candidate {
+  const EffectType* type = nullptr;
+  double probe = 0;  // value of the first parameter the signature is taken at [SI]
+};
+
+// One effect with its first parameter at `value`, every other parameter off.
+EffectSetting setting_of(const EffectType& type, double value) {
+  EffectSetting s{std::string(type.name), {}};
+  for (const EffectParameter& p : type.parameters) s.values.push_back(p.off);
+  s.values[0] = value;
+  return s;
+}
+
+// Rows: seeds; columns: observables.
+MatrixXd ensemble(Simulator& simulator, const std::vector<EffectSetting>& effects, const DiagnoseOptions& o,
+                  std::size_t expected) {
+  MatrixXd runs(o.seeds, static_cast<Eigen::Index>(expected));
+  for (int s = 0; s < o.seeds; ++s) {
+    const analysis::Observables f = simulator.observables(effects, o.first_seed + static_cast<std::uint64_t>(s));
+    if (f.size() != expected)
+      throw std::runtime_error("diagnose: a model run gives " + std::to_string(f.size()) +
+                               " observables, the measurement " + std::to_string(expected) +
+                               " (not the measurement's protocol?)");
+    runs.row(s) = f.vector().transpose();
+  }
+  return runs;
+}
+
+// Variances of the ensemble, each pulled towards the median of its group (few seeds give noisy
+// variances; observables of one group share a noise level roughly), never zero.
+VectorXd pooled_variance(const MatrixXd& runs, const analysis::Observables& layout, double pooling) {
+  const VectorXd mean = runs.colwise().mean();
+  const VectorXd var = (runs.rowwise() - mean.transpose()).colwise().squaredNorm() / double(runs.rows() - 1);
+  std::map<std::string, std::vector<double>> by_group;
+  for (Eigen::Index i = 0; i < var.size(); ++i) by_group[layout.keys[static_cast<std::size_t>(i)].group].push_back(var(i));
+  std::map<std::string, double> median, largest;
+  for (auto& [group, v] : by_group) {
+    std::sort(v.begin(), v.end());
+    median[group] = v[v.size() / 2];
+    largest[group] = v.back();
+  }
+  VectorXd pooled(var.size());
+  for (Eigen::Index i = 0; i < var.size(); ++i) {
+    const std::string& g = layout.keys[static_cast<std::size_t>(i)].group;
+    pooled(i) = (1 - pooling) * var(i) + pooling * median[g];
+    // An observable the seeds do not move at all (a commanded value): a floor far below the
+    // group's noise, or an absolute one when the whole group is still.
+    const double floor = largest[g] > 0 ? 1e-6 * largest[g] : 1e-30;
+    pooled(i) = std::max(pooled(i), floor);
+  }
+  return pooled;
+}
+
+analysis::Observables subset(const analysis::Observables& all, const std::vector<bool>& keep) {
+  analysis::Observables out;
+  for (std::size_t i = 0; i < all.size(); ++i)
+    if (keep[i]) out.add(all.keys[i].group, all.keys[i].step, all.keys[i].position, all.values[i]);
+  return out;
+}
+
+VectorXd select(const VectorXd& v, const std::vector<bool>& keep) {
+  VectorXd out(std::count(keep.begin(), keep.end(), true));
+  Eigen::Index k = 0;
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    if (keep[static_cast<std::size_t>(i)]) out(k++) = v(i);
+  return out;
+}
+
+double chi2_per_observable(const VectorXd& data, const VectorXd& model, const VectorXd& sigma,
+                           const std::vector<bool>& keep) {
+  double sum = 0;
+  int n = 0;
+  for (Eigen::Index i = 0; i < data.size(); ++i)
+    if (keep[static_cast<std::size_t>(i)]) sum += std::pow((data(i) - model(i)) / sigma(i), 2), ++n;
+  return n ? sum / n : 0;
+}
+
+}  // namespace
+
+std::vector<std::string> library_candidates() {
+  // Sensor faults (bias, drift) are what the workflow must not explain a residual with: they
+  // are instrument faults to be calibrated out, not effects of the model or its imaging.
+  std::vector<std::string> names;
+  for (const EffectType& type : effect_types()) {
+    const std::string_view name = type.name;
+    if (name.size() >= 13 && name.substr(name.size() - 13) == "_sensor_drift") continue;
+    names.emplace_back(name);
+  }
+  return names;
+}
+
+DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measured, const DiagnoseOptions& o) {
+  if (o.seeds < 3) throw std::invalid_argument("diagnose: needs at least three seeds");
+  DiagnoseReport report;
+  report.measured = measured;
+  const std::size_t n = measured.size();
+  const VectorXd y = measured.vector();
+
+  // Held out: each group's last step (the last tomogram, the last move), never fitted.
+  std::map<std::string, int> last_step;
+  for (const auto& k : measured.keys) last_step[k.group] = std::max(last_step[k.group], k.step);
+  report.held_out.resize(n);
+  std::vector<bool> fitted(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    report.held_out[i] = measured.keys[i].step == last_step[measured.keys[i].group] && last_step[measured.keys[i].group] > 0;
+    fitted[i] = !report.held_out[i];
+  }
+  const analysis::Observables layout = subset(measured, fitted);
+
+  // The base ensemble and the fixed covariance: the measurement is one more realisation, the
+  // model the mean of N, so Sigma = (1 + 1/N) S (diagonal, pooled within groups).
+  const MatrixXd base_runs = ensemble(simulator, {}, o, n);
+  const VectorXd base = base_runs.colwise().mean();
+  const VectorXd variance = pooled_variance(base_runs, measured, o.variance_pooling) * (1 + 1.0 / o.seeds);
+  report.base = base;
+  report.fitted = base;
+  report.sigma = variance.cwiseSqrt();
+  const VectorXd sigma_fit = select(report.sigma, fitted);
+  const analysis::Whitener whitener(MatrixXd(select(variance, fitted).asDiagonal()));
+  const auto whiten = [&](const VectorXd& residual_all) -> VectorXd {
+    return select(residual_all, fitted).cwiseQuotient(sigma_fit);
+  };
+
+  // Thresholds: the analytic ones for white residuals, raised to what the ensemble's own null
+  // residuals reach (each seed against the mean and spread of the others): few seeds leave
+  // the covariance uncertain and the residuals not quite white.
+  report.thresholds = analytic_thresholds(layout, 0, o.false_alarm);
+  for (int s = 0; s < o.seeds; ++s) {
+    MatrixXd others(o.seeds - 1, base_runs.cols());
+    for (int r = 0, k = 0; r < o.seeds; ++r)
+      if (r != s) others.row(k++) = base_runs.row(r);
+    const VectorXd mean = others.colwise().mean();
+    const VectorXd var = pooled_variance(others, measured, o.variance_pooling) * (1 + 1.0 / (o.seeds - 1));
+    const VectorXd r_all = (base_runs.row(s).transpose() - mean).cwiseQuotient(var.cwiseSqrt());
+    const analysis::MisfitStatistics null = misfit_statistics(layout, select(r_all, fitted), 0);
+    report.thresholds.chi2_per_dof = std::max(report.thresholds.chi2_per_dof, null.chi2_per_dof);
+    report.thresholds.z_structure = std::max(
+        {report.thresholds.z_structure, std::abs(null.z_along_position), std::abs(null.z_along_steps)});
+  }
+
+  // Detect and localise.
+  const VectorXd residual = whiten(y - base);
+  report.cells = analysis::localize(layout, residual);
+
+  // Signatures: one probe per candidate and seed, against the base at the same seeds.
+  std::vector<Candidate> candidates;
+  for (const std::string& name : o.candidates.empty() ? library_candidates() : o.candidates) {
+    const EffectType* type = find_effect_type(name);
+    if (type == nullptr) throw std::invalid_argument("diagnose: no effect named '" + name + "'");
+    const EffectParameter& first = type->parameters[0];
+    const auto it = o.probe.find(name);
+    const double probe = it != o.probe.end() ? it->second : first.off + o.probe_fraction * (first.max - first.off);
+    candidates.push_back({type, probe});
+  }
+  std::vector<analysis::CandidateSignature> signatures;
+  for (const Candidate& c : candidates) {
+    const MatrixXd runs = ensemble(simulator, {setting_of(*c.type, c.probe)}, o, n);
+    const VectorXd sensitivity = (runs - base_runs).colwise().mean().transpose() / (c.probe - c.type->parameters[0].off);
+    signatures.push_back({std::string(c.type->name), select(sensitivity, fitted).cwiseQuotient(sigma_fit)});
+  }
+  const MatrixXd no_base(residual.size(), 0);
+  report.ranking = analysis::rank_candidates(residual, no_base, signatures, o.ambiguity_overlap);
+  report.decision =
+      analysis::decide(layout, residual, no_base, signatures, report.ranking, report.thresholds, o.false_alarm);
+  report.base_aic = analysis::aic(report.decision.before.chi2, 0);
+  report.base_bic = analysis::bic(report.decision.before.chi2, 0, layout.size());
+
+  // Fit the best few (every one the score test finds significant, up to fit_top) by LM; each
+  // evaluation is the ensemble mean at that value, cached.
+  if (report.decision.verdict == analysis::Verdict::add_effect) {
+    const double per_candidate = o.false_alarm / static_cast<double>(candidates.size());
+    std::vector<VectorXd> models;
+    for (const analysis::CandidateScore& score : report.ranking.scores) {
+      if (static_cast<int>(report.fits.size()) >= o.fit_top || score.p_value >= per_candidate) break;
+      const Candidate& c = *std::find_if(candidates.begin(), candidates.end(),
+                                         [&](const Candidate& k) { return k.type->name == score.name; });
+      const EffectParameter& parameter = c.type->parameters[0];
+      const auto model = [&](const VectorXd& alpha) -> VectorXd {
+        return select(ensemble(simulator, {setting_of(*c.type, alpha(0))}, o, n).colwise().mean().transpose(), fitted);
+      };
+      analysis::ModelFitOptions fit_options;
+      fit_options.lower = VectorXd::Constant(1, parameter.min);
+      fit_options.upper = VectorXd::Constant(1, parameter.max);
+      // A difference step well above the ensemble mean's noise: a fifth of the probe.
+      fit_options.difference_step = VectorXd::Constant(1, 0.2 * (c.probe - parameter.off));
+      fit_options.max_iterations = o.max_iterations;
+      fit_options.relative_tolerance = 1e-3;
+      const double start = std::clamp(parameter.off + score.alpha_hat, parameter.min, parameter.max);
+      const analysis::ModelFit fit =
+          analysis::fit_model(model, select(y, fitted), whitener, VectorXd::Constant(1, start), fit_options);
+      FittedEffect f;
+      f.name = score.name;
+      f.parameter = std::string(parameter.name);
+      f.value = fit.parameters(0), f.sigma = fit.sigma(0);
+      f.interval_low = fit.interval_low(0), f.interval_high = fit.interval_high(0);
+      f.chi2 = fit.chi2;
+      f.aic = analysis::aic(fit.chi2, 1);
+      f.bic = analysis::bic(fit.chi2, 1, layout.size());
+      f.evaluations = fit.evaluations;
+      f.converged = fit.converged;
+      report.fits.push_back(f);
+    }
+    std::sort(report.fits.begin(), report.fits.end(), [](const FittedEffect& a, const FittedEffect& b) { return a.aic < b.aic; });
+    if (!report.fits.empty() && report.fits.front().aic < report.base_aic) {
+      // The winner added to the model: its refitted value, every observable (held-out too).
+      const FittedEffect& winner = report.fits.front();
+      report.decision.effect = winner.name;
+      report.fitted = ensemble(simulator, {setting_of(*find_effect_type(winner.name), winner.value)}, o, n)
+                          .colwise()
+                          .mean()
+                          .transpose();
+    } else {
+      report.decision.verdict = analysis::Verdict::unexplained;  // the full fit did not hold up
+    }
+  }
+
+  // Misfit per group on the fitted data, and on the held-out data, before and after.
+  std::map<std::string, std::vector<bool>> of_group;
+  for (std::size_t i = 0; i < n; ++i) {
+    auto& mask = of_group[measured.keys[i].group];
+    if (mask.empty()) mask.assign(n, false);
+    mask[i] = fitted[i];
+  }
+  for (const auto& [group, mask] : of_group)
+    report.groups.push_back({group, chi2_per_observable(y, base, report.sigma, mask),
+                             chi2_per_observable(y, report.fitted, report.sigma, mask)});
+  report.held_out_before = chi2_per_observable(y, base, report.sigma, report.held_out);
+  report.held_out_after = chi2_per_observable(y, report.fitted, report.sigma, report.held_out);
+  report.simulations = simulator.runs();
+  report.cache_hits = simulator.cache_hits();
+  return report;
+}
+
+}  // namespace vmst::instrument::diagnose
