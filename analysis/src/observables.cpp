@@ -7,7 +7,6 @@
 
 #include "vmst/analysis/density.h"
 #include "vmst/analysis/kinematics.h"
-#include "vmst/analysis/shear.h"
 
 namespace vmst::analysis {
 namespace {
@@ -57,26 +56,23 @@ std::pair<std::size_t, std::size_t> slab(const Volume& volume, double z0, double
   return {k(z0), k(z1)};
 }
 
-// Slices [k0 - margin, k1 + margin] of a volume: the piston's correlation blurs what it is
-// given, so it is given only its slab.
-Volume crop(const Volume& v, std::size_t k0, std::size_t k1, std::size_t margin) {
-  const std::size_t from = k0 > margin ? k0 - margin : 0, to = std::min(v.dims[2] - 1, k1 + margin);
-  Volume out;
-  out.dims = {v.dims[0], v.dims[1], to - from + 1};
-  out.voxel_size = v.voxel_size;
-  out.origin = {v.origin[0], v.origin[1], v.origin[2] + static_cast<double>(from) * v.voxel_size};
-  const std::size_t plane = v.dims[0] * v.dims[1];
-  out.data.assign(v.data.begin() + static_cast<std::ptrdiff_t>(from * plane),
-                  v.data.begin() + static_cast<std::ptrdiff_t>((to + 1) * plane));
-  return out;
-}
-
-// Eq. 1 on slices [k0, k1] of both tomograms.
-double slab_rotation(const Volume& a, const Volume& b, std::size_t k0, std::size_t k1,
-                     const ShearDeformationParams& params) {
-  constexpr std::size_t kMargin = 4;  // beyond the blur's reach
-  const std::size_t from = k0 > kMargin ? k0 - kMargin : 0;
-  return piston_rotation(crop(a, k0, k1, kMargin), crop(b, k0, k1, kMargin), k0 - from, k1 - from, params);
+// Rotation of the particles of `a` with centres in [z0, z1] on their way to b, about the
+// nominal axis: least squares of the tangential displacements r dphi = r omega, so omega =
+// sum r (r dphi) / sum r^2 (each centre is found to the same precision in x and y).
+double layer_rotation(const ParticleTable& a, const ParticleTable& b, const Links& links, double z0, double z1) {
+  double moment = 0, inertia = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::int64_t j = links.target[i];
+    if (j < 0 || a.z[i] < z0 || a.z[i] > z1) continue;
+    const auto k = static_cast<std::size_t>(j);
+    const double r2 = a.x[i] * a.x[i] + a.y[i] * a.y[i];
+    // dphi r^2 = (a x b)_z r^2 / (|a| |b|), to first order a x b / 1.
+    const double cross = a.x[i] * b.y[k] - a.y[i] * b.x[k];
+    const double dot = a.x[i] * b.x[k] + a.y[i] * b.y[k];
+    moment += r2 * std::atan2(cross, dot);
+    inertia += r2;
+  }
+  return inertia > 0 ? moment / inertia : 0.0;
 }
 
 }  // namespace
@@ -146,26 +142,23 @@ Observables compute_observables(const SessionView& view, const ObservableParams&
       out.add("axis_harmonic", scan.step, 2, finite_or(axis.tx * height, 0));
       out.add("axis_harmonic", scan.step, 3, finite_or(axis.ty * height, 0));
 
-      // Piston rotations: the lowest and highest layer of particles in the images (eq. 1 on
-      // their slabs), and the angle sensors of both pistons over the moves since the last scan.
+      // Piston rotations: of the lowest and the highest layer of particles tracked in the
+      // images (eq. 1's correlation on a slab of one layer cannot see a tenth of a voxel at
+      // the tiny preset's resolution; thirty tracked centres can), and of both pistons' angle
+      // sensors over the moves since the last scan.
       double z_min = std::numeric_limits<double>::max(), z_max = std::numeric_limits<double>::lowest();
       for (double zi : previous.particles.z) z_min = std::min(z_min, zi), z_max = std::max(z_max, zi);
       if (previous.particles.size() == 0) z_min = p.z_low, z_max = p.z_high;
-      ShearDeformationParams shear;
-      shear.axis_x = 0, shear.axis_y = 0;
-      shear.radius = p.cell_radius;
-      shear.applied_angle = step_angle;
-      shear.resolution = 0.01 * kDegree;
-      const auto [l0, l1] = slab(scan.tomogram, z_min - 0.5 * d, z_min + 0.5 * d);
-      const auto [u0, u1] = slab(scan.tomogram, z_max - 0.5 * d, z_max + 0.5 * d);
       double sensor_lower = 0, sensor_upper = 0;
       for (int m = previous.shear_before + 1; m <= scan.shear_before; ++m) {
         if (m < 0 || m >= static_cast<int>(view.shears.size())) continue;
         sensor_lower += change_over(view.shears[static_cast<std::size_t>(m)].lower_angle);
         sensor_upper += change_over(view.shears[static_cast<std::size_t>(m)].upper_angle);
       }
-      out.add("piston_rotation", scan.step, 0, slab_rotation(previous.tomogram, scan.tomogram, l0, l1, shear));
-      out.add("piston_rotation", scan.step, 1, slab_rotation(previous.tomogram, scan.tomogram, u0, u1, shear));
+      out.add("piston_rotation", scan.step, 0,
+              layer_rotation(previous.particles, scan.particles, scan.links, z_min - 0.5 * d, z_min + 0.5 * d));
+      out.add("piston_rotation", scan.step, 1,
+              layer_rotation(previous.particles, scan.particles, scan.links, z_max - 0.5 * d, z_max + 0.5 * d));
       out.add("piston_rotation", scan.step, 2, sensor_lower);
       out.add("piston_rotation", scan.step, 3, sensor_upper);
     }
