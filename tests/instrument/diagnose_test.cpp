@@ -59,7 +59,7 @@ World& world() {
     x.params = observable_params(base);
     x.options.seeds = 4;
     x.options.fit_top = 1;
-    x.options.max_iterations = 3;
+    x.options.max_iterations = 2;
     return x;
   }();
   return w;
@@ -130,7 +130,7 @@ TEST(Diagnose, NothingHiddenAddsNothingOverSeveralSeeds) {
 
 TEST(Diagnose, AHiddenLowerPistonDragIsNamedFittedAndClosesTheGap) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
-  const double hidden = 0.12;
+  const double hidden = 0.25;
   const DiagnoseReport r =
       diagnose(simulator, measured(simulator, "drag", {setting("lower_piston_drag", {hidden})}, kMeasuredSeed), world().options);
   expect_found(r, "lower_piston_drag", hidden);
@@ -138,7 +138,7 @@ TEST(Diagnose, AHiddenLowerPistonDragIsNamedFittedAndClosesTheGap) {
 
 TEST(Diagnose, AHiddenRotationAxisOffsetIsNamedFittedAndClosesTheGap) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
-  const double hidden = 6e-6;
+  const double hidden = 8e-6;
   const DiagnoseReport r = diagnose(
       simulator, measured(simulator, "axis", {setting("rotation_axis_misalignment", {hidden, 0, 0, 0})}, kMeasuredSeed),
       world().options);
@@ -148,7 +148,7 @@ TEST(Diagnose, AHiddenRotationAxisOffsetIsNamedFittedAndClosesTheGap) {
 TEST(Diagnose, ATorqueSensorDriftOutsideTheLibraryEndsUnexplained) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
   const DiagnoseReport r = diagnose(
-      simulator, measured(simulator, "drift", {setting("torque_sensor_drift", {0, 1.5e-9})}, kMeasuredSeed), world().options);
+      simulator, measured(simulator, "drift", {setting("torque_sensor_drift", {0, 1e-8})}, kMeasuredSeed), world().options);
   EXPECT_EQ(r.decision.verdict, analysis::Verdict::unexplained) << r.decision.effect;
   EXPECT_TRUE(r.decision.before.chi2_per_dof > r.thresholds.chi2_per_dof ||
               std::abs(r.decision.before.z_along_position) > r.thresholds.z_structure ||

@@ -150,18 +150,21 @@ Simulator::Prepared& Simulator::prepared(const std::vector<EffectSetting>& prepa
   p->cell = std::make_unique<join::DemCell>(p->protocol, p->plan.scaled, cell_params);
   p->config = run_config(p->plan);
   p->config.controller.cycle = kDemStepsPerCycle * p->cell->time_step();
-  if (on_disk) {
-    const SessionInfo info = read_session_info(p->session);
-    p->metadata = info.metadata;
-    p->grid.nx = static_cast<std::int64_t>(p->metadata.required_parameter("tomogram.nx", p->session));
-    p->grid.nz = static_cast<std::int64_t>(p->metadata.required_parameter("tomogram.nz", p->session));
-    p->grid.voxel_size = p->metadata.required_parameter("tomogram.voxel_size", p->session);
-    p->grid.centre_z = p->metadata.required_parameter("tomogram.centre_z", p->session);
+  // The grid as the session's parameters hold it (9 digits), in both cases: a bed prepared here
+  // and one read from disk then scan alike, bit for bit.
+  const auto use_grid_of = [&](const SessionMetadata& m) {
+    p->grid.nx = static_cast<std::int64_t>(m.required_parameter("tomogram.nx", p->session));
+    p->grid.nz = static_cast<std::int64_t>(m.required_parameter("tomogram.nz", p->session));
+    p->grid.voxel_size = m.required_parameter("tomogram.voxel_size", p->session);
+    p->grid.centre_z = m.required_parameter("tomogram.centre_z", p->session);
     p->scanner = std::make_unique<join::CtScanner>(*p->cell, p->grid, 50e-6 * p->plan.scaled.cell_scale, seed);
+  };
+  if (on_disk) {
+    p->metadata = read_session_info(p->session).metadata;
+    use_grid_of(p->metadata);
     return *prepared_.emplace(key, std::move(p)).first->second;
   }
   p->grid = join::tomogram_grid(p->plan.scaled, *p->cell);
-  p->scanner = std::make_unique<join::CtScanner>(*p->cell, p->grid, 50e-6 * p->plan.scaled.cell_scale, seed);
 
   // What the session records is the model alone (its protocol, the run's parameters): the
   // effects switched on later are not written anywhere a measurement's reader would see them.
@@ -173,6 +176,7 @@ Simulator::Prepared& Simulator::prepared(const std::vector<EffectSetting>& prepa
   add_parameter(p->metadata, "tomogram.voxel_size", p->grid.voxel_size, "m");
   add_parameter(p->metadata, "tomogram.centre_z", p->grid.centre_z, "m");
   add_parameter(p->metadata, "tomogram.particle_diameter", model_.sample.size.median(), "m");
+  use_grid_of(p->metadata);
 
   // Written under a name of this process and renamed into place: processes sharing the work
   // directory (the tests) never see half a preparation.

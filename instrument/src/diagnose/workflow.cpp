@@ -44,27 +44,41 @@ MatrixXd ensemble(Simulator& simulator, const std::vector<EffectSetting>& effect
   return runs;
 }
 
-// Variances of the ensemble, each pulled towards the median of its group (few seeds give noisy
-// variances; observables of one group share a noise level roughly), never zero.
+// Variances of the ensemble, estimated with more degrees of freedom than few seeds give: pooled
+// over the steps at each position of a group (a grey-value ring, a density cell, an angle bin:
+// the same noise at every step), then pulled towards the group's median by `pooling`. Floor:
+// a thousandth of the group's typical value, squared: readings the seeds do not move at all (a
+// sensor's commanded angle) still carry their sampling and resolution.
 VectorXd pooled_variance(const MatrixXd& runs, const analysis::Observables& layout, double pooling) {
   const VectorXd mean = runs.colwise().mean();
   const VectorXd var = (runs.rowwise() - mean.transpose()).colwise().squaredNorm() / double(runs.rows() - 1);
+  // Rank of each observable within its (group, step): its position.
+  std::map<std::pair<std::string, int>, int> next;
+  std::vector<std::pair<std::string, int>> slot(layout.size());
+  for (std::size_t i = 0; i < layout.size(); ++i)
+    slot[i] = {layout.keys[i].group, next[{layout.keys[i].group, layout.keys[i].step}]++};
+  std::map<std::pair<std::string, int>, std::pair<double, int>> over_steps;
+  std::map<std::string, std::pair<double, int>> square;
+  for (std::size_t i = 0; i < layout.size(); ++i) {
+    auto& [sum, count] = over_steps[slot[i]];
+    sum += var(static_cast<Eigen::Index>(i)), ++count;
+    auto& [sq, n] = square[layout.keys[i].group];
+    sq += mean(static_cast<Eigen::Index>(i)) * mean(static_cast<Eigen::Index>(i)), ++n;
+  }
   std::map<std::string, std::vector<double>> by_group;
-  for (Eigen::Index i = 0; i < var.size(); ++i) by_group[layout.keys[static_cast<std::size_t>(i)].group].push_back(var(i));
-  std::map<std::string, double> median, largest;
+  for (const auto& [key, sum_count] : over_steps) by_group[key.first].push_back(sum_count.first / sum_count.second);
+  std::map<std::string, double> median;
   for (auto& [group, v] : by_group) {
     std::sort(v.begin(), v.end());
     median[group] = v[v.size() / 2];
-    largest[group] = v.back();
   }
   VectorXd pooled(var.size());
-  for (Eigen::Index i = 0; i < var.size(); ++i) {
-    const std::string& g = layout.keys[static_cast<std::size_t>(i)].group;
-    pooled(i) = (1 - pooling) * var(i) + pooling * median[g];
-    // An observable the seeds do not move at all (a commanded value): a floor far below the
-    // group's noise, or an absolute one when the whole group is still.
-    const double floor = largest[g] > 0 ? 1e-6 * largest[g] : 1e-30;
-    pooled(i) = std::max(pooled(i), floor);
+  for (std::size_t i = 0; i < layout.size(); ++i) {
+    const std::string& g = layout.keys[i].group;
+    const auto& [sum, count] = over_steps[slot[i]];
+    const double floor = 1e-6 * square[g].first / square[g].second;
+    pooled(static_cast<Eigen::Index>(i)) =
+        std::max((1 - pooling) * sum / count + pooling * median[g], std::max(floor, 1e-300));
   }
   return pooled;
 }
