@@ -125,11 +125,35 @@ TEST(ContactRegistry, WallsAreTheViscoelasticHertzLawWithoutAdhesion) {
   // The other laws: the wall modulus given per material.
   ContactLawParams<ElastoplasticCementParams> cement;
   cement.materials.resize(1);
-  cement.materials[0].wall = {.e_el = 4e7, .damping = 0.5};
+  cement.materials[0].wall = {.e_el = 4e7, .damping = 0.5, .mu = {}};
   const auto table3 = std::get<PairTable<ElastoplasticCement>>(make_contact_model(ContactParams{cement}));
   const HertzAdhesive wall3({.e_el = 4e7, .damping = 0.5, .f_adh = 0}, cement.scales);
   EXPECT_DOUBLE_EQ(once(table3.wall(0), at(1e-8)).f_n,
                    once(PairModel<HertzAdhesive>{wall3, Friction(cement.materials[0].friction)}, at(1e-8)).f_n);
+}
+
+TEST(ContactRegistry, AWallMayHaveItsOwnSlidingCoefficient) {
+  // A fast slide: the tangential force sits on the Coulomb cap mu |F_n| (no adhesion at walls).
+  ContactLawParams<HertzAdhesiveParams> hertz;
+  hertz.materials.resize(1);
+  hertz.materials[0].normal = {.e_el = 2e7, .damping = 0.3, .f_adh = 0};
+  hertz.materials[0].friction.mu = 0.5;
+  PairKinematics k = at(1e-8);
+  k.v_t = {0, 10, 0};
+  const auto sliding = [&](const ContactLawParams<HertzAdhesiveParams>& p) {
+    const auto table = std::get<PairTable<HertzAdhesive>>(make_contact_model(ContactParams{p}));
+    History h;
+    const ContactForce c = interact_wall(table.wall(0), k, h);
+    return std::abs(c.force.y()) / std::abs(c.f_n);
+  };
+  EXPECT_NEAR(sliding(hertz), 0.5, 1e-12);
+  hertz.materials[0].wall.mu = 0.2;
+  EXPECT_NEAR(sliding(hertz), 0.2, 1e-12);
+  // Particles among themselves keep the material's coefficient.
+  const auto table = std::get<PairTable<HertzAdhesive>>(make_contact_model(ContactParams{hertz}));
+  EXPECT_EQ(table.pair(0, 0).friction.mu(), 0.5);
+  hertz.materials[0].wall.mu = -0.1;
+  EXPECT_TRUE(has(validate(ContactParams{hertz}), "materials[0].wall.mu: "));
 }
 
 TEST(ContactRegistry, ShortestCollisionTimeIsTheMinimumOverPairsAndWalls) {
@@ -139,7 +163,7 @@ TEST(ContactRegistry, ShortestCollisionTimeIsTheMinimumOverPairsAndWalls) {
   p.materials[1].normal.k_n = 4e3;
   for (auto& m : p.materials) {
     m.friction.k_t = m.friction.k_r = m.friction.k_o = 1;  // soft: the normal springs decide
-    m.wall = {.e_el = 1e6, .damping = 0};
+    m.wall = {.e_el = 1e6, .damping = 0, .mu = {}};
   }
   const ContactModel model = make_contact_model(ContactParams{p});
   const double radius = 10e-6, mass = 1e-11, v = 0.1;

@@ -13,6 +13,7 @@ std::vector<std::string> WallParams::validate() const {
   detail::Problems p;
   detail::require_non_negative(p, "e_el", e_el);
   detail::require_non_negative(p, "damping", damping);
+  if (mu) detail::require_non_negative(p, "mu", *mu);
   return p;
 }
 
@@ -88,7 +89,9 @@ PairTable<Law> make_table(const ContactLawParams<typename Law::Params>& params) 
     if constexpr (std::is_same_v<Law, HertzAdhesive>) {
       if (m.wall.e_el == 0) wall = {.e_el = m.normal.e_el, .damping = m.normal.damping, .f_adh = 0};
     }
-    table.walls.push_back({HertzAdhesive(wall, params.scales), Friction(m.friction)});
+    FrictionParams wall_friction = m.friction;
+    if (m.wall.mu) wall_friction.mu = *m.wall.mu;
+    table.walls.push_back({HertzAdhesive(wall, params.scales), Friction(wall_friction)});
   }
   return table;
 }

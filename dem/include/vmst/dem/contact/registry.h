@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <variant>
 #include <vector>
@@ -30,6 +31,9 @@ namespace vmst::dem::contact {
 struct WallParams {
   double e_el = 0;     // Hertz modulus [Pa]; 0: the material's own E_el (model 1 only)
   double damping = 1;  // gamma_n / sqrt(4/3 E_el m_eff) [-]; ignored when e_el = 0 (model 1's own)
+  // Sliding coefficient against walls [-]; unset: the material's own mu (a wall of another
+  // roughness, e.g. the glass capillary or PEEK pistons, has its own).
+  std::optional<double> mu;
 
   std::vector<std::string> validate() const;
 };
