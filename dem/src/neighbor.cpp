@@ -59,15 +59,41 @@ void build_contact_list(const Model& model, State& state, Workspace& ws) {
   const bool is_sheared = domain.is_lees_edwards;
   const double le_offset = state.lees_edwards.offset;
 
-  // 2. Collect the live histories by stable ids (owner = lower id, as stored).
-  ws.carried.clear();
-  for (std::size_t i = 0; i + 1 < list.offsets.size(); ++i)
-    for (std::uint32_t k = list.offsets[i]; k < list.offsets[i + 1]; ++k)
-      if (list.history[k].is_touching) ws.carried.push_back({p.id[i], p.id[list.partner[k]], list.history[k]});
-  ws.carried_walls.clear();
-  for (std::size_t k = 0; k < list.wall_particle.size(); ++k)
-    if (list.wall_history[k].is_touching)
-      ws.carried_walls.push_back({p.id[list.wall_particle[k]], list.wall_feature[k], list.wall_history[k]});
+  // 2. The old list moves aside, with the ids its indices refer to: live histories are looked
+  //    up in it by the pair's stable ids (owner = lower id, as stored), so each is copied once.
+  std::swap(list.offsets, ws.old_offsets);
+  std::swap(list.partner, ws.old_partner);
+  std::swap(list.history, ws.old_history);
+  std::swap(list.wall_particle, ws.old_wall_particle);
+  std::swap(list.wall_feature, ws.old_wall_feature);
+  std::swap(list.wall_history, ws.old_wall_history);
+  ws.old_id = p.id;  // index_of_id below maps an id to its index in this (the old) order
+  const std::uint64_t max_id = p.max_id();
+  ws.index_of_id.assign(n ? max_id + 1 : 0, -1);
+  for (std::size_t i = 0; i < n; ++i) ws.index_of_id[p.id[i]] = static_cast<std::int64_t>(i);
+  auto old_owner = [&](std::uint64_t id) -> std::int64_t {
+    const std::int64_t o = ws.index_of_id[id];
+    return o >= 0 && static_cast<std::size_t>(o) + 1 < ws.old_offsets.size() ? o : -1;
+  };
+  auto old_history = [&](std::uint64_t owner, std::uint64_t partner) {
+    const std::int64_t o = old_owner(owner);
+    if (o >= 0)
+      for (std::uint32_t k = ws.old_offsets[o]; k < ws.old_offsets[o + 1]; ++k)
+        if (ws.old_history[k].is_touching && ws.old_id[ws.old_partner[k]] == partner) return ws.old_history[k];
+    return contact::History{};
+  };
+  // Wall candidates were listed in particle order: the owner's entries are one sorted range.
+  auto old_wall_history = [&](std::uint64_t owner, std::uint32_t feature) {
+    const std::int64_t o = old_owner(owner);
+    if (o >= 0) {
+      const auto range = std::equal_range(ws.old_wall_particle.begin(), ws.old_wall_particle.end(), static_cast<std::uint32_t>(o));
+      for (auto it = range.first; it != range.second; ++it) {
+        const std::size_t k = static_cast<std::size_t>(it - ws.old_wall_particle.begin());
+        if (ws.old_wall_history[k].is_touching && ws.old_wall_feature[k] == feature) return ws.old_wall_history[k];
+      }
+    }
+    return contact::History{};
+  };
 
   // 3. Bin; reorder the particles in cell order every reorder_every-th build.
   const Grid grid = make_grid(model, p);
@@ -90,115 +116,118 @@ void build_contact_list(const Model& model, State& state, Workspace& ws) {
     bin();  // now the identity within each cell
   }
 
-  // 4. Stable id -> index, and the carried histories grouped by their owner's new index.
-  const std::uint64_t max_id = p.max_id();
-  ws.index_of_id.assign(n ? max_id + 1 : 0, -1);
-  for (std::size_t i = 0; i < n; ++i) ws.index_of_id[p.id[i]] = static_cast<std::int64_t>(i);
-  // Sorted in place by the owner's new index (records of particles gone are dropped), so the
-  // histories are held once; then CSR offsets per owner.
-  auto group = [&](std::vector<Workspace::CarriedContact>& records, std::vector<std::uint32_t>& start) {
-    auto is_gone = [&](const Workspace::CarriedContact& r) { return r.owner > max_id || ws.index_of_id[r.owner] < 0; };
-    records.erase(std::remove_if(records.begin(), records.end(), is_gone), records.end());
-    for (auto& r : records) r.owner = static_cast<std::uint64_t>(ws.index_of_id[r.owner]);
-    std::sort(records.begin(), records.end(), [](const auto& a, const auto& b) {
-      return a.owner != b.owner ? a.owner < b.owner : a.partner < b.partner;
-    });
-    start.assign(n + 1, 0);
-    for (const auto& r : records) ++start[r.owner + 1];
-    for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
-  };
-  group(ws.carried, ws.carried_start);
-  group(ws.carried_walls, ws.carried_wall_start);
-  auto carried_history = [](const std::vector<std::uint32_t>& start, const std::vector<Workspace::CarriedContact>& sorted,
-                            std::size_t owner, std::uint64_t partner) {
-    for (std::uint32_t k = start[owner]; k < start[owner + 1]; ++k)
-      if (sorted[k].partner == partner) return sorted[k].history;
-    return contact::History{};
-  };
-
-  // 5. The half list by id over the 27 (2D: 9) neighbour cells.
+  // 4. The half list by id over the 27 (2D: 9) neighbour cells, and the wall candidates within
+  //    the skin. Each thread lists a contiguous range of owners: thread 0 into the list itself,
+  //    the others into their own buffers, appended in thread order. The list is the same as
+  //    one thread's, whatever the thread count.
+  place_walls(model, state, ws);
+  const int threads = ws.threads;
+  ws.thread_lists.resize(static_cast<std::size_t>(threads));
+  ws.thread_wall_start.assign(static_cast<std::size_t>(threads) + 1, 0);
   list.offsets.assign(n + 1, 0);
-  list.partner.clear();
-  list.image.clear();
-  list.history.clear();
+  p.x_ref.resize(n), p.y_ref.resize(n), p.z_ref.resize(n);
   const int reach_z = grid.cells[2] > 1 || domain.is_periodic[2] ? 1 : 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d xi(p.x[i], p.y[i], p.z[i]);
-    const int c[3] = {grid.coordinate(xi.x(), 0), grid.coordinate(xi.y(), 1), grid.coordinate(xi.z(), 2)};
-    for (int oz = -reach_z; oz <= reach_z; ++oz)
-      for (int oy = -1; oy <= 1; ++oy)
-        for (int ox = -1; ox <= 1; ++ox) {
-          const int o[3] = {ox, oy, oz};
-          int cn[3], s[3];
-          bool is_valid = true;
-          for (int k = 0; k < 3; ++k) {
-            cn[k] = c[k] + o[k];
-            s[k] = 0;
-            if (cn[k] < 0 || cn[k] >= grid.cells[k]) {
-              if (!domain.is_periodic[k] || grid.cells[k] < 3) {
-                is_valid = false;
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num();
+    Workspace::ThreadList& buffer = ws.thread_lists[static_cast<std::size_t>(t)];
+    std::vector<std::uint32_t>& partner = t == 0 ? list.partner : buffer.partner;
+    std::vector<std::uint8_t>& image = t == 0 ? list.image : buffer.image;
+    std::vector<contact::History>& history = t == 0 ? list.history : buffer.history;
+    std::vector<std::uint32_t>& wall_particle = t == 0 ? list.wall_particle : buffer.wall_particle;
+    std::vector<std::uint32_t>& wall_feature = t == 0 ? list.wall_feature : buffer.wall_feature;
+    std::vector<contact::History>& wall_history = t == 0 ? list.wall_history : buffer.wall_history;
+    partner.clear(), image.clear(), history.clear();
+    wall_particle.clear(), wall_feature.clear(), wall_history.clear();
+    const std::size_t first = n * t / threads, last = n * (t + 1) / threads;
+    for (std::size_t i = first; i < last; ++i) {
+      const std::size_t listed = partner.size();
+      const Eigen::Vector3d xi(p.x[i], p.y[i], p.z[i]);
+      const int c[3] = {grid.coordinate(xi.x(), 0), grid.coordinate(xi.y(), 1), grid.coordinate(xi.z(), 2)};
+      for (int oz = -reach_z; oz <= reach_z; ++oz)
+        for (int oy = -1; oy <= 1; ++oy)
+          for (int ox = -1; ox <= 1; ++ox) {
+            const int o[3] = {ox, oy, oz};
+            int cn[3], s[3];
+            bool is_valid = true;
+            for (int k = 0; k < 3; ++k) {
+              cn[k] = c[k] + o[k];
+              s[k] = 0;
+              if (cn[k] < 0 || cn[k] >= grid.cells[k]) {
+                if (!domain.is_periodic[k] || grid.cells[k] < 3) {
+                  is_valid = false;
+                  break;
+                }
+                s[k] = cn[k] < 0 ? -1 : 1;
+                cn[k] -= s[k] * grid.cells[k];
+              } else if (grid.cells[k] == 1 && o[k] != 0) {
+                is_valid = false;  // a single cell in this direction: visited once, at o = 0
                 break;
               }
-              s[k] = cn[k] < 0 ? -1 : 1;
-              cn[k] -= s[k] * grid.cells[k];
-            } else if (grid.cells[k] == 1 && o[k] != 0) {
-              is_valid = false;  // a single cell in this direction: visited once, at o = 0
-              break;
+            }
+            if (!is_valid) continue;
+            // Across a Lees-Edwards boundary the partner row is displaced by the offset: search
+            // around x_i - sy offset, and take each partner at its nearest x image.
+            const bool is_across = is_sheared && s[1] != 0;
+            if (is_across) {
+              const double x_seen = xi.x() - s[1] * le_offset;
+              const double wrapped = x_seen - length.x() * std::floor((x_seen - domain.lo.x()) / length.x());
+              cn[0] = grid.coordinate(wrapped, 0) + ox;
+              cn[0] = (cn[0] + grid.cells[0]) % grid.cells[0];
+            }
+            // A periodic direction with fewer than 3 cells is handled as images of one row:
+            // Model::validate() rejects it, so s stays within {-1, 0, 1}.
+            const std::uint32_t cell = grid.index(cn[0], cn[1], cn[2]);
+            for (std::uint32_t q = ws.cell_start[cell]; q < ws.cell_start[cell + 1]; ++q) {
+              const std::uint32_t j = ws.cell_items[q];
+              if (p.id[j] <= p.id[i]) continue;
+              if (is_across) s[0] = static_cast<int>(std::lround((xi.x() - p.x[j] - s[1] * le_offset) / length.x()));
+              const Eigen::Vector3d shift(s[0] * length.x() + (is_sheared ? s[1] * le_offset : 0.0), s[1] * length.y(),
+                                          s[2] * length.z());
+              const Eigen::Vector3d d = xi - Eigen::Vector3d(p.x[j], p.y[j], p.z[j]) - shift;
+              const double cut = p.radius[i] + p.radius[j] + skin;
+              if (d.squaredNorm() >= cut * cut) continue;
+              partner.push_back(j);
+              image.push_back(static_cast<std::uint8_t>(image_code(s[0], s[1], s[2])));
+              history.push_back(old_history(p.id[i], p.id[j]));
             }
           }
-          if (!is_valid) continue;
-          // Across a Lees-Edwards boundary the partner row is displaced by the offset: search
-          // around x_i - sy offset, and take each partner at its nearest x image.
-          const bool is_across = is_sheared && s[1] != 0;
-          if (is_across) {
-            const double x_seen = xi.x() - s[1] * le_offset;
-            const double wrapped = x_seen - length.x() * std::floor((x_seen - domain.lo.x()) / length.x());
-            cn[0] = grid.coordinate(wrapped, 0) + ox;
-            cn[0] = (cn[0] + grid.cells[0]) % grid.cells[0];
-          }
-          // A periodic direction with fewer than 3 cells is handled as images of one row:
-          // Model::validate() rejects it, so s stays within {-1, 0, 1}.
-          const std::uint32_t cell = grid.index(cn[0], cn[1], cn[2]);
-          for (std::uint32_t q = ws.cell_start[cell]; q < ws.cell_start[cell + 1]; ++q) {
-            const std::uint32_t j = ws.cell_items[q];
-            if (p.id[j] <= p.id[i]) continue;
-            if (is_across) s[0] = static_cast<int>(std::lround((xi.x() - p.x[j] - s[1] * le_offset) / length.x()));
-            const Eigen::Vector3d shift(s[0] * length.x() + (is_sheared ? s[1] * le_offset : 0.0), s[1] * length.y(),
-                                        s[2] * length.z());
-            const Eigen::Vector3d d = xi - Eigen::Vector3d(p.x[j], p.y[j], p.z[j]) - shift;
-            const double cut = p.radius[i] + p.radius[j] + skin;
-            if (d.squaredNorm() >= cut * cut) continue;
-            list.partner.push_back(j);
-            list.image.push_back(static_cast<std::uint8_t>(image_code(s[0], s[1], s[2])));
-            list.history.push_back(carried_history(ws.carried_start, ws.carried, i, p.id[j]));
-          }
-        }
-    list.offsets[i + 1] = static_cast<std::uint32_t>(list.partner.size());
-  }
-
-  // 6. Wall candidates within the skin, for the walls where they are now.
-  place_walls(model, state, ws);
-  list.wall_particle.clear();
-  list.wall_feature.clear();
-  list.wall_history.clear();
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d xi(p.x[i], p.y[i], p.z[i]);
-    for (std::size_t f = 0; f < ws.placed.size(); ++f) {
-      const WallGeometry g = wall_geometry(ws.placed[f], xi, domain.is_periodic, length);
-      if (g.distance >= p.radius[i] + skin) continue;
-      list.wall_particle.push_back(static_cast<std::uint32_t>(i));
-      list.wall_feature.push_back(static_cast<std::uint32_t>(f));
-      list.wall_history.push_back(carried_history(ws.carried_wall_start, ws.carried_walls, i, f));
+      list.offsets[i + 1] = static_cast<std::uint32_t>(partner.size() - listed);  // the count, summed below
+      for (std::size_t f = 0; f < ws.placed.size(); ++f) {
+        const WallGeometry g = wall_geometry(ws.placed[f], xi, domain.is_periodic, length);
+        if (g.distance >= p.radius[i] + skin) continue;
+        wall_particle.push_back(static_cast<std::uint32_t>(i));
+        wall_feature.push_back(static_cast<std::uint32_t>(f));
+        wall_history.push_back(old_wall_history(p.id[i], static_cast<std::uint32_t>(f)));
+      }
     }
+    ws.thread_wall_start[static_cast<std::size_t>(t) + 1] = wall_particle.size();
+#pragma omp barrier
+#pragma omp single
+    {
+      for (std::size_t i = 0; i < n; ++i) list.offsets[i + 1] += list.offsets[i];
+      for (int u = 0; u < threads; ++u) ws.thread_wall_start[u + 1] += ws.thread_wall_start[u];
+      const std::size_t entries = list.offsets[n], walls = ws.thread_wall_start[threads];
+      list.partner.resize(entries), list.image.resize(entries), list.history.resize(entries);
+      list.wall_particle.resize(walls), list.wall_feature.resize(walls), list.wall_history.resize(walls);
+      list.force.resize(entries), list.wall_force.resize(walls);
+    }
+    // 5. The buffers into place; zero forces; references for the displacement criterion.
+    const std::size_t at = list.offsets[first], wall_at = ws.thread_wall_start[t];
+    if (t > 0) {
+      std::copy(buffer.partner.begin(), buffer.partner.end(), list.partner.begin() + at);
+      std::copy(buffer.image.begin(), buffer.image.end(), list.image.begin() + at);
+      std::copy(buffer.history.begin(), buffer.history.end(), list.history.begin() + at);
+      std::copy(buffer.wall_particle.begin(), buffer.wall_particle.end(), list.wall_particle.begin() + wall_at);
+      std::copy(buffer.wall_feature.begin(), buffer.wall_feature.end(), list.wall_feature.begin() + wall_at);
+      std::copy(buffer.wall_history.begin(), buffer.wall_history.end(), list.wall_history.begin() + wall_at);
+    }
+    std::fill(list.force.begin() + at, list.force.begin() + list.offsets[last], Eigen::Vector3d::Zero());
+    std::fill(list.wall_force.begin() + wall_at, list.wall_force.begin() + ws.thread_wall_start[t + 1],
+              Eigen::Vector3d::Zero());
+    for (std::size_t i = first; i < last; ++i) p.x_ref[i] = p.x[i], p.y_ref[i] = p.y[i], p.z_ref[i] = p.z[i];
   }
 
-  list.force.assign(list.partner.size(), Eigen::Vector3d::Zero());
-  list.wall_force.assign(list.wall_particle.size(), Eigen::Vector3d::Zero());
-
-  // 7. References for the displacement criterion.
-  p.x_ref = p.x;
-  p.y_ref = p.y;
-  p.z_ref = p.z;
   for (auto& w : state.walls) w.position_ref = w.position, w.angle_ref = w.angle;
   update_images(model, state, ws);
   ++list.builds;

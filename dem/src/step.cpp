@@ -12,8 +12,8 @@ namespace {
 
 constexpr int kComponents = 6;  // fx fy fz tx ty tz
 
-// The phases of a step, each run by every thread of the one parallel region of step() (the
-// worksharing loops inside are orphaned and bind to it), so a step costs three barriers.
+// The phases of a step, each run by every thread of a parallel region of step() (the
+// worksharing loops inside are orphaned and bind to it); a step costs two joins and a barrier.
 
 // Forces and torques of all contacts into this thread's buffers (zeroed first by the thread
 // itself, so no barrier is needed before); wall loads into its wall buffer.
@@ -254,7 +254,12 @@ std::size_t memory_bytes(const Workspace& w) {
                       bytes(w.thread_overlap_pair) + bytes(w.placed) + bytes(w.image_shift) +
                       bytes(w.image_velocity);
   total += bytes(w.cell_of) + bytes(w.cell_start) + bytes(w.cell_items) + bytes(w.order) + bytes(w.index_of_id);
-  total += bytes(w.carried) + bytes(w.carried_walls) + bytes(w.carried_start) + bytes(w.carried_wall_start);
+  total += bytes(w.old_id) + bytes(w.old_offsets) + bytes(w.old_partner) + bytes(w.old_history);
+  total += bytes(w.old_wall_particle) + bytes(w.old_wall_feature) + bytes(w.old_wall_history);
+  for (const auto& t : w.thread_lists)
+    total += bytes(t.partner) + bytes(t.image) + bytes(t.history) + bytes(t.wall_particle) + bytes(t.wall_feature) +
+             bytes(t.wall_history);
+  total += bytes(w.thread_wall_start);
   total += bytes(w.scratch_d) + bytes(w.scratch_id) + bytes(w.scratch_i);
   total += bytes(w.owner_begin) + bytes(w.wall_begin) + bytes(w.touched_begin) + bytes(w.touched_end);
   return total + memory_bytes(w.last_good);
@@ -326,6 +331,8 @@ StepReport step(const Model& model, State& state, Workspace& ws) {
   size_buffers(state, ws);
   if (has_stale_partition(state, ws)) partition_work(state, ws);
 
+  // Two parallel regions with the serial wall update between them: a list rebuild there runs
+  // its own parallel regions (one nested in a `single` would run on one thread).
 #pragma omp parallel num_threads(ws.threads)
   {
     const int t = omp_get_thread_num();
@@ -342,38 +349,37 @@ StepReport step(const Model& model, State& state, Workspace& ws) {
       travel2 = std::max(travel2, ex * ex + ey * ey + ez * ez);
     }
     ws.thread_travel[t] = travel2;
-#pragma omp barrier
-#pragma omp single
-    {
-      // Walls move; force-controlled axes get their half kick from the last load.
-      double wall_travel = 0;
-      for (std::size_t b = 0; b < model.bodies.size(); ++b) {
-        WallState& w = state.walls[b];
-        for (int a = 0; a < 3; ++a)
-          if (model.bodies[b].is_force_controlled[a])
-            w.velocity[a] += half * (w.force[a] + w.applied_force[a]) / model.bodies[b].mass;
-        w.position += dt * w.velocity;
-        w.angle += dt * w.angular_velocity;
-        wall_travel = std::max(wall_travel, (w.position - w.position_ref).norm() +
-                                                std::abs(w.angle - w.angle_ref) * model.bodies[b].reach);
-      }
-      // The Lees-Edwards images move on; their drift since the build adds to a pair's travel.
-      LeesEdwardsState& le = state.lees_edwards;
-      if (model.domain.is_lees_edwards) le.offset += dt * le.velocity;
-      const double image_drift = std::abs(le.offset - le.offset_ref);
-      // 2. Rebuild when a pair may have closed the skin (each partner moving skin/2), or a
-      //    particle and a wall together travelled the skin.
-      const double travel = std::sqrt(*std::max_element(ws.thread_travel.begin(), ws.thread_travel.end()));
-      const double skin = model.neighbor.skin;
-      if (2 * travel + image_drift > skin || travel + wall_travel > skin) {
-        build_contact_list(model, state, ws);
-        partition_work(state, ws);
-        report.rebuilt = true;
-      } else {
-        place_walls(model, state, ws);
-      }
-      update_images(model, state, ws);
-    }
+  }
+  // Walls move; force-controlled axes get their half kick from the last load.
+  double wall_travel = 0;
+  for (std::size_t b = 0; b < model.bodies.size(); ++b) {
+    WallState& w = state.walls[b];
+    for (int a = 0; a < 3; ++a)
+      if (model.bodies[b].is_force_controlled[a]) w.velocity[a] += half * (w.force[a] + w.applied_force[a]) / model.bodies[b].mass;
+    w.position += dt * w.velocity;
+    w.angle += dt * w.angular_velocity;
+    wall_travel = std::max(wall_travel, (w.position - w.position_ref).norm() +
+                                            std::abs(w.angle - w.angle_ref) * model.bodies[b].reach);
+  }
+  // The Lees-Edwards images move on; their drift since the build adds to a pair's travel.
+  LeesEdwardsState& le = state.lees_edwards;
+  if (model.domain.is_lees_edwards) le.offset += dt * le.velocity;
+  const double image_drift = std::abs(le.offset - le.offset_ref);
+  // 2. Rebuild when a pair may have closed the skin (each partner moving skin/2), or a
+  //    particle and a wall together travelled the skin.
+  const double travel = std::sqrt(*std::max_element(ws.thread_travel.begin(), ws.thread_travel.end()));
+  const double skin = model.neighbor.skin;
+  if (2 * travel + image_drift > skin || travel + wall_travel > skin) {
+    build_contact_list(model, state, ws);
+    partition_work(state, ws);
+    report.rebuilt = true;
+  } else {
+    place_walls(model, state, ws);
+  }
+  update_images(model, state, ws);
+#pragma omp parallel num_threads(ws.threads)
+  {
+    const int t = omp_get_thread_num();
     // 3. Forces; 4. their sum, the second half kick and the checks.
     visit_forces(model, state, ws, t);
 #pragma omp barrier
@@ -411,15 +417,24 @@ StepReport step(const Model& model, State& state, Workspace& ws) {
 
 RunReport run(const Model& model, State& state, Workspace& ws, std::int64_t steps,
               const std::function<void(const State&)>& after_step) {
+  // The last good state is not copied every step (the whole state with its contact list, as
+  // much memory traffic as a step itself): a snapshot is taken every kSnapshotEvery steps, and
+  // on a failure the run goes back to it and replays up to the step before the failure. A
+  // step is a function of the state and the thread count only (the determinism rule), so the
+  // replay ends bitwise in the state the failing step started from.
+  const bool is_kept = model.failure.keep_last_good;
   RunReport report;
   for (std::int64_t s = 0; s < steps; ++s) {
-    if (model.failure.keep_last_good) ws.last_good = state;
+    if (is_kept && s % Workspace::kSnapshotEvery == 0) ws.last_good = state;
     const StepReport r = step(model, state, ws);
     report.rebuilds += r.rebuilt;
     report.max_overlap_fraction = std::max(report.max_overlap_fraction, r.max_overlap_fraction);
     if (r.failure.has_failed()) {
       report.failure = r.failure;
-      if (model.failure.keep_last_good) std::swap(state, ws.last_good);
+      if (is_kept) {
+        std::swap(state, ws.last_good);
+        while (state.step < r.failure.step - 1) step(model, state, ws);
+      }
       return report;
     }
     ++report.steps_done;

@@ -37,6 +37,18 @@ TEST(Failure, OverlapBeyondTheLimitStopsAndKeepsTheLastGoodState) {
   const double overlap = 30e-6 - (p.state.particles.x[1] - p.state.particles.x[0]);
   EXPECT_LE(overlap / 30e-6, 0.05);
   EXPECT_NE(r.failure.message().find("overlap of particles"), std::string::npos) << r.failure.message();
+  // The run kept a snapshot only every Workspace::kSnapshotEvery steps (here the one at its
+  // start) and replayed from it: the state it hands back is bitwise the one an uninterrupted
+  // run reaches one step before the failure.
+  ASSERT_GT(r.failure.step, 2) << "steps were replayed";
+  Pair q = two_spheres(1e5, 20);
+  Workspace fresh(q.model, q.state);
+  refresh(q.model, q.state, fresh);
+  for (std::int64_t s = 1; s < r.failure.step; ++s) ASSERT_FALSE(step(q.model, q.state, fresh).failure.has_failed());
+  EXPECT_EQ(p.state.particles.x, q.state.particles.x);
+  EXPECT_EQ(p.state.particles.vx, q.state.particles.vx);
+  EXPECT_EQ(p.state.particles.fx, q.state.particles.fx);
+  EXPECT_EQ(p.state.time, q.state.time);
 }
 
 TEST(Failure, NonFiniteValuesAreNamed) {

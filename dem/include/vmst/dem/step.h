@@ -69,20 +69,31 @@ struct Workspace {
   std::vector<Eigen::Vector3d> image_shift;     // 27 periodic image offsets [m]
   std::vector<Eigen::Vector3d> image_velocity;  // their velocities (Lees-Edwards) [m/s]
 
-  // Neighbour grid and list rebuild.
+  // Neighbour grid and list rebuild: the previous list (its histories are looked up by the
+  // pair's stable ids, old_id[index]), and each thread's share of the new list (thread 0
+  // writes into the list itself).
   std::vector<std::uint32_t> cell_of, cell_start, cell_items, order;
   std::vector<std::int64_t> index_of_id;
-  struct CarriedContact {
-    std::uint64_t owner, partner;  // stable ids, then the owner's new index (partner: feature for walls)
-    contact::History history;
+  std::vector<std::uint64_t> old_id;
+  std::vector<std::uint32_t> old_offsets, old_partner, old_wall_particle, old_wall_feature;
+  std::vector<contact::History> old_history, old_wall_history;
+  struct ThreadList {
+    std::vector<std::uint32_t> partner;
+    std::vector<std::uint8_t> image;
+    std::vector<contact::History> history;
+    std::vector<std::uint32_t> wall_particle, wall_feature;
+    std::vector<contact::History> wall_history;
   };
-  std::vector<CarriedContact> carried, carried_walls;  // live histories during a rebuild
-  std::vector<std::uint32_t> carried_start, carried_wall_start;
+  std::vector<ThreadList> thread_lists;
+  std::vector<std::size_t> thread_wall_start;
   std::vector<double> scratch_d;
   std::vector<std::uint64_t> scratch_id;
   std::vector<std::int32_t> scratch_i;
 
-  State last_good;  // run() keeps the state before each step here (FailureParams::keep_last_good)
+  // run() keeps a snapshot here every kSnapshotEvery steps (FailureParams::keep_last_good) and
+  // on a failure replays from it to the last good step.
+  static constexpr std::int64_t kSnapshotEvery = 64;
+  State last_good;
 };
 
 // Heap memory held by a state (particles, contact list with histories, walls) and by a
@@ -103,8 +114,9 @@ void refresh(const Model& model, State& state, Workspace& workspace);
 
 StepReport step(const Model& model, State& state, Workspace& workspace);
 
-// `steps` steps; stops at the first failure, restoring the last good state when
-// FailureParams::keep_last_good is set. `after_step` (optional) sees every good step.
+// `steps` steps; stops at the first failure, restoring the last good state (the one the failing
+// step started from) when FailureParams::keep_last_good is set. `after_step` (optional) sees
+// every good step once (not the replay that restores the last good state).
 struct RunReport {
   std::int64_t steps_done = 0;
   std::int64_t rebuilds = 0;
