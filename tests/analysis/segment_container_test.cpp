@@ -139,10 +139,37 @@ TEST(SegmentContainer, PolydisperseBeadsAreFoundOnceEach) {
   std::printf("polydisperse: truth %zu found %zu matched %zu rms %.3f %.3f %.3f vx\n", score.truth, score.found,
               score.matched, score.rms[0] / kVoxel, score.rms[1] / kVoxel, score.rms[2] / kVoxel);
   // Issue 6's detection threshold for the round trip, whose beads span this range. Measured:
-  // 199 of 200 (one of the smallest merges into a neighbour). Before the inscribed-ball rule a
-  // large bead peaked twice and was split (centre RMS 0.18 voxel).
+  // 199 of 200. The one missed is a bead of 8 voxels in contact with one of 18.8: it is a bump
+  // on the larger bead's flank, with no maximum of its own in the correlation (not even within
+  // 2 voxels) nor in the distance map, so it has no marker and floods into its neighbour.
+  // Before the inscribed-ball rule a large bead peaked twice and was split (centre RMS 0.18).
   EXPECT_GE(score.recall, 0.995);
   EXPECT_GE(score.precision, 0.995);
+  for (int a = 0; a < 3; ++a) EXPECT_LE(score.rms[a] / kVoxel, 0.15) << "axis " << a;
+}
+
+TEST(SegmentContainer, LargestBeadsAreNotSplitByTheSmallMask) {
+  // Beads of 19 voxels (42.5 um) with the mask of the smallest bead of the range (8 voxels) at
+  // contrast-to-noise 3: the mask fits anywhere inside a bead, so the correlation is a noisy
+  // plateau with maxima all over it. A maximum joined to a stronger one by a chord that stays
+  // inside the particle is the same particle; without that rule beads were split in two (the
+  // false positives and the worst centre errors of short.yaml's quick preset).
+  constexpr double kLarge = 19.0;
+  auto s = synthetic::pack_box({96, 96, 96}, kLarge, 70, 2.0, 41);
+  synthetic::Imaging im;
+  im.cnr = 3;
+  im.psf_sigma = 0.8;
+  const Volume v = synthetic::render(s, {96, 96, 96}, kVoxel, im);
+  SegmentParams p = params();
+  p.particle_diameter = 14.0 * kVoxel;
+  p.mask_diameter = 8.0 * kVoxel;
+  p.psf_sigma = 0.8 * kVoxel;
+  p.min_diameter = 0.4;
+  const DetectionScore score = score_detection(synthetic::to_table(s, kVoxel), segment(v, p).particles, 4.0 * kVoxel);
+  std::printf("largest beads: truth %zu found %zu matched %zu rms %.3f %.3f %.3f vx\n", score.truth, score.found,
+              score.matched, score.rms[0] / kVoxel, score.rms[1] / kVoxel, score.rms[2] / kVoxel);
+  EXPECT_EQ(score.matched, s.size());
+  EXPECT_EQ(score.found, s.size());
   for (int a = 0; a < 3; ++a) EXPECT_LE(score.rms[a] / kVoxel, 0.15) << "axis " << a;
 }
 
