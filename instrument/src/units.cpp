@@ -59,6 +59,8 @@ constexpr std::array kUnits = {
     Unit{"g/cm^3", Dimension::density, 1e3},
     Unit{"N/m", Dimension::stiffness, 1.0},
     Unit{"kN/m", Dimension::stiffness, 1e3},
+    Unit{"V", Dimension::voltage, 1.0},
+    Unit{"kV", Dimension::voltage, 1e3},
 };
 
 std::string_view trim(std::string_view text) {
@@ -101,6 +103,8 @@ std::string_view dimension_name(Dimension dimension) {
       return "a density";
     case Dimension::stiffness:
       return "a stiffness";
+    case Dimension::voltage:
+      return "a voltage";
   }
   return "a quantity";
 }

@@ -58,6 +58,7 @@ TEST(Units, EveryAcceptedUnitConvertsToSi) {
       {"1.98 g/cm^3", Dimension::density, 1980},
       {"9.8 kN/m", Dimension::stiffness, 9800},
       {"12 N/m", Dimension::stiffness, 12},
+      {"50 kV", Dimension::voltage, 5e4},
       {"  3 ", Dimension::dimensionless, 3},
       {"2000", Dimension::dimensionless, 2000},
   };

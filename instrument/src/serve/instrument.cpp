@@ -37,6 +37,7 @@ const char* si_unit(Dimension dimension) {
     case Dimension::torque: return "N m";
     case Dimension::density: return "kg/m^3";
     case Dimension::stiffness: return "N/m";
+    case Dimension::voltage: return "V";
   }
   return "";
 }

@@ -24,6 +24,7 @@ enum class Dimension {
   torque,            // N m
   density,           // kg/m^3
   stiffness,         // N/m
+  voltage,           // V
 };
 
 // "a stress", "an angle": for messages.
