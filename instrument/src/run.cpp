@@ -266,7 +266,8 @@ std::string ProtocolRun::execute_action(const PlannedAction& planned, SessionWri
     // The radiographs see the sample as it is when the scan starts; the scan time is a rest.
     truth.particles = cell_.particles();
     const std::int64_t projections = config_.projections > 0 ? config_.projections : scan->settings.projections;
-    step.tomogram = scanner_.scan(truth.particles, scan->settings, projections, effects_.rotation_axis());
+    step.tomogram =
+        scanner_.scan(truth.particles, scan->settings, projections, effects_.rotation_axis(), effects_.imaging_errors());
     failure = controller_.scan(scan->settings.duration());
     if (failure.empty()) failure = wait(on_cycle);
   } else if (std::holds_alternative<Checkpoint>(planned.action)) {

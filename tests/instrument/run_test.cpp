@@ -79,7 +79,7 @@ class ModelScanner : public Scanner {
   int fail_at_scan = -1;  // throws on this scan (0-based), as a crash would interrupt a run
   int scans = 0;
   Volume scan(const analysis::ParticleTable& p, const ScanSettings& settings, std::int64_t projections,
-              const RotationAxis& axis) override {
+              const RotationAxis& axis, const ImagingErrors&) override {
     if (scans++ == fail_at_scan) throw std::runtime_error("the scanner crashed");
     Volume volume;
     volume.dims = {2, 2, 4};

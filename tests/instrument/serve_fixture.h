@@ -48,7 +48,7 @@ class ServeModelCell : public SpringModel<Cell> {
 class ServeModelScanner : public Scanner {
  public:
   Volume scan(const analysis::ParticleTable& p, const ScanSettings& settings, std::int64_t projections,
-              const RotationAxis&) override {
+              const RotationAxis&, const ImagingErrors&) override {
     Volume volume;
     volume.dims = {1, 2, 2};
     volume.voxel_size = settings.voxel_size;

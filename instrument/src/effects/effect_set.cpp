@@ -18,6 +18,10 @@ bool EffectSetting::is_off() const {
   return true;
 }
 
+EffectSet::EffectSet(std::span<const EffectSetting> settings) {
+  for (const EffectSetting& setting : settings) set(setting);
+}
+
 void EffectSet::set(const EffectSetting& setting) {
   std::erase_if(settings_, [&](const EffectSetting& s) { return s.name == setting.name; });
   if (!setting.is_off()) settings_.push_back(setting);
@@ -48,6 +52,41 @@ double EffectSet::sensor_offset(SensorId sensor, double instrument_time) const {
   double offset = 0;
   for (const auto& effect : active_) offset += effect->sensor_offset(sensor, instrument_time);
   return offset;
+}
+
+SampleModel EffectSet::sample_model(SampleModel nominal) const {
+  for (const auto& effect : active_) effect->sample_model(nominal);
+  return nominal;
+}
+
+ImagingErrors EffectSet::imaging_errors() const {
+  ImagingErrors errors;
+  for (const auto& effect : active_) effect->imaging(errors);
+  return errors;
+}
+
+std::string_view observable_name(Observable observable) {
+  switch (observable) {
+    case Observable::torque: return "torque";
+    case Observable::axial_position: return "axial_position";
+    case Observable::band_height: return "band_height";
+    case Observable::band_width: return "band_width";
+    case Observable::axis_harmonic: return "axis_harmonic";
+    case Observable::density: return "density";
+    case Observable::piston_rotation: return "piston_rotation";
+    case Observable::grey_profile: return "grey_profile";
+  }
+  return "?";
+}
+
+std::string_view stage_name(EffectStage stage) {
+  switch (stage) {
+    case EffectStage::instrument: return "instrument";
+    case EffectStage::model: return "model";
+    case EffectStage::preparation: return "preparation";
+    case EffectStage::imaging: return "imaging";
+  }
+  return "?";
 }
 
 Point3 rotate_about_axis(const RotationAxis& axis, Point3 p, double angle) {

@@ -20,6 +20,9 @@ constexpr EffectParameter kParameters[] = {
     {"fraction", Dimension::dimensionless, 0.0, 1.0, 0.0,
      "share of each upper-piston step the lower piston follows"},
 };
+// The lower piston turning with the sample moves the band up, off the lower piston, and takes
+// torque off it; the images show the lower piston turning.
+constexpr Observable kMoves[] = {Observable::piston_rotation, Observable::band_height, Observable::torque};
 
 }  // namespace
 
@@ -27,6 +30,7 @@ extern const EffectType kLowerPistonDrag = {"lower_piston_drag",
                                             "the lower piston follows a fraction of each step", kParameters,
                                             [](std::span<const double> v) -> std::unique_ptr<Effect> {
                                               return std::make_unique<LowerPistonDrag>(v[0]);
-                                            }};
+                                            },
+                                            EffectStage::instrument, kMoves, true};
 
 }  // namespace vmst::instrument::effects

@@ -28,6 +28,7 @@ constexpr EffectParameter kParameters[] = {
     {"tilt", Dimension::angle, 0.0, 5 * kDeg, 0.0, "tilt of the axis against the capillary axis"},
     {"tilt_azimuth", Dimension::angle, -360 * kDeg, 360 * kDeg, 0.0, "direction the axis leans towards"},
 };
+constexpr Observable kMoves[] = {Observable::axis_harmonic};
 
 }  // namespace
 
@@ -35,6 +36,7 @@ extern const EffectType kRotationAxisMisalignment = {
     "rotation_axis_misalignment", "the rotation axis is offset from and tilted against the capillary axis",
     kParameters, [](std::span<const double> v) -> std::unique_ptr<Effect> {
       return std::make_unique<RotationAxisMisalignment>(v);
-    }};
+    },
+    EffectStage::instrument, kMoves, true};
 
 }  // namespace vmst::instrument::effects

@@ -28,6 +28,11 @@ constexpr EffectParameter kTorqueParameters[] = {
     {"drift_per_hour", Dimension::torque, -1e-3, 1e-3, 0.0,
      "growth of the offset per hour of instrument time"},
 };
+// The force reading closes the load servo's loop: its offset changes the load really applied,
+// hence the torque and the piston position, as well as the reading. Not candidates of the
+// discrepancy workflow's library (see EffectType::is_candidate).
+constexpr Observable kForceMoves[] = {Observable::torque, Observable::axial_position};
+constexpr Observable kTorqueMoves[] = {Observable::torque};
 
 }  // namespace
 
@@ -35,11 +40,13 @@ extern const EffectType kForceSensorDrift = {
     "force_sensor_drift", "bias and linear drift of the normal force sensor", kForceParameters,
     [](std::span<const double> v) -> std::unique_ptr<Effect> {
       return std::make_unique<SensorDrift<SensorId::normal_force>>(v);
-    }};
+    },
+    EffectStage::instrument, kForceMoves, false};
 extern const EffectType kTorqueSensorDrift = {"torque_sensor_drift",
                                               "bias and linear drift of the torque sensor", kTorqueParameters,
                                               [](std::span<const double> v) -> std::unique_ptr<Effect> {
                                                 return std::make_unique<SensorDrift<SensorId::torque>>(v);
-                                              }};
+                                              },
+                                              EffectStage::instrument, kTorqueMoves, false};
 
 }  // namespace vmst::instrument::effects

@@ -60,7 +60,7 @@ xray::Scene CtScanner::scene(const analysis::ParticleTable& particles) const {
 }
 
 Volume CtScanner::scan(const analysis::ParticleTable& particles, const ScanSettings& settings,
-                       std::int64_t projections, const RotationAxis& axis) {
+                       std::int64_t projections, const RotationAxis& axis, const ImagingErrors& errors) {
   xray::CtParams ct;
   xray::ScanParams& s = ct.scan;
   s.beam = settings.is_cone_beam ? xray::Beam::cone : xray::Beam::parallel;
@@ -85,7 +85,7 @@ Volume CtScanner::scan(const analysis::ParticleTable& particles, const ScanSetti
   for (std::size_t i = 0; i < particles.size(); i += 97) seed = seed * 1099511628211ull ^ std::bit_cast<std::uint64_t>(particles.z[i]);
   ct.detector.seed = seed;
   const xray::Scene sample = scene(particles);
-  const xray::Radiographs frames = xray::acquire(sample, ct);
+  const xray::Radiographs frames = xray::acquire(sample, with_imaging_errors(ct, errors));
   const std::vector<float> lines = xray::corrected_line_integrals(frames);
   xray::ReconParams recon;
   recon.volume.nx = recon.volume.ny = static_cast<int>(grid_.nx);

@@ -34,6 +34,19 @@ double highest_stress(const Protocol& protocol) {
   return stress;
 }
 
+constexpr double kEarthGravity = 9.81;  // [m/s^2]
+
+// A graded pour (the preparation density gradient effect): the beads low in the pour column,
+// which land first and form the bottom of the bed, leave the sieve faster, by `extra` [m/s] at the
+// lowest and linearly less up to none at the top. Harder impacts pack the bottom denser, as the
+// real device's beds are (DESIGN.md section 4).
+void grade_pour(dem::ParticleState& p, double extra) {
+  if (p.size() == 0) return;
+  const auto [low, high] = std::minmax_element(p.z.begin(), p.z.end());
+  const double bottom = *low, span = std::max(*high - *low, 1e-300);
+  for (std::size_t i = 0; i < p.size(); ++i) p.vz[i] -= extra * (1 - (p.z[i] - bottom) / span);
+}
+
 // Hertz modulus giving an overlap of `fraction` x50 between two x50 beads carrying P x50^2:
 // F = 4/3 E sqrt(r_eff) xi^(3/2) with r_eff = x50/4.
 double soft_modulus(double stress, double x50, double fraction) {
@@ -52,8 +65,14 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
   const Sample& sample = protocol.sample;
   figures.material = sample.material.kind;
   const double x50 = sample.size.median(), stress = highest_stress(protocol);
+  // The sample's model from the protocol, then as its model effects change it (the one hook).
   // Adhesion from the cohesion number at the lowest stress, F_c = eta sigma x50^2.
-  const double f_adh = sample.material.cohesion_number * protocol.limits.min_stress * x50 * x50;
+  SampleModel nominal;
+  nominal.friction = nominal.wall_friction = sample.material.friction;
+  nominal.adhesion = sample.material.cohesion_number * protocol.limits.min_stress * x50 * x50;
+  nominal.caking_time = sample.material.caking_time;
+  const SampleModel model = EffectSet(protocol.effects).sample_model(nominal);
+  const double f_adh = model.adhesion;
   const double soft = soft_modulus(stress, x50, params.overlap_fraction);
   dem::contact::ContactParams laws;
   if (sample.material.kind == MaterialKind::glass_beads) {
@@ -63,7 +82,9 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
     dem::contact::MaterialParams<dem::contact::HertzAdhesiveParams> glass;
     glass.normal.e_el = figures.e_el;
     glass.normal.f_adh = f_adh;
-    glass.friction = dem::contact::glass_bead_friction(figures.e_el, x50, sample.material.friction);
+    glass.friction = dem::contact::glass_bead_friction(figures.e_el, x50, model.friction);
+    glass.friction.mu_r = model.rolling_friction;
+    glass.wall.mu = model.wall_friction;
     glass_laws.materials.push_back(glass);
     laws = glass_laws;
     figures.contact_law = "hertz_adhesive";
@@ -85,14 +106,16 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
     kcl.normal.e_el = 3 * k1 / (kcl.normal.c_el * std::sqrt(r_eff * xi));
     kcl.normal.sigma_adh = f_adh / (kcl.normal.chi_adh * r_eff * r_eff);
     kcl.normal.sigma_cem = 10 * f_adh / (kcl.normal.chi_cem * r_eff * xi);
-    kcl.normal.t_c = sample.material.caking_time > 0 ? sample.material.caking_time / params.time_compression
-                                                      : std::numeric_limits<double>::infinity();
+    kcl.normal.t_c = model.caking_time > 0 ? model.caking_time / params.time_compression
+                                           : std::numeric_limits<double>::infinity();
     figures.stiffness = k1;
     // Walls are Hertzian (model 1): the modulus glass would get, the same overlap at the highest
     // stress. Friction springs from the Hertz modulus of the same k_n = 4/3 E x50/2 as k_1.
     figures.e_el = soft;
     kcl.wall.e_el = soft;
-    kcl.friction = dem::contact::glass_bead_friction(k1 / (4.0 / 3.0 * 0.5 * x50), x50, sample.material.friction);
+    kcl.friction = dem::contact::glass_bead_friction(k1 / (4.0 / 3.0 * 0.5 * x50), x50, model.friction);
+    kcl.friction.mu_r = model.rolling_friction;
+    kcl.wall.mu = model.wall_friction;
     dem::contact::ContactLawParams<dem::contact::ElastoplasticCementParams> kcl_laws;
     kcl_laws.materials.push_back(kcl);
     laws = kcl_laws;
@@ -117,7 +140,10 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
   cell.seed = protocol.seed;
   geometry = cell.geometry;
   dem::TorsionCell made = dem::make_torsion_cell(cell, dem::contact::make_contact_model(laws));
-  made.model.integration.gravity = Eigen::Vector3d(0, 0, -params.fill_gravity);
+  // The fill's raised gravity in proportion to the sample's (the ratio is exactly 1 when nominal).
+  figures.gravity = model.gravity;
+  made.model.integration.gravity = Eigen::Vector3d(0, 0, -params.fill_gravity * (model.gravity / kEarthGravity));
+  if (model.pour_gradient > 0) grade_pour(made.state.particles, model.pour_gradient);
   figures.particles = made.state.particles.size();
   return made;
 }
@@ -158,7 +184,7 @@ DemCell::DemCell(const Protocol& protocol, const ScaledExperiment& scaled, const
                                           params.settled_kinetic_energy, 200);
   if (fill.failure.has_failed()) throw std::runtime_error("DEM fill failed: " + fill.failure.message());
   figures_.fill_steps = fill.steps_done;
-  cell_.model.integration.gravity = Eigen::Vector3d(0, 0, -9.81);
+  cell_.model.integration.gravity = Eigen::Vector3d(0, 0, -figures_.gravity);
   const dem::ParticleState& p = cell_.state.particles;
   // The bed's height is twice the volume-weighted mean height of the bead centres (exact for a
   // uniform bed, and not set by one bead resting on the rough surface as the highest top is).

@@ -28,12 +28,13 @@ class Cell : public Plant {
   virtual void restore(std::span<const std::uint8_t> bytes) = 0;
 };
 
-// The virtual CT: a tomogram of the particles as they are now, rotating about `axis`.
+// The virtual CT: a tomogram of the particles as they are now, rotating about `axis`, acquired
+// with the imaging `errors` the reconstruction does not know.
 class Scanner {
  public:
   virtual ~Scanner() = default;
   virtual Volume scan(const analysis::ParticleTable& particles, const ScanSettings& settings,
-                      std::int64_t projections, const RotationAxis& axis) = 0;
+                      std::int64_t projections, const RotationAxis& axis, const ImagingErrors& errors) = 0;
 };
 
 // The protocol could not be carried out (a refused command, a fault). The failing step is

@@ -32,7 +32,7 @@ class CtScanner final : public Scanner {
       : cell_(cell), grid_(grid), wall_thickness_(wall_thickness), seed_(seed) {}
 
   Volume scan(const analysis::ParticleTable& particles, const ScanSettings& settings, std::int64_t projections,
-              const RotationAxis& axis) override;
+              const RotationAxis& axis, const ImagingErrors& errors) override;
 
   // The scene the scan sees (also for tests).
   xray::Scene scene(const analysis::ParticleTable& particles) const;

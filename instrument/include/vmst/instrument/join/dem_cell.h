@@ -1,5 +1,6 @@
 // The DEM torsion cell (dem/) as the instrument's Cell: prepared by sieving (pouring from a
-// lattice) from the protocol's seed and settled, then driven through the Plant calls. Glass
+// lattice) from the protocol's seed and settled, then driven through the Plant calls. The
+// protocol's model and preparation effects (effects.h, SampleModel) change the model before the pour. Glass
 // beads contact by model 1 (Hertz with adhesion), KCl by model 3 (elastoplastic, adhesion turning
 // into cement). The contacts are softened within DESIGN.md section 3's rule: the stiffness is
 // chosen so that the typical overlap at the protocol's highest stress is `overlap_fraction` x50
@@ -35,6 +36,7 @@ struct DemCellFigures {
   MaterialKind material = MaterialKind::glass_beads;  // of the beads (the scanner's attenuation)
   std::string contact_law;      // hertz_adhesive (glass, model 1) or elastoplastic_cement (KCl, model 3)
   double caking_time = 0;       // model 3's t_c in simulated time [s]; 0 for model 1
+  double gravity = 9.81;        // after the fill [m/s^2]
   double e_el = 0;              // Hertz modulus used (KCl: of walls and friction) [Pa]
   double stiffness = 0;         // k_n = 4/3 E_el x50/2 [N/m]
   double stiffness_ratio = 0;   // k_n / (P_max x50)
