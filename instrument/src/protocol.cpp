@@ -274,7 +274,9 @@ class Reader {
   }
 
   // `effects: {name: {param: value, ...} | off, ...}`
-  std::vector<EffectSetting> effects(const YAML::Node& node, const std::string& field) {
+  // `is_step`: an effects step, which switches effects from then on; those acting on the DEM
+  // model or the pour can only be set from the start.
+  std::vector<EffectSetting> effects(const YAML::Node& node, const std::string& field, bool is_step) {
     std::vector<EffectSetting> settings;
     if (!is_map(node, field)) return settings;
     for (auto it = node.begin(); it != node.end(); ++it) {
@@ -285,6 +287,11 @@ class Reader {
         std::string known;
         for (const auto& t : effect_types()) known += (known.empty() ? "" : ", ") + std::string(t.name);
         problem(it->first, effect_field, "unknown effect; known: " + known);
+        continue;
+      }
+      if (is_step && (type->stage == EffectStage::model || type->stage == EffectStage::preparation)) {
+        problem(it->first, effect_field,
+                "acts on the sample's model before the pour: set it in the protocol's top-level effects");
         continue;
       }
       EffectSetting setting{name, {}};
@@ -444,7 +451,7 @@ class Reader {
       return make(Checkpoint{});
     }
     if (op == "effects") {
-      return make(ChangeEffects{effects(fields, f)});
+      return make(ChangeEffects{effects(fields, f, true)});
     }
     if (op == "repeat") {
       only_keys(fields, f, {"count", "steps"});
@@ -498,7 +505,7 @@ class Reader {
         problem(envelope, "envelope", "lowest_stress must not exceed highest_stress");
     }
     if (root["scan"].IsDefined()) scan_settings(root["scan"], protocol.scan_defaults, "scan");
-    if (root["effects"].IsDefined()) protocol.effects = effects(root["effects"], "effects");
+    if (root["effects"].IsDefined()) protocol.effects = effects(root["effects"], "effects", false);
     if (root["steps"].IsDefined())
       protocol.steps = steps(root["steps"], "steps", protocol.scan_defaults, 0);
     else

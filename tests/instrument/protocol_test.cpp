@@ -114,6 +114,8 @@ TEST(Protocol, EachBadFileGetsItsFileLineFieldMessage) {
        "steps[1].effects.piston_wobble", "unknown effect"},
       {std::string(kGoodHead) + "  - effects: {lower_piston_drag: {fractoin: 0.1}}\n", 5,
        "steps[1].effects.lower_piston_drag.fractoin", "unknown parameter"},
+      {std::string(kGoodHead) + "  - effects: {gravity: {factor: 2}}\n", 5, "steps[1].effects.gravity",
+       "top-level effects"},
       {std::string(kGoodHead) + "  - torsion_series:\n"                            // 5
                                 "      velocity: 0.1 deg/s\n"                      // 6
                                 "      segments: [{step: 0.4 deg, to: 1 deg}]\n",  // 7

@@ -8,7 +8,16 @@
   X(kLowerPistonDrag)              \
   X(kRotationAxisMisalignment)     \
   X(kForceSensorDrift)             \
-  X(kTorqueSensorDrift)
+  X(kTorqueSensorDrift)            \
+  X(kWallFriction)                 \
+  X(kRollingResistance)            \
+  X(kCakingTime)                   \
+  X(kCohesion)                     \
+  X(kGravity)                      \
+  X(kDensityGradient)              \
+  X(kBeamHardening)                \
+  X(kCentreOfRotation)             \
+  X(kDetectorBlur)
 
 namespace vmst::instrument::effects {
 #define VMST_DECLARE_EFFECT(name) extern const EffectType name;
