@@ -17,7 +17,7 @@ class DensityGradient final : public Effect {
 };
 
 constexpr EffectParameter kParameters[] = {
-    {"bottom_speed", Dimension::velocity, 0.0, 10.0, 0.0,
+    {"bottom_speed", Dimension::velocity, 0.0, 2.0, 0.0,
      "extra speed of the lowest beads leaving the sieve (none at the top)"},
 };
 constexpr Observable kMoves[] = {Observable::density, Observable::band_height, Observable::axial_position};
