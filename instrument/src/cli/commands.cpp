@@ -16,6 +16,7 @@ std::span<const Command> commands() {
       {"bench", "measure a module's speed against its peer code", run_bench},
       {"caking", "2D caking study: sweep gamma_dot t_c and heights, write Figs. 7-8", run_caking},
       {"effects", "list the imperfections a protocol can switch on", run_effects},
+      {"hide", "run a protocol with effects hidden in the session, and seal what was hidden", run_hide},
       {"info", "print what a session file holds", run_info},
       {"analyze", "segment, track and fit the tomograms of a session (--truth: round-trip scores)", run_analyze},
       {"export", "write a session as TIFF stacks, CSV tables and an XDMF file for ParaView", run_export},

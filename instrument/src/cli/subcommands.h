@@ -17,6 +17,7 @@ int run_report(std::span<const std::string> args);
 int run_info(std::span<const std::string> args);
 int run_export(std::span<const std::string> args);
 int run_effects(std::span<const std::string> args);
+int run_hide(std::span<const std::string> args);
 int run_bench_dem(std::span<const std::string> args);
 int run_bench_xray(std::span<const std::string> args);
 int run_bench_analysis(std::span<const std::string> args);
