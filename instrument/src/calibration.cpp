@@ -46,11 +46,10 @@ join::MaterialLaws laws_for(const PlaneShearParams& p, double mu) {
   material.friction = mu;
   join::MaterialLawsInput in;
   in.x50 = p.x50;
-  in.lowest_stress = p.cohesion_stress;
   in.highest_stress = p.normal_stress;
   in.overlap_fraction = p.overlap_fraction;
   in.impact_speed = 2 * p.closing_speed * std::sqrt(p.normal_stress / p.material.density);
-  join::MaterialLaws laws = join::material_laws(material, in);
+  join::MaterialLaws laws = join::material_laws(material, join::nominal_sample_model(material, p.x50, p.cohesion_stress), in);
   std::visit([&](auto& law) { law.scales = {.mean_diameter = p.x50, .mean_r_eff = 0.25 * p.x50}; }, laws.params);
   return laws;
 }

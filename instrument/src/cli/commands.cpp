@@ -18,6 +18,7 @@ std::span<const Command> commands() {
       {"calibrate", "plane-shear calibration: contact friction for a target mu_macro, yield locus (3D)", run_calibrate},
       {"diagnose", "find where a model and a measured session disagree and name the missing effect", run_diagnose},
       {"effects", "list the imperfections a protocol can switch on", run_effects},
+      {"hide", "run a protocol with effects hidden in the session, and seal what was hidden", run_hide},
       {"info", "print what a session file holds", run_info},
       {"analyze", "segment, track and fit the tomograms of a session (--truth: round-trip scores)", run_analyze},
       {"export", "write a session as TIFF stacks, CSV tables and an XDMF file for ParaView", run_export},

@@ -35,6 +35,19 @@ double highest_stress(const Protocol& protocol) {
   return stress;
 }
 
+constexpr double kEarthGravity = 9.81;  // [m/s^2]
+
+// A graded pour (the preparation density gradient effect): the beads low in the pour column,
+// which land first and form the bottom of the bed, leave the sieve faster, by `extra` [m/s] at the
+// lowest and linearly less up to none at the top. Harder impacts pack the bottom denser, as the
+// real device's beds are (DESIGN.md section 4).
+void grade_pour(dem::ParticleState& p, double extra) {
+  if (p.size() == 0) return;
+  const auto [low, high] = std::minmax_element(p.z.begin(), p.z.end());
+  const double bottom = *low, span = std::max(*high - *low, 1e-300);
+  for (std::size_t i = 0; i < p.size(); ++i) p.vz[i] -= extra * (1 - (p.z[i] - bottom) / span);
+}
+
 dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& scaled, const DemCellParams& params,
                            DemCellFigures& figures, dem::TorsionCellGeometry& geometry) {
   if (const auto problems = params.validate(); !problems.empty()) {
@@ -45,15 +58,17 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
   const Sample& sample = protocol.sample;
   figures.material = sample.material.kind;
   const double x50 = sample.size.median(), stress = highest_stress(protocol);
+  // The sample's model from the protocol, then as its model effects change it (the one hook).
+  const SampleModel model =
+      EffectSet(protocol.effects).sample_model(nominal_sample_model(sample.material, x50, protocol.limits.min_stress));
   MaterialLawsInput input;
   input.x50 = x50;
-  input.lowest_stress = protocol.limits.min_stress;
   input.highest_stress = stress;
   input.overlap_fraction = params.overlap_fraction;
   // The pour's impacts: leaving the sieve, then falling twice the fill height under the fill gravity.
   input.impact_speed = params.pour_speed + std::sqrt(4 * params.fill_gravity * scaled.fill_height);
   input.time_compression = params.time_compression;
-  const MaterialLaws laws = material_laws(sample.material, input);
+  const MaterialLaws laws = material_laws(sample.material, model, input);
   figures.contact_law = laws.contact_law;
   figures.e_el = laws.e_el;
   figures.stiffness = laws.stiffness;
@@ -79,7 +94,10 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
   cell.seed = protocol.seed;
   geometry = cell.geometry;
   dem::TorsionCell made = dem::make_torsion_cell(cell, dem::contact::make_contact_model(laws.params));
-  made.model.integration.gravity = Eigen::Vector3d(0, 0, -params.fill_gravity);
+  // The fill's raised gravity in proportion to the sample's (the ratio is exactly 1 when nominal).
+  figures.gravity = model.gravity;
+  made.model.integration.gravity = Eigen::Vector3d(0, 0, -params.fill_gravity * (model.gravity / kEarthGravity));
+  if (model.pour_gradient > 0) grade_pour(made.state.particles, model.pour_gradient);
   figures.particles = made.state.particles.size();
   return made;
 }
@@ -120,7 +138,7 @@ DemCell::DemCell(const Protocol& protocol, const ScaledExperiment& scaled, const
                                           params.settled_kinetic_energy, 200);
   if (fill.failure.has_failed()) throw std::runtime_error("DEM fill failed: " + fill.failure.message());
   figures_.fill_steps = fill.steps_done;
-  cell_.model.integration.gravity = Eigen::Vector3d(0, 0, -9.81);
+  cell_.model.integration.gravity = Eigen::Vector3d(0, 0, -figures_.gravity);
   const dem::ParticleState& p = cell_.state.particles;
   // The bed's height is twice the volume-weighted mean height of the bead centres (exact for a
   // uniform bed, and not set by one bead resting on the rough surface as the highest top is).

@@ -16,11 +16,18 @@ double soft_modulus(double stress, double x50, double fraction) {
 
 }  // namespace
 
-MaterialLaws material_laws(const Material& material, const MaterialLawsInput& in) {
+SampleModel nominal_sample_model(const Material& material, double x50, double lowest_stress) {
+  SampleModel model;
+  model.friction = model.wall_friction = material.friction;
+  model.adhesion = material.cohesion_number * lowest_stress * x50 * x50;
+  model.caking_time = material.caking_time;
+  return model;
+}
+
+MaterialLaws material_laws(const Material& material, const SampleModel& model, const MaterialLawsInput& in) {
   MaterialLaws out;
   const double x50 = in.x50, stress = in.highest_stress;
-  // Adhesion from the cohesion number at the lowest stress, F_c = eta sigma x50^2.
-  const double f_adh = material.cohesion_number * in.lowest_stress * x50 * x50;
+  const double f_adh = model.adhesion;
   const double soft = soft_modulus(stress, x50, in.overlap_fraction);
   if (material.kind == MaterialKind::glass_beads) {
     out.e_el = std::min(material.youngs_modulus, soft);
@@ -29,7 +36,9 @@ MaterialLaws material_laws(const Material& material, const MaterialLawsInput& in
     dem::contact::MaterialParams<dem::contact::HertzAdhesiveParams> glass;
     glass.normal.e_el = out.e_el;
     glass.normal.f_adh = f_adh;
-    glass.friction = dem::contact::glass_bead_friction(out.e_el, x50, material.friction);
+    glass.friction = dem::contact::glass_bead_friction(out.e_el, x50, model.friction);
+    glass.friction.mu_r = model.rolling_friction;
+    glass.wall.mu = model.wall_friction;
     glass_laws.materials.push_back(glass);
     out.params = glass_laws;
     out.contact_law = "hertz_adhesive";
@@ -48,14 +57,16 @@ MaterialLaws material_laws(const Material& material, const MaterialLawsInput& in
   kcl.normal.e_el = 3 * k1 / (kcl.normal.c_el * std::sqrt(r_eff * xi));
   kcl.normal.sigma_adh = f_adh / (kcl.normal.chi_adh * r_eff * r_eff);
   kcl.normal.sigma_cem = 10 * f_adh / (kcl.normal.chi_cem * r_eff * xi);
-  kcl.normal.t_c = material.caking_time > 0 ? material.caking_time / in.time_compression
-                                            : std::numeric_limits<double>::infinity();
+  kcl.normal.t_c = model.caking_time > 0 ? model.caking_time / in.time_compression
+                                         : std::numeric_limits<double>::infinity();
   out.stiffness = k1;
   // Walls are Hertzian (model 1): the modulus glass would get, the same overlap at the highest
   // stress. Friction springs from the Hertz modulus of the same k_n = 4/3 E x50/2 as k_1.
   out.e_el = soft;
   kcl.wall.e_el = soft;
-  kcl.friction = dem::contact::glass_bead_friction(k1 / (4.0 / 3.0 * 0.5 * x50), x50, material.friction);
+  kcl.friction = dem::contact::glass_bead_friction(k1 / (4.0 / 3.0 * 0.5 * x50), x50, model.friction);
+  kcl.friction.mu_r = model.rolling_friction;
+  kcl.wall.mu = model.wall_friction;
   dem::contact::ContactLawParams<dem::contact::ElastoplasticCementParams> kcl_laws;
   kcl_laws.materials.push_back(kcl);
   out.params = kcl_laws;

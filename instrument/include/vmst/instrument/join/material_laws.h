@@ -8,13 +8,13 @@
 #include <string>
 
 #include "vmst/dem/contact/registry.h"
+#include "vmst/instrument/effects.h"
 #include "vmst/instrument/protocol.h"
 
 namespace vmst::instrument::join {
 
 struct MaterialLawsInput {
   double x50 = 30e-6;             // median diameter [m]
-  double lowest_stress = 500;     // where the cohesion number is given: F_c = eta sigma x50^2 [Pa]
   double highest_stress = 500;    // the stiffness is softened for this stress [Pa]
   double overlap_fraction = 5e-4; // typical overlap / x50 at the highest stress
   // KCl's linear loading does not stiffen in a hard impact: it is kept stiff enough that two
@@ -31,6 +31,13 @@ struct MaterialLaws {
   double caking_time = 0;   // model 3's t_c in simulated time [s]; 0 for model 1
 };
 
-MaterialLaws material_laws(const Material& material, const MaterialLawsInput& input);
+// The sample's model as its material gives it, before any model effect changes it: the
+// material's friction (walls alike), no rolling arm beyond the chapter's, adhesion from the
+// cohesion number at `lowest_stress`, F_c = eta sigma x50^2, and the material's caking time.
+SampleModel nominal_sample_model(const Material& material, double x50, double lowest_stress);
+
+// The laws of `material` (its kind, moduli, density) with the friction, adhesion and caking time
+// of `model`.
+MaterialLaws material_laws(const Material& material, const SampleModel& model, const MaterialLawsInput& input);
 
 }  // namespace vmst::instrument::join
