@@ -107,6 +107,28 @@ TEST(Determinism, SameThreadCountIsBitwiseIdentical) {
   expect_same_histories(a.state.contacts, b.state.contacts);
 }
 
+TEST(Determinism, TheListRebuildIsTheSameOnAnyThreadCount) {
+  // Each thread lists a range of owners and the ranges are appended in order: the list, its
+  // carried histories and the wall candidates must not depend on how many threads built them.
+  const TorsionCell cell = sheared_cell(1, 100);
+  State one = cell.state, two = cell.state;
+  Workspace w1(cell.model, one, 1), w2(cell.model, two, 2);
+  build_contact_list(cell.model, one, w1);
+  build_contact_list(cell.model, two, w2);
+  EXPECT_EQ(one.contacts.offsets, two.contacts.offsets);
+  EXPECT_EQ(one.contacts.image, two.contacts.image);
+  expect_same_histories(one.contacts, two.contacts);
+  EXPECT_EQ(one.contacts.wall_particle, two.contacts.wall_particle);
+  EXPECT_EQ(one.contacts.wall_feature, two.contacts.wall_feature);
+  std::size_t touching = 0;
+  for (std::size_t k = 0; k < one.contacts.wall_history.size(); ++k) {
+    EXPECT_EQ(one.contacts.wall_history[k].tangential_spring, two.contacts.wall_history[k].tangential_spring);
+    touching += one.contacts.wall_history[k].is_touching;
+  }
+  EXPECT_GT(touching, 50u) << "wall histories were carried over";
+  expect_same_particles(one.particles, two.particles);
+}
+
 TEST(Determinism, OtherThreadCountsAgreeToRoundOff) {
   // Another thread count sums the contact forces of a particle in another order: the states
   // differ by round-off, which sheared granular flow amplifies about tenfold per step (measured:
