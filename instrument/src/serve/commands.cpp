@@ -118,6 +118,11 @@ std::string CommandTable::execute(std::string_view line, StatusModel& status) co
   const ParsedMessage message = parse_message(line);
   std::string replies;
   bool has_reply = false;
+  // MAV while a reply waits for the end of the message; the caller sends it at once.
+  struct Sent {
+    StatusModel& status;
+    ~Sent() { status.set_message_available(false); }
+  } sent{status};
   for (const ParsedCommand& command : message.commands) {
     const CommandEntry* entry = find(command);
     const Handler* handler = entry ? (command.is_query ? &entry->query : &entry->set) : nullptr;
@@ -130,6 +135,7 @@ std::string CommandTable::execute(std::string_view line, StatusModel& status) co
       if (command.is_query) {
         replies += (has_reply ? ";" : "") + reply;
         has_reply = true;
+        status.set_message_available(true);
       }
     } catch (const ScpiException& error) {
       status.push_error(error.error());

@@ -69,10 +69,16 @@ std::uint8_t StatusModel::status_byte_locked() const {
   std::uint8_t value = 0;
   if (!errors_.empty()) value |= stb::kErrorQueue;
   if (questionable_.event & questionable_.enable) value |= stb::kQuestionable;
+  if (message_available_) value |= stb::kMessageAvailable;
   if (esr_ & ese_) value |= stb::kEventSummary;
   if (operation_.event & operation_.enable) value |= stb::kOperation;
   if (value & sre_) value |= stb::kMasterSummary;
   return value;
+}
+
+void StatusModel::set_message_available(bool is_queued) {
+  std::lock_guard lock(mutex_);
+  message_available_ = is_queued;
 }
 
 std::uint8_t StatusModel::status_byte() const {

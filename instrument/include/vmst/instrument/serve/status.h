@@ -3,8 +3,10 @@
 // OPERation and QUEStionable registers (condition, event, enable). Thread-safe: the command
 // thread and the instrument's worker both update it.
 //
-//   STB bit 2 error queue not empty, 3 QUEStionable summary, 5 ESB (ESR & ESE), 6 MSS,
-//       7 OPERation summary (MAV, bit 4, is never set: replies are sent at once)
+//   STB bit 2 error queue not empty, 3 QUEStionable summary, 4 MAV (a reply is queued: set
+//       while the rest of a message runs after a query answered, so `MEAS:FORC?;*STB?` has it;
+//       replies are sent when the message ends), 5 ESB (ESR & ESE), 6 MSS/RQS (the service
+//       request: any bit of the status byte that *SRE enables), 7 OPERation summary
 //   ESR bit 0 OPC, 2 query error, 3 device-dependent error, 4 execution error,
 //       5 command error, 7 power on
 //   OPERation bit 1 SETTling (the load servo ramps or settles), 3 SWEeping (the upper
@@ -33,6 +35,7 @@ inline constexpr std::uint8_t kPowerOn = 1 << 7;
 namespace stb {
 inline constexpr std::uint8_t kErrorQueue = 1 << 2;
 inline constexpr std::uint8_t kQuestionable = 1 << 3;
+inline constexpr std::uint8_t kMessageAvailable = 1 << 4;
 inline constexpr std::uint8_t kEventSummary = 1 << 5;
 inline constexpr std::uint8_t kMasterSummary = 1 << 6;
 inline constexpr std::uint8_t kOperation = 1 << 7;
@@ -79,6 +82,7 @@ class StatusModel {
   void set_sre(std::uint8_t mask);
   std::uint8_t sre() const;
   std::uint8_t status_byte() const;  // *STB? (does not clear anything)
+  void set_message_available(bool is_queued);  // MAV: output is queued for the client
 
   // *OPC: set ESR bit 0 when the instrument is next done (now, if it is).
   void request_opc(bool is_done_now);
@@ -103,6 +107,7 @@ class StatusModel {
   std::deque<ScpiError> errors_;
   std::uint8_t esr_ = 0, ese_ = 0, sre_ = 0;
   bool opc_pending_ = false;
+  bool message_available_ = false;
   StatusRegister operation_, questionable_;
 };
 
