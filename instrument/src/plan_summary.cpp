@@ -30,14 +30,14 @@ Envelope run_envelope(const Protocol& protocol, const Timeline& timeline) {
           pinned.fastest_rotation > 0 ? pinned.fastest_rotation : fastest};
 }
 
-Timeline expand_for(const Protocol& protocol, const Preset& preset) {
+Timeline expand_for(const Protocol& protocol, const RunLevers& levers) {
   std::vector<Problem> problems;  // a loaded protocol is valid: none
   Timeline timeline = expand(protocol, problems);
   double shift = 0;
   for (PlannedAction& a : timeline.actions) {
     a.start -= shift;
     if (auto* load = std::get_if<SetLoad>(&a.action)) {
-      const double cut = (1 - preset.levers.settle_fraction) * load->settle_time;
+      const double cut = (1 - levers.settle_fraction) * load->settle_time;
       load->settle_time -= cut;
       a.duration -= cut;
       shift += cut;

@@ -75,6 +75,19 @@ RunConfig run_config(const PlanSummary& plan) {
   return config;
 }
 
+std::string expanded_text(const Timeline& timeline) {
+  std::string text;
+  char line[256];
+  for (std::size_t i = 0; i < timeline.actions.size(); ++i) {
+    const PlannedAction& a = timeline.actions[i];
+    std::snprintf(line, sizeof line,
+                  "%zu %s line=%d start=%.9g s duration=%.9g s angle=%.9g rad stress=%.9g Pa\n", i,
+                  action_name(a.action), a.line, a.start, a.duration, a.angle, a.stress);
+    text += line;
+  }
+  return text;
+}
+
 SessionMetadata session_metadata(const Protocol& protocol, const Timeline& timeline, const PlanSummary& plan,
                                  const RunConfig& config, const std::string& vmst_version) {
   SessionMetadata m;
@@ -85,14 +98,7 @@ SessionMetadata session_metadata(const Protocol& protocol, const Timeline& timel
   m.vmst_version = vmst_version;
   m.seed = protocol.seed;
   m.time_compression = config.time_compression;
-  char line[256];
-  for (std::size_t i = 0; i < timeline.actions.size(); ++i) {
-    const PlannedAction& a = timeline.actions[i];
-    std::snprintf(line, sizeof line,
-                  "%zu %s line=%d start=%.9g s duration=%.9g s angle=%.9g rad stress=%.9g Pa\n", i,
-                  action_name(a.action), a.line, a.start, a.duration, a.angle, a.stress);
-    m.protocol_expanded += line;
-  }
+  m.protocol_expanded = expanded_text(timeline);
   auto add = [&](const std::string& key, double value, const std::string& unit) { add_parameter(m, key, value, unit); };
   const Material& material = protocol.sample.material;
   m.parameters += std::string("material = ") + material_name(material.kind) + "\n";
@@ -267,6 +273,7 @@ std::string ProtocolRun::execute_action(const PlannedAction& planned, SessionWri
     truth.particles = cell_.particles();
     const std::int64_t projections = config_.projections > 0 ? config_.projections : scan->settings.projections;
     step.tomogram = scanner_.scan(truth.particles, scan->settings, projections, effects_.rotation_axis());
+    step.projections = scanner_.radiographs();
     failure = controller_.scan(scan->settings.duration());
     if (failure.empty()) failure = wait(on_cycle);
   } else if (std::holds_alternative<Checkpoint>(planned.action)) {

@@ -315,6 +315,19 @@ void SessionWriter::write_step(StepRecord step, const StepTruth& truth) {
   ++completed_;
 }
 
+void SessionWriter::update_metadata(SessionMetadata metadata) {
+  std::swap(metadata_, metadata);
+  try {
+    write_master(completed_);
+  } catch (const std::exception& failure) {
+    std::swap(metadata_, metadata);
+    std::error_code ignored;
+    fs::remove(temporary((fs::path(directory_) / kMaster).string()), ignored);
+    throw SessionWriteError("cannot update the metadata of session " + directory_ + ": " + failure.what() +
+                            write_hint(directory_));
+  }
+}
+
 SessionInfo read_session_info(const std::string& path) {
   SessionInfo info;
   info.directory = session_directory(path);

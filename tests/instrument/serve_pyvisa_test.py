@@ -2,7 +2,9 @@
 """A real instrument client drives `vmst serve`: PyVISA (pyvisa-py) connects as a TCPIP
 SOCKET resource, runs a compress-shear-scan session on the tiny preset, reads values and
 errors, stops the server with SIGINT; `vmst run` of the replay protocol it wrote must give the
-same session (sensor series and truth tables compared with h5diff).
+same session (sensor series and truth tables compared with h5diff) and the same metadata (the
+objects and attributes of session.h5, the parameters, the expanded protocol), and its --json
+summary must describe the session it wrote.
 
 usage: serve_pyvisa_test.py VMST SOURCE_DIR   (exit 77: pyvisa missing, the test is skipped)
 """
@@ -13,6 +15,7 @@ import socket
 import subprocess
 import sys
 import tempfile
+import json
 
 try:
     import pyvisa
@@ -102,9 +105,74 @@ check(server.returncode == 0, "server exit status 0 after SIGINT")
 replay = os.path.join(served, "replay.yaml")
 check(os.path.exists(replay), "replay protocol written")
 
-run = subprocess.run([vmst, "run", replay, "--preset", "tiny", "-o", replayed], capture_output=True, text=True)
+run = subprocess.run([vmst, "run", replay, "--preset", "tiny", "-o", replayed, "--json"], capture_output=True,
+                     text=True)
 print(run.stdout)
 check(run.returncode == 0, "vmst run of the replay protocol: " + run.stderr.strip()[-200:])
+
+
+def h5_objects(path):
+    """The objects and attributes of an HDF5 file (external links followed) as paths, from h5dump -H."""
+    paths, stack = [], []
+    for line in subprocess.run(["h5dump", "-H", path], capture_output=True, text=True).stdout.splitlines()[1:]:
+        m = re.match(r'^( *)(GROUP|DATASET|ATTRIBUTE|EXTERNAL_LINK) "([^"]*)"', line)
+        if not m:
+            continue
+        depth = len(m.group(1)) // 3
+        del stack[depth:]
+        stack.append(m.group(3))
+        paths.append(m.group(2) + " " + "/".join(stack))
+    return paths
+
+
+def h5_value(path, dataset):
+    out = subprocess.run(["h5dump", "-y", "-w", "0", "-d", dataset, path], capture_output=True, text=True).stdout
+    return out[out.find("DATA {"):] if "DATA {" in out else None
+
+
+# Metadata parity: a served session records what `vmst run` of its replay records. The protocol
+# as given differs (the served template, the replay file); everything else is the same.
+sa, sb = os.path.join(served, "session.h5"), os.path.join(replayed, "session.h5")
+objects_a, objects_b = h5_objects(sa), h5_objects(sb)
+check(len(objects_a) > 30 and objects_a == objects_b,
+      "session.h5: the same %d objects and attributes (%s)" % (len(objects_a),
+                                                               sorted(set(objects_a) ^ set(objects_b))[:6]))
+for name in ["parameters", "protocol_expanded", "preset", "seed", "time_compression", "vmst_version", "name",
+             "format", "completed_steps"]:
+    va, vb = h5_value(sa, "/entry/vmst/" + name), h5_value(sb, "/entry/vmst/" + name)
+    check(va is not None and va == vb, "metadata %s identical" % name)
+expanded = h5_value(sa, "/entry/vmst/protocol_expanded") or ""
+check(len(re.findall(r"\d+ (set_load|shear|scan) line=", expanded)) == 3, "three actions expanded: " + expanded[:300])
+
+# The --json summary of the replayed run against the session it wrote.
+try:
+    summary = json.loads(run.stdout)
+except ValueError as error:
+    summary = {}
+    check(False, "--json output parses: %s" % error)
+for key in ["session", "preset", "particles", "e_el_Pa", "stiffness_ratio", "time_step_s", "time_compression",
+            "inertial_number", "wall_time_s", "steps", "tomograms", "failure"]:
+    check(key in summary, "--json has %s" % key)
+parameters = h5_value(sb, "/entry/vmst/parameters") or ""
+
+
+def parameter(key):
+    m = re.search(r"\b" + re.escape(key) + r" = ([-+0-9.eE]+)", parameters)
+    return float(m.group(1)) if m else None
+
+
+check(summary.get("session") == replayed and summary.get("preset") == "tiny", "--json names the session and preset")
+check(summary.get("steps") == 3 and summary.get("tomograms") == 1, "--json: 3 steps, 1 tomogram")
+check(summary.get("particles") == parameter("dem.particles"), "--json particles = the session's dem.particles")
+# The session prints 9 significant digits, the JSON 10: equal to 5e-9 relative.
+check(summary.get("time_step_s") is not None and abs(summary["time_step_s"] - parameter("dem.time_step")) <=
+      1e-8 * parameter("dem.time_step"), "--json time step = the session's dem.time_step")
+check(summary.get("time_compression") is not None and abs(summary["time_compression"] -
+      parameter("clock.time_compression")) <= 1e-8 * parameter("clock.time_compression"),
+      "--json time compression = the session's")
+check(summary.get("failure") == "" and summary.get("wall_time_s", 0) > 0, "--json: no failure, a wall time")
+actions = [s.get("action") for s in summary.get("step_list", [])]
+check(actions == ["set_load", "shear", "scan"], "--json step list: %s" % actions)
 
 
 def h5diff(a, b, objects):

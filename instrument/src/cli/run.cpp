@@ -10,10 +10,7 @@
 #include "protocol_input.h"
 #include "subcommands.h"
 #include "vmst/core/progress.h"
-#include "vmst/instrument/join/ct_scanner.h"
-#include "vmst/instrument/join/dem_cell.h"
-#include "vmst/instrument/plan_summary.h"
-#include "vmst/instrument/version.h"
+#include "vmst/instrument/join/prepared_run.h"
 
 namespace vmst::cli {
 namespace {
@@ -71,6 +68,8 @@ int run_run(std::span<const std::string> raw_args) {
   const bool resume = options.flag("resume", "continue the session from its last checkpoint");
   const bool as_json = options.flag("json", "print the summary as JSON");
   const long threads = options.integer_or("threads", 0, "DEM threads (0: automatic)");
+  const auto initial_packing =
+      options.value("initial-packing", "SESSION: start the DEM from the particles of its first tomogram (no pour)");
   const auto files = options.positionals("PROTOCOL", 1, 1);
   if (!options.finish()) return 0;
   const Preset& preset = choose_preset(preset_name, allow_full);
@@ -79,57 +78,38 @@ int run_run(std::span<const std::string> raw_args) {
   const std::string session_dir = output ? *output : "out/" + protocol->name;
   if (resume && !std::filesystem::exists(std::filesystem::path(session_dir) / "session.h5"))
     throw UsageError("run: --resume needs an existing session at '" + session_dir + "'");
+  if (resume && initial_packing)
+    throw UsageError("run: --resume continues from the session's checkpoint; --initial-packing starts a new run");
   if (!resume && std::filesystem::exists(session_dir) && !std::filesystem::is_empty(session_dir))
     throw UsageError("run: '" + session_dir + "' exists and is not empty (use --resume or another -o)");
 
   const auto wall_start = std::chrono::steady_clock::now();
-  const Timeline timeline = expand_for(*protocol, preset);
-  const PlanSummary plan = summarize(*protocol, timeline, preset, time_compression_for(preset));
-
   if (resume) {
     // A resume continues the same experiment: the protocol and preset the session was started with.
     const SessionMetadata started = read_session_info(session_dir).metadata;
     if (started.protocol_text != protocol->text)
       throw UsageError("run --resume: " + files[0] + " is not the protocol " + session_dir + " was started with (" +
                        started.protocol_file + ")");
-    if (started.preset != plan.preset.name)
+    if (started.preset != preset.name)
       throw UsageError("run --resume: " + session_dir + " was started with --preset " + started.preset);
   }
-  std::fprintf(stderr, "vmst run: pouring %.0f beads into a %.3f mm cell ...\n", plan.scaled.particles,
-               plan.scaled.cell_diameter * 1e3);
-  join::DemCellParams cell_params;
-  cell_params.threads = static_cast<int>(threads);
-  cell_params.time_compression = plan.compression.factor;
-  join::DemCell cell(*protocol, plan.scaled, cell_params);
+  join::PrepareOptions prepare;
+  prepare.threads = static_cast<int>(threads);
+  prepare.initial_packing = initial_packing;
+  join::PreparedRun prepared = join::prepare_run(*protocol, preset, prepare);
+  const PlanSummary& plan = prepared.plan;
+  join::DemCell& cell = *prepared.cell;
   const join::DemCellFigures& fig = cell.figures();
   std::fprintf(stderr, "vmst run: %zu beads settled in %lld DEM steps (dt %.3g s) after %.1f s\n", fig.particles,
                static_cast<long long>(fig.fill_steps), fig.time_step,
                std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count());
-  const join::TomogramGrid grid = join::tomogram_grid(plan.scaled, cell);
-  join::CtScanner scanner(cell, grid, 50e-6 * plan.scaled.cell_scale, protocol->seed);
-
-  RunConfig config = run_config(plan);
-  config.controller.cycle = kDemStepsPerCycle * cell.time_step();  // dem's own dt, not the plan's estimate
-  SessionMetadata metadata = session_metadata(*protocol, timeline, plan, config, kVersion);
-  auto add = [&](const char* key, double value, const char* unit) { add_parameter(metadata, key, value, unit); };
-  metadata.parameters += "dem.contact_law = " + fig.contact_law + "\n";
-  add("dem.caking_time", fig.caking_time, "s");
-  add("dem.particles", static_cast<double>(fig.particles), "");
-  add("dem.e_el", fig.e_el, "Pa");
-  add("dem.stiffness", fig.stiffness, "N/m");
-  add("dem.stiffness_ratio", fig.stiffness_ratio, "");
-  add("dem.time_step", fig.time_step, "s");
-  add("dem.fill_height", fig.fill_height, "m");
-  add("tomogram.nx", static_cast<double>(grid.nx), "");
-  add("tomogram.nz", static_cast<double>(grid.nz), "");
-  add("tomogram.voxel_size", grid.voxel_size, "m");
-  add("tomogram.centre_z", grid.centre_z, "m");
-  add("tomogram.particle_diameter", protocol->sample.size.median(), "m");
+  const join::TomogramGrid& grid = prepared.grid;
+  const RunConfig& config = prepared.config;
 
   ProgressCell shown(cell, plan.simulated_time, cell.time_step());
-  ProtocolRun run(*protocol, timeline, config, shown, scanner);
+  ProtocolRun run(*protocol, prepared.timeline, config, shown, *prepared.scanner);
   SessionWriter session = [&] {
-    if (!resume) return SessionWriter::create(session_dir, metadata);
+    if (!resume) return SessionWriter::create(session_dir, prepared.metadata);
     const std::int64_t keep = run.restore_from(session_dir);
     return SessionWriter::resume(session_dir, keep);
   }();
@@ -151,15 +131,35 @@ int run_run(std::span<const std::string> raw_args) {
     json.field("time_compression", plan.compression.factor)
         .field("inertial_number", plan.compression.inertial_number);
     json.field("wall_time_s", wall).field("steps", static_cast<std::int64_t>(info.steps.size()));
+    std::int64_t tomograms = 0;
+    json.key("step_list").begin_array();
+    for (const StepSummary& s : info.steps) {
+      tomograms += !s.tomogram_dims.empty();
+      json.begin_object().field("index", s.index).field("action", s.action);
+      json.field("instrument_end_s", s.instrument_end).field("simulated_time_s", s.simulated_time);
+      json.field("angle_deg", s.angle / kDeg).field("stress_setpoint_Pa", s.stress_setpoint);
+      json.field("tomogram", !s.tomogram_dims.empty()).end_object();
+    }
+    json.end_array().field("tomograms", tomograms);
+    if (const auto& k = prepared.packing) {
+      json.key("initial_packing").begin_object().field("session", *initial_packing);
+      json.field("found", static_cast<std::int64_t>(k->found)).field("taken", static_cast<std::int64_t>(k->taken()));
+      json.field("dropped_outside", static_cast<std::int64_t>(k->dropped_outside));
+      json.field("dropped_duplicate", static_cast<std::int64_t>(k->dropped_duplicate)).end_object();
+    }
     json.field("failure", failure).end_object();
     std::printf("%s\n", json.str().c_str());
   } else {
     std::printf("session    %s (%s preset)\n", session_dir.c_str(), std::string(plan.preset.name).c_str());
-    std::printf("cell       %zu beads, %.3f mm wide, bed %.3f mm high after sieving (%lld DEM steps)\n",
+    std::printf("cell       %zu beads, %.3f mm wide, bed %.3f mm high after %s (%lld DEM steps)\n",
                 fig.particles, plan.scaled.cell_diameter * 1e3, fig.fill_height * 1e3,
-                static_cast<long long>(fig.fill_steps));
+                prepared.packing ? "relaxing" : "sieving", static_cast<long long>(fig.fill_steps));
+    if (const auto& k = prepared.packing)
+      std::printf("packing    from %s: %zu found, %zu taken, %zu dropped (%zu outside the cell, %zu found twice)\n",
+                  initial_packing->c_str(), k->found, k->taken(), k->dropped(), k->dropped_outside,
+                  k->dropped_duplicate);
     std::printf("contacts   E_el %.3g Pa (k_n/(P x50) = %.3g, overlap ~%.1e x50), dt %.3g s\n", fig.e_el,
-                fig.stiffness_ratio, cell_params.overlap_fraction, fig.time_step);
+                fig.stiffness_ratio, prepared.cell_params.overlap_fraction, fig.time_step);
     std::printf("clock      compression %.4g, inertial number %.2g (bound %.0e), settle x%.2f\n",
                 plan.compression.factor, plan.compression.inertial_number, preset.levers.max_inertial_number,
                 preset.levers.settle_fraction);
@@ -172,7 +172,7 @@ int run_run(std::span<const std::string> raw_args) {
       std::printf("%5lld  %-10s %12.1f %12.4g %10.3f %9.3f %10s\n", static_cast<long long>(s.index),
                   s.action.c_str(), s.instrument_end, s.simulated_time, s.angle / kDeg, s.stress_setpoint / 1e3,
                   s.tomogram_dims.empty() ? "-" : "yes");
-    std::printf("\nwall time  %.1f s%s\n", wall, failure.empty() ? "" : "");
+    std::printf("\nwall time  %.1f s\n", wall);
   }
   if (!failure.empty()) {
     std::fprintf(stderr, "vmst run: %s\n", failure.c_str());

@@ -15,11 +15,8 @@
 
 #include "protocol_input.h"
 #include "subcommands.h"
-#include "vmst/instrument/join/ct_scanner.h"
-#include "vmst/instrument/join/dem_cell.h"
-#include "vmst/instrument/plan_summary.h"
+#include "vmst/instrument/join/prepared_run.h"
 #include "vmst/instrument/serve/server.h"
-#include "vmst/instrument/version.h"
 
 namespace vmst::cli {
 
@@ -57,33 +54,21 @@ int run_serve(std::span<const std::string> raw_args) {
   const int signal_fd = signalfd(-1, &signals, SFD_NONBLOCK | SFD_CLOEXEC);
   if (signal_fd < 0) throw std::runtime_error("serve: signalfd failed");
 
-  // The run as `vmst run` prepares it for this protocol and preset.
-  const RunLevers& levers = preset.levers;
-  const Timeline timeline = expand_for(*protocol, preset);
-  const PlanSummary plan = summarize(*protocol, timeline, preset, time_compression_for(preset));
-  std::fprintf(stderr, "vmst serve: pouring %.0f beads into a %.3f mm cell ...\n", plan.scaled.particles,
-               plan.scaled.cell_diameter * 1e3);
-  join::DemCellParams cell_params;
-  cell_params.threads = static_cast<int>(threads);
-  join::DemCell cell(*protocol, plan.scaled, cell_params);
-  const join::TomogramGrid grid = join::tomogram_grid(plan.scaled, cell);
-  join::CtScanner scanner(cell, grid, 50e-6 * plan.scaled.cell_scale, protocol->seed);
-
+  // The run as `vmst run` prepares it for this protocol and preset; the session's expanded
+  // protocol is that of the replay protocol, kept up to date by the instrument.
+  join::PrepareOptions prepare;
+  prepare.threads = static_cast<int>(threads);
+  join::PreparedRun prepared = join::prepare_run(*protocol, preset, prepare);
+  join::DemCell& cell = *prepared.cell;
   serve::InstrumentSetup setup;
-  setup.config = run_config(plan);
-  setup.config.controller.cycle = kDemStepsPerCycle * cell.time_step();
-  setup.config.controller.cell_radius = 0.5 * plan.scaled.cell_diameter;
-  setup.levers = levers;
+  setup.config = prepared.config;
+  setup.levers = preset.levers;
   setup.session_directory = session_dir;
-  SessionMetadata metadata = session_metadata(*protocol, timeline, plan, setup.config, kVersion);
-  metadata.protocol_expanded = "(served: the steps as commanded are in replay.yaml)\n";
-  metadata.parameters += "dem.particles = " + std::to_string(cell.figures().particles) + " \n";
-  metadata.parameters += "serve.preset_levers.settle_fraction = " + std::to_string(levers.settle_fraction) + " \n";
   setup.protocol = *protocol;
-  SessionWriter session = SessionWriter::create(session_dir, metadata);
+  SessionWriter session = SessionWriter::create(session_dir, prepared.metadata);
 
   serve::StatusModel status;
-  serve::Instrument instrument(setup, cell, scanner, session, status);
+  serve::Instrument instrument(setup, cell, *prepared.scanner, session, status);
   serve::InstrumentChannel channel(instrument, status, setup);
   std::optional<serve::ControlChannel> control;
   if (control_port >= 0) control.emplace(instrument);

@@ -59,6 +59,25 @@ xray::Scene CtScanner::scene(const analysis::ParticleTable& particles) const {
   return scene;
 }
 
+void CtScanner::keep_radiographs(const xray::Radiographs& frames, bool keep_all, double pixel_pitch) {
+  // NXtomo order: projections (image_key 0), then flats (1), then darks (2).
+  const std::size_t frame = static_cast<std::size_t>(frames.rows) * static_cast<std::size_t>(frames.columns);
+  const std::size_t projections = keep_all ? frames.angles.size() : std::min<std::size_t>(1, frames.angles.size());
+  const std::size_t flats = keep_all ? frames.flats.size() / frame : std::min<std::size_t>(1, frames.flats.size() / frame);
+  const std::size_t darks = keep_all ? frames.darks.size() / frame : std::min<std::size_t>(1, frames.darks.size() / frame);
+  ProjectionStack& r = radiographs_;
+  r.dims = {projections + flats + darks, static_cast<std::uint64_t>(frames.rows), static_cast<std::uint64_t>(frames.columns)};
+  r.pixel_size = pixel_pitch;
+  r.data.assign(frames.projections.begin(), frames.projections.begin() + static_cast<std::ptrdiff_t>(projections * frame));
+  r.data.insert(r.data.end(), frames.flats.begin(), frames.flats.begin() + static_cast<std::ptrdiff_t>(flats * frame));
+  r.data.insert(r.data.end(), frames.darks.begin(), frames.darks.begin() + static_cast<std::ptrdiff_t>(darks * frame));
+  r.rotation_angle.assign(frames.angles.begin(), frames.angles.begin() + static_cast<std::ptrdiff_t>(projections));
+  r.rotation_angle.resize(projections + flats + darks, 0.0);
+  r.image_key.assign(projections, 0);
+  r.image_key.resize(projections + flats, 1);
+  r.image_key.resize(projections + flats + darks, 2);
+}
+
 Volume CtScanner::scan(const analysis::ParticleTable& particles, const ScanSettings& settings,
                        std::int64_t projections, const RotationAxis& axis) {
   xray::CtParams ct;
@@ -86,6 +105,7 @@ Volume CtScanner::scan(const analysis::ParticleTable& particles, const ScanSetti
   ct.detector.seed = seed;
   const xray::Scene sample = scene(particles);
   const xray::Radiographs frames = xray::acquire(sample, ct);
+  keep_radiographs(frames, settings.keep_projections, s.detector_pixel_pitch);
   const std::vector<float> lines = xray::corrected_line_integrals(frames);
   xray::ReconParams recon;
   recon.volume.nx = recon.volume.ny = static_cast<int>(grid_.nx);

@@ -43,7 +43,8 @@ double soft_modulus(double stress, double x50, double fraction) {
 
 
 dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& scaled, const DemCellParams& params,
-                           DemCellFigures& figures, dem::TorsionCellGeometry& geometry) {
+                           const analysis::ParticleTable* packing, DemCellFigures& figures,
+                           dem::TorsionCellGeometry& geometry) {
   if (const auto problems = params.validate(); !problems.empty()) {
     std::string text = "DEM cell parameters:";
     for (const auto& p : problems) text += " " + p + ";";
@@ -102,27 +103,49 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
   figures.stiffness_ratio = figures.stiffness / (stress * x50);
 
   dem::TorsionCellParams cell;
-  cell.geometry.cylinder_radius = 0.5 * scaled.cell_diameter;
-  // The chapter's 0.1 mm gap and 60 um vanes scaled with the cell, but never below the
-  // largest bead (a narrower gap jams) and one x50 of vane.
-  const double largest = sample.size.largest();
-  cell.geometry.gap = std::max(0.1e-3 * scaled.cell_scale, largest);
-  cell.geometry.vane_height = std::max(60e-6 * scaled.cell_scale, x50);
-  cell.geometry.vane_thickness = std::max(40e-6 * scaled.cell_scale, x50);
-  cell.geometry.upper_z = scaled.fill_height;
+  cell.geometry = cell_geometry(protocol, scaled);
+  if (packing) {
+    // The upper piston starts above the packing's top (as above a pour column).
+    double top = 0;
+    for (std::size_t i = 0; i < packing->size(); ++i) top = std::max(top, packing->z[i] + packing->radius[i]);
+    cell.geometry.upper_z = std::max(cell.geometry.upper_z, top + cell.geometry.vane_height + sample.size.largest());
+  }
   cell.sizes = dem_sizes(sample.size);
-  cell.particle_count = static_cast<std::size_t>(std::llround(scaled.particles));
+  cell.particle_count = packing ? packing->size() : static_cast<std::size_t>(std::llround(scaled.particles));
   cell.density = sample.material.density;
   cell.pour_speed = params.pour_speed;
   cell.seed = protocol.seed;
   geometry = cell.geometry;
   dem::TorsionCell made = dem::make_torsion_cell(cell, dem::contact::make_contact_model(laws));
   made.model.integration.gravity = Eigen::Vector3d(0, 0, -params.fill_gravity);
+  if (packing) {
+    // The measured beads replace the pour column (make_torsion_cell sized the domain for as many).
+    dem::ParticleState placed;
+    for (std::size_t i = 0; i < packing->size(); ++i)
+      placed.add_sphere(i, Eigen::Vector3d(packing->x[i], packing->y[i], packing->z[i]), packing->radius[i],
+                        sample.material.density, 0);
+    made.state.particles = std::move(placed);
+    made.model.integration.gravity = Eigen::Vector3d(0, 0, -9.81);
+  }
   figures.particles = made.state.particles.size();
   return made;
 }
 
 }  // namespace
+
+dem::TorsionCellGeometry cell_geometry(const Protocol& protocol, const ScaledExperiment& scaled) {
+  const Sample& sample = protocol.sample;
+  const double x50 = sample.size.median();
+  dem::TorsionCellGeometry g;
+  g.cylinder_radius = 0.5 * scaled.cell_diameter;
+  // The chapter's 0.1 mm gap and 60 um vanes scaled with the cell, but never below the
+  // largest bead (a narrower gap jams) and one x50 of vane.
+  g.gap = std::max(0.1e-3 * scaled.cell_scale, sample.size.largest());
+  g.vane_height = std::max(60e-6 * scaled.cell_scale, x50);
+  g.vane_thickness = std::max(40e-6 * scaled.cell_scale, x50);
+  g.upper_z = scaled.fill_height;
+  return g;
+}
 
 dem::SizeDistribution dem_sizes(const SizeDistribution& size) {
   if (size.is_uniform) {
@@ -142,6 +165,7 @@ std::vector<std::string> DemCellParams::validate() const {
   if (!(settled_kinetic_energy > 0)) problems.push_back("settled_kinetic_energy must be positive");
   if (max_fill_steps <= 0) problems.push_back("max_fill_steps must be positive");
   if (!(pour_speed >= 0)) problems.push_back("pour_speed must be >= 0");
+  if (!(packing_relax_fall > 0)) problems.push_back("packing_relax_fall must be positive");
   if (!(approach_speed > 0)) problems.push_back("approach_speed must be positive");
   if (threads < 0) problems.push_back("threads must be >= 0");
   if (!(time_compression >= 1)) problems.push_back("time_compression must be >= 1");
@@ -149,15 +173,37 @@ std::vector<std::string> DemCellParams::validate() const {
 }
 
 DemCell::DemCell(const Protocol& protocol, const ScaledExperiment& scaled, const DemCellParams& params)
-    : cell_(make_cell(protocol, scaled, params, figures_, geometry_)), workspace_(cell_.model, cell_.state, params.threads) {
+    : cell_(make_cell(protocol, scaled, params, nullptr, figures_, geometry_)),
+      workspace_(cell_.model, cell_.state, params.threads) {
+  prepare(protocol, scaled, params, false);
+}
+
+DemCell::DemCell(const Protocol& protocol, const ScaledExperiment& scaled, const DemCellParams& params,
+                 const analysis::ParticleTable& packing)
+    : cell_(make_cell(protocol, scaled, params, &packing, figures_, geometry_)),
+      workspace_(cell_.model, cell_.state, params.threads) {
+  prepare(protocol, scaled, params, true);
+}
+
+void DemCell::prepare(const Protocol& protocol, const ScaledExperiment& scaled, const DemCellParams& params,
+                      bool has_packing) {
   figures_.time_step = workspace_.time_step;
   dem::refresh(cell_.model, cell_.state, workspace_);
   // Sieving: the beads rain into the cell and settle under raised gravity (the fill is not
-  // part of the protocol's time), then real gravity.
-  const dem::RunReport fill = dem::settle(cell_.model, cell_.state, workspace_, params.max_fill_steps,
-                                          params.settled_kinetic_energy, 200);
-  if (fill.failure.has_failed()) throw std::runtime_error("DEM fill failed: " + fill.failure.message());
-  figures_.fill_steps = fill.steps_done;
+  // part of the protocol's time), then real gravity. A measured packing relaxes under real
+  // gravity for the time a bead takes to fall packing_relax_fall x50 (what is left of its
+  // geometric overlaps and any loose bead), then under the protocol's first load, which the
+  // servo applies as after a pour.
+  if (has_packing) {
+    const double fall = std::sqrt(2 * params.packing_relax_fall * protocol.sample.size.median() / 9.81);
+    figures_.fill_steps = std::min<std::int64_t>(params.max_fill_steps, std::llround(fall / workspace_.time_step));
+    run_steps(figures_.fill_steps);
+  } else {
+    const dem::RunReport fill = dem::settle(cell_.model, cell_.state, workspace_, params.max_fill_steps,
+                                            params.settled_kinetic_energy, 200);
+    if (fill.failure.has_failed()) throw std::runtime_error("DEM fill failed: " + fill.failure.message());
+    figures_.fill_steps = fill.steps_done;
+  }
   cell_.model.integration.gravity = Eigen::Vector3d(0, 0, -9.81);
   const dem::ParticleState& p = cell_.state.particles;
   // The bed's height is twice the volume-weighted mean height of the bead centres (exact for a
@@ -170,8 +216,8 @@ DemCell::DemCell(const Protocol& protocol, const ScaledExperiment& scaled, const
     moment += v * (p.z[i] - lower_face());
   }
   figures_.fill_height = 2 * moment / volume;
-  std::fprintf(stderr, "vmst run: sieved bed %.3f mm high after %lld DEM steps\n", figures_.fill_height * 1e3,
-               static_cast<long long>(fill.steps_done));
+  std::fprintf(stderr, "vmst run: %s bed %.3f mm high after %lld DEM steps\n", has_packing ? "relaxed" : "sieved",
+               figures_.fill_height * 1e3, static_cast<long long>(figures_.fill_steps));
   // The upper piston is put just above the bed (vane tips clear of it) and lowered until
   // it touches: the controller's load servo then starts from contact, not from far above.
   dem::WallState& upper = cell_.state.walls[cell_.bodies.upper_piston];

@@ -45,31 +45,42 @@ struct Pooled {
 
 }  // namespace
 
-RoundTrip analyze_session(const std::string& path, bool with_truth) {
-  const SessionInfo info = read_session_info(path);
-  TomogramGrid grid;
+SessionImaging session_imaging(const SessionInfo& info, const std::string& path) {
+  SessionImaging imaging;
+  TomogramGrid& grid = imaging.grid;
   grid.nx = static_cast<std::int64_t>(info.metadata.required_parameter("tomogram.nx", path));
   grid.nz = static_cast<std::int64_t>(info.metadata.required_parameter("tomogram.nz", path));
   grid.voxel_size = info.metadata.required_parameter("tomogram.voxel_size", path);
   grid.centre_z = info.metadata.required_parameter("tomogram.centre_z", path);
-  const double d = info.metadata.required_parameter("tomogram.particle_diameter", path);
-  const double radius = 0.5 * info.metadata.required_parameter("cell.diameter", path);
+  imaging.particle_diameter = info.metadata.required_parameter("tomogram.particle_diameter", path);
+  imaging.cell_radius = 0.5 * info.metadata.required_parameter("cell.diameter", path);
+  const ProtocolResult protocol = parse_protocol(info.metadata.protocol_text, info.metadata.protocol_file);
+  if (!protocol.is_valid()) throw SessionError(path + ": the session's protocol does not parse");
+  analysis::SegmentParams& seg = imaging.segment;
+  seg.particle_diameter = imaging.particle_diameter;
+  seg.mask_diameter = dem_sizes(protocol.protocol.sample.size).smallest();
+  seg.psf_sigma = 0.8 * grid.voxel_size;     // the detector's blur, one binned pixel a voxel
+  seg.container_radius = imaging.cell_radius;  // the capillary's inside; the wall is not sample
+  seg.background = 0;                          // tomograms in 1/m: the pores hold air
+  return imaging;
+}
+
+analysis::Segmentation segment_step(const SessionImaging& imaging, const std::string& path, std::int64_t index) {
+  const StepRecord record = read_step(path, index);
+  if (!record.tomogram) throw SessionError(path + ": step " + std::to_string(index) + " holds no tomogram");
+  return analysis::segment(imaging.grid.to_analysis(*record.tomogram), imaging.segment);
+}
+
+RoundTrip analyze_session(const std::string& path, bool with_truth) {
+  const SessionInfo info = read_session_info(path);
+  const SessionImaging imaging = session_imaging(info, path);
+  const TomogramGrid& grid = imaging.grid;
+  const double d = imaging.particle_diameter, radius = imaging.cell_radius;
 
   RoundTrip result;
   result.output_directory = (std::filesystem::path(info.directory) / "analysis").string();
   std::filesystem::create_directories(result.output_directory);
   const std::string out = result.output_directory + "/";
-
-  // What the experimenter knows without the truth: the capillary (centred on the grid's axis)
-  // and the beads' size distribution from the protocol the session holds.
-  const ProtocolResult protocol = parse_protocol(info.metadata.protocol_text, info.metadata.protocol_file);
-  if (!protocol.is_valid()) throw SessionError(path + ": the session's protocol does not parse");
-  analysis::SegmentParams seg_params;
-  seg_params.particle_diameter = d;
-  seg_params.mask_diameter = dem_sizes(protocol.protocol.sample.size).smallest();
-  seg_params.psf_sigma = 0.8 * grid.voxel_size;  // the detector's blur, one binned pixel a voxel
-  seg_params.container_radius = radius;           // the capillary's inside; the wall is not sample
-  seg_params.background = 0;                      // tomograms in 1/m: the pores hold air
   analysis::LinkParams link_params{0.5 * d};
 
   std::vector<analysis::ParticleTable> frames, truths;
@@ -83,7 +94,7 @@ RoundTrip analyze_session(const std::string& path, bool with_truth) {
     if (s.tomogram_dims.empty()) continue;
     const StepRecord record = read_step(path, s.index);
     analysis::Volume volume = grid.to_analysis(*record.tomogram);
-    const analysis::Segmentation seg = analysis::segment(volume, seg_params);
+    const analysis::Segmentation seg = analysis::segment(volume, imaging.segment);
     StepScore score;
     score.step = s.index;
     score.angle = s.angle;
@@ -135,7 +146,8 @@ RoundTrip analyze_session(const std::string& path, bool with_truth) {
     result.steps.push_back(std::move(score));
   }
   if (frames.empty()) throw SessionError(path + ": the session holds no tomogram");
-  analysis::write_tracks_csv(out + "tracks.csv", analysis::build_tracks(frames, links));
+  result.tracks = analysis::build_tracks(frames, links);
+  analysis::write_tracks_csv(out + "tracks.csv", result.tracks);
   if (!pooled.z.empty()) result.band = analysis::fit_erf(pooled.z, pooled.v);
   if (!pooled_true.z.empty()) result.true_band = analysis::fit_erf(pooled_true.z, pooled_true.v);
 
@@ -167,6 +179,8 @@ RoundTrip analyze_session(const std::string& path, bool with_truth) {
   }
   const analysis::Series series[] = {points, curve};
   analysis::plot_lines(out + "band.png", {"normalized angular displacement", "z [um]", "v [-]"}, series);
+  result.frames = std::move(frames);
+  result.links = std::move(links);
   return result;
 }
 

@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <map>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -26,69 +25,12 @@ constexpr double kDeg = std::numbers::pi / 180;
 
 // ---- reading what the session and its analysis hold ----
 
-// A CSV file of numbers with a header line, as analysis/io writes them: columns by name.
-struct Csv {
-  std::map<std::string, std::vector<double>> columns;
-  const std::vector<double>& operator[](const std::string& name) const {
-    const auto it = columns.find(name);
-    if (it == columns.end()) throw std::runtime_error("CSV column '" + name + "' missing");
-    return it->second;
-  }
-};
-
-Csv read_csv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open (did the analysis run?)");
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> names;
-  std::stringstream header(line);
-  for (std::string name; std::getline(header, name, ',');) names.push_back(name);
-  Csv csv;
-  for (const auto& n : names) csv.columns[n];
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    const char* p = line.c_str();
-    for (const auto& n : names) {
-      char* end = nullptr;
-      csv.columns[n].push_back(std::strtod(p, &end));
-      p = *end == ',' ? end + 1 : end;
-    }
-  }
-  return csv;
-}
-
-// The tracked particles of every tomogram: tables per frame and track ids per row.
+// The tracked particles of every tomogram, as the analysis returned them: tables per frame and
+// track ids per row.
 struct Frames {
-  std::vector<analysis::ParticleTable> tables;
-  std::vector<std::vector<std::int64_t>> track;  // [frame][row]: track id, -1 none
+  const std::vector<analysis::ParticleTable>& tables;
+  const std::vector<std::vector<std::int64_t>>& track;  // [frame][row]: track id
 };
-
-Frames read_frames(const std::string& analysis_dir, const std::vector<std::int64_t>& steps) {
-  Frames f;
-  for (const std::int64_t step : steps) {
-    char name[64];
-    std::snprintf(name, sizeof name, "/particles_%04lld.csv", static_cast<long long>(step));
-    const Csv csv = read_csv(analysis_dir + name);
-    analysis::ParticleTable t;
-    const auto &x = csv["x"], &y = csv["y"], &z = csv["z"], &d = csv["diameter"], &label = csv["particle"];
-    for (std::size_t i = 0; i < x.size(); ++i) {
-      t.id.push_back(static_cast<std::int64_t>(label[i]));
-      t.x.push_back(x[i]), t.y.push_back(y[i]), t.z.push_back(z[i]);
-      t.radius.push_back(0.5 * d[i]);
-      t.material.push_back(-1);
-    }
-    f.track.emplace_back(t.size(), -1);
-    f.tables.push_back(std::move(t));
-  }
-  const Csv tracks = read_csv(analysis_dir + "/tracks.csv");
-  const auto &frame = tracks["frame"], &particle = tracks["particle"], &detection = tracks["detection"];
-  for (std::size_t r = 0; r < frame.size(); ++r) {
-    const auto k = static_cast<std::size_t>(frame[r]), row = static_cast<std::size_t>(detection[r]);
-    if (k < f.track.size() && row < f.track[k].size()) f.track[k][row] = static_cast<std::int64_t>(particle[r]);
-  }
-  return f;
-}
 
 // Links a -> b of the rows that carry the same track.
 analysis::Links links_between(const Frames& f, std::size_t a, std::size_t b) {
@@ -281,7 +223,7 @@ ReportSummary write_report(const std::string& session, const ReportParams& param
   ReportSummary summary;
   summary.with_truth = params.use_truth && fs::exists(fs::path(info.directory) / truth_name);
 
-  // The analysis, exactly as `vmst analyze` runs it; its files are the report's inputs.
+  // The analysis, exactly as `vmst analyze` runs it: its figures and its tables are the report's inputs.
   const join::RoundTrip analysis = join::analyze_session(info.directory, summary.with_truth);
   summary.directory = params.output.empty() ? (fs::path(info.directory) / "report").string() : params.output;
   fs::create_directories(summary.directory);
@@ -293,7 +235,7 @@ ReportSummary write_report(const std::string& session, const ReportParams& param
   summary.tomograms = tomogram_steps.size();
 
   // Tracked particles, their displacement since the first scan and one colour scale for all views.
-  const Frames frames = read_frames(analysis.output_directory, tomogram_steps);
+  const Frames frames{analysis.frames, analysis.tracks.ids};
   std::vector<std::vector<double>> displacement;
   std::vector<double> last;
   for (std::size_t k = 0; k < frames.tables.size(); ++k) displacement.push_back(displacement_since_first(frames, k));

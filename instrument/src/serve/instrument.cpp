@@ -97,6 +97,7 @@ Instrument::Instrument(InstrumentSetup setup, Cell& cell, Scanner& scanner, Sess
     std::lock_guard lock(mutex_);
     publish_locked();
   }
+  record_expanded(replay_protocol());
   worker_ = std::thread([this] { worker(); });
 }
 
@@ -249,6 +250,11 @@ void Instrument::worker() {
         status_.push_error({kExecutionError, failure});
       if (!replay_end_) replay_end_ = steps_.size();
     }
+    // Written with the lock released: queries do not wait for the disk.
+    const std::string replay = replay_locked();
+    lock.unlock();
+    record_expanded(replay);
+    lock.lock();
     is_running_ = false;
     stop_requested_ = false;
     publish_locked();
@@ -383,6 +389,21 @@ void Instrument::set_dropout(SensorId sensor, bool on) {
 
 std::string Instrument::replay_protocol() const {
   std::lock_guard lock(mutex_);
+  return replay_locked();
+}
+
+void Instrument::record_expanded(const std::string& replay) {
+  ProtocolResult parsed = parse_protocol(replay, "replay.yaml");
+  SessionMetadata metadata = session_.metadata();
+  metadata.protocol_expanded = parsed.is_valid() ? expanded_text(expand_for(parsed.protocol, setup_.levers)) : "";
+  try {
+    session_.update_metadata(std::move(metadata));
+  } catch (const SessionError& error) {
+    status_.push_error({kExecutionError, error.what()});
+  }
+}
+
+std::string Instrument::replay_locked() const {
   const std::size_t end = replay_end_.value_or(steps_.size());
   std::string text = header_;
   if (end < steps_.size())

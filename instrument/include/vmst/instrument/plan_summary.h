@@ -49,7 +49,8 @@ struct PlanSummary {
 
 // The timeline a run under `preset` executes: expand(protocol) with each set_load's settle time
 // cut to the preset's settle_fraction (durations and later start times follow).
-Timeline expand_for(const Protocol& protocol, const Preset& preset);
+Timeline expand_for(const Protocol& protocol, const RunLevers& levers);
+inline Timeline expand_for(const Protocol& protocol, const Preset& preset) { return expand_for(protocol, preset.levers); }
 // The time compression a run under `preset` uses (its quasi-static bound).
 TimeCompressionParams time_compression_for(const Preset& preset);
 

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <span>
 #include <stdexcept>
 #include <string_view>
@@ -34,6 +35,10 @@ class Scanner {
   virtual ~Scanner() = default;
   virtual Volume scan(const analysis::ParticleTable& particles, const ScanSettings& settings,
                       std::int64_t projections, const RotationAxis& axis) = 0;
+  // The radiographs of the last scan the session keeps: every frame when its settings keep the
+  // projections, else the first projection with a flat and a dark (the report's radiograph);
+  // none from a scanner that takes no radiographs.
+  virtual std::optional<ProjectionStack> radiographs() const { return std::nullopt; }
 };
 
 // The protocol could not be carried out (a refused command, a fault). The failing step is
@@ -58,6 +63,9 @@ RunConfig run_config(const PlanSummary& plan);
 
 // Appends one `key = value unit` line to a session's parameters (SessionMetadata::parameter reads it).
 void add_parameter(SessionMetadata& metadata, std::string_view key, double value, std::string_view unit);
+
+// The timeline as a session records it (SessionMetadata::protocol_expanded), one action a line.
+std::string expanded_text(const Timeline& timeline);
 
 // What the session records of a run: the protocol as given and expanded, every parameter.
 SessionMetadata session_metadata(const Protocol& protocol, const Timeline& timeline, const PlanSummary& plan,

@@ -105,6 +105,9 @@ class SessionWriter {
   // Writes step number completed_steps() and commits it. On any failure (a full disk, a file
   // size limit) throws SessionError and leaves the session as it was before the call.
   void write_step(StepRecord step, const StepTruth& truth);
+  // Replaces the metadata and commits it as write_step commits a step (a served session's
+  // expanded protocol grows with every command). Throws SessionWriteError, the session intact.
+  void update_metadata(SessionMetadata metadata);
 
  private:
   SessionWriter(std::string directory, SessionMetadata metadata, std::int64_t completed)

@@ -10,6 +10,7 @@
 #include "vmst/analysis/volume.h"
 #include "vmst/instrument/join/dem_cell.h"
 #include "vmst/instrument/run.h"
+#include "vmst/xray/acquire.h"
 #include "vmst/xray/scene.h"
 
 namespace vmst::instrument::join {
@@ -33,15 +34,19 @@ class CtScanner final : public Scanner {
 
   Volume scan(const analysis::ParticleTable& particles, const ScanSettings& settings, std::int64_t projections,
               const RotationAxis& axis) override;
+  std::optional<ProjectionStack> radiographs() const override { return radiographs_; }
 
   // The scene the scan sees (also for tests).
   xray::Scene scene(const analysis::ParticleTable& particles) const;
 
  private:
+  void keep_radiographs(const xray::Radiographs& frames, bool keep_all, double pixel_pitch);
+
   const DemCell& cell_;
   TomogramGrid grid_;
   double wall_thickness_;
   std::uint64_t seed_;
+  ProjectionStack radiographs_;  // of the last scan
 };
 
 }  // namespace vmst::instrument::join

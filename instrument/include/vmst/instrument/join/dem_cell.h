@@ -22,6 +22,8 @@ struct DemCellParams {
   double settled_kinetic_energy = 1e-17;  // per particle, ends the settling [J] (~1 mm/s for x50)
   std::int64_t max_fill_steps = 250000;
   double pour_speed = 1;               // the beads leave the sieve with this speed [m/s]
+  double packing_relax_fall = 0.5;     // a measured packing relaxes under gravity as long as a bead
+                                       // takes to fall this fraction of x50 [-]
   double approach_speed = 0.05;        // upper piston lowered onto the bed at this speed [m/s]
   int threads = 0;                     // DEM threads; 0: dem's choice
   double time_compression = 1;         // the run's clock: material times (KCl's t_c) divided by it
@@ -46,11 +48,21 @@ struct DemCellFigures {
 // The protocol's size distribution as the DEM draws the diameters from it.
 dem::SizeDistribution dem_sizes(const SizeDistribution& size);
 
+// The torsion cell the DEM builds for the protocol's sample in the cell `scaled` describes: the
+// chapter's gap and vanes scaled with the cell (upper_z: the planned fill height).
+dem::TorsionCellGeometry cell_geometry(const Protocol& protocol, const ScaledExperiment& scaled);
+
 class DemCell final : public Cell {
  public:
   // Pours and settles the sample of `protocol` in the cell `scaled` describes. Throws
   // std::invalid_argument for bad parameters, std::runtime_error when the DEM fails.
   DemCell(const Protocol& protocol, const ScaledExperiment& scaled, const DemCellParams& params);
+  // Starts from `packing` instead of a pour (the particles of a measured tomogram placed in this
+  // cell's frame without overlaps, initial_packing.h): beads of the protocol's material, ids
+  // 0..N-1 in the table's order, relaxed briefly under gravity, then the upper piston is lowered
+  // onto them as after a pour (the protocol's load then finishes the relaxation).
+  DemCell(const Protocol& protocol, const ScaledExperiment& scaled, const DemCellParams& params,
+          const analysis::ParticleTable& packing);
 
   double normal_force() const override;
   double torque() const override;
@@ -73,6 +85,9 @@ class DemCell final : public Cell {
   double upper_face() const;
 
  private:
+  // Settles what make_cell built (a pour, or a packing when `has_packing`), then lowers the piston.
+  void prepare(const Protocol& protocol, const ScaledExperiment& scaled, const DemCellParams& params,
+               bool has_packing);
   void run_steps(std::int64_t steps);
 
   DemCellFigures figures_;            // before cell_: make_cell fills it

@@ -7,9 +7,29 @@
 #include <vector>
 
 #include "vmst/analysis/kinematics.h"
+#include "vmst/analysis/segment.h"
+#include "vmst/analysis/track.h"
 #include "vmst/analysis/truth.h"
+#include "vmst/instrument/join/ct_scanner.h"
+#include "vmst/instrument/session.h"
 
 namespace vmst::instrument::join {
+
+// How a session's tomograms are segmented, with only what an experimenter knows, all read from
+// the session: the capillary's inner radius about the tomogram's axis, the smallest bead the
+// protocol's size distribution gives (the marker mask), air at 0 1/m.
+struct SessionImaging {
+  TomogramGrid grid;
+  analysis::SegmentParams segment;
+  double particle_diameter = 0;  // x50 [m]
+  double cell_radius = 0;        // the capillary's inside [m]
+};
+
+// `info` read from `path`; throws SessionError when a parameter or the protocol is missing.
+SessionImaging session_imaging(const SessionInfo& info, const std::string& path);
+
+// The particles found in the tomogram of step `index` (vmst analyze's segmentation).
+analysis::Segmentation segment_step(const SessionImaging& imaging, const std::string& path, std::int64_t index);
 
 struct StepScore {
   std::int64_t step = 0;   // session step of the tomogram
@@ -25,6 +45,12 @@ struct StepScore {
 struct RoundTrip {
   std::string output_directory;  // SESSION/analysis
   std::vector<StepScore> steps;  // one per tomogram
+  // What the CSV files hold, for callers that go on (the report): per tomogram the particles
+  // found (id: the segmentation's label, radius d_eq / 2), links[k] from tomogram k to k + 1,
+  // and the tracks they chain into (tracks.ids[k][row]).
+  std::vector<analysis::ParticleTable> frames;
+  std::vector<analysis::Links> links;
+  analysis::Tracks tracks;
   analysis::ErfFit band;         // eq. 13 over all linked steps, from the tomograms
   analysis::ErfFit true_band;    // the same from the true trajectories (with truth)
 };

@@ -1,6 +1,9 @@
 // The served instrument: the controller, cell, scanner and session writer of a protocol run
 // (ProtocolRun), driven by commands as they come instead of by a protocol file.
 //
+// The session records what `vmst run` of the replay protocol records: the same parameters
+// (prepare_run) and, rewritten after every action, the replay protocol's expanded timeline.
+//
 // Every command that makes the instrument act (a load, a move, a hold, a scan, a checkpoint,
 // an effect switched by the control channel) is first written as one protocol step, then
 // parsed and expanded by the protocol code itself (parse_protocol, expand), and the action it
@@ -126,6 +129,9 @@ class Instrument {
   bool on_cycle();        // worker: pace, publish; false to stop a move
   void pace();            // worker: wait for the wall clock when a speed is set
   void publish_locked();  // worker, with mutex_ held: snapshot, truth, status conditions
+  std::string replay_locked() const;  // replay_protocol(), with mutex_ held
+  // The session's expanded protocol: the replay protocol's timeline, as `vmst run` of it records it.
+  void record_expanded(const std::string& replay);
 
   InstrumentSetup setup_;
   Cell& cell_;
