@@ -109,6 +109,7 @@ TEST(InitialPacking, ABeadInAVaneIsMovedOutOfItsNearestFace) {
 
 TEST(InitialPacking, TheBedIsPutOnTheLowerPistonFace) {
   join::InitialPackingParams params;
+  params.rest_on_lower_piston = true;
   const auto placed = join::place_packing(table({{0, 0, 210e-6, 10e-6}, {0, 30e-6, 240e-6, 10e-6}}),
                                           cell_of_radius(100e-6), params);
   EXPECT_NEAR(placed.z_shift, -200e-6, 1e-15);
@@ -133,8 +134,8 @@ steps:
 
 class StartedRun : public ::testing::Test {
  protected:
-  // The synthetic bed has no vanes under it: in the first test it lies just above the vane tops
-  // of the tiny preset's cell (x50 high) and is taken where it was found.
+  // The synthetic bed has no vanes under it: it lies just above the vane tops of the tiny
+  // preset's cell (x50 high) and is taken where it was found (a vmst session's frame).
   static report::testing::TinySession above_the_vanes() {
     report::testing::TinySession t;
     t.centre_z = 0.5 * t.height * t.voxel + 32e-6;
@@ -162,7 +163,6 @@ TEST_F(StartedRun, ThePackingIsTheSegmentedOneWithinAFractionOfAVoxel) {
   ASSERT_TRUE(parsed.is_valid()) << parsed.problems.front().to_string();
   join::PrepareOptions options;
   options.initial_packing = measured.string();
-  options.packing.rest_on_lower_piston = false;
   join::PreparedRun prepared = join::prepare_run(parsed.protocol, *find_preset("tiny"), options);
   ASSERT_TRUE(prepared.packing);
   const join::InitialPacking& packing = *prepared.packing;
@@ -189,8 +189,7 @@ TEST_F(StartedRun, ThePackingIsTheSegmentedOneWithinAFractionOfAVoxel) {
   EXPECT_EQ(packing.z_shift, 0);
 }
 
-// `vmst run PROTOCOL --initial-packing SESSION`: the bed put on the lower piston (the beads
-// that land in a vane moved out of it), the run proceeds from there (loaded, sheared, scanned),
+// `vmst run PROTOCOL --initial-packing SESSION`: the run proceeds from the packing (loaded, sheared, scanned),
 // the summary says how many particles were taken, the scan sees them and keeps a radiograph.
 TEST_F(StartedRun, VmstRunFromTheFirstTomogramLoadsShearsAndScans) {
   const fs::path protocol = measured.string() + ".yaml";
@@ -222,10 +221,10 @@ TEST_F(StartedRun, VmstRunFromTheFirstTomogramLoadsShearsAndScans) {
   const float darkest = *std::min_element(first, first + static_cast<std::ptrdiff_t>(frame));
   const float flat = *std::min_element(first + static_cast<std::ptrdiff_t>(frame), first + static_cast<std::ptrdiff_t>(2 * frame));
   EXPECT_LT(darkest, flat);
-  // Under the protocol's load while it sheared (the servo's tolerance is 10 %).
+  // Loaded to the protocol's stress (the set_load settles within its 10 % tolerance).
   const double area = M_PI * std::pow(0.5 * info.metadata.required_parameter("cell.diameter", started.string()), 2);
-  const StepRecord shear = read_step(started.string(), 1);
-  const SensorSeries& force = shear.sensors[static_cast<int>(SensorId::normal_force)];
+  const StepRecord load = read_step(started.string(), 0);
+  const SensorSeries& force = load.sensors[static_cast<int>(SensorId::normal_force)];
   ASSERT_FALSE(force.value.empty());
   EXPECT_NEAR(std::abs(force.value.back()) / area, 500, 100);
 }

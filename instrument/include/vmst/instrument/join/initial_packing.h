@@ -2,8 +2,8 @@
 // session's first tomogram (centres, equivalent diameters) become the DEM's initial packing.
 // Placing them in the cell: particles whose centre is outside the cell are dropped, a pair that
 // overlaps by more than half the smaller diameter is one bead found twice (the smaller is
-// dropped), the bed is put on the lower piston face (the tomogram's height origin is the
-// scanner's, not the cell's), then the remaining overlaps with each other, the capillary and
+// dropped), the bed is optionally put on the lower piston face (when the tomogram's height
+// origin is not the cell's), then the remaining overlaps with each other, the capillary and
 // the piston face are pushed apart geometrically until none exceeds max_overlap. The vanes are
 // left to the DEM's relaxation (DemCell's packing constructor).
 #pragma once
@@ -21,7 +21,10 @@ struct InitialPackingParams {
   double max_overlap = 1e-4;        // overlap left / smaller diameter [-] (the DEM's at load: 5e-4 x50)
   double duplicate_overlap = 0.5;   // overlap / smaller diameter above which a pair is one bead [-]
   int max_sweeps = 1000;            // of the overlap resolution
-  bool rest_on_lower_piston = true;  // shift z so that the lowest beads sit on the lower piston face
+  // Shift z so that the lowest beads sit on the lower piston face: for a tomogram whose height
+  // origin is not the cell's. Off for vmst sessions, whose tomogram grid is in the cell's frame
+  // (on, a coarse tomogram's spurious particles in the piston below the face lifted the bed).
+  bool rest_on_lower_piston = false;
 
   std::vector<std::string> validate() const;
 };
