@@ -186,6 +186,24 @@ InitialPacking place_packing(const analysis::ParticleTable& found, const dem::To
     });
     if (worst <= params.max_overlap) break;
   }
+  // Beads the sweeps could not fit (a coarse tomogram's diameters too large for their place)
+  // are dropped: with the walls, or the smaller of a pair.
+  kept.assign(p.size(), true);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    double x = p.x[i], y = p.y[i], z = p.z[i];
+    double overlap = std::max({0.0, std::hypot(x, y) + p.radius[i] - wall, face + p.radius[i] - z});
+    for (int k = 0; k < cell.vane_count; ++k) overlap = std::max(overlap, out_of_vane(cell, k, x, y, z, p.radius[i]));
+    if (overlap > params.max_overlap * 2 * p.radius[i]) kept[i] = false;
+  }
+  pairs.for_each_overlap([&](std::size_t i, std::size_t j, double overlap, double) {
+    if (kept[i] && kept[j] && overlap > params.max_overlap * 2 * std::min(p.radius[i], p.radius[j]))
+      kept[p.radius[i] < p.radius[j] ? i : j] = false;
+  });
+  const analysis::ParticleTable fitted = p;
+  p = keep(fitted, kept);
+  analysis::ParticleTable started = keep(start, kept);
+  result.dropped_unresolved = static_cast<std::size_t>(std::count(kept.begin(), kept.end(), false));
+
   // The overlap left after the last sweep, with the walls and between beads.
   result.max_overlap = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -199,7 +217,7 @@ InitialPacking place_packing(const analysis::ParticleTable& found, const dem::To
     result.max_overlap = std::max(result.max_overlap, overlap / (2 * std::min(p.radius[i], p.radius[j])));
   });
   for (std::size_t i = 0; i < p.size(); ++i)
-    result.max_shift = std::max(result.max_shift, std::hypot(p.x[i] - start.x[i], p.y[i] - start.y[i], p.z[i] - start.z[i]));
+    result.max_shift = std::max(result.max_shift, std::hypot(p.x[i] - started.x[i], p.y[i] - started.y[i], p.z[i] - started.z[i]));
   result.particles = std::move(p);
   return result;
 }

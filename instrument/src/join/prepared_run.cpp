@@ -19,10 +19,10 @@ PreparedRun prepare_run(const Protocol& protocol, const Preset& preset, const Pr
     const InitialPacking& k = *run.packing;
     std::fprintf(stderr,
                  "vmst run: initial packing from %s: %zu particles found, %zu taken, %zu dropped (%zu outside the "
-                 "cell, %zu found twice); bed shifted %.3g um, overlaps resolved by moves up to %.3g um (%d sweeps, %.2g "
+                 "cell, %zu found twice, %zu not fitting); bed shifted %.3g um, overlaps resolved by moves up to %.3g um (%d sweeps, %.2g "
                  "of a diameter left)\n",
                  options.initial_packing->c_str(), k.found, k.taken(), k.dropped(), k.dropped_outside,
-                 k.dropped_duplicate, k.z_shift * 1e6, k.max_shift * 1e6, k.sweeps, k.max_overlap);
+                 k.dropped_duplicate, k.dropped_unresolved, k.z_shift * 1e6, k.max_shift * 1e6, k.sweeps, k.max_overlap);
     if (k.taken() == 0) throw SessionError(*options.initial_packing + ": no particle of its first tomogram is inside the cell");
     run.cell = std::make_unique<DemCell>(protocol, plan.scaled, run.cell_params, k.particles);
   } else {
@@ -59,6 +59,7 @@ PreparedRun prepare_run(const Protocol& protocol, const Preset& preset, const Pr
     add("initial_packing.taken", static_cast<double>(run.packing->taken()), "");
     add("initial_packing.dropped_outside", static_cast<double>(run.packing->dropped_outside), "");
     add("initial_packing.dropped_duplicate", static_cast<double>(run.packing->dropped_duplicate), "");
+    add("initial_packing.dropped_unresolved", static_cast<double>(run.packing->dropped_unresolved), "");
     add("initial_packing.z_shift", run.packing->z_shift, "m");
     add("initial_packing.max_shift", run.packing->max_shift, "m");
   }

@@ -3,9 +3,10 @@
 // Placing them in the cell: particles whose centre is outside the cell are dropped, a pair that
 // overlaps by more than half the smaller diameter is one bead found twice (the smaller is
 // dropped), the bed is optionally put on the lower piston face (when the tomogram's height
-// origin is not the cell's), then the remaining overlaps with each other, the capillary and
-// the piston face are pushed apart geometrically until none exceeds max_overlap. The vanes are
-// left to the DEM's relaxation (DemCell's packing constructor).
+// origin is not the cell's), then the remaining overlaps with each other, the capillary, the
+// piston face and its vanes (at angle 0, as in a new cell) are pushed apart geometrically until
+// none exceeds max_overlap; beads still overlapping after max_sweeps are dropped. The DEM then
+// relaxes the bed (DemCell's packing constructor).
 #pragma once
 
 #include <cstddef>
@@ -34,13 +35,14 @@ struct InitialPacking {
   std::size_t found = 0;              // particles segmented
   std::size_t dropped_outside = 0;    // centre outside the capillary or below the lower piston face
   std::size_t dropped_duplicate = 0;  // one bead found twice
+  std::size_t dropped_unresolved = 0;  // still overlapping after max_sweeps (too large for its place)
   double z_shift = 0;                 // added to every found z [m]
   double max_shift = 0;               // largest move resolving overlaps [m]
   double max_overlap = 0;             // largest overlap left / smaller diameter [-]
   int sweeps = 0;
 
   std::size_t taken() const { return particles.size(); }
-  std::size_t dropped() const { return dropped_outside + dropped_duplicate; }
+  std::size_t dropped() const { return dropped_outside + dropped_duplicate + dropped_unresolved; }
 };
 
 // The particles vmst analyze finds in the first tomogram of the session at `path`. Throws
