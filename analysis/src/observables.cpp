@@ -56,17 +56,23 @@ std::pair<std::size_t, std::size_t> slab(const Volume& volume, double z0, double
   return {k(z0), k(z1)};
 }
 
-// Rotation of the particles of `a` with centres in [z0, z1] on their way to b, about the
-// nominal axis: least squares of the tangential displacements r dphi = r omega, so omega =
-// sum r (r dphi) / sum r^2 (each centre is found to the same precision in x and y).
-double layer_rotation(const ParticleTable& a, const ParticleTable& b, const Links& links, double z0, double z1) {
+// Rotation about the nominal axis of the lowest (top = false) or highest tenth of the linked
+// particles of `a` on their way to b (at least five): least squares of the tangential
+// displacements r dphi = r omega, omega = sum r^2 dphi / sum r^2 (each centre is found to the
+// same precision in x and y). A tenth by rank, not a height band: a few segmentation artefacts
+// at a piston face then cannot make up the layer.
+double layer_rotation(const ParticleTable& a, const ParticleTable& b, const Links& links, bool top) {
+  std::vector<std::pair<double, std::size_t>> linked;
+  for (std::size_t i = 0; i < a.size() && i < links.target.size(); ++i)
+    if (links.target[i] >= 0) linked.push_back({a.z[i], i});
+  if (linked.empty()) return 0.0;
+  std::sort(linked.begin(), linked.end());
+  if (top) std::reverse(linked.begin(), linked.end());
+  const std::size_t count = std::min(linked.size(), std::max<std::size_t>(5, linked.size() / 10));
   double moment = 0, inertia = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    const std::int64_t j = links.target[i];
-    if (j < 0 || a.z[i] < z0 || a.z[i] > z1) continue;
-    const auto k = static_cast<std::size_t>(j);
+  for (std::size_t n = 0; n < count; ++n) {
+    const std::size_t i = linked[n].second, k = static_cast<std::size_t>(links.target[i]);
     const double r2 = a.x[i] * a.x[i] + a.y[i] * a.y[i];
-    // dphi r^2 = (a x b)_z r^2 / (|a| |b|), to first order a x b / 1.
     const double cross = a.x[i] * b.y[k] - a.y[i] * b.x[k];
     const double dot = a.x[i] * b.x[k] + a.y[i] * b.y[k];
     moment += r2 * std::atan2(cross, dot);
@@ -146,19 +152,14 @@ Observables compute_observables(const SessionView& view, const ObservableParams&
       // images (eq. 1's correlation on a slab of one layer cannot see a tenth of a voxel at
       // the tiny preset's resolution; thirty tracked centres can), and of both pistons' angle
       // sensors over the moves since the last scan.
-      double z_min = std::numeric_limits<double>::max(), z_max = std::numeric_limits<double>::lowest();
-      for (double zi : previous.particles.z) z_min = std::min(z_min, zi), z_max = std::max(z_max, zi);
-      if (previous.particles.size() == 0) z_min = p.z_low, z_max = p.z_high;
       double sensor_lower = 0, sensor_upper = 0;
       for (int m = previous.shear_before + 1; m <= scan.shear_before; ++m) {
         if (m < 0 || m >= static_cast<int>(view.shears.size())) continue;
         sensor_lower += change_over(view.shears[static_cast<std::size_t>(m)].lower_angle);
         sensor_upper += change_over(view.shears[static_cast<std::size_t>(m)].upper_angle);
       }
-      out.add("piston_rotation", scan.step, 0,
-              layer_rotation(previous.particles, scan.particles, scan.links, z_min - 0.5 * d, z_min + 0.5 * d));
-      out.add("piston_rotation", scan.step, 1,
-              layer_rotation(previous.particles, scan.particles, scan.links, z_max - 0.5 * d, z_max + 0.5 * d));
+      out.add("piston_rotation", scan.step, 0, layer_rotation(previous.particles, scan.particles, scan.links, false));
+      out.add("piston_rotation", scan.step, 1, layer_rotation(previous.particles, scan.particles, scan.links, true));
       out.add("piston_rotation", scan.step, 2, sensor_lower);
       out.add("piston_rotation", scan.step, 3, sensor_upper);
     }

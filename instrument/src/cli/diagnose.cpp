@@ -2,7 +2,8 @@
 // the discrepancy workflow of issue 9 on a measured session against the model (the session's
 // own protocol unless --model names another): detect, localise, rank the library's candidate
 // effects, fit the best, decide, and show the misfit before and after. Writes DIR/report.json,
-// DIR/observables.png, DIR/discrepancy_map.png; DIR/cache keeps every model run's observables.
+// DIR/observables.csv, DIR/observables.png,
+// DIR/discrepancy_map.png; DIR/cache keeps every model run's observables.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -134,6 +135,19 @@ int run_diagnose(std::span<const std::string> raw_args) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   const std::string json = report_json(r, session, wall);
   std::ofstream(dir + "/report.json") << json << '\n';
+  {
+    // Every observable: measured, the model before and after, sigma; held-out ones marked.
+    std::ofstream table(dir + "/observables.csv");
+    table << "group,step,position,measured,model_before,model_after,sigma,held_out\n";
+    char line[256];
+    for (std::size_t i = 0; i < measured.size(); ++i) {
+      const auto k = static_cast<Eigen::Index>(i);
+      std::snprintf(line, sizeof line, "%s,%d,%.9g,%.9g,%.9g,%.9g,%.9g,%d\n", measured.keys[i].group.c_str(),
+                    measured.keys[i].step, measured.keys[i].position, measured.values[i], r.base(k), r.fitted(k),
+                    r.sigma(k), r.held_out[i] ? 1 : 0);
+      table << line;
+    }
+  }
 
   if (as_json) {
     std::printf("%s\n", json.c_str());

@@ -88,7 +88,8 @@ struct DiagnoseOptions {
   int seeds = 4;                       // ensemble size (common random numbers)
   std::uint64_t first_seed = 1000;     // seeds first_seed, first_seed + 1, ...
   double false_alarm = 0.01;           // family-wise, shared over the tests and the library
-  double variance_pooling = 0.5;       // each variance pulled this far towards its group's median
+  double variance_pooling = 0;         // pulled this far towards the group median (0: a group may mix
+                                       // channels of very different noise, images and sensors)
   double probe_fraction = 0.05;        // a candidate's probe: off + this x (max - off) of its first parameter
   std::map<std::string, double> probe; // per effect, the probe value itself [SI] (overrides the fraction)
   int fit_top = 2;                     // candidates fitted fully by LM
