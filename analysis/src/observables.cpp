@@ -160,7 +160,10 @@ Observables compute_observables(const SessionView& view, const ObservableParams&
       }
       out.add("piston_rotation", scan.step, 0, layer_rotation(previous.particles, scan.particles, scan.links, false));
       out.add("piston_rotation", scan.step, 1, layer_rotation(previous.particles, scan.particles, scan.links, true));
-      out.add("piston_rotation", scan.step, 2, sensor_lower);
+      // The lower sensor per commanded rotation as the upper sensor measured it: both are
+      // sampled at the same instants, so where the samples fall in a move cancels out.
+      out.add("piston_rotation", scan.step, 2,
+              sensor_upper != 0 ? sensor_lower * (scan.angle - previous.angle) / sensor_upper : sensor_lower);
       out.add("piston_rotation", scan.step, 3, sensor_upper);
     }
 

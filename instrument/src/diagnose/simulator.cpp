@@ -104,7 +104,10 @@ Simulator::Simulator(const Protocol& model, const Preset& preset, const analysis
                 observables.cell_radius, observables.particle_diameter, observables.z_low, observables.z_high,
                 observables.angle_bins, observables.band_bins, observables.density_r, observables.density_z,
                 observables.grey_bins, observables.grey_extent);
-  model_fingerprint_ = hex(fnv1a(model.text + grid + kVersion));
+  // kObservables: bumped whenever compute_observables changes what it returns, so that a cache
+  // of an earlier definition is never read as this one.
+  constexpr std::string_view kObservables = "observables-4";
+  model_fingerprint_ = hex(fnv1a(model.text + grid + kVersion + std::string(kObservables)));
   fs::create_directories(fs::path(params_.work_directory) / "cache");
 }
 
@@ -140,7 +143,9 @@ Simulator::Prepared& Simulator::prepared(const std::vector<EffectSetting>& prepa
 
   // A bed another process (or an earlier diagnosis) prepared is on disk: its cell is made
   // without pouring (one fill step) and restored from the checkpoint by every run anyway.
-  p->session = (fs::path(params_.work_directory) / "prepared" / (hex(fnv1a(key)) + "_" + model_fingerprint_)).string();
+  // Named by the model and the build only: a bed does not depend on how it is observed.
+  const std::string bed = hex(fnv1a(model_.text + std::string(preset_.name) + kVersion));
+  p->session = (fs::path(params_.work_directory) / "prepared" / (hex(fnv1a(key)) + "_" + bed)).string();
   const bool on_disk = fs::exists(fs::path(p->session) / "complete");
   join::DemCellParams cell_params;
   cell_params.threads = params_.threads;

@@ -15,8 +15,10 @@
 //   density                 per tomogram, the packing fraction n(r, z) coarse-grained (w = 14.9 um)
 //                           on a coarse grid [-]; position: z [m] (r runs fastest)
 //   piston_rotation         per linked tomogram, the rotation of the lowest and the highest layer
-//                           tenth of the particles tracked in the images (least squares of r dphi), and of
-//                           both pistons' angle sensors over the move [rad]; position 0..3
+//                           tenth of the particles tracked in the images (least squares of r dphi), of
+//                           the lower piston's angle sensor (scaled to the commanded step by the
+//                           upper sensor's reading, which is sampled at the same instants) and of the
+//                           upper one over the moves [rad]; position 0..3
 //   grey_profile            per tomogram, the mean grey value in radial rings over the middle of
 //                           the bed, out to beyond the capillary wall [1/m]; position: r [m]
 // The layout (keys) depends only on the session's protocol and these parameters, never on the
