@@ -153,10 +153,13 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
     return select(residual_all, fitted).cwiseQuotient(sigma_fit);
   };
 
-  // Thresholds: the analytic ones for white residuals, raised to what the ensemble's own null
-  // residuals reach (each seed against the mean and spread of the others): few seeds leave
-  // the covariance uncertain and the residuals not quite white.
-  report.thresholds = analytic_thresholds(layout, 0, o.false_alarm);
+  // Thresholds: the analytic ones for white residuals at the false-alarm rate, scaled by how
+  // much the ensemble's own null residuals (each seed against the mean and spread of the others)
+  // exceed white noise on average: few seeds leave the variances uncertain and the residuals
+  // heavier-tailed than Gaussian. The mean inflation of a handful of nulls is a stable
+  // statistic; their maximum would be a quantile of one in (seeds + 1) only.
+  const analysis::DetectionThresholds white = analytic_thresholds(layout, 0, o.false_alarm);
+  double chi2_inflation = 0, z_square = 0;
   for (int s = 0; s < o.seeds; ++s) {
     MatrixXd others(o.seeds - 1, base_runs.cols());
     for (int r = 0, k = 0; r < o.seeds; ++r)
@@ -165,10 +168,11 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
     const VectorXd var = pooled_variance(others, measured, o.variance_pooling) * (1 + 1.0 / (o.seeds - 1));
     const VectorXd r_all = (base_runs.row(s).transpose() - mean).cwiseQuotient(var.cwiseSqrt());
     const analysis::MisfitStatistics null = misfit_statistics(layout, select(r_all, fitted), 0);
-    report.thresholds.chi2_per_dof = std::max(report.thresholds.chi2_per_dof, null.chi2_per_dof);
-    report.thresholds.z_structure = std::max(
-        {report.thresholds.z_structure, std::abs(null.z_along_position), std::abs(null.z_along_steps)});
+    chi2_inflation += null.chi2_per_dof / o.seeds;
+    z_square += (null.z_along_position * null.z_along_position + null.z_along_steps * null.z_along_steps) / (2.0 * o.seeds);
   }
+  report.thresholds.chi2_per_dof = white.chi2_per_dof * std::max(1.0, chi2_inflation);
+  report.thresholds.z_structure = white.z_structure * std::max(1.0, std::sqrt(z_square));
 
   // Detect and localise.
   const VectorXd residual = whiten(y - base);
