@@ -96,6 +96,7 @@ int run_diagnose(std::span<const std::string> raw_args) {
   const long first_seed = options.integer_or("first-seed", 1000, "the ensemble's seeds are first-seed, +1, ...");
   const double false_alarm = options.number_or("false-alarm", 0.01, "family-wise false-alarm rate");
   const long fit_top = options.integer_or("fit-top", 2, "candidates fitted fully by Levenberg-Marquardt");
+  const long iterations = options.integer_or("max-iterations", 4, "of each Levenberg-Marquardt fit");
   const long threads = options.integer_or("threads", 0, "DEM threads (0: automatic)");
   const bool as_json = options.flag("json", "print the report as JSON");
   const auto files = options.positionals("MEASURED_SESSION", 1, 1);
@@ -130,6 +131,7 @@ int run_diagnose(std::span<const std::string> raw_args) {
   o.first_seed = static_cast<std::uint64_t>(first_seed);
   o.false_alarm = false_alarm;
   o.fit_top = static_cast<int>(fit_top);
+  o.max_iterations = static_cast<int>(iterations);
   const diagnose::DiagnoseReport r = diagnose::diagnose(simulator, measured, o);
   diagnose::write_figures(r, dir);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
