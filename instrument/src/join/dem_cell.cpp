@@ -117,11 +117,10 @@ dem::TorsionCellGeometry cell_geometry(const Protocol& protocol, const ScaledExp
   dem::TorsionCellGeometry g;
   g.cylinder_radius = 0.5 * scaled.cell_diameter;
   // The chapter's 0.1 mm gap and 60 um vanes scaled with the cell, but the vanes never below
-  // one x50 and the gap never below two of the largest beads: beads keep their size in a scaled
-  // cell, and two beads side by side across a narrower gap lock between a vane tip and the
-  // turning wall until their overlap runs away (the quick reference run stopped at 12.3 deg with
-  // beads of 18.6 and 27.7 um across a gap of one x90, 40 um). The chapter's gap is 2.4 of its
-  // largest beads.
+  // one x50 and the gap never below two of the largest beads, as the chapter's is (2.4 of its
+  // largest): beads keep their size in a scaled cell, and across a narrower gap two beads side by
+  // side can lock between a vane tip and the turning wall (a gap of one x90 let the quick
+  // reference run stop at 12.3 deg with beads of 18.6 and 27.7 um bridging its 40 um).
   g.gap = std::max(0.1e-3 * scaled.cell_scale, 2 * dem_sizes(sample.size).largest());
   g.vane_height = std::max(60e-6 * scaled.cell_scale, x50);
   g.vane_thickness = std::max(40e-6 * scaled.cell_scale, x50);
