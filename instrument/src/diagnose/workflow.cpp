@@ -110,14 +110,13 @@ double chi2_per_observable(const VectorXd& data, const VectorXd& model, const Ve
 }  // namespace
 
 std::vector<std::string> library_candidates() {
-  // Sensor faults (bias, drift) are what the workflow must not explain a residual with: they
-  // are instrument faults to be calibrated out, not effects of the model or its imaging.
+  // The library's candidates (sensor faults are not: they are calibrated out, never a model's
+  // explanation) that the simulator can switch on at its restart point after the first load:
+  // the instrument's. Model and preparation effects act from the pour and imaging effects on
+  // every scan; the simulator does not yet prepare or rescan per candidate, so they are left out.
   std::vector<std::string> names;
-  for (const EffectType& type : effect_types()) {
-    const std::string_view name = type.name;
-    if (name.size() >= 13 && name.substr(name.size() - 13) == "_sensor_drift") continue;
-    names.emplace_back(name);
-  }
+  for (const EffectType& type : effect_types())
+    if (type.is_candidate && type.stage == EffectStage::instrument) names.emplace_back(type.name);
   return names;
 }
 

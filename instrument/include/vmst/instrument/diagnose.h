@@ -37,7 +37,8 @@ analysis::Observables session_observables(const std::string& session, const anal
 
 // --- Model runs ---
 
-// The candidates of the library: effects of the model (or of its imaging), not sensor faults.
+// The candidates of the library the simulator can switch on after the first load (instrument
+// effects; not sensor faults, not yet model, preparation or imaging effects).
 std::vector<std::string> library_candidates();
 
 struct SimulatorParams {
