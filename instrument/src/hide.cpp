@@ -6,9 +6,7 @@
 #include <stdexcept>
 
 #include "cli/json.h"
-#include "vmst/instrument/join/ct_scanner.h"
-#include "vmst/instrument/join/dem_cell.h"
-#include "vmst/instrument/plan_summary.h"
+#include "vmst/instrument/join/prepared_run.h"
 #include "vmst/instrument/run.h"
 #include "vmst/instrument/version.h"
 
@@ -172,21 +170,15 @@ HiddenSession hide_effects(const Protocol& protocol, const Preset& preset, std::
     std::erase_if(actual.effects, [&](const EffectSetting& s) { return s.name == setting.name; });
     actual.effects.push_back(setting);
   }
-  // Everything recorded: the protocol as given.
-  const Timeline timeline = expand_for(protocol, preset);
-  const PlanSummary plan = summarize(protocol, timeline, preset, time_compression_for(preset));
-  join::DemCellParams cell_params;
-  cell_params.threads = options.threads;
-  cell_params.time_compression = plan.compression.factor;
-  join::DemCell cell(actual, plan.scaled, cell_params);
-  const join::TomogramGrid grid = join::tomogram_grid(plan.scaled, cell);
-  join::CtScanner scanner(cell, grid, 50e-6 * plan.scaled.cell_scale, protocol.seed);
-  RunConfig config = run_config(plan);
-  config.controller.cycle = kDemStepsPerCycle * cell.time_step();
-  SessionMetadata metadata = session_metadata(protocol, timeline, plan, config, kVersion);
-  add_cell_parameters(metadata, protocol, cell.figures(), grid, plan.compression.factor);
+  // The run prepared as `vmst run` prepares it, but everything recorded from the protocol as given.
+  join::PrepareOptions prepare;
+  prepare.threads = options.threads;
+  join::PreparedRun prepared = join::prepare_run(actual, preset, prepare);
+  SessionMetadata metadata =
+      session_metadata(protocol, expand_for(protocol, preset), prepared.plan, prepared.config, kVersion);
+  add_cell_parameters(metadata, protocol, prepared.cell->figures(), prepared.grid, prepared.plan.compression.factor);
 
-  ProtocolRun run(actual, timeline, config, cell, scanner);
+  ProtocolRun run(actual, prepared.timeline, prepared.config, *prepared.cell, *prepared.scanner);
   SessionWriter session = SessionWriter::create(session_dir, metadata);
   try {
     run.execute(session);
