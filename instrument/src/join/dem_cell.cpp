@@ -116,12 +116,11 @@ dem::TorsionCellGeometry cell_geometry(const Protocol& protocol, const ScaledExp
   const double x50 = sample.size.median();
   dem::TorsionCellGeometry g;
   g.cylinder_radius = 0.5 * scaled.cell_diameter;
-  // The chapter's 0.1 mm gap and 60 um vanes scaled with the cell, but the vanes never below
-  // one x50 and the gap never below two of the largest beads, as the chapter's is (2.4 of its
-  // largest): beads keep their size in a scaled cell, and across a narrower gap two beads side by
-  // side can lock between a vane tip and the turning wall (a gap of one x90 let the quick
-  // reference run stop at 12.3 deg with beads of 18.6 and 27.7 um bridging its 40 um).
-  g.gap = std::max(0.1e-3 * scaled.cell_scale, 2 * dem_sizes(sample.size).largest());
+  // The chapter's 0.1 mm gap and 60 um vanes scaled with the cell, but never below the
+  // largest bead (a narrower gap jams) and one x50 of vane. (Two of the largest beads, as the
+  // chapter's gap is, shortens the scaled cell's vanes so much that the band drops onto the lower
+  // piston: the round-trip test's band fell from the bulk to 13 um.)
+  g.gap = std::max(0.1e-3 * scaled.cell_scale, sample.size.largest());
   g.vane_height = std::max(60e-6 * scaled.cell_scale, x50);
   g.vane_thickness = std::max(40e-6 * scaled.cell_scale, x50);
   g.upper_z = scaled.fill_height;
