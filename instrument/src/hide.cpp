@@ -37,32 +37,6 @@ void check_setting(const EffectSetting& setting) {
   }
 }
 
-// The session's parameters of the DEM cell and tomogram grid, as `vmst run` records them, from
-// the figures of a cell built with the hidden effects: the only figure a model effect changes
-// without the measurement showing it, model 3's caking time, is recorded as the protocol's.
-void add_cell_parameters(SessionMetadata& metadata, const Protocol& protocol, const join::DemCellFigures& fig,
-                         const join::TomogramGrid& grid, double time_compression) {
-  auto add = [&](const char* key, double value, const char* unit) { add_parameter(metadata, key, value, unit); };
-  metadata.parameters += "dem.contact_law = " + fig.contact_law + "\n";
-  const double caking = protocol.sample.material.caking_time;
-  add("dem.caking_time",
-      fig.contact_law == "elastoplastic_cement"
-          ? (caking > 0 ? caking / time_compression : std::numeric_limits<double>::infinity())
-          : fig.caking_time,
-      "s");
-  add("dem.particles", static_cast<double>(fig.particles), "");
-  add("dem.e_el", fig.e_el, "Pa");
-  add("dem.stiffness", fig.stiffness, "N/m");
-  add("dem.stiffness_ratio", fig.stiffness_ratio, "");
-  add("dem.time_step", fig.time_step, "s");
-  add("dem.fill_height", fig.fill_height, "m");
-  add("tomogram.nx", static_cast<double>(grid.nx), "");
-  add("tomogram.nz", static_cast<double>(grid.nz), "");
-  add("tomogram.voxel_size", grid.voxel_size, "m");
-  add("tomogram.centre_z", grid.centre_z, "m");
-  add("tomogram.particle_diameter", protocol.sample.size.median(), "m");
-}
-
 void write_sealed(const HiddenSession& hidden, const Protocol& protocol, const Preset& preset,
                   std::span<const EffectSetting> settings) {
   cli::JsonWriter json;
@@ -176,7 +150,15 @@ HiddenSession hide_effects(const Protocol& protocol, const Preset& preset, std::
   join::PreparedRun prepared = join::prepare_run(actual, preset, prepare);
   SessionMetadata metadata =
       session_metadata(protocol, expand_for(protocol, preset), prepared.plan, prepared.config, kVersion);
-  add_cell_parameters(metadata, protocol, prepared.cell->figures(), prepared.grid, prepared.plan.compression.factor);
+  // The cell's figures as the measurement may know them: a model effect changes model 3's caking
+  // time without the measurement showing it, so the protocol's is recorded.
+  join::DemCellFigures recorded = prepared.cell->figures();
+  if (recorded.contact_law == "elastoplastic_cement") {
+    const double caking = protocol.sample.material.caking_time;
+    recorded.caking_time =
+        caking > 0 ? caking / prepared.plan.compression.factor : std::numeric_limits<double>::infinity();
+  }
+  join::add_cell_parameters(metadata, protocol, recorded, prepared.grid);
 
   ProtocolRun run(actual, prepared.timeline, prepared.config, *prepared.cell, *prepared.scanner);
   SessionWriter session = SessionWriter::create(session_dir, metadata);

@@ -6,6 +6,24 @@
 
 namespace vmst::instrument::join {
 
+void add_cell_parameters(SessionMetadata& metadata, const Protocol& protocol, const DemCellFigures& fig,
+                         const TomogramGrid& grid) {
+  auto add = [&](const char* key, double value, const char* unit) { add_parameter(metadata, key, value, unit); };
+  metadata.parameters += "dem.contact_law = " + fig.contact_law + "\n";
+  add("dem.caking_time", fig.caking_time, "s");
+  add("dem.particles", static_cast<double>(fig.particles), "");
+  add("dem.e_el", fig.e_el, "Pa");
+  add("dem.stiffness", fig.stiffness, "N/m");
+  add("dem.stiffness_ratio", fig.stiffness_ratio, "");
+  add("dem.time_step", fig.time_step, "s");
+  add("dem.fill_height", fig.fill_height, "m");
+  add("tomogram.nx", static_cast<double>(grid.nx), "");
+  add("tomogram.nz", static_cast<double>(grid.nz), "");
+  add("tomogram.voxel_size", grid.voxel_size, "m");
+  add("tomogram.centre_z", grid.centre_z, "m");
+  add("tomogram.particle_diameter", protocol.sample.size.median(), "m");
+}
+
 PreparedRun prepare_run(const Protocol& protocol, const Preset& preset, const PrepareOptions& options) {
   PreparedRun run;
   run.timeline = expand_for(protocol, preset);
@@ -38,21 +56,8 @@ PreparedRun prepare_run(const Protocol& protocol, const Preset& preset, const Pr
   run.config.controller.cycle = kDemStepsPerCycle * cell.time_step();  // dem's own dt, not the plan's estimate
   run.metadata = session_metadata(protocol, run.timeline, plan, run.config, kVersion);
   SessionMetadata& metadata = run.metadata;
+  add_cell_parameters(metadata, protocol, cell.figures(), run.grid);
   auto add = [&](const char* key, double value, const char* unit) { add_parameter(metadata, key, value, unit); };
-  const DemCellFigures& fig = cell.figures();
-  metadata.parameters += "dem.contact_law = " + fig.contact_law + "\n";
-  add("dem.caking_time", fig.caking_time, "s");
-  add("dem.particles", static_cast<double>(fig.particles), "");
-  add("dem.e_el", fig.e_el, "Pa");
-  add("dem.stiffness", fig.stiffness, "N/m");
-  add("dem.stiffness_ratio", fig.stiffness_ratio, "");
-  add("dem.time_step", fig.time_step, "s");
-  add("dem.fill_height", fig.fill_height, "m");
-  add("tomogram.nx", static_cast<double>(run.grid.nx), "");
-  add("tomogram.nz", static_cast<double>(run.grid.nz), "");
-  add("tomogram.voxel_size", run.grid.voxel_size, "m");
-  add("tomogram.centre_z", run.grid.centre_z, "m");
-  add("tomogram.particle_diameter", protocol.sample.size.median(), "m");
   if (run.packing) {
     metadata.parameters += "initial_packing.session = " + *options.initial_packing + "\n";
     add("initial_packing.found", static_cast<double>(run.packing->found), "");

@@ -38,4 +38,9 @@ struct PreparedRun {
 // SessionError (the initial-packing session is not readable or holds no tomogram).
 PreparedRun prepare_run(const Protocol& protocol, const Preset& preset, const PrepareOptions& options);
 
+// The session parameters of a DEM cell and its tomogram grid (dem.*, tomogram.*), as prepare_run
+// records them.
+void add_cell_parameters(SessionMetadata& metadata, const Protocol& protocol, const DemCellFigures& figures,
+                         const TomogramGrid& grid);
+
 }  // namespace vmst::instrument::join
