@@ -8,11 +8,13 @@
 
 #include "vmst/analysis/figures.h"
 
+#include "temp_path.h"
+
 namespace vmst::analysis {
 namespace {
 
 std::string temp(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("vmst_fig_" + name)).string();
+  return vmst::test_support::temp_path("fig_" + name).string();
 }
 
 TEST(Figures, MapColoursFollowTheValues) {

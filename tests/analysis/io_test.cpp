@@ -6,11 +6,13 @@
 
 #include "vmst/analysis/io.h"
 
+#include "temp_path.h"
+
 namespace vmst::analysis {
 namespace {
 
 std::string temp(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("vmst_analysis_" + name)).string();
+  return vmst::test_support::temp_path("analysis_" + name).string();
 }
 
 TEST(Io, TracksCsvHasTrackpyColumns) {

@@ -13,13 +13,15 @@
 #include "vmst/analysis/synthetic.h"
 #include "vmst/analysis/truth.h"
 
+#include "temp_path.h"
+
 namespace vmst::analysis {
 namespace {
 
 constexpr double kVoxel = 2.2e-6, kD = 14.0, kC = 63.5, kR = 60.0;
 
 TEST(Pipeline, TomogramsToBandAndFigures) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "vmst_figures";
+  const std::filesystem::path dir = vmst::test_support::temp_path("figures");
   std::filesystem::create_directories(dir);
   // Cylinder R = 60 voxels, height 70; a 5 deg step with the band at z = 35, w_sb = 10 voxels.
   auto s = synthetic::pack_cylinder(kR, 70, kD, 0.5, 101);

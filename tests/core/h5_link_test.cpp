@@ -4,11 +4,13 @@
 
 #include "vmst/core/h5.h"
 
+#include "temp_path.h"
+
 namespace vmst::h5 {
 namespace {
 
 TEST(H5Link, HardLinkReadsTheSameDataAndBadTargetsNameTheFile) {
-  const std::string file_name = (std::filesystem::temp_directory_path() / "vmst_h5_link_test.h5").string();
+  const std::string file_name = vmst::test_support::temp_path("h5_link_test.h5").string();
   {
     File file(file_name, Mode::create_truncate);
     Object detector = file.create_group("entry/instrument/detector");

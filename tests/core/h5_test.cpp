@@ -6,11 +6,13 @@
 #include <filesystem>
 #include <fstream>
 
+#include "temp_path.h"
+
 namespace vmst::h5 {
 namespace {
 
 std::string temp_file(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("vmst_h5_test_" + name)).string();
+  return vmst::test_support::temp_path("h5_test_" + name).string();
 }
 
 TEST(H5, DatasetsRoundTripWithShapeAndUnits) {
@@ -125,7 +127,7 @@ namespace vmst::h5 {
 namespace {
 
 TEST(H5, ExternalLinksResolveRelativeToTheLinkingFile) {
-  const auto dir = std::filesystem::temp_directory_path() / "vmst_h5_test_links";
+  const auto dir = vmst::test_support::temp_path("h5_test_links");
   std::filesystem::create_directories(dir / "parts");
   {
     File part((dir / "parts" / "one.h5").string(), Mode::create_truncate);

@@ -6,11 +6,13 @@
 #include "dem_test_support.h"
 #include "vmst/dem/checkpoint.h"
 
+#include "temp_path.h"
+
 namespace vmst::dem {
 namespace {
 
 std::string temp_file(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("vmst_dem_" + name)).string();
+  return vmst::test_support::temp_path("dem_" + name).string();
 }
 
 void expect_same_particles(const ParticleState& a, const ParticleState& b) {

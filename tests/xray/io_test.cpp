@@ -11,11 +11,13 @@
 #include "vmst/xray/materials.h"
 #include "vmst/xray/reconstruct.h"
 
+#include "temp_path.h"
+
 namespace vmst::xray {
 namespace {
 
 std::string temp(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("vmst_xray_io_" + name)).string();
+  return vmst::test_support::temp_path("xray_io_" + name).string();
 }
 
 TEST(NXtomo, FramesKeysAndAnglesRoundTrip) {
