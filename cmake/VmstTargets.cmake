@@ -7,7 +7,9 @@ if(VMST_NATIVE)
   target_compile_options(vmst_warnings INTERFACE -march=native)
 endif()
 if(VMST_SANITIZE)
-  target_compile_options(vmst_warnings INTERFACE -fsanitize=address,undefined
+  # -O1 as AddressSanitizer's documentation advises: the checks stay complete, and the suite
+  # runs several times faster than at -O0 (the DEM tests took over 20 minutes there).
+  target_compile_options(vmst_warnings INTERFACE -O1 -fsanitize=address,undefined
                          -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(vmst_warnings INTERFACE -fsanitize=address,undefined)
 endif()
