@@ -456,6 +456,13 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
             seed(volume.index(i, j, k));
     const std::uint32_t row = std::uint32_t(nx), plane = std::uint32_t(nx * ny);
     for (std::size_t head = 0; head < queue.size(); ++head) {
+      if (head + 12 < queue.size()) {  // as in the flood below: fetch the neighbours ahead
+        const std::uint32_t a = queue[head + 12];
+        if (a >= plane) __builtin_prefetch(map.data() + a - plane);
+        if (a + plane < n) __builtin_prefetch(map.data() + a + plane);
+        if (a >= row) __builtin_prefetch(map.data() + a - row);
+        if (a + row < n) __builtin_prefetch(map.data() + a + row);
+      }
       const std::uint32_t p = queue[head];
       const std::uint32_t k = p / plane, rest = p - k * plane, j = rest / row, i = rest - j * row;
       if (i > 0) seed(p - 1);
@@ -633,7 +640,20 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       if (k + 1 < nz) visit(p + plane32);
     };
     for (std::size_t level = 0; level < buckets.size(); ++level) {
-      for (std::size_t head = 0; head < buckets[level].size(); ++head) flood_from(buckets[level][head], level);
+      // The flood waits on memory: fetch the label words of a voxel's neighbours a few voxels
+      // ahead (the bucket may grow while it is read, so its end is read again each time).
+      constexpr std::size_t kAhead = 12;
+      for (std::size_t head = 0; head < buckets[level].size(); ++head) {
+        if (head + kAhead < buckets[level].size()) {
+          const std::uint32_t a = buckets[level][head + kAhead];
+          __builtin_prefetch(labels.data() + a);
+          if (a >= plane32) __builtin_prefetch(labels.data() + a - plane32);
+          if (a + plane32 < n) __builtin_prefetch(labels.data() + a + plane32);
+          if (a >= nx32) __builtin_prefetch(labels.data() + a - nx32);
+          if (a + nx32 < n) __builtin_prefetch(labels.data() + a + nx32);
+        }
+        flood_from(buckets[level][head], level);
+      }
       std::vector<std::uint32_t>().swap(buckets[level]);
     }
     // Foreground components no marker reached (hollow shells with a weak correlation, small
@@ -688,11 +708,19 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     std::vector<std::uint32_t> next;
     for (int layer = 0; layer < params.band_voxels; ++layer) {
       next.clear();
-      for (auto p : front) {
+      for (std::size_t f = 0; f < front.size(); ++f) {
+        if (f + 12 < front.size()) {  // as in the flood: fetch the neighbours ahead
+          const std::uint32_t a = front[f + 12];
+          if (a >= plane32) __builtin_prefetch(labels.data() + a - plane32);
+          if (a + plane32 < n) __builtin_prefetch(labels.data() + a + plane32);
+          if (a >= nx32) __builtin_prefetch(labels.data() + a - nx32);
+          if (a + nx32 < n) __builtin_prefetch(labels.data() + a + nx32);
+        }
+        const std::uint32_t p = front[f];
         const std::int32_t l = labels[p];
         const std::uint32_t k = p / plane32, rest = p - k * plane32, j = rest / nx32, i = rest - j * nx32;
+        // Foreground and earlier layers hold positive labels: left alone.
         auto visit = [&](std::uint32_t q) {
-          if (map[q]) return;
           const std::int32_t lq = labels[q];
           if (lq == 0) {
             labels[q] = -l;
