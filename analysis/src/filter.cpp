@@ -2,11 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 #include <vector>
 
 namespace vmst::analysis {
 
 void gaussian_blur(Volume& volume, double sigma_voxels) {
+  gaussian_blur(std::span<float>(volume.data), volume.dims, sigma_voxels);
+}
+
+void gaussian_blur(std::span<float> voxels, std::array<std::size_t, 3> dims, double sigma_voxels) {
   if (!(sigma_voxels > 0.0)) return;
   const int radius = static_cast<int>(std::ceil(3.5 * sigma_voxels));
   std::vector<float> kernel(2 * radius + 1);
@@ -15,13 +20,13 @@ void gaussian_blur(Volume& volume, double sigma_voxels) {
     sum += kernel[t + radius] = static_cast<float>(std::exp(-0.5 * t * t / (sigma_voxels * sigma_voxels)));
   for (float& w : kernel) w = static_cast<float>(w / sum);
 
-  const auto [nx, ny, nz] = volume.dims;
+  const auto [nx, ny, nz] = dims;
   const std::size_t strides[3] = {1, nx, nx * ny};
   const std::size_t lengths[3] = {nx, ny, nz};
-  float* data = volume.data.data();
+  float* data = voxels.data();
   for (int axis = 0; axis < 3; ++axis) {
     const std::size_t n = lengths[axis], stride = strides[axis];
-    const std::size_t lines = volume.size() / n;
+    const std::size_t lines = nx * ny * nz / n;
     // Line starts: all voxels whose coordinate along `axis` is zero.
     const std::size_t a0 = axis == 0 ? ny : nx;
     const std::size_t s0 = axis == 0 ? nx : 1, s1 = axis == 2 ? nx : nx * ny;

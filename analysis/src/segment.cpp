@@ -10,6 +10,7 @@
 #include <cstring>
 #include <memory>
 #include <mutex>
+#include <new>
 #include <numbers>
 #include <span>
 #include <stdexcept>
@@ -77,32 +78,33 @@ void for_each_outside_run(const SampleRows& rows, std::array<std::size_t, 3> dim
 
 // Calls f(value) for every voxel inside the container.
 template <typename F>
-void for_each_sample_voxel(const Volume& image, const SampleRows& rows, F f) {
-  const auto [nx, ny, nz] = image.dims;
+void for_each_sample_voxel(const float* image, std::array<std::size_t, 3> dims, const SampleRows& rows, F f) {
+  const auto [nx, ny, nz] = dims;
   for (std::size_t k = 0; k < nz; ++k)
     for (std::size_t j = 0; j < ny; ++j) {
-      const float* row = image.data.data() + (k * ny + j) * nx;
+      const float* row = image + (k * ny + j) * nx;
       for (std::size_t i = rows.begin[j]; i < rows.end[j]; ++i) f(row[i]);
     }
 }
 
 // A first background level for the voxels outside the container, before the levels are
 // estimated: the mean of the sample voxels below the sample's mean (pores and particle rims).
-double provisional_background(const Volume& image, const SampleRows& rows) {
+double provisional_background(const float* image, std::array<std::size_t, 3> dims, const SampleRows& rows) {
   double sum = 0, count = 0;
-  for_each_sample_voxel(image, rows, [&](float v) { sum += v, count += 1; });
+  for_each_sample_voxel(image, dims, rows, [&](float v) { sum += v, count += 1; });
   const double mean = count > 0 ? sum / count : 0.0;
   double low = 0, low_count = 0;
-  for_each_sample_voxel(image, rows, [&](float v) {
+  for_each_sample_voxel(image, dims, rows, [&](float v) {
     if (v < mean) low += v, low_count += 1;
   });
   return low_count > 0 ? low / low_count : mean;
 }
 
 // Two-class histogram of the smoothed sample voxels: Otsu split, then the mode of each class.
-std::pair<double, double> estimate_levels(const Volume& image, const SampleRows& rows) {
+std::pair<double, double> estimate_levels(const float* image, std::array<std::size_t, 3> dims,
+                                          const SampleRows& rows) {
   float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
-  for_each_sample_voxel(image, rows, [&](float v) {
+  for_each_sample_voxel(image, dims, rows, [&](float v) {
     lo = std::min(lo, v);
     hi = std::max(hi, v);
   });
@@ -110,7 +112,7 @@ std::pair<double, double> estimate_levels(const Volume& image, const SampleRows&
   constexpr int kBins = 1024;
   std::vector<double> hist(kBins, 0.0);
   const double scale = (kBins - 1) / std::max(1e-30, double(hi - lo));
-  for_each_sample_voxel(image, rows, [&](float v) { hist[static_cast<int>((v - lo) * scale)] += 1.0; });
+  for_each_sample_voxel(image, dims, rows, [&](float v) { hist[static_cast<int>((v - lo) * scale)] += 1.0; });
   double total = 0, sum_all = 0;
   for (int b = 0; b < kBins; ++b) total += hist[b], sum_all += b * hist[b];
   double w0 = 0, sum0 = 0, best = -1;
@@ -157,7 +159,7 @@ std::size_t good_fft_size(std::size_t n) {
 }
 
 struct FftwFree {
-  void operator()(float* p) const { fftwf_free(p); }
+  void operator()(void* p) const { fftwf_free(p); }
 };
 
 // FFTW's planner is process-wide state; planning is serialized once per process.
@@ -169,28 +171,37 @@ void make_planner_thread_safe() {
   });
 }
 
+// The padded, in-place real-to-complex layout of the correlation: padding >= the ball radius,
+// x rows of `row` floats.
+struct CorrelationLayout {
+  std::size_t nxp = 0, nyp = 0, nzp = 0, row = 0;
+  std::size_t floats() const { return row * nyp * nzp; }
+};
+
+CorrelationLayout correlation_layout(std::array<std::size_t, 3> dims, double radius) {
+  const std::size_t pad = static_cast<std::size_t>(std::ceil(radius)) + 2;
+  CorrelationLayout l;
+  l.nxp = good_fft_size(dims[0] + pad), l.nyp = good_fft_size(dims[1] + pad), l.nzp = good_fft_size(dims[2] + pad);
+  l.row = 2 * (l.nxp / 2 + 1);
+  return l;
+}
+
 // Correlation of `image` with a ball of radius `radius` voxels normalized to unit mean,
-// by real-to-complex FFT. The ball's transform is analytic (a band-limited ball), so no
-// kernel array is stored. Returns the padded buffer and its row length / padded dims.
+// by real-to-complex FFT in `buf` (layout.floats() of them). The ball's transform is analytic
+// (a band-limited ball), so no kernel array is stored.
 struct Correlation {
-  std::unique_ptr<float[], FftwFree> data;
-  std::size_t row = 0, nyp = 0, nzp = 0;
+  const float* data = nullptr;
+  std::size_t row = 0, nyp = 0;
   float at(std::size_t i, std::size_t j, std::size_t k) const { return data[(k * nyp + j) * row + i]; }
 };
 
-Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, double radius, float pad_value,
-                                int threads, std::span<const std::uint32_t> overwrite = {},
-                                float overwrite_value = 0.0f) {
+Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, const CorrelationLayout& layout,
+                                float* buf, double radius, float pad_value, int threads,
+                                std::span<const std::uint32_t> overwrite = {}, float overwrite_value = 0.0f) {
   const auto [nx, ny, nz] = volume.dims;
-  const std::size_t pad = static_cast<std::size_t>(std::ceil(radius)) + 2;
-  const std::size_t nxp = good_fft_size(nx + pad), nyp = good_fft_size(ny + pad),
-                    nzp = good_fft_size(nz + pad);
-  const std::size_t row = 2 * (nxp / 2 + 1);
+  const std::size_t nxp = layout.nxp, nyp = layout.nyp, nzp = layout.nzp, row = layout.row;
   Correlation c;
-  c.row = row, c.nyp = nyp, c.nzp = nzp;
-  c.data.reset(static_cast<float*>(fftwf_malloc(sizeof(float) * row * nyp * nzp)));
-  if (!c.data) throw std::bad_alloc();
-  float* buf = c.data.get();
+  c.data = buf, c.row = row, c.nyp = nyp;
   make_planner_thread_safe();
   fftwf_plan_with_nthreads(threads);
   auto* spectrum = reinterpret_cast<fftwf_complex*>(buf);
@@ -411,26 +422,35 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   Segmentation out;
   // 1. Smooth, estimate grey levels, binarize at the level the blurred ideal ball has on its
   //    true surface (so an isolated particle's iso-surface sits at its radius).
+  // One scratch block serves, in turn, as the smoothed image, the hole fill's queue, the FFT
+  // buffer and the label volume: each is dead before the next begins, and on this machine's
+  // VM the first touch of fresh pages cost as much CPU as the work done in them.
+  const CorrelationLayout layout = correlation_layout(volume.dims, mask_radius);
+  const std::size_t scratch_bytes = std::max(layout.floats(), n) * sizeof(float);
+  const std::unique_ptr<void, FftwFree> scratch(fftwf_malloc(scratch_bytes));
+  if (!scratch) throw std::bad_alloc();
   std::vector<std::uint16_t> map(n);
   double bg = params.background, fg = params.foreground;
   {
-    Volume smooth = volume;
+    const std::span<float> smooth(::new (scratch.get()) float[n], n);
+    std::copy(volume.data.begin(), volume.data.end(), smooth.begin());
     if (!rows.is_whole) {
-      const float outside = static_cast<float>(std::isnan(bg) ? provisional_background(volume, rows) : bg);
+      const float outside =
+          static_cast<float>(std::isnan(bg) ? provisional_background(volume.data.data(), volume.dims, rows) : bg);
       for_each_outside_run(rows, volume.dims, [&](std::size_t first, std::size_t count) {
-        std::fill_n(smooth.data.begin() + std::ptrdiff_t(first), count, outside);
+        std::fill_n(smooth.begin() + std::ptrdiff_t(first), count, outside);
       });
     }
-    gaussian_blur(smooth, params.smoothing_sigma_voxels);
+    gaussian_blur(smooth, volume.dims, params.smoothing_sigma_voxels);
     if (std::isnan(bg))
-      std::tie(bg, fg) = estimate_levels(smooth, rows);
+      std::tie(bg, fg) = estimate_levels(smooth.data(), volume.dims, rows);
     else if (std::isnan(fg))
-      fg = estimate_levels(smooth, rows).second;
+      fg = estimate_levels(smooth.data(), volume.dims, rows).second;
     const double threshold = bg + (fg - bg) * blurred_ball_profile(radius, radius, sigma_smooth);
     out.threshold = threshold;
     const float t = static_cast<float>(threshold);
 #pragma omp parallel for schedule(static)
-    for (std::size_t p = 0; p < n; ++p) map[p] = smooth.data[p] > t ? kInside : 0;
+    for (std::size_t p = 0; p < n; ++p) map[p] = smooth[p] > t ? kInside : 0;
     for_each_outside_run(rows, volume.dims, [&](std::size_t first, std::size_t count) {
       std::fill_n(map.begin() + std::ptrdiff_t(first), count, std::uint16_t(0));
     });
@@ -442,12 +462,12 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   if (params.fill_holes) {
     constexpr std::uint16_t kUnvisited = 1;
     for (auto& m : map) m = m ? kInside : kUnvisited;
-    // Reserved at its final size: grown by doubling, the freed smaller blocks stayed in the
-    // heap and were counted (33 MB of 123 MB peak for 200^3) long after the fill.
-    std::vector<std::uint32_t> queue;
-    queue.reserve(static_cast<std::size_t>(std::count(map.begin(), map.end(), kUnvisited)));
+    // The queue lives in the scratch block: each background voxel enters it once, so n slots
+    // suffice and it never grows.
+    std::uint32_t* const queue = ::new (scratch.get()) std::uint32_t[n];
+    std::size_t queued = 0;
     auto seed = [&](std::size_t p) {
-      if (map[p] == kUnvisited) map[p] = 0, queue.push_back(static_cast<std::uint32_t>(p));
+      if (map[p] == kUnvisited) map[p] = 0, queue[queued++] = static_cast<std::uint32_t>(p);
     };
     for (std::size_t k = 0; k < nz; ++k)
       for (std::size_t j = 0; j < ny; ++j)
@@ -455,8 +475,8 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
           if (i == 0 || j == 0 || k == 0 || i + 1 == nx || j + 1 == ny || k + 1 == nz)
             seed(volume.index(i, j, k));
     const std::uint32_t row = std::uint32_t(nx), plane = std::uint32_t(nx * ny);
-    for (std::size_t head = 0; head < queue.size(); ++head) {
-      if (head + 12 < queue.size()) {  // as in the flood below: fetch the neighbours ahead
+    for (std::size_t head = 0; head < queued; ++head) {
+      if (head + 12 < queued) {  // as in the flood below: fetch the neighbours ahead
         const std::uint32_t a = queue[head + 12];
         if (a >= plane) __builtin_prefetch(map.data() + a - plane);
         if (a + plane < n) __builtin_prefetch(map.data() + a + plane);
@@ -472,7 +492,6 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       if (k > 0) seed(p - nx * ny);
       if (k + 1 < nz) seed(p + nx * ny);
     }
-    std::vector<std::uint32_t>().swap(queue);
     for (std::size_t p = 0; p < n; ++p)
       if (map[p] == kUnvisited) map[p] = kInside, hole_voxels.push_back(static_cast<std::uint32_t>(p));
   }
@@ -492,8 +511,9 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     // so a hollow particle's peak is a full particle's peak (otherwise the flank of a solid
     // neighbour outshines it and the shell loses its marker to that neighbour). One FFT pair:
     // a dense packing encloses pores, so there are holes in most volumes.
-    const Correlation c = correlate_with_ball(volume, rows, mask_radius, static_cast<float>(bg), threads,
-                                              hole_voxels, static_cast<float>(fg));
+    float* const buffer = ::new (scratch.get()) float[layout.floats()];
+    const Correlation c = correlate_with_ball(volume, rows, layout, buffer, mask_radius, static_cast<float>(bg),
+                                              threads, hole_voxels, static_cast<float>(fg));
     const float mt = static_cast<float>(out.marker_threshold);
     // Relative to the mask, i.e. the smallest particles: two small ones in contact keep a
     // marker each.
@@ -599,7 +619,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   // the volume): kNotForeground on the background, -1 - level on foreground not yet reached,
   // the label once reached. Levels are the squared distances, highest first.
   constexpr std::int32_t kNotForeground = INT32_MIN + 1;
-  std::vector<std::int32_t> labels(n);
+  const std::span<std::int32_t> labels(::new (scratch.get()) std::int32_t[n], n);
   std::uint16_t max_d2 = 0;
 #pragma omp parallel for schedule(static) reduction(max : max_d2)
   for (std::size_t p = 0; p < n; ++p) max_d2 = std::max(max_d2, map[p]);
@@ -852,7 +872,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       const std::int32_t l = map[p] ? std::abs(labels[p]) : 0;
       labels[p] = (l && keep[l]) ? l : 0;
     }
-    out.labels = std::move(labels);
+    out.labels.assign(labels.begin(), labels.end());
   }
   return out;
 }
