@@ -546,11 +546,50 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
           if (is_max) per_slice[k].push_back({value, static_cast<std::uint32_t>(p)});
         }
     for (auto& s : per_slice) candidates.insert(candidates.end(), s.begin(), s.end());
+
+    // 4. Distance map, and its local maxima as candidates too. A bead much smaller than its
+    //    neighbour has no correlation maximum of its own: the mask centred on it takes in the
+    //    neighbour's flank, which rises towards the neighbour, so the small bead is a bump on
+    //    the large one's slope (polydisperse test: 8 voxels against 18.8). Its distance map
+    //    still peaks at its centre, above the neck. Maxima shallower than half the mask radius
+    //    are surface roughness, not particles.
+    distance_transform(map, volume.dims);
+    const auto min_depth2 = static_cast<std::uint16_t>(std::ceil(0.25 * mask_radius * mask_radius));
+    // The integer map has plateaus, and another particle's slope passes through the same value
+    // within the window, so an index tie rule could leave a plateau without a winner: every
+    // voxel of a plateau is a candidate, and the rule below keeps one per particle.
+    auto beats_in_map = [&](long i, long j, long k, std::uint16_t value, long di, long dj, long dk) {
+      const long a = i + di, b = j + dj, q = k + dk;
+      if (a < 0 || b < 0 || q < 0 || a >= long(nx) || b >= long(ny) || q >= long(nz)) return false;
+      return map[volume.index(a, b, q)] > value;
+    };
+#pragma omp parallel for schedule(dynamic, 1)
+    for (std::size_t k = 0; k < nz; ++k) {
+      per_slice[k].clear();
+      for (std::size_t j = 0; j < ny; ++j)
+        for (std::size_t i = 0; i < nx; ++i) {
+          const std::size_t p = volume.index(i, j, k);
+          const std::uint16_t value = map[p];
+          if (value < min_depth2 || c.at(i, j, k) <= mt) continue;
+          bool is_max = true;
+          for (int r = 1; r <= window && is_max; ++r)
+            for (long dk = -r; dk <= r && is_max; ++dk)
+              for (long dj = -r; dj <= r && is_max; ++dj)
+                for (long di = -r; di <= r; ++di) {
+                  if (std::max({std::labs(di), std::labs(dj), std::labs(dk)}) != r) continue;
+                  if (beats_in_map(long(i), long(j), long(k), value, di, dj, dk)) {
+                    is_max = false;
+                    break;
+                  }
+                }
+          if (is_max) per_slice[k].push_back({c.at(i, j, k), static_cast<std::uint32_t>(p)});
+        }
+    }
+    for (auto& s : per_slice) candidates.insert(candidates.end(), s.begin(), s.end());
   }
 
-  // 4. Distance map and marker-based watershed on -distance (priority flood, 6-connected,
-  //    FIFO within a level, so the result depends on nothing but the data).
-  distance_transform(map, volume.dims);
+  // 5. Marker-based watershed on -distance (priority flood, 6-connected, FIFO within a level,
+  //    so the result depends on nothing but the data).
   // One marker per particle whatever its size: a particle much wider than the mask has a flat
   // correlation that peaks wherever the noise puts it. A candidate lies in a stronger marker's
   // particle when it is within the larger of their distances to the background (two particles
@@ -709,7 +748,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     std::fill_n(labels.begin() + std::ptrdiff_t(first), count, kContested);
   });
 
-  // 5. Grey tail: each label grows band_voxels into the background, one layer at a time from
+  // 6. Grey tail: each label grows band_voxels into the background, one layer at a time from
   //    the label surfaces. A voxel reached by two labels in the same layer is contested and
   //    given to neither: any tie rule would shift both centres the same way.
   {
@@ -763,7 +802,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   }
   for (auto p : hole_voxels) labels[p] = -labels[p];  // negative: a filled hole of |label|
 
-  // 6. Grey levels refined on the segmentation: background from voxels beyond every band,
+  // 7. Grey levels refined on the segmentation: background from voxels beyond every band,
   //    foreground from voxels deep inside the binary (3 sigma from its surface). Medians of
   //    a subsample: robust against hollow interiors and stray structures.
   {
@@ -787,7 +826,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   out.background = bg, out.foreground = fg;
   const double contrast = fg - bg;
 
-  // 7. Per-label sums: grey-weighted centre with weight (I - bg) (filled holes weigh a full
+  // 8. Per-label sums: grey-weighted centre with weight (I - bg) (filled holes weigh a full
   //    contrast), envelope volume, voxel count, exposed faces, bounding box.
   const std::size_t nl = static_cast<std::size_t>(next_label) + 1;
   struct Sums {
@@ -832,7 +871,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     }
   }
 
-  // 8. Particles, size filter (d_eq outside [min, max] x d is an artefact).
+  // 9. Particles, size filter (d_eq outside [min, max] x d is an artefact).
   const double voxel_volume = v * v * v;
   const double d_min = params.min_diameter * params.particle_diameter,
                d_max = params.max_diameter * params.particle_diameter;

@@ -138,13 +138,13 @@ TEST(SegmentContainer, PolydisperseBeadsAreFoundOnceEach) {
   const DetectionScore score = score_detection(synthetic::to_table(s, kVoxel), segment(v, p).particles, 4.0 * kVoxel);
   std::printf("polydisperse: truth %zu found %zu matched %zu rms %.3f %.3f %.3f vx\n", score.truth, score.found,
               score.matched, score.rms[0] / kVoxel, score.rms[1] / kVoxel, score.rms[2] / kVoxel);
-  // Issue 6's detection threshold for the round trip, whose beads span this range. Measured:
-  // 199 of 200. The one missed is a bead of 8 voxels in contact with one of 18.8: it is a bump
-  // on the larger bead's flank, with no maximum of its own in the correlation (not even within
-  // 2 voxels) nor in the distance map, so it has no marker and floods into its neighbour.
-  // Before the inscribed-ball rule a large bead peaked twice and was split (centre RMS 0.18).
-  EXPECT_GE(score.recall, 0.995);
-  EXPECT_GE(score.precision, 0.995);
+  // Every bead once. The hard one is a bead of 8 voxels in contact with one of 18.8: a bump on
+  // the larger bead's flank with no correlation maximum of its own, found by its maximum of the
+  // distance map (before the map's maxima were candidates it flooded into its neighbour: 199
+  // of 200). Before the inscribed-ball rule a large bead peaked twice and was split (centre
+  // RMS 0.18).
+  EXPECT_EQ(score.matched, s.size());
+  EXPECT_EQ(score.found, s.size());
   for (int a = 0; a < 3; ++a) EXPECT_LE(score.rms[a] / kVoxel, 0.15) << "axis " << a;
 }
 
