@@ -35,10 +35,12 @@ std::string join(const std::vector<std::string>& problems) {
   return text;
 }
 
-// The sample part of each image row: voxels i in [begin[j], end[j]) of row j (any slice) lie
-// inside the container; all of them when there is none.
+// The sample part of the image: voxels i in [begin[j], end[j]) of row j in the slices
+// [k_begin, k_end) lie inside the container and between the pistons; all of them when there
+// are none.
 struct SampleRows {
   std::vector<std::size_t> begin, end;
+  std::size_t k_begin = 0, k_end = 0;
   bool is_whole = true;
 };
 
@@ -47,9 +49,15 @@ SampleRows sample_rows(const Volume& volume, const SegmentParams& params) {
   SampleRows rows;
   rows.begin.assign(ny, 0);
   rows.end.assign(ny, nx);
+  const double v = volume.voxel_size;
+  const double k0 = std::ceil((params.sample_z_min - volume.origin[2]) / v),
+               k1 = std::floor((params.sample_z_max - volume.origin[2]) / v) + 1;
+  rows.k_begin = std::size_t(std::clamp(k0, 0.0, double(nz)));
+  rows.k_end = std::max(rows.k_begin, std::size_t(std::clamp(k1, 0.0, double(nz))));
+  rows.is_whole = rows.k_begin == 0 && rows.k_end == nz;
   if (!(params.container_radius > 0)) return rows;
   rows.is_whole = false;
-  const double r2 = params.container_radius * params.container_radius, v = volume.voxel_size;
+  const double r2 = params.container_radius * params.container_radius;
   for (std::size_t j = 0; j < ny; ++j) {
     const double dy = volume.position(1, double(j)) - params.container_y;
     rows.begin[j] = rows.end[j] = 0;
@@ -68,19 +76,24 @@ template <typename F>
 void for_each_outside_run(const SampleRows& rows, std::array<std::size_t, 3> dims, F f) {
   if (rows.is_whole) return;
   const auto [nx, ny, nz] = dims;
-  for (std::size_t k = 0; k < nz; ++k)
+  for (std::size_t k = 0; k < nz; ++k) {
+    if (k < rows.k_begin || k >= rows.k_end) {
+      f(k * ny * nx, ny * nx);
+      continue;
+    }
     for (std::size_t j = 0; j < ny; ++j) {
       const std::size_t row = (k * ny + j) * nx;
       if (rows.begin[j] > 0) f(row, rows.begin[j]);
       if (rows.end[j] < nx) f(row + rows.end[j], nx - rows.end[j]);
     }
+  }
 }
 
-// Calls f(value) for every voxel inside the container.
+// Calls f(value) for every sample voxel.
 template <typename F>
 void for_each_sample_voxel(const float* image, std::array<std::size_t, 3> dims, const SampleRows& rows, F f) {
   const auto [nx, ny, nz] = dims;
-  for (std::size_t k = 0; k < nz; ++k)
+  for (std::size_t k = rows.k_begin; k < rows.k_end; ++k)
     for (std::size_t j = 0; j < ny; ++j) {
       const float* row = image + (k * ny + j) * nx;
       for (std::size_t i = rows.begin[j]; i < rows.end[j]; ++i) f(row[i]);
@@ -209,13 +222,13 @@ Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, co
   fftwf_plan backward = fftwf_plan_dft_c2r_3d(int(nzp), int(nyp), int(nxp), spectrum, buf, FFTW_ESTIMATE);
   if (!forward || !backward) throw std::runtime_error("segment: FFTW could not plan the correlation");
 
-  // Image at the origin, padding (>= the ball radius) and voxels outside the container
+  // Image at the origin, padding (>= the ball radius) and voxels outside the sample
   // filled with background, so the circular correlation never mixes opposite faces.
 #pragma omp parallel for schedule(static)
   for (std::size_t k = 0; k < nzp; ++k)
     for (std::size_t j = 0; j < nyp; ++j) {
       float* dst = buf + (k * nyp + j) * row;
-      if (k < nz && j < ny) {
+      if (k >= rows.k_begin && k < rows.k_end && j < ny) {
         std::memcpy(dst, volume.data.data() + volume.index(0, j, k), nx * sizeof(float));
         std::fill(dst, dst + rows.begin[j], pad_value);
         std::fill(dst + rows.end[j], dst + row, pad_value);
@@ -369,6 +382,8 @@ std::vector<std::string> SegmentParams::validate() const {
     p.push_back("segment: mask_diameter must be > 0 [m] (or NaN for the nominal diameter)");
   if (!(container_radius >= 0 && std::isfinite(container_radius)))
     p.push_back("segment: container_radius must be >= 0 [m] (0: no container)");
+  if (!(sample_z_min < sample_z_max))
+    p.push_back("segment: need sample_z_min < sample_z_max [m] (the lower and upper piston faces)");
   if (!(psf_sigma >= 0)) p.push_back("segment: psf_sigma must be >= 0 [m]");
   if (!(smoothing_sigma_voxels >= 0)) p.push_back("segment: smoothing_sigma_voxels must be >= 0");
   if (!(marker_min_distance > 0 && marker_min_distance < 1))
@@ -825,6 +840,33 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   }
   out.background = bg, out.foreground = fg;
   const double contrast = fg - bg;
+  // The background near a piston face is not the pores' alone: the face, blurred by the
+  // imaging, adds (piston - bg) * erfc(distance / (sqrt 2 sigma)) / 2 to the first voxels of
+  // the sample. Per slice, subtracted from the grey weights. The piston's grey is the median of
+  // its body (sample rows of the slices beyond the face).
+  std::vector<double> face_background(nz, 0.0);
+  {
+    const double reach = std::ceil(4.0 * sigma_raw);
+    auto add_face = [&](std::size_t k_first, std::size_t k_last, double face) {  // body slices, face [voxels]
+      std::vector<float> body;
+      for (std::size_t k = k_first; k < k_last; ++k)
+        for (std::size_t j = 0; j < ny; j += 2)
+          for (std::size_t i = rows.begin[j]; i < rows.end[j]; i += 2) body.push_back(volume.data[volume.index(i, j, k)]);
+      if (body.size() < 100) return;
+      std::nth_element(body.begin(), body.begin() + std::ptrdiff_t(body.size() / 2), body.end());
+      const double excess = double(body[body.size() / 2]) - bg;
+      for (std::size_t k = rows.k_begin; k < rows.k_end; ++k) {
+        const double distance = std::abs(double(k) - face);
+        if (distance <= reach)
+          face_background[k] += excess * 0.5 * std::erfc(distance / (std::sqrt(2.0) * sigma_raw));
+      }
+    };
+    const double z0 = volume.origin[2];
+    if (rows.k_begin > 0 && std::isfinite(params.sample_z_min))
+      add_face(0, rows.k_begin, (params.sample_z_min - z0) / v);
+    if (rows.k_end < nz && std::isfinite(params.sample_z_max))
+      add_face(rows.k_end, nz, (params.sample_z_max - z0) / v);
+  }
 
   // 8. Per-label sums: grey-weighted centre with weight (I - bg) (filled holes weigh a full
   //    contrast), envelope volume, voxel count, exposed faces, bounding box.
@@ -847,7 +889,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
           if (!raw || raw == kContested) continue;
           const std::int32_t l = std::abs(raw);
           Sums& s = local[l];
-          const double w = raw < 0 ? contrast : volume.data[p] - bg;
+          const double w = raw < 0 ? contrast : volume.data[p] - bg - face_background[k];
           s.w += w, s.wx += w * double(i), s.wy += w * double(j), s.wz += w * double(k);
           if (!map[p]) continue;  // band voxels: grey only
           ++s.count;

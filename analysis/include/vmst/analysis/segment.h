@@ -27,6 +27,13 @@ struct SegmentParams {
   // biases the grey levels. 0: no container, the whole volume is sample.
   double container_radius = 0.0;
   double container_x = 0.0, container_y = 0.0;
+  // The pistons' faces [m]: voxels whose centres lie below sample_z_min or above sample_z_max
+  // are not sample and are set aside as outside the container is. A piston fainter than the
+  // beads is background in the binary, but its grey is not the pores': in the grey tail and the
+  // blur below a bead resting on it, it sank the bead's grey-weighted centre (test: -0.1 to
+  // -0.3 voxel). Infinite: no piston in view.
+  double sample_z_min = -std::numeric_limits<double>::infinity();
+  double sample_z_max = std::numeric_limits<double>::infinity();
   double psf_sigma = 2.2e-6;            // Gaussian blur of the imaging system [m]
   double smoothing_sigma_voxels = 1.0;  // extra denoising blur before binarizing [voxels]
   double marker_min_distance = 0.43;    // markers closer than this (x mask diameter) are suppressed [-]
