@@ -1,12 +1,17 @@
-// Segmentation pipeline. Memory plan (bytes per voxel beyond the input): smoothed copy 4 ->
-// binary/distance map 2 (uint16) + FFT buffer ~4 -> distance map 2 + labels 4. The smoothed copy
-// and the FFT buffer never coexist, so the peak stays near 6 B/voxel.
+// Segmentation pipeline. Memory plan (bytes per voxel beyond the input): the binary/distance
+// map 2 (uint16) and one scratch block of max(FFT buffer, labels) ~4.6 (the padded FFT volume)
+// that holds in turn the smoothed image, the hole fill's queue, the FFT buffer and the labels;
+// then the watershed's buckets, 4 per foreground voxel at most, filled and freed level by level.
 #include "vmst/analysis/segment.h"
 
 #include <fftw3.h>
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <mutex>
@@ -171,9 +176,22 @@ std::size_t good_fft_size(std::size_t n) {
   }
 }
 
-struct FftwFree {
-  void operator()(void* p) const { fftwf_free(p); }
+// Volume-sized blocks on 2 MB boundaries, advised as transparent huge pages: on this VM a
+// fresh 4 kB page cost ~15 us at first touch, and the floods' random reads miss the TLB less.
+struct BlockFree {
+  void operator()(void* p) const { std::free(p); }
 };
+
+std::unique_ptr<void, BlockFree> huge_block(std::size_t bytes) {
+  constexpr std::size_t kHuge = std::size_t(2) << 20;
+  bytes = (bytes + kHuge - 1) / kHuge * kHuge;
+  std::unique_ptr<void, BlockFree> block(std::aligned_alloc(kHuge, bytes));
+  if (!block) throw std::bad_alloc();
+#ifdef __linux__
+  madvise(block.get(), bytes, MADV_HUGEPAGE);  // advice only: without it, ordinary pages
+#endif
+  return block;
+}
 
 // FFTW's planner is process-wide state; planning is serialized once per process.
 void make_planner_thread_safe() {
@@ -330,7 +348,7 @@ void lower_envelope(std::uint16_t* line, std::size_t n, EnvelopeScratch& s) {
 // foreground holds kInside and background 0. Outside the volume counts as background.
 // Separable exact transform: 1D distances along x, then lower envelopes along y and z on
 // tiles of kTile lines gathered into contiguous scratch (strided lines miss the cache).
-void distance_transform(std::vector<std::uint16_t>& map, std::array<std::size_t, 3> dims) {
+void distance_transform(std::span<std::uint16_t> map, std::array<std::size_t, 3> dims) {
   const auto [nx, ny, nz] = dims;
   // x: 1D distance by two scans.
 #pragma omp parallel for schedule(static)
@@ -442,9 +460,9 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   // VM the first touch of fresh pages cost as much CPU as the work done in them.
   const CorrelationLayout layout = correlation_layout(volume.dims, mask_radius);
   const std::size_t scratch_bytes = std::max(layout.floats(), n) * sizeof(float);
-  const std::unique_ptr<void, FftwFree> scratch(fftwf_malloc(scratch_bytes));
-  if (!scratch) throw std::bad_alloc();
-  std::vector<std::uint16_t> map(n);
+  const auto scratch = huge_block(scratch_bytes);
+  const auto map_block = huge_block(n * sizeof(std::uint16_t));
+  const std::span<std::uint16_t> map(::new (map_block.get()) std::uint16_t[n], n);
   double bg = params.background, fg = params.foreground;
   {
     const std::span<float> smooth(::new (scratch.get()) float[n], n);
