@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -31,6 +32,14 @@ constexpr double kVoxel = 2.2e-6;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// CPU time of the whole process (all threads) [s]: on the shared machine the wall clock of a
+// one-thread run is mostly waiting for a core, its CPU time is the work.
+double process_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
 // Peak resident set since the last reset_peak_rss() (VmHWM; Linux resets it on "5" written to
@@ -133,7 +142,7 @@ std::string run_peer(const Volume& v, const analysis::ParticleTable& truth, doub
 }
 
 struct SegmentRun {
-  double seconds = 0;
+  double seconds = 0, cpu_seconds = 0;  // of the fastest run (wall clock)
   analysis::DetectionScore score;
 };
 
@@ -149,10 +158,12 @@ SegmentRun run_segment(const Volume& v, const analysis::ParticleTable& truth, do
   best.seconds = 1e300;
   for (long repeat = 0; repeat < repeats; ++repeat) {  // the fastest run: the machine is shared
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = process_cpu_seconds();
     const analysis::Segmentation seg = analysis::segment(v, p);
-    const double s = seconds_since(t0);
+    const double s = seconds_since(t0), c = process_cpu_seconds() - c0;
     if (s < best.seconds)
-      best.seconds = s, best.score = analysis::score_detection(truth, seg.particles, 0.5 * d * kVoxel);
+      best.seconds = s, best.cpu_seconds = c,
+      best.score = analysis::score_detection(truth, seg.particles, 0.5 * d * kVoxel);
   }
   return best;
 }
@@ -258,7 +269,7 @@ int run_bench_analysis(std::span<const std::string> args) {
         "{\"machine\": \"shared; figures indicative\", \"volume\": {\"edge\": %ld, \"particles\": %zu, "
         "\"phi\": %.3f, \"cnr\": %.1f},\n"
         " \"vmst\": {\"segment\": {\"seconds_1_thread\": %.4f, \"mvoxels_per_s_1_thread\": %.3f, "
-        "\"seconds_2_threads\": %.4f, "
+        "\"cpu_seconds_1_thread\": %.4f, \"mvoxels_per_cpu_s_1_thread\": %.3f, \"seconds_2_threads\": %.4f, "
         "\"mvoxels_per_s_2_threads\": %.3f, \"speedup_2_threads\": %.3f, \"extra_bytes_per_voxel\": %.2f, "
         "%s},\n"
         "          \"link\": {\"particles\": %ld, \"seconds\": %.4f, \"links_per_s\": %.0f, \"efficiency\": "
@@ -267,7 +278,8 @@ int run_bench_analysis(std::span<const std::string> args) {
         " \"trackpy\": {\"run\": false, \"reason\": \"not packaged in Debian\", \"reference_links_per_s\": "
         "[23000, 48000], "
         "\"source\": \"shared/reference/analysis.md section 4.4\"}}\n",
-        edge, truth.size(), phi, cnr, one.seconds, mvox1, two.seconds, mvox2, one.seconds / two.seconds,
+        edge, truth.size(), phi, cnr, one.seconds, mvox1, one.cpu_seconds, double(v.size()) / one.cpu_seconds / 1e6,
+        two.seconds, mvox2, one.seconds / two.seconds,
         extra_bytes_per_voxel, detection_json(one.score).c_str(), particles, link_seconds, links_per_s,
         link_score.efficiency, link_score.purity, peer_json.c_str());
     return 0;
@@ -278,6 +290,8 @@ int run_bench_analysis(std::span<const std::string> args) {
       "segment  vmst 1 thread  %8.3f s  %7.2f Mvoxel/s   recall %.4f precision %.4f rms %.3f/%.3f/%.3f vx\n",
       one.seconds, mvox1, one.score.recall, one.score.precision, one.score.rms[0] / kVoxel,
       one.score.rms[1] / kVoxel, one.score.rms[2] / kVoxel);
+  std::printf("segment  vmst 1 thread  %8.3f s CPU %5.2f Mvoxel per CPU second\n", one.cpu_seconds,
+              double(v.size()) / one.cpu_seconds / 1e6);
   std::printf(
       "segment  vmst 2 threads %8.3f s  %7.2f Mvoxel/s   speedup %.2f, peak memory beyond input %.2f "
       "B/voxel\n",
