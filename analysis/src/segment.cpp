@@ -1,15 +1,21 @@
-// Segmentation pipeline. Memory plan (bytes per voxel beyond the input): smoothed copy 4 ->
-// binary/distance map 2 (uint16) + FFT buffer ~4 -> distance map 2 + labels 4. The smoothed copy
-// and the FFT buffer never coexist, so the peak stays near 6 B/voxel.
+// Segmentation pipeline. Memory plan (bytes per voxel beyond the input): the binary/distance
+// map 2 (uint16) and one scratch block of max(FFT buffer, labels) ~4.6 (the padded FFT volume)
+// that holds in turn the smoothed image, the hole fill's queue, the FFT buffer and the labels;
+// then the watershed's buckets, 4 per foreground voxel at most, filled and freed level by level.
 #include "vmst/analysis/segment.h"
 
 #include <fftw3.h>
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <mutex>
+#include <new>
 #include <numbers>
 #include <span>
 #include <stdexcept>
@@ -34,10 +40,12 @@ std::string join(const std::vector<std::string>& problems) {
   return text;
 }
 
-// The sample part of each image row: voxels i in [begin[j], end[j]) of row j (any slice) lie
-// inside the container; all of them when there is none.
+// The sample part of the image: voxels i in [begin[j], end[j]) of row j in the slices
+// [k_begin, k_end) lie inside the container and between the pistons; all of them when there
+// are none.
 struct SampleRows {
   std::vector<std::size_t> begin, end;
+  std::size_t k_begin = 0, k_end = 0;
   bool is_whole = true;
 };
 
@@ -46,9 +54,15 @@ SampleRows sample_rows(const Volume& volume, const SegmentParams& params) {
   SampleRows rows;
   rows.begin.assign(ny, 0);
   rows.end.assign(ny, nx);
+  const double v = volume.voxel_size;
+  const double k0 = std::ceil((params.sample_z_min - volume.origin[2]) / v),
+               k1 = std::floor((params.sample_z_max - volume.origin[2]) / v) + 1;
+  rows.k_begin = std::size_t(std::clamp(k0, 0.0, double(nz)));
+  rows.k_end = std::max(rows.k_begin, std::size_t(std::clamp(k1, 0.0, double(nz))));
+  rows.is_whole = rows.k_begin == 0 && rows.k_end == nz;
   if (!(params.container_radius > 0)) return rows;
   rows.is_whole = false;
-  const double r2 = params.container_radius * params.container_radius, v = volume.voxel_size;
+  const double r2 = params.container_radius * params.container_radius;
   for (std::size_t j = 0; j < ny; ++j) {
     const double dy = volume.position(1, double(j)) - params.container_y;
     rows.begin[j] = rows.end[j] = 0;
@@ -67,42 +81,48 @@ template <typename F>
 void for_each_outside_run(const SampleRows& rows, std::array<std::size_t, 3> dims, F f) {
   if (rows.is_whole) return;
   const auto [nx, ny, nz] = dims;
-  for (std::size_t k = 0; k < nz; ++k)
+  for (std::size_t k = 0; k < nz; ++k) {
+    if (k < rows.k_begin || k >= rows.k_end) {
+      f(k * ny * nx, ny * nx);
+      continue;
+    }
     for (std::size_t j = 0; j < ny; ++j) {
       const std::size_t row = (k * ny + j) * nx;
       if (rows.begin[j] > 0) f(row, rows.begin[j]);
       if (rows.end[j] < nx) f(row + rows.end[j], nx - rows.end[j]);
     }
+  }
 }
 
-// Calls f(value) for every voxel inside the container.
+// Calls f(value) for every sample voxel.
 template <typename F>
-void for_each_sample_voxel(const Volume& image, const SampleRows& rows, F f) {
-  const auto [nx, ny, nz] = image.dims;
-  for (std::size_t k = 0; k < nz; ++k)
+void for_each_sample_voxel(const float* image, std::array<std::size_t, 3> dims, const SampleRows& rows, F f) {
+  const auto [nx, ny, nz] = dims;
+  for (std::size_t k = rows.k_begin; k < rows.k_end; ++k)
     for (std::size_t j = 0; j < ny; ++j) {
-      const float* row = image.data.data() + (k * ny + j) * nx;
+      const float* row = image + (k * ny + j) * nx;
       for (std::size_t i = rows.begin[j]; i < rows.end[j]; ++i) f(row[i]);
     }
 }
 
 // A first background level for the voxels outside the container, before the levels are
 // estimated: the mean of the sample voxels below the sample's mean (pores and particle rims).
-double provisional_background(const Volume& image, const SampleRows& rows) {
+double provisional_background(const float* image, std::array<std::size_t, 3> dims, const SampleRows& rows) {
   double sum = 0, count = 0;
-  for_each_sample_voxel(image, rows, [&](float v) { sum += v, count += 1; });
+  for_each_sample_voxel(image, dims, rows, [&](float v) { sum += v, count += 1; });
   const double mean = count > 0 ? sum / count : 0.0;
   double low = 0, low_count = 0;
-  for_each_sample_voxel(image, rows, [&](float v) {
+  for_each_sample_voxel(image, dims, rows, [&](float v) {
     if (v < mean) low += v, low_count += 1;
   });
   return low_count > 0 ? low / low_count : mean;
 }
 
 // Two-class histogram of the smoothed sample voxels: Otsu split, then the mode of each class.
-std::pair<double, double> estimate_levels(const Volume& image, const SampleRows& rows) {
+std::pair<double, double> estimate_levels(const float* image, std::array<std::size_t, 3> dims,
+                                          const SampleRows& rows) {
   float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
-  for_each_sample_voxel(image, rows, [&](float v) {
+  for_each_sample_voxel(image, dims, rows, [&](float v) {
     lo = std::min(lo, v);
     hi = std::max(hi, v);
   });
@@ -110,7 +130,7 @@ std::pair<double, double> estimate_levels(const Volume& image, const SampleRows&
   constexpr int kBins = 1024;
   std::vector<double> hist(kBins, 0.0);
   const double scale = (kBins - 1) / std::max(1e-30, double(hi - lo));
-  for_each_sample_voxel(image, rows, [&](float v) { hist[static_cast<int>((v - lo) * scale)] += 1.0; });
+  for_each_sample_voxel(image, dims, rows, [&](float v) { hist[static_cast<int>((v - lo) * scale)] += 1.0; });
   double total = 0, sum_all = 0;
   for (int b = 0; b < kBins; ++b) total += hist[b], sum_all += b * hist[b];
   double w0 = 0, sum0 = 0, best = -1;
@@ -156,9 +176,22 @@ std::size_t good_fft_size(std::size_t n) {
   }
 }
 
-struct FftwFree {
-  void operator()(float* p) const { fftwf_free(p); }
+// Volume-sized blocks on 2 MB boundaries, advised as transparent huge pages: on this VM a
+// fresh 4 kB page cost ~15 us at first touch, and the floods' random reads miss the TLB less.
+struct BlockFree {
+  void operator()(void* p) const { std::free(p); }
 };
+
+std::unique_ptr<void, BlockFree> huge_block(std::size_t bytes) {
+  constexpr std::size_t kHuge = std::size_t(2) << 20;
+  bytes = (bytes + kHuge - 1) / kHuge * kHuge;
+  std::unique_ptr<void, BlockFree> block(std::aligned_alloc(kHuge, bytes));
+  if (!block) throw std::bad_alloc();
+#ifdef __linux__
+  madvise(block.get(), bytes, MADV_HUGEPAGE);  // advice only: without it, ordinary pages
+#endif
+  return block;
+}
 
 // FFTW's planner is process-wide state; planning is serialized once per process.
 void make_planner_thread_safe() {
@@ -169,28 +202,37 @@ void make_planner_thread_safe() {
   });
 }
 
+// The padded, in-place real-to-complex layout of the correlation: padding >= the ball radius,
+// x rows of `row` floats.
+struct CorrelationLayout {
+  std::size_t nxp = 0, nyp = 0, nzp = 0, row = 0;
+  std::size_t floats() const { return row * nyp * nzp; }
+};
+
+CorrelationLayout correlation_layout(std::array<std::size_t, 3> dims, double radius) {
+  const std::size_t pad = static_cast<std::size_t>(std::ceil(radius)) + 2;
+  CorrelationLayout l;
+  l.nxp = good_fft_size(dims[0] + pad), l.nyp = good_fft_size(dims[1] + pad), l.nzp = good_fft_size(dims[2] + pad);
+  l.row = 2 * (l.nxp / 2 + 1);
+  return l;
+}
+
 // Correlation of `image` with a ball of radius `radius` voxels normalized to unit mean,
-// by real-to-complex FFT. The ball's transform is analytic (a band-limited ball), so no
-// kernel array is stored. Returns the padded buffer and its row length / padded dims.
+// by real-to-complex FFT in `buf` (layout.floats() of them). The ball's transform is analytic
+// (a band-limited ball), so no kernel array is stored.
 struct Correlation {
-  std::unique_ptr<float[], FftwFree> data;
-  std::size_t row = 0, nyp = 0, nzp = 0;
+  const float* data = nullptr;
+  std::size_t row = 0, nyp = 0;
   float at(std::size_t i, std::size_t j, std::size_t k) const { return data[(k * nyp + j) * row + i]; }
 };
 
-Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, double radius, float pad_value,
-                                int threads, std::span<const std::uint32_t> overwrite = {},
-                                float overwrite_value = 0.0f) {
+Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, const CorrelationLayout& layout,
+                                float* buf, double radius, float pad_value, int threads,
+                                std::span<const std::uint32_t> overwrite = {}, float overwrite_value = 0.0f) {
   const auto [nx, ny, nz] = volume.dims;
-  const std::size_t pad = static_cast<std::size_t>(std::ceil(radius)) + 2;
-  const std::size_t nxp = good_fft_size(nx + pad), nyp = good_fft_size(ny + pad),
-                    nzp = good_fft_size(nz + pad);
-  const std::size_t row = 2 * (nxp / 2 + 1);
+  const std::size_t nxp = layout.nxp, nyp = layout.nyp, nzp = layout.nzp, row = layout.row;
   Correlation c;
-  c.row = row, c.nyp = nyp, c.nzp = nzp;
-  c.data.reset(static_cast<float*>(fftwf_malloc(sizeof(float) * row * nyp * nzp)));
-  if (!c.data) throw std::bad_alloc();
-  float* buf = c.data.get();
+  c.data = buf, c.row = row, c.nyp = nyp;
   make_planner_thread_safe();
   fftwf_plan_with_nthreads(threads);
   auto* spectrum = reinterpret_cast<fftwf_complex*>(buf);
@@ -198,13 +240,13 @@ Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, do
   fftwf_plan backward = fftwf_plan_dft_c2r_3d(int(nzp), int(nyp), int(nxp), spectrum, buf, FFTW_ESTIMATE);
   if (!forward || !backward) throw std::runtime_error("segment: FFTW could not plan the correlation");
 
-  // Image at the origin, padding (>= the ball radius) and voxels outside the container
+  // Image at the origin, padding (>= the ball radius) and voxels outside the sample
   // filled with background, so the circular correlation never mixes opposite faces.
 #pragma omp parallel for schedule(static)
   for (std::size_t k = 0; k < nzp; ++k)
     for (std::size_t j = 0; j < nyp; ++j) {
       float* dst = buf + (k * nyp + j) * row;
-      if (k < nz && j < ny) {
+      if (k >= rows.k_begin && k < rows.k_end && j < ny) {
         std::memcpy(dst, volume.data.data() + volume.index(0, j, k), nx * sizeof(float));
         std::fill(dst, dst + rows.begin[j], pad_value);
         std::fill(dst + rows.end[j], dst + row, pad_value);
@@ -306,7 +348,7 @@ void lower_envelope(std::uint16_t* line, std::size_t n, EnvelopeScratch& s) {
 // foreground holds kInside and background 0. Outside the volume counts as background.
 // Separable exact transform: 1D distances along x, then lower envelopes along y and z on
 // tiles of kTile lines gathered into contiguous scratch (strided lines miss the cache).
-void distance_transform(std::vector<std::uint16_t>& map, std::array<std::size_t, 3> dims) {
+void distance_transform(std::span<std::uint16_t> map, std::array<std::size_t, 3> dims) {
   const auto [nx, ny, nz] = dims;
   // x: 1D distance by two scans.
 #pragma omp parallel for schedule(static)
@@ -358,6 +400,8 @@ std::vector<std::string> SegmentParams::validate() const {
     p.push_back("segment: mask_diameter must be > 0 [m] (or NaN for the nominal diameter)");
   if (!(container_radius >= 0 && std::isfinite(container_radius)))
     p.push_back("segment: container_radius must be >= 0 [m] (0: no container)");
+  if (!(sample_z_min < sample_z_max))
+    p.push_back("segment: need sample_z_min < sample_z_max [m] (the lower and upper piston faces)");
   if (!(psf_sigma >= 0)) p.push_back("segment: psf_sigma must be >= 0 [m]");
   if (!(smoothing_sigma_voxels >= 0)) p.push_back("segment: smoothing_sigma_voxels must be >= 0");
   if (!(marker_min_distance > 0 && marker_min_distance < 1))
@@ -411,26 +455,35 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   Segmentation out;
   // 1. Smooth, estimate grey levels, binarize at the level the blurred ideal ball has on its
   //    true surface (so an isolated particle's iso-surface sits at its radius).
-  std::vector<std::uint16_t> map(n);
+  // One scratch block serves, in turn, as the smoothed image, the hole fill's queue, the FFT
+  // buffer and the label volume: each is dead before the next begins, and on this machine's
+  // VM the first touch of fresh pages cost as much CPU as the work done in them.
+  const CorrelationLayout layout = correlation_layout(volume.dims, mask_radius);
+  const std::size_t scratch_bytes = std::max(layout.floats(), n) * sizeof(float);
+  const auto scratch = huge_block(scratch_bytes);
+  const auto map_block = huge_block(n * sizeof(std::uint16_t));
+  const std::span<std::uint16_t> map(::new (map_block.get()) std::uint16_t[n], n);
   double bg = params.background, fg = params.foreground;
   {
-    Volume smooth = volume;
+    const std::span<float> smooth(::new (scratch.get()) float[n], n);
+    std::copy(volume.data.begin(), volume.data.end(), smooth.begin());
     if (!rows.is_whole) {
-      const float outside = static_cast<float>(std::isnan(bg) ? provisional_background(volume, rows) : bg);
+      const float outside =
+          static_cast<float>(std::isnan(bg) ? provisional_background(volume.data.data(), volume.dims, rows) : bg);
       for_each_outside_run(rows, volume.dims, [&](std::size_t first, std::size_t count) {
-        std::fill_n(smooth.data.begin() + std::ptrdiff_t(first), count, outside);
+        std::fill_n(smooth.begin() + std::ptrdiff_t(first), count, outside);
       });
     }
-    gaussian_blur(smooth, params.smoothing_sigma_voxels);
+    gaussian_blur(smooth, volume.dims, params.smoothing_sigma_voxels);
     if (std::isnan(bg))
-      std::tie(bg, fg) = estimate_levels(smooth, rows);
+      std::tie(bg, fg) = estimate_levels(smooth.data(), volume.dims, rows);
     else if (std::isnan(fg))
-      fg = estimate_levels(smooth, rows).second;
+      fg = estimate_levels(smooth.data(), volume.dims, rows).second;
     const double threshold = bg + (fg - bg) * blurred_ball_profile(radius, radius, sigma_smooth);
     out.threshold = threshold;
     const float t = static_cast<float>(threshold);
 #pragma omp parallel for schedule(static)
-    for (std::size_t p = 0; p < n; ++p) map[p] = smooth.data[p] > t ? kInside : 0;
+    for (std::size_t p = 0; p < n; ++p) map[p] = smooth[p] > t ? kInside : 0;
     for_each_outside_run(rows, volume.dims, [&](std::size_t first, std::size_t count) {
       std::fill_n(map.begin() + std::ptrdiff_t(first), count, std::uint16_t(0));
     });
@@ -442,12 +495,12 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   if (params.fill_holes) {
     constexpr std::uint16_t kUnvisited = 1;
     for (auto& m : map) m = m ? kInside : kUnvisited;
-    // Reserved at its final size: grown by doubling, the freed smaller blocks stayed in the
-    // heap and were counted (33 MB of 123 MB peak for 200^3) long after the fill.
-    std::vector<std::uint32_t> queue;
-    queue.reserve(static_cast<std::size_t>(std::count(map.begin(), map.end(), kUnvisited)));
+    // The queue lives in the scratch block: each background voxel enters it once, so n slots
+    // suffice and it never grows.
+    std::uint32_t* const queue = ::new (scratch.get()) std::uint32_t[n];
+    std::size_t queued = 0;
     auto seed = [&](std::size_t p) {
-      if (map[p] == kUnvisited) map[p] = 0, queue.push_back(static_cast<std::uint32_t>(p));
+      if (map[p] == kUnvisited) map[p] = 0, queue[queued++] = static_cast<std::uint32_t>(p);
     };
     for (std::size_t k = 0; k < nz; ++k)
       for (std::size_t j = 0; j < ny; ++j)
@@ -455,7 +508,14 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
           if (i == 0 || j == 0 || k == 0 || i + 1 == nx || j + 1 == ny || k + 1 == nz)
             seed(volume.index(i, j, k));
     const std::uint32_t row = std::uint32_t(nx), plane = std::uint32_t(nx * ny);
-    for (std::size_t head = 0; head < queue.size(); ++head) {
+    for (std::size_t head = 0; head < queued; ++head) {
+      if (head + 12 < queued) {  // as in the flood below: fetch the neighbours ahead
+        const std::uint32_t a = queue[head + 12];
+        if (a >= plane) __builtin_prefetch(map.data() + a - plane);
+        if (a + plane < n) __builtin_prefetch(map.data() + a + plane);
+        if (a >= row) __builtin_prefetch(map.data() + a - row);
+        if (a + row < n) __builtin_prefetch(map.data() + a + row);
+      }
       const std::uint32_t p = queue[head];
       const std::uint32_t k = p / plane, rest = p - k * plane, j = rest / row, i = rest - j * row;
       if (i > 0) seed(p - 1);
@@ -465,7 +525,6 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       if (k > 0) seed(p - nx * ny);
       if (k + 1 < nz) seed(p + nx * ny);
     }
-    std::vector<std::uint32_t>().swap(queue);
     for (std::size_t p = 0; p < n; ++p)
       if (map[p] == kUnvisited) map[p] = kInside, hole_voxels.push_back(static_cast<std::uint32_t>(p));
   }
@@ -485,8 +544,9 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     // so a hollow particle's peak is a full particle's peak (otherwise the flank of a solid
     // neighbour outshines it and the shell loses its marker to that neighbour). One FFT pair:
     // a dense packing encloses pores, so there are holes in most volumes.
-    const Correlation c = correlate_with_ball(volume, rows, mask_radius, static_cast<float>(bg), threads,
-                                              hole_voxels, static_cast<float>(fg));
+    float* const buffer = ::new (scratch.get()) float[layout.floats()];
+    const Correlation c = correlate_with_ball(volume, rows, layout, buffer, mask_radius, static_cast<float>(bg),
+                                              threads, hole_voxels, static_cast<float>(fg));
     const float mt = static_cast<float>(out.marker_threshold);
     // Relative to the mask, i.e. the smallest particles: two small ones in contact keep a
     // marker each.
@@ -519,11 +579,50 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
           if (is_max) per_slice[k].push_back({value, static_cast<std::uint32_t>(p)});
         }
     for (auto& s : per_slice) candidates.insert(candidates.end(), s.begin(), s.end());
+
+    // 4. Distance map, and its local maxima as candidates too. A bead much smaller than its
+    //    neighbour has no correlation maximum of its own: the mask centred on it takes in the
+    //    neighbour's flank, which rises towards the neighbour, so the small bead is a bump on
+    //    the large one's slope (polydisperse test: 8 voxels against 18.8). Its distance map
+    //    still peaks at its centre, above the neck. Maxima shallower than half the mask radius
+    //    are surface roughness, not particles.
+    distance_transform(map, volume.dims);
+    const auto min_depth2 = static_cast<std::uint16_t>(std::ceil(0.25 * mask_radius * mask_radius));
+    // The integer map has plateaus, and another particle's slope passes through the same value
+    // within the window, so an index tie rule could leave a plateau without a winner: every
+    // voxel of a plateau is a candidate, and the rule below keeps one per particle.
+    auto beats_in_map = [&](long i, long j, long k, std::uint16_t value, long di, long dj, long dk) {
+      const long a = i + di, b = j + dj, q = k + dk;
+      if (a < 0 || b < 0 || q < 0 || a >= long(nx) || b >= long(ny) || q >= long(nz)) return false;
+      return map[volume.index(a, b, q)] > value;
+    };
+#pragma omp parallel for schedule(dynamic, 1)
+    for (std::size_t k = 0; k < nz; ++k) {
+      per_slice[k].clear();
+      for (std::size_t j = 0; j < ny; ++j)
+        for (std::size_t i = 0; i < nx; ++i) {
+          const std::size_t p = volume.index(i, j, k);
+          const std::uint16_t value = map[p];
+          if (value < min_depth2 || c.at(i, j, k) <= mt) continue;
+          bool is_max = true;
+          for (int r = 1; r <= window && is_max; ++r)
+            for (long dk = -r; dk <= r && is_max; ++dk)
+              for (long dj = -r; dj <= r && is_max; ++dj)
+                for (long di = -r; di <= r; ++di) {
+                  if (std::max({std::labs(di), std::labs(dj), std::labs(dk)}) != r) continue;
+                  if (beats_in_map(long(i), long(j), long(k), value, di, dj, dk)) {
+                    is_max = false;
+                    break;
+                  }
+                }
+          if (is_max) per_slice[k].push_back({c.at(i, j, k), static_cast<std::uint32_t>(p)});
+        }
+    }
+    for (auto& s : per_slice) candidates.insert(candidates.end(), s.begin(), s.end());
   }
 
-  // 4. Distance map and marker-based watershed on -distance (priority flood, 6-connected,
-  //    FIFO within a level, so the result depends on nothing but the data).
-  distance_transform(map, volume.dims);
+  // 5. Marker-based watershed on -distance (priority flood, 6-connected, FIFO within a level,
+  //    so the result depends on nothing but the data).
   // One marker per particle whatever its size: a particle much wider than the mask has a flat
   // correlation that peaks wherever the noise puts it. A candidate lies in a stronger marker's
   // particle when it is within the larger of their distances to the background (two particles
@@ -592,7 +691,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   // the volume): kNotForeground on the background, -1 - level on foreground not yet reached,
   // the label once reached. Levels are the squared distances, highest first.
   constexpr std::int32_t kNotForeground = INT32_MIN + 1;
-  std::vector<std::int32_t> labels(n);
+  const std::span<std::int32_t> labels(::new (scratch.get()) std::int32_t[n], n);
   std::uint16_t max_d2 = 0;
 #pragma omp parallel for schedule(static) reduction(max : max_d2)
   for (std::size_t p = 0; p < n; ++p) max_d2 = std::max(max_d2, map[p]);
@@ -633,7 +732,20 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       if (k + 1 < nz) visit(p + plane32);
     };
     for (std::size_t level = 0; level < buckets.size(); ++level) {
-      for (std::size_t head = 0; head < buckets[level].size(); ++head) flood_from(buckets[level][head], level);
+      // The flood waits on memory: fetch the label words of a voxel's neighbours a few voxels
+      // ahead (the bucket may grow while it is read, so its end is read again each time).
+      constexpr std::size_t kAhead = 12;
+      for (std::size_t head = 0; head < buckets[level].size(); ++head) {
+        if (head + kAhead < buckets[level].size()) {
+          const std::uint32_t a = buckets[level][head + kAhead];
+          __builtin_prefetch(labels.data() + a);
+          if (a >= plane32) __builtin_prefetch(labels.data() + a - plane32);
+          if (a + plane32 < n) __builtin_prefetch(labels.data() + a + plane32);
+          if (a >= nx32) __builtin_prefetch(labels.data() + a - nx32);
+          if (a + nx32 < n) __builtin_prefetch(labels.data() + a + nx32);
+        }
+        flood_from(buckets[level][head], level);
+      }
       std::vector<std::uint32_t>().swap(buckets[level]);
     }
     // Foreground components no marker reached (hollow shells with a weak correlation, small
@@ -669,7 +781,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     std::fill_n(labels.begin() + std::ptrdiff_t(first), count, kContested);
   });
 
-  // 5. Grey tail: each label grows band_voxels into the background, one layer at a time from
+  // 6. Grey tail: each label grows band_voxels into the background, one layer at a time from
   //    the label surfaces. A voxel reached by two labels in the same layer is contested and
   //    given to neither: any tie rule would shift both centres the same way.
   {
@@ -688,11 +800,19 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     std::vector<std::uint32_t> next;
     for (int layer = 0; layer < params.band_voxels; ++layer) {
       next.clear();
-      for (auto p : front) {
+      for (std::size_t f = 0; f < front.size(); ++f) {
+        if (f + 12 < front.size()) {  // as in the flood: fetch the neighbours ahead
+          const std::uint32_t a = front[f + 12];
+          if (a >= plane32) __builtin_prefetch(labels.data() + a - plane32);
+          if (a + plane32 < n) __builtin_prefetch(labels.data() + a + plane32);
+          if (a >= nx32) __builtin_prefetch(labels.data() + a - nx32);
+          if (a + nx32 < n) __builtin_prefetch(labels.data() + a + nx32);
+        }
+        const std::uint32_t p = front[f];
         const std::int32_t l = labels[p];
         const std::uint32_t k = p / plane32, rest = p - k * plane32, j = rest / nx32, i = rest - j * nx32;
+        // Foreground and earlier layers hold positive labels: left alone.
         auto visit = [&](std::uint32_t q) {
-          if (map[q]) return;
           const std::int32_t lq = labels[q];
           if (lq == 0) {
             labels[q] = -l;
@@ -715,7 +835,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   }
   for (auto p : hole_voxels) labels[p] = -labels[p];  // negative: a filled hole of |label|
 
-  // 6. Grey levels refined on the segmentation: background from voxels beyond every band,
+  // 7. Grey levels refined on the segmentation: background from voxels beyond every band,
   //    foreground from voxels deep inside the binary (3 sigma from its surface). Medians of
   //    a subsample: robust against hollow interiors and stray structures.
   {
@@ -738,8 +858,35 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   }
   out.background = bg, out.foreground = fg;
   const double contrast = fg - bg;
+  // The background near a piston face is not the pores' alone: the face, blurred by the
+  // imaging, adds (piston - bg) * erfc(distance / (sqrt 2 sigma)) / 2 to the first voxels of
+  // the sample. Per slice, subtracted from the grey weights. The piston's grey is the median of
+  // its body (sample rows of the slices beyond the face).
+  std::vector<double> face_background(nz, 0.0);
+  {
+    const double reach = std::ceil(4.0 * sigma_raw);
+    auto add_face = [&](std::size_t k_first, std::size_t k_last, double face) {  // body slices, face [voxels]
+      std::vector<float> body;
+      for (std::size_t k = k_first; k < k_last; ++k)
+        for (std::size_t j = 0; j < ny; j += 2)
+          for (std::size_t i = rows.begin[j]; i < rows.end[j]; i += 2) body.push_back(volume.data[volume.index(i, j, k)]);
+      if (body.size() < 100) return;
+      std::nth_element(body.begin(), body.begin() + std::ptrdiff_t(body.size() / 2), body.end());
+      const double excess = double(body[body.size() / 2]) - bg;
+      for (std::size_t k = rows.k_begin; k < rows.k_end; ++k) {
+        const double distance = std::abs(double(k) - face);
+        if (distance <= reach)
+          face_background[k] += excess * 0.5 * std::erfc(distance / (std::sqrt(2.0) * sigma_raw));
+      }
+    };
+    const double z0 = volume.origin[2];
+    if (rows.k_begin > 0 && std::isfinite(params.sample_z_min))
+      add_face(0, rows.k_begin, (params.sample_z_min - z0) / v);
+    if (rows.k_end < nz && std::isfinite(params.sample_z_max))
+      add_face(rows.k_end, nz, (params.sample_z_max - z0) / v);
+  }
 
-  // 7. Per-label sums: grey-weighted centre with weight (I - bg) (filled holes weigh a full
+  // 8. Per-label sums: grey-weighted centre with weight (I - bg) (filled holes weigh a full
   //    contrast), envelope volume, voxel count, exposed faces, bounding box.
   const std::size_t nl = static_cast<std::size_t>(next_label) + 1;
   struct Sums {
@@ -760,7 +907,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
           if (!raw || raw == kContested) continue;
           const std::int32_t l = std::abs(raw);
           Sums& s = local[l];
-          const double w = raw < 0 ? contrast : volume.data[p] - bg;
+          const double w = raw < 0 ? contrast : volume.data[p] - bg - face_background[k];
           s.w += w, s.wx += w * double(i), s.wy += w * double(j), s.wz += w * double(k);
           if (!map[p]) continue;  // band voxels: grey only
           ++s.count;
@@ -784,7 +931,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     }
   }
 
-  // 8. Particles, size filter (d_eq outside [min, max] x d is an artefact).
+  // 9. Particles, size filter (d_eq outside [min, max] x d is an artefact).
   const double voxel_volume = v * v * v;
   const double d_min = params.min_diameter * params.particle_diameter,
                d_max = params.max_diameter * params.particle_diameter;
@@ -824,7 +971,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       const std::int32_t l = map[p] ? std::abs(labels[p]) : 0;
       labels[p] = (l && keep[l]) ? l : 0;
     }
-    out.labels = std::move(labels);
+    out.labels.assign(labels.begin(), labels.end());
   }
   return out;
 }
