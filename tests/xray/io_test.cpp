@@ -115,6 +115,42 @@ TEST(NXtomo, StreamedScanAndSlabReconstructionMatchTheInMemoryPath) {
   std::filesystem::remove(file_name);
 }
 
+// Float32 counts keep what uint16 would clamp: 2e4 photons x 10 ADU per quantum is 2e5 ADU.
+TEST(NXtomo, Float32CountsAreTheDetectorsExactlyAboveTheUint16Range) {
+  CtParams ct;
+  ct.scan.beam = Beam::parallel;
+  ct.scan.detector_columns = ct.scan.detector_rows = 32;  // 16 x 16 binned
+  ct.scan.view_count = 12;
+  ct.detector.photons = 2e4;
+  ct.detector.flat_count = 2;
+  ct.detector.dark_count = 2;
+  Scene scene;
+  scene.materials.push_back(borosilicate());
+  scene.spheres.push_back({0, 0, 0, 4 * ct.scan.object_pixel_size(), 0, 0});
+  const Radiographs r = acquire(scene, ct);
+  EXPECT_GT(*std::max_element(r.flats.begin(), r.flats.end()), 65535.0f);
+  const std::string file_name = temp("float32.h5");
+  {
+    h5::File file(file_name, h5::Mode::create_truncate);
+    acquire_nxtomo(scene, ct, file, "entry", CountEncoding::float32);
+  }
+  h5::File file(file_name, h5::Mode::read_only);
+  const auto data = file.group("entry/instrument/detector").read<float>("data").data;
+  std::vector<float> expected = r.flats;
+  expected.insert(expected.end(), r.darks.begin(), r.darks.end());
+  expected.insert(expected.end(), r.projections.begin(), r.projections.end());
+  EXPECT_EQ(data, expected);
+  // The reader's line integrals are corrected_line_integrals', bit for bit.
+  const std::vector<float> lines = corrected_line_integrals(r);
+  const NxtomoReader reader(file.group("entry"));
+  std::vector<float> rows(16 * 16);
+  for (int view = 0; view < 12; ++view) {
+    reader.line_integrals(view, 0, 16, rows);
+    EXPECT_TRUE(std::equal(rows.begin(), rows.end(), lines.begin() + view * rows.size())) << view;
+  }
+  std::filesystem::remove(file_name);
+}
+
 TEST(Volume, Float32IsExactAndUint16KeepsItsScale) {
   const VolumeGeometry g{5, 4, 3, 2.2e-6, Vec3(1e-6, 0, 0)};
   std::vector<float> v(g.voxel_count());

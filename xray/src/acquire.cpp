@@ -88,9 +88,10 @@ Radiographs acquire(const Scene& scene, const CtParams& params) {
   return r;
 }
 
-void acquire_nxtomo(const Scene& scene, const CtParams& params, const h5::Object& parent, std::string_view entry_name) {
+void acquire_nxtomo(const Scene& scene, const CtParams& params, const h5::Object& parent, std::string_view entry_name,
+                    CountEncoding encoding) {
   Exposure exposure(scene, params);
-  NxtomoWriter writer(parent, entry_name, params);
+  NxtomoWriter writer(parent, entry_name, params, encoding);
   std::vector<float> counts(exposure.frame_size());
   for (int k = 0; k < params.detector.flat_count; ++k) {
     exposure.detector().flat(k, counts);

@@ -15,14 +15,16 @@ namespace {
 constexpr double kDegree = M_PI / 180;
 }
 
-NxtomoWriter::NxtomoWriter(const h5::Object& parent, std::string_view entry_name, const CtParams& params)
+NxtomoWriter::NxtomoWriter(const h5::Object& parent, std::string_view entry_name, const CtParams& params,
+                           CountEncoding encoding)
     : rows_(params.scan.rows()),
       columns_(params.scan.columns()),
       flat_count_(params.detector.flat_count),
       dark_count_(params.detector.dark_count),
       view_count_(params.scan.view_count),
+      encoding_(encoding),
       detector_(parent.create_group(std::string(entry_name) + "/instrument/detector")),
-      buffer_(std::size_t(rows_) * columns_) {
+      buffer_(encoding == CountEncoding::uint16 ? std::size_t(rows_) * columns_ : 0) {
   const ScanParams& scan = params.scan;
   const std::size_t flats = flat_count_, darks = dark_count_;
   const std::size_t frames = flats + darks + view_count_;
@@ -57,7 +59,10 @@ NxtomoWriter::NxtomoWriter(const h5::Object& parent, std::string_view entry_name
   h5::WriteOptions counts;
   counts.units = "counts";
   counts.chunk = {1, hsize_t(std::min(rows_, kChunkRows)), hsize_t(columns_)};
-  detector.create_dataset<std::uint16_t>("data", {frames, hsize_t(rows_), hsize_t(columns_)}, counts);
+  if (encoding_ == CountEncoding::float32)
+    detector.create_dataset<float>("data", {frames, hsize_t(rows_), hsize_t(columns_)}, counts);
+  else
+    detector.create_dataset<std::uint16_t>("data", {frames, hsize_t(rows_), hsize_t(columns_)}, counts);
   detector.write("image_key", image_key);
   detector.write_scalar("x_pixel_size", scan.pixel_size(), "m");
   detector.write_scalar("y_pixel_size", scan.pixel_size(), "m");
@@ -94,7 +99,10 @@ NxtomoWriter::NxtomoWriter(const h5::Object& parent, std::string_view entry_name
 
 
 void NxtomoWriter::write_frame(std::size_t frame, std::span<const float> counts) {
-  if (counts.size() != buffer_.size()) throw std::invalid_argument("NxtomoWriter: frame size does not match the detector");
+  if (counts.size() != std::size_t(rows_) * columns_)
+    throw std::invalid_argument("NxtomoWriter: frame size does not match the detector");
+  if (encoding_ == CountEncoding::float32)
+    return detector_.write_block<float>("data", {frame, 0, 0}, {1, hsize_t(rows_), hsize_t(columns_)}, counts);
   for (std::size_t p = 0; p < buffer_.size(); ++p)
     buffer_[p] = std::uint16_t(std::clamp(std::lround(counts[p]), 0L, 65535L));
   detector_.write_block<std::uint16_t>("data", {frame, 0, 0}, {1, hsize_t(rows_), hsize_t(columns_)}, buffer_);
@@ -139,18 +147,18 @@ NxtomoReader::NxtomoReader(const h5::Object& entry) : detector_(entry.group("ins
   const std::size_t frame = std::size_t(rows_) * columns_;
   mean_flat_.assign(frame, 0.0f);
   mean_dark_.assign(frame, 0.0f);
-  std::vector<std::uint16_t> counts(frame);
-  int flats = 0, darks = 0;
+  const auto flats = float(std::count(keys.begin(), keys.end(), 1)), darks = float(std::count(keys.begin(), keys.end(), 2));
+  if (flats == 0 || darks == 0) throw std::invalid_argument("NxtomoReader: the entry needs flat and dark frames");
+  std::vector<float> counts(frame);  // HDF5 converts uint16 counts exactly
   for (std::size_t f = 0; f < keys.size(); ++f) {
     if (keys[f] == 0) projection_frames_.push_back(f);
     if (keys[f] != 1 && keys[f] != 2) continue;
-    detector_.read_block<std::uint16_t>("data", {f, 0, 0}, {1, hsize_t(rows_), hsize_t(columns_)}, counts);
-    std::vector<float>& sum = keys[f] == 1 ? mean_flat_ : mean_dark_;
-    (keys[f] == 1 ? flats : darks) += 1;
-    for (std::size_t p = 0; p < frame; ++p) sum[p] += counts[p];
+    detector_.read_block<float>("data", {f, 0, 0}, {1, hsize_t(rows_), hsize_t(columns_)}, counts);
+    // Summed as corrected_line_integrals does, so that float32 counts give its line integrals exactly.
+    std::vector<float>& mean = keys[f] == 1 ? mean_flat_ : mean_dark_;
+    const float count = keys[f] == 1 ? flats : darks;
+    for (std::size_t p = 0; p < frame; ++p) mean[p] += counts[p] / count;
   }
-  if (flats == 0 || darks == 0) throw std::invalid_argument("NxtomoReader: the entry needs flat and dark frames");
-  for (std::size_t p = 0; p < frame; ++p) mean_flat_[p] /= float(flats), mean_dark_[p] /= float(darks);
 }
 
 void NxtomoReader::line_integrals(int view, int row_begin, int row_end, std::span<float> out) const {
@@ -158,10 +166,9 @@ void NxtomoReader::line_integrals(int view, int row_begin, int row_end, std::spa
     throw std::invalid_argument("NxtomoReader: view or rows out of range");
   const std::size_t count = std::size_t(row_end - row_begin) * columns_, first = std::size_t(row_begin) * columns_;
   if (out.size() < count) throw std::invalid_argument("NxtomoReader: output too small");
-  std::vector<std::uint16_t> counts(count);
-  detector_.read_block<std::uint16_t>("data", {projection_frames_[view], hsize_t(row_begin), 0},
-                                      {1, hsize_t(row_end - row_begin), hsize_t(columns_)}, counts);
-  std::vector<float> values(counts.begin(), counts.end());
+  std::vector<float> values(count);
+  detector_.read_block<float>("data", {projection_frames_[view], hsize_t(row_begin), 0},
+                              {1, hsize_t(row_end - row_begin), hsize_t(columns_)}, values);
   flat_dark_correct(values, std::span<const float>(mean_flat_).subspan(first, count),
                     std::span<const float>(mean_dark_).subspan(first, count), out.first(count));
 }

@@ -19,12 +19,18 @@
 
 namespace vmst::xray {
 
+// How NXtomo `data` stores counts: uint16, as a camera writes them (rounded, clamped to
+// 0..65535), or float32, the detector model's counts exactly (a gain x photons above 65535 ADU
+// saturates uint16; an instrument that must reproduce its in-memory scan stores float32).
+enum class CountEncoding { uint16, float32 };
+
 // Writes group `entry_name` (an NXentry with definition NXtomo) under `parent` frame by frame,
 // as a scan acquires them: the metadata and an empty `data` [flats + darks + views][row][column]
-// (uint16 counts, chunks of 16 rows, compressed) first, then each frame when it is written.
+// (counts as `encoding` says, chunks of 16 rows, compressed) first, then each frame when it is written.
 class NxtomoWriter {
  public:
-  NxtomoWriter(const h5::Object& parent, std::string_view entry_name, const CtParams& params);
+  NxtomoWriter(const h5::Object& parent, std::string_view entry_name, const CtParams& params,
+               CountEncoding encoding = CountEncoding::uint16);
   // Counts [ADU] of one frame (rows x columns), rounded and clamped to uint16.
   void write_flat(int index, std::span<const float> counts);
   void write_dark(int index, std::span<const float> counts);
@@ -34,6 +40,7 @@ class NxtomoWriter {
   static constexpr int kChunkRows = 16;
   void write_frame(std::size_t frame, std::span<const float> counts);
   int rows_, columns_, flat_count_, dark_count_, view_count_;
+  CountEncoding encoding_;
   h5::Object detector_;
   std::vector<std::uint16_t> buffer_;
 };
@@ -44,7 +51,8 @@ void write_nxtomo(const h5::Object& parent, std::string_view entry_name, const R
                   const CtParams& params);
 
 // Flat/dark-corrected line integrals read from an NXtomo entry row window by row window: the
-// mean flat and dark frames are read once; each call reads only the rows asked for. Its
+// mean flat and dark frames are read once; each call reads only the rows asked for (uint16 or
+// float32 counts alike). Its
 // line_integrals has the shape of a ProjectionSource (reconstruct.h), so a reconstruction from
 // the file holds a slab and its rows, never all projections.
 class NxtomoReader {
@@ -65,8 +73,10 @@ class NxtomoReader {
 };
 
 // The scan of acquire() written frame by frame into an NXtomo entry: memory is a few frames,
-// not the whole scan. Same frames as acquire() for the same parameters (rounded to uint16).
-void acquire_nxtomo(const Scene& scene, const CtParams& params, const h5::Object& parent, std::string_view entry_name);
+// not the whole scan. Same frames as acquire() for the same parameters (rounded to uint16, or
+// exactly as float32).
+void acquire_nxtomo(const Scene& scene, const CtParams& params, const h5::Object& parent, std::string_view entry_name,
+                    CountEncoding encoding = CountEncoding::uint16);
 
 enum class VolumeEncoding { float32, uint16 };
 
