@@ -119,12 +119,17 @@ class Expander {
   }
 
   void step(const Scan& scan, int line) {
-    add(scan, line, scan.settings.duration());
-    timeline_.actions.back().scan_index = timeline_.scan_count++;
+    add(scan, line, scan.is_aborted() ? scan.aborted_after : scan.settings.duration());
+    if (!scan.is_aborted()) timeline_.actions.back().scan_index = timeline_.scan_count++;  // no tomogram
   }
 
   void step(const Checkpoint& checkpoint, int line) { add(checkpoint, line, 0.0); }
   void step(const ChangeEffects& change, int line) { add(change, line, 0.0); }
+  void step(const Reset& reset, int line) {
+    stress_ = 0;
+    is_loaded_ = false;
+    add(reset, line, 0.0);
+  }
 
   void step(const Repeat& repeat, int /*line*/) {
     for (std::int64_t i = 0; i < repeat.count && !aborted_; ++i) steps(repeat.steps);
@@ -154,6 +159,7 @@ const char* action_name(const Action& action) {
     const char* operator()(const Scan&) const { return "scan"; }
     const char* operator()(const Checkpoint&) const { return "checkpoint"; }
     const char* operator()(const ChangeEffects&) const { return "effects"; }
+    const char* operator()(const Reset&) const { return "reset"; }
   };
   return std::visit(Name{}, action);
 }

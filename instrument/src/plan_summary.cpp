@@ -80,7 +80,7 @@ PlanSummary summarize(const Protocol& protocol, const Timeline& timeline, const 
       cost.simulated_time = planned.duration / summary.compression.factor;
       cost.dem_steps = std::ceil(cost.simulated_time / summary.dem.time_step);
     }
-    if (const auto* scan = std::get_if<Scan>(&planned.action)) {
+    if (const auto* scan = std::get_if<Scan>(&planned.action); scan && !scan->is_aborted()) {
       const ScaledExperiment scan_scaled = scale_experiment(protocol, scan->settings, preset);
       cost.projections = scan_scaled.projections;
       cost.bytes += 4 * voxels + kTruthBytesPerParticle * scaled.particles;

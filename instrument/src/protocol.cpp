@@ -247,12 +247,15 @@ class Reader {
                   " large particles wide (need >= 8)");
   }
 
-  void scan_settings(const YAML::Node& node, ScanSettings& scan, const std::string& field) {
+  // `is_step`: a scan step, which may also say when it was aborted (Scan::aborted_after).
+  void scan_settings(const YAML::Node& node, ScanSettings& scan, const std::string& field, bool is_step = false) {
     if (node.IsNull()) return;  // `scan:` alone takes the defaults
     if (!is_map(node, field)) return;
     only_keys(node, field,
               {"projections", "photons", "binning", "voxel", "arc", "exposure", "geometry", "source_distance",
-               "detector_distance", "keep_projections"});
+               "detector_distance", "keep_projections", "aborted_after"});
+    if (!is_step && node["aborted_after"].IsDefined())
+      problem(node["aborted_after"], sub(field, "aborted_after"), "only a scan step can have been aborted");
     if (auto n = integer(node, "projections", field, 1, 100000)) scan.projections = *n;
     read_quantity(scan.photons, node, "photons", field, Dimension::dimensionless, 1.0, 1e9);
     if (auto b = integer(node, "binning", field, 1, 8)) {
@@ -443,12 +446,22 @@ class Reader {
     }
     if (op == "scan") {
       Scan scan{scan_defaults};
-      scan_settings(fields, scan.settings, f);
+      scan_settings(fields, scan.settings, f, true);
+      if (fields.IsMap() && fields["aborted_after"].IsDefined()) {
+        read_quantity(scan.aborted_after, fields, "aborted_after", f, Dimension::time, 0.0);
+        if (scan.aborted_after > scan.settings.duration())
+          problem(fields["aborted_after"], f + ".aborted_after",
+                  "longer than the scan (" + format_quantity(scan.settings.duration(), Dimension::time) + ")");
+      }
       return make(scan);
     }
     if (op == "checkpoint") {
       only_keys(fields, f, {});
       return make(Checkpoint{});
+    }
+    if (op == "reset") {
+      only_keys(fields, f, {});
+      return make(Reset{});
     }
     if (op == "effects") {
       return make(ChangeEffects{effects(fields, f, true)});
@@ -469,7 +482,7 @@ class Reader {
     problem(node, field,
             "unknown operation '" + op +
                 "'; expected one of: set_load, hold, shear, torsion_series, scan, checkpoint, effects, "
-                "repeat");
+                "repeat, reset");
     return std::nullopt;
   }
 

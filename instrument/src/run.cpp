@@ -243,18 +243,27 @@ std::string ProtocolRun::wait(const std::function<bool()>& on_cycle) {
 }
 
 void ProtocolRun::execute(SessionWriter& session) {
-  const auto total = static_cast<std::int64_t>(timeline_.actions.size());
-  for (std::int64_t index = session.completed_steps(); index < total; ++index) {
-    const PlannedAction& planned = timeline_.actions[static_cast<std::size_t>(index)];
+  const std::vector<PlannedAction>& actions = timeline_.actions;
+  // A reset after a failed step, with at most checkpoints and effect changes between: the run goes on.
+  const auto is_reset_next = [&](std::size_t after) {
+    for (std::size_t i = after + 1; i < actions.size(); ++i) {
+      if (std::holds_alternative<Reset>(actions[i].action)) return true;
+      if (!std::holds_alternative<Checkpoint>(actions[i].action) && !std::holds_alternative<ChangeEffects>(actions[i].action))
+        return false;
+    }
+    return false;
+  };
+  for (auto index = static_cast<std::size_t>(session.completed_steps()); index < actions.size(); ++index) {
+    const PlannedAction& planned = actions[index];
     const std::string failure = execute_action(planned, session);
-    if (!failure.empty())
+    if (!failure.empty() && !is_reset_next(index))
       throw RunError("step " + std::to_string(index) + " (" + action_name(planned.action) + ", line " +
                      std::to_string(planned.line) + "): " + failure);
   }
 }
 
 std::string ProtocolRun::execute_action(const PlannedAction& planned, SessionWriter& session,
-                                        const std::function<bool()>& on_cycle) {
+                                        const std::function<bool()>& on_cycle, const ScanExposure& exposure) {
   StepRecord step;
   StepTruth truth;
   step.action = action_name(planned.action);
@@ -271,17 +280,30 @@ std::string ProtocolRun::execute_action(const PlannedAction& planned, SessionWri
   } else if (const auto* scan = std::get_if<Scan>(&planned.action)) {
     // The radiographs see the sample as it is when the scan starts; the scan time is a rest.
     truth.particles = cell_.particles();
-    const std::int64_t projections = config_.projections > 0 ? config_.projections : scan->settings.projections;
-    step.tomogram =
-        scanner_.scan(truth.particles, scan->settings, projections, effects_.rotation_axis(), effects_.imaging_errors());
-    step.projections = scanner_.radiographs();
-    failure = controller_.scan(scan->settings.duration());
+    double rest = scan->is_aborted() ? scan->aborted_after : scan->settings.duration();
+    bool is_aborted = scan->is_aborted();  // a protocol's aborted scan takes no radiographs
+    if (!is_aborted) {
+      const std::int64_t projections = config_.projections > 0 ? config_.projections : scan->settings.projections;
+      step.tomogram = scanner_.scan(truth.particles, scan->settings, projections, effects_.rotation_axis(),
+                                    effects_.imaging_errors());
+      step.projections = scanner_.radiographs();
+      if (const std::optional<double> ran = exposure ? exposure(rest) : std::nullopt) {
+        is_aborted = true;
+        rest = *ran;
+        step.tomogram.reset();  // no part of an aborted scan is presented as a tomogram
+        step.projections.reset();
+      }
+    }
+    if (is_aborted) step.action = "scan_aborted";
+    failure = controller_.scan(rest);
     if (failure.empty()) failure = wait(on_cycle);
   } else if (std::holds_alternative<Checkpoint>(planned.action)) {
     truth.particles = cell_.particles();
     truth.checkpoint = save();
   } else if (const auto* change = std::get_if<ChangeEffects>(&planned.action)) {
     for (const EffectSetting& setting : change->settings) effects_.set(setting);
+  } else if (std::holds_alternative<Reset>(planned.action)) {
+    controller_.reset();
   }
   step.instrument_end = clock_.instrument_time();
   step.simulated_time = clock_.simulated_time();

@@ -8,7 +8,7 @@
 #include <set>
 #include <thread>
 
-#include "serve_fixture.h"
+#include "serve_replay.h"
 #include "vmst/instrument/plan_summary.h"
 
 namespace vmst::instrument::serve {
@@ -18,13 +18,18 @@ using namespace error_code;
 using testing::ServedModel;
 constexpr double kDeg = std::numbers::pi / 180;
 
-enum class State { idle, holding };
+enum class State { idle, holding, scanning };
 
 void bring_to(ServedModel& m, State state) {
-  if (state == State::holding) {
+  if (state != State::idle) {
     m.send("LOAD:SETT 2;:LOAD:STR 500");
     ASSERT_EQ(m.send("*OPC?"), "1");
     ASSERT_EQ(m.send("INST:STAT?"), "HOLDING");
+  }
+  if (state == State::scanning) {
+    m.backdoor("SIM:SPE 1");  // a scan of 100 x 100 s takes hours of wall time
+    m.send("SCAN:EXP 100;STAR");
+    ASSERT_EQ(m.send("INST:STAT?"), "SCANNING");
   }
   while (m.error() != 0) {
   }
@@ -35,7 +40,7 @@ struct Case {
   State state;               // where the valid use is tried
   const char* valid;         // accepted without error
   const char* out_of_range;  // -222, or nullptr when no value can be out of range
-  const char* wrong_state;   // -221 when tried idle (or, for loads, while a move runs), or nullptr
+  const char* wrong_state;   // -221 when tried idle (or, for loads, while a move runs; an abort: no scan), or nullptr
   int other_code = 0;        // a further error of the command: `other` gives it
   const char* other = nullptr;
 };
@@ -81,6 +86,7 @@ const Case kCases[] = {
     {"SCAN:VOXel", State::idle, "SCAN:VOX 3 um;VOX?", "SCAN:VOX 0", nullptr},
     {"SCAN:PHOTons", State::idle, "SCAN:PHOT 1e4;PHOT?", "SCAN:PHOT 0", nullptr},
     {"SCAN:STARt", State::holding, "SCAN:STAR", "SCAN:EXP 1000;STAR", "SCAN:STAR"},
+    {"SCAN:ABORt", State::scanning, "SCAN:ABOR", nullptr, "SCAN:ABOR"},
     {"SCAN:STATe", State::idle, "SCAN:STAT?", nullptr, nullptr},
     {"SCAN:RESult", State::idle, "SCAN:RES?", nullptr, nullptr},
     {"MEASure:FORCe", State::idle, "MEAS:FORC?", nullptr, nullptr},
@@ -236,7 +242,9 @@ TEST(ServeControl, DropoutStallTruthAndSpeed) {
   m.send("LOAD:STR 500;*WAI");
   EXPECT_EQ(m.send("INST:STAT?"), "HOLDING");
   const std::string replay = m.instrument->replay_protocol();
-  EXPECT_NE(replay.find("a reset or fault"), std::string::npos) << replay;
+  EXPECT_NE(replay.find("# the drive stalled here"), std::string::npos) << replay;
+  EXPECT_NE(replay.find("  - reset\n"), std::string::npos) << replay;
+  EXPECT_EQ(replay.find("left out"), std::string::npos) << replay;
 
   EXPECT_EQ(m.backdoor("SIM:SPE?"), "0");
   m.backdoor("SIM:SPE -1");
@@ -352,48 +360,75 @@ TEST(ServeInstrument, TheReplayProtocolReproducesTheServedSession) {
   for (const char* line : {"SHE:ANGL 0.5 deg", "*OPC?", "LOAD:STR 0.8 kPa", "*OPC?", "SCAN:STAR", "*OPC?"}) m.send(line);
   EXPECT_EQ(m.error(), 0);
   EXPECT_EQ(m.control->status().pop_error().code, 0);
-  const std::string replay = m.instrument->replay_protocol();
-  m.instrument->shutdown();
-
-  ProtocolResult parsed = parse_protocol(replay, "replay.yaml");
-  ASSERT_TRUE(parsed.is_valid()) << replay << parsed.problems.front().to_string();
-  std::vector<Problem> problems;
-  const Timeline timeline = expand(parsed.protocol, problems);
-  testing::ServeModelCell cell;
-  testing::ServeModelScanner scanner;
-  ProtocolRun run(parsed.protocol, timeline, testing::serve_model_config(), cell, scanner);
-  const auto directory = testing::fresh_directory("replayed");
-  {
-    SessionWriter session = SessionWriter::create(directory.string(), {});
-    run.execute(session);
-  }
-  const SessionInfo served = read_session_info(m.directory.string());
-  const SessionInfo replayed = read_session_info(directory.string());
-  ASSERT_EQ(served.steps.size(), 10u);
-  ASSERT_EQ(replayed.steps.size(), served.steps.size());
-  for (std::size_t i = 0; i < served.steps.size(); ++i) {
-    const StepRecord a = read_step(m.directory.string(), static_cast<std::int64_t>(i));
-    const StepRecord b = read_step(directory.string(), static_cast<std::int64_t>(i));
-    EXPECT_EQ(a.action, b.action) << i;
-    EXPECT_EQ(a.instrument_end, b.instrument_end) << i;
-    EXPECT_EQ(a.angle, b.angle) << i;
-    for (int k = 0; k < kSensorCount; ++k) {
-      EXPECT_EQ(a.sensors[k].time, b.sensors[k].time) << i << " " << k;
-      EXPECT_EQ(a.sensors[k].value, b.sensors[k].value) << i << " " << k;
-    }
-    EXPECT_EQ(a.tomogram.has_value(), b.tomogram.has_value());
-    if (a.tomogram && b.tomogram) {
-      EXPECT_EQ(a.tomogram->data, b.tomogram->data) << i;
-    }
-    const StepTruth ta = read_truth(m.directory.string(), static_cast<std::int64_t>(i));
-    const StepTruth tb = read_truth(directory.string(), static_cast<std::int64_t>(i));
-    EXPECT_EQ(ta.particles.x, tb.particles.x) << i;
-    EXPECT_EQ(ta.particles.y, tb.particles.y) << i;
-    EXPECT_EQ(ta.checkpoint, tb.checkpoint) << i;
-  }
+  testing::expect_replay_reproduces(m, 10);
   // The drag and the bias are in the session: the lower piston turned, the force reads high.
-  EXPECT_GT(std::fabs(cell.lower), 0.1 * kDeg);
-  std::filesystem::remove_all(directory);
+  EXPECT_GT(std::fabs(m.cell.lower), 0.1 * kDeg);
+}
+
+// *RST mid-session, once from a held load and once to recover from an injected drive stall
+// (with a checkpoint taken in fault): the replay protocol holds the whole session, each reset
+// a `reset` step, and replays to the same session.
+TEST(ServeInstrument, ASessionWithResetsAndAFaultReplaysWhole) {
+  ServedModel m("reset");
+  for (const char* line : {"LOAD:RATE 100;TOL 10;SETT 5", "LOAD:STR 500", "*OPC?", "SHE:VEL 1;STEP 2", "*OPC?",
+                           "SCAN:PROJ 30;EXP 0.2;STAR", "*OPC?", "*RST"})
+    m.send(line);
+  EXPECT_EQ(m.send("INST:STAT?"), "IDLE");
+  EXPECT_EQ(m.send("SESS:STEP?"), "4");
+  for (const char* line : {"LOAD:RATE 100;TOL 10;SETT 5", "LOAD:STR 800", "*OPC?", "SHE:VEL 1;STEP 1", "*OPC?"})
+    m.send(line);
+  EXPECT_EQ(m.error(), 0);
+  m.backdoor("FAUL:STAL ON");
+  m.send("SHE:STEP 2;*WAI");
+  EXPECT_EQ(m.send("INST:STAT?"), "FAULT");
+  EXPECT_EQ(m.error(), kDriveStall);
+  m.send("SESS:CHEC;*WAI");
+  m.backdoor("FAUL:STAL OFF");
+  m.send("*RST");
+  EXPECT_EQ(m.send("INST:STAT?"), "IDLE");
+  m.send("*RST");  // idle already: no step
+  for (const char* line : {"LOAD:RATE 100;TOL 10;SETT 5", "LOAD:STR 500", "*OPC?", "SCAN:STAR", "*OPC?"}) m.send(line);
+  EXPECT_EQ(m.error(), 0);
+  const std::string replay = m.instrument->replay_protocol();
+  EXPECT_EQ(replay.find("left out"), std::string::npos) << replay;
+  EXPECT_EQ(read_step(m.directory.string(), 3).action, "reset");
+  EXPECT_EQ(read_step(m.directory.string(), 8).action, "reset");
+  testing::expect_replay_reproduces(m, 11);
+}
+
+// A protocol run goes on after a failed step only when a reset follows it.
+TEST(ServeInstrument, AProtocolRunGoesOnAfterAFaultOnlyWhenAResetFollows) {
+  const std::string head = std::string(testing::kServeModelProtocol);
+  // A force sensor range of 2.5 mN: 0.5 kPa on the 1 mm cell radius (1.6 mN) is held, 1 kPa
+  // faults (and the bed stays at 2.5 mN: a new load would fault at once, so a checkpoint follows).
+  for (const bool has_reset : {false, true}) {
+    SCOPED_TRACE(has_reset);
+    const std::string text = head + "  - set_load: {mode: stress, target: 1 kPa}\n" +
+                             "  - checkpoint\n" + (has_reset ? "  - reset\n" : "") +
+                             "  - checkpoint\n";
+    ProtocolResult parsed = parse_protocol(text, "fault.yaml");
+    ASSERT_TRUE(parsed.is_valid()) << parsed.problems.front().to_string();
+    std::vector<Problem> problems;
+    const Timeline timeline = expand(parsed.protocol, problems);
+    testing::ServeModelCell cell;
+    testing::ServeModelScanner scanner;
+    RunConfig config = testing::serve_model_config();
+    config.controller.max_force = 2.5e-3;
+    ProtocolRun run(parsed.protocol, timeline, config, cell, scanner);
+    const auto directory = testing::fresh_directory("fault_run");
+    {
+      SessionWriter session = SessionWriter::create(directory.string(), {});
+      if (has_reset) {
+        EXPECT_NO_THROW(run.execute(session));
+      } else {
+        EXPECT_THROW(run.execute(session), RunError);
+      }
+    }
+    const SessionInfo info = read_session_info(directory.string());
+    EXPECT_EQ(info.steps.size(), has_reset ? 5u : 2u);
+    EXPECT_EQ(run.controller().state(), has_reset ? ControllerState::idle : ControllerState::fault);
+    std::filesystem::remove_all(directory);
+  }
 }
 
 }  // namespace

@@ -334,10 +334,16 @@ InstrumentChannel::InstrumentChannel(Instrument& instrument, StatusModel& status
     in.start_scan(scan_);
     return std::string();
   }, {});
-  t.add("SCAN:STATe", "ACQuiring while a scan runs, else IDLE", {}, [&in](const ParsedCommand& c) {
+  t.add("SCAN:ABORt", "end the running scan: no tomogram, HOLDING at the load", [&in](const ParsedCommand& c) {
+    expect_parameters(c, 0);
+    in.abort_scan();
+    return std::string();
+  }, {});
+  t.add("SCAN:STATe", "ACQuiring while a scan runs, ABORted after an aborted one, else IDLE", {},
+        [&in](const ParsedCommand& c) {
     expect_parameters(c, 0);
     const Snapshot s = in.snapshot();
-    return std::string(s.is_busy && s.action == "scan" ? "ACQ" : "IDLE");
+    return std::string(s.is_busy && s.action == "scan" ? "ACQ" : s.is_last_scan_aborted ? "ABOR" : "IDLE");
   });
   t.add("SCAN:RESult", "where the last tomogram is: \"file\" (\"\" before the first)", {}, [&in](const ParsedCommand& c) {
     expect_parameters(c, 0);

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
@@ -152,7 +153,7 @@ void Instrument::start_effect(const EffectSetting& setting) {
 
 void Instrument::check_state(Kind kind) const {
   const Snapshot& s = snapshot_;
-  if (kind == Kind::checkpoint || kind == Kind::effects) return;
+  if (kind == Kind::checkpoint || kind == Kind::effects || kind == Kind::reset) return;
   if (s.is_faulted()) throw ScpiException(kSettingsConflict, "in fault (" + s.fault + "); *RST first");
   if (kind == Kind::load) {
     if (s.state != ControllerState::idle && s.state != ControllerState::holding &&
@@ -209,7 +210,7 @@ void Instrument::start(Kind kind, const std::string& step) {
   pending_ = std::move(action);
   is_running_ = true;
   running_kind_ = kind;
-  stop_requested_ = false;
+  stop_requested_ = abort_requested_ = false;
   pace_wall_ = wall_seconds();
   pace_instrument_ = snapshot_.instrument_time;
   snapshot_.is_busy = true;
@@ -229,7 +230,8 @@ void Instrument::worker() {
     lock.unlock();
     std::string failure;
     try {
-      failure = run_.execute_action(action, session_, [this] { return on_cycle(); });
+      failure = run_.execute_action(
+          action, session_, [this] { return on_cycle(); }, [this](double duration) { return scan_exposure(duration); });
     } catch (const std::exception& error) {  // the session could not be written, the DEM failed
       failure = std::string("error: ") + error.what();
     }
@@ -238,10 +240,17 @@ void Instrument::worker() {
     const Controller& controller = run_.controller();
     if (const auto* move = std::get_if<ShearMove>(&action.action); move && controller.commanded_angle() != move->to)
       steps_.back() = shear_step(controller.commanded_angle(), move->angular_velocity);
-    if (stalled_) {
+    if (aborted_after_) {  // the scan step as a protocol replays it: "scan: {..., keep_projections: x}"
+      steps_.back().insert(steps_.back().size() - 1, ", aborted_after: " + si(*aborted_after_, "s"));
+      snapshot_.is_last_scan_aborted = true;
+    } else if (std::holds_alternative<Scan>(action.action) && failure.empty()) {
+      snapshot_.is_last_scan_aborted = false;
+    }
+    if (stalled_ && std::holds_alternative<ShearMove>(action.action)) {
       status_.push_error({kDriveStall, "the upper piston stopped at " +
                                            format_quantity(controller.commanded_angle(), Dimension::angle)});
-      if (!replay_end_) replay_end_ = steps_.size();
+      // A protocol shears to the angle reached; the fault it cannot have ends at the reset.
+      steps_.back() += "  # the drive stalled here (injected): in fault until *RST";
     }
     if (!failure.empty()) {
       if (controller.state() == ControllerState::fault)
@@ -249,7 +258,12 @@ void Instrument::worker() {
                             controller.fault_reason()});
       else if (!is_shut_down_)
         status_.push_error({kExecutionError, failure});
-      if (!replay_end_) replay_end_ = steps_.size();
+      // A controller fault recurs in the replay, which goes on after the reset as the session
+      // did; any other failure (an exception, a refused command) a protocol cannot reproduce.
+      if (controller.state() != ControllerState::fault && !replay_end_) {
+        replay_end_ = steps_.size();
+        replay_end_reason_ = "step " + std::to_string(steps_.size() - 1) + ": " + failure;
+      }
     }
     // Written with the lock released: queries do not wait for the disk.
     const std::string replay = replay_locked();
@@ -259,7 +273,10 @@ void Instrument::worker() {
     is_running_ = false;
     stop_requested_ = false;
     publish_locked();
-    if (std::holds_alternative<Scan>(action.action)) snapshot_.last_scan_step = snapshot_.steps - 1;
+    if (std::holds_alternative<Scan>(action.action) && !aborted_after_) snapshot_.last_scan_step = snapshot_.steps - 1;
+    abort_requested_ = false;
+    aborted_after_.reset();
+    publish_locked();  // the aborted condition
     status_.operations_complete();
     idle_.notify_all();
   }
@@ -274,6 +291,24 @@ bool Instrument::on_cycle() {
     return false;
   }
   return !(stop_requested_ || is_shut_down_);
+}
+
+std::optional<double> Instrument::scan_exposure(double duration) {
+  const double start = run_.clock().instrument_time();
+  std::unique_lock lock(mutex_);
+  while (!abort_requested_) {
+    // With a clock speed the exposure takes its wall time here, before the sample rests, so
+    // that an abort finds it under way. A shutdown lets the scan finish at once.
+    const double speed = speed_;
+    if (is_shut_down_ || !(speed > 0)) return std::nullopt;
+    const double due = pace_wall_ + (start + duration - pace_instrument_) / speed;
+    if (wall_seconds() >= due) return std::nullopt;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(due - wall_seconds());
+    wake_.wait_until(lock, deadline, [&] { return abort_requested_ || is_shut_down_ || speed_ != speed; });
+  }
+  const double paced = speed_ > 0 ? pace_instrument_ + (wall_seconds() - pace_wall_) * speed_ - start : 0;
+  aborted_after_ = std::clamp(paced, 0.0, duration);
+  return aborted_after_;
 }
 
 void Instrument::pace() {
@@ -309,6 +344,7 @@ void Instrument::publish_locked() {
   if (is_running_ && running_kind_ == Kind::scan) operation |= operation::kMeasuring;
   status_.set_operation(operation);
   std::uint16_t questionable = s.is_faulted() ? questionable::kFault : 0;
+  if (s.is_last_scan_aborted) questionable |= questionable::kAborted;
   for (bool dropped : s.dropped)
     if (dropped) questionable |= questionable::kDropout;
   status_.set_questionable(questionable);
@@ -320,15 +356,25 @@ void Instrument::stop() {
   wake_.notify_all();
 }
 
+void Instrument::abort_scan() {
+  std::lock_guard lock(mutex_);
+  if (!is_running_ || running_kind_ != Kind::scan) throw ScpiException(kSettingsConflict, "no scan is running");
+  abort_requested_ = true;
+  wake_.notify_all();
+}
+
 void Instrument::reset() {
   std::unique_lock lock(mutex_);
   if (is_running_) stop_requested_ = true;
+  if (is_running_ && running_kind_ == Kind::scan) abort_requested_ = true;
   wake_.notify_all();
   idle_.wait(lock, [&] { return !is_running_; });
-  Controller& controller = run_.controller();
-  if (controller.state() != ControllerState::idle) {
-    controller.reset();  // the load drops: no protocol step does that
-    if (!replay_end_) replay_end_ = steps_.size();
+  const bool is_loaded = run_.controller().state() != ControllerState::idle;
+  if (is_loaded) {  // the load drops: a `reset` step, recorded as the session's next step
+    lock.unlock();
+    start(Kind::reset, "reset");
+    lock.lock();
+    idle_.wait(lock, [&] { return !is_running_; });
   }
   if (!drive_stall_) stalled_ = false;
   publish_locked();
@@ -408,8 +454,8 @@ std::string Instrument::replay_locked() const {
   const std::size_t end = replay_end_.value_or(steps_.size());
   std::string text = header_;
   if (end < steps_.size())
-    text += "# The session went on after a reset or fault, which a protocol cannot express: " +
-            std::to_string(steps_.size() - end) + " later step(s) left out.\n";
+    text += "# The session went on after an error a protocol cannot reproduce (" + std::to_string(steps_.size() - end) +
+            " later step(s) left out): " + replay_end_reason_ + "\n";
   text += end == 0 ? "steps: []\n" : "steps:\n";
   for (std::size_t i = 0; i < end; ++i) text += "  - " + steps_[i] + "\n";
   return text;

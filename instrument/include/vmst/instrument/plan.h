@@ -16,7 +16,7 @@ struct ShearMove {
   double angular_velocity = 0;  // [rad/s]
 };
 
-using Action = std::variant<SetLoad, Hold, ShearMove, Scan, Checkpoint, ChangeEffects>;
+using Action = std::variant<SetLoad, Hold, ShearMove, Scan, Checkpoint, ChangeEffects, Reset>;
 
 struct PlannedAction {
   Action action;

@@ -108,9 +108,20 @@ struct ScanSettings {
 
 struct Scan {
   ScanSettings settings;
+  // Instrument time [s] the scan ran before SCAN:ABORt ended it, as vmst serve writes it: no
+  // radiographs are taken, the sample rests this long at the held load and the step is recorded
+  // as `scan_aborted`. < 0: the scan runs its course.
+  double aborted_after = -1;
+  bool is_aborted() const { return aborted_after >= 0; }
 };
 
 struct Checkpoint {};
+
+// What *RST does on the instrument, as vmst serve writes it: the load drops and a fault is
+// cleared; the instrument is idle and a shear needs a new load. A step that fails ends a run
+// unless a reset follows it (after checkpoints and effect changes only, all an instrument in
+// fault accepts): the run then goes on as the served session did.
+struct Reset {};
 
 struct ChangeEffects {
   std::vector<EffectSetting> settings;  // each replaces that effect's setting
@@ -135,7 +146,7 @@ struct Repeat {
   std::vector<Step> steps;
 };
 
-using StepAction = std::variant<SetLoad, Hold, Shear, TorsionSeries, Scan, Checkpoint, ChangeEffects, Repeat>;
+using StepAction = std::variant<SetLoad, Hold, Shear, TorsionSeries, Scan, Checkpoint, ChangeEffects, Repeat, Reset>;
 
 struct Step {
   StepAction action;

@@ -82,9 +82,13 @@ class ProtocolRun {
   // One action as execute() runs it, recorded as the session's next step; returns "" or why it
   // failed (the step is recorded either way). `on_cycle` is called after every controller
   // cycle; when it returns false a move stops at the angle reached and the action ends there.
-  // For a command server, which appends actions as they come.
+  // For a command server, which appends actions as they come. `exposure`, asked by a scan once
+  // its radiographs are computed with the scan's instrument time [s], returns nullopt when the
+  // scan runs its course, else the instrument time it ran before it was aborted: its radiographs
+  // are discarded, the sample rests that long and the step is recorded as `scan_aborted`.
+  using ScanExposure = std::function<std::optional<double>(double duration)>;
   std::string execute_action(const PlannedAction& planned, SessionWriter& session,
-                             const std::function<bool()>& on_cycle = {});
+                             const std::function<bool()>& on_cycle = {}, const ScanExposure& exposure = {});
   // Restores cell and instrument from the last checkpoint of `session_path` and returns the
   // number of steps to keep (the checkpoint step and those before); 0 and a fresh start when
   // the session has no checkpoint.

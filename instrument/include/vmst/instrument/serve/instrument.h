@@ -22,11 +22,15 @@
 // second), then the worker waits for the wall clock.
 //
 // Defined states: stop() ends a move at the angle reached (the replay shears to that angle; it
-// matches to round-off, the last increment of a stopped move being recomputed). shutdown()
+// matches to round-off, the last increment of a stopped move being recomputed). abort_scan()
+// ends a scan at the instrument time reached, HOLDING at the load (the replay's scan step says
+// `aborted_after`; the session records `scan_aborted`, without tomogram). shutdown()
 // stops a move, lets a scan or hold finish, interrupts a load, records that step and joins the
-// worker. A fault (the controller's or an injected drive stall) is cleared by reset(), *RST;
-// a protocol cannot reset, so the replay protocol ends at the first reset of a loaded instrument
-// or fault, and says so.
+// worker. A fault (the controller's or an injected drive stall) is cleared by reset(), *RST,
+// which on a loaded instrument is a `reset` step: the replay protocol holds the whole session,
+// the fault step (a controller fault recurs in the replay; a stalled move is a shear to the
+// angle reached, with a comment), the reset and what followed. Only an error a protocol cannot
+// reproduce (an exception, a command the controller refused) ends the replay, which says so.
 #pragma once
 
 #include <array>
@@ -57,6 +61,7 @@ struct Snapshot {
   std::array<double, kSensorCount> readings{};     // the sensors' latest readings [SI]
   std::int64_t steps = 0;                          // session steps recorded
   std::int64_t last_scan_step = -1;                // the step holding the last tomogram
+  bool is_last_scan_aborted = false;               // the last scan started was aborted (until one completes)
   std::string fault;                               // "" unless in fault
   std::array<bool, kSensorCount> dropped{};        // injected dropouts: no data from the sensor
   // The state name a client sees: IDLE, LOADING, HOLDING, SHEARING, SCANNING or FAULT.
@@ -93,10 +98,17 @@ class Instrument {
   void start_scan(const ScanSettings& settings);
   void start_checkpoint();
   void start_effect(const EffectSetting& setting);  // control channel only
-  // Ends a move at the angle reached; nothing else is interruptible.
+  // Ends a move at the angle reached.
   void stop();
-  // *RST: a move stops, the controller drops the load and leaves a fault; a drive stall is
-  // cleared if its injection is off. Waits for the running action to end first.
+  // SCAN:ABORt: the running scan ends at the instrument time reached, its radiographs
+  // discarded, the instrument HOLDING at the current load; -221 when no scan runs. With a clock
+  // speed, the instrument time reached is the paced time since the scan started; without one,
+  // the scan's instrument time passes only once its radiographs are computed, so an abort
+  // during the computation (which runs to its end first) ends the scan where it started.
+  void abort_scan();
+  // *RST: a move stops, a scan is aborted, the controller drops the load and leaves a fault
+  // (a `reset` step when it was not idle); a drive stall is cleared if its injection is off.
+  // Waits for the running action to end first.
   void reset();
 
   // Blocks until no action runs, at most `timeout` [wall s]; true when idle.
@@ -114,7 +126,7 @@ class Instrument {
   void set_dropout(SensorId sensor, bool on);  // queries of the sensor answer -230
 
   // The protocol that replays the session: the setup's protocol without its steps, then the
-  // steps recorded (up to a reset or fault, see above).
+  // steps recorded (up to an error a protocol cannot reproduce, see above).
   std::string replay_protocol() const;
   const std::string& session_directory() const { return setup_.session_directory; }
 
@@ -122,11 +134,12 @@ class Instrument {
   void shutdown();
 
  private:
-  enum class Kind { load, strain, shear, hold, scan, checkpoint, effects };
+  enum class Kind { load, strain, shear, hold, scan, checkpoint, effects, reset };
   void start(Kind kind, const std::string& step);
   void check_state(Kind kind) const;  // with mutex_ held
   void worker();
   bool on_cycle();        // worker: pace, publish; false to stop a move
+  std::optional<double> scan_exposure(double duration);  // worker: the scan's paced time, or where it was aborted
   void pace();            // worker: wait for the wall clock when a speed is set
   void publish_locked();  // worker, with mutex_ held: snapshot, truth, status conditions
   std::string replay_locked() const;  // replay_protocol(), with mutex_ held
@@ -147,9 +160,12 @@ class Instrument {
   std::condition_variable idle_;  // waiters: the action ended
   std::vector<std::string> steps_;  // protocol steps (YAML flow), one per action
   std::optional<std::size_t> replay_end_;  // steps after this are not replayable
+  std::string replay_end_reason_;
   std::optional<PlannedAction> pending_;
   Kind running_kind_ = Kind::load;
   bool is_running_ = false, stop_requested_ = false, is_shut_down_ = false;
+  bool abort_requested_ = false;
+  std::optional<double> aborted_after_;  // of the scan running, once scan_exposure ended it
   bool drive_stall_ = false, stalled_ = false;
   double speed_ = 0;
   double pace_wall_ = 0, pace_instrument_ = 0;  // where pacing started [wall s, instrument s]

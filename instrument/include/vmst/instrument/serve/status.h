@@ -12,7 +12,8 @@
 //   OPERation bit 1 SETTling (the load servo ramps or settles), 3 SWEeping (the upper
 //       piston turns), 4 MEASuring (a scan runs)
 //   QUEStionable bit 9 FAULt (the instrument is in fault), 10 DROPout (a sensor delivers no
-//       data)
+//       data), 11 ABORted (the last scan was aborted: it has no tomogram; cleared when a scan
+//       completes)
 #pragma once
 
 #include <cstdint>
@@ -50,6 +51,7 @@ inline constexpr std::uint16_t kMeasuring = 1 << 4;
 namespace questionable {
 inline constexpr std::uint16_t kFault = 1 << 9;
 inline constexpr std::uint16_t kDropout = 1 << 10;
+inline constexpr std::uint16_t kAborted = 1 << 11;
 }  // namespace questionable
 
 // SCPI-99 vol. 2, 21.8: at least 2; the reference proposal asks for 30.
