@@ -1,9 +1,14 @@
 #include "vmst/instrument/join/ct_scanner.h"
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <bit>
 #include <cmath>
+#include <filesystem>
 
 #include "vmst/xray/acquire.h"
+#include "vmst/xray/io.h"
 #include "vmst/xray/materials.h"
 #include "vmst/xray/reconstruct.h"
 
@@ -59,27 +64,41 @@ xray::Scene CtScanner::scene(const analysis::ParticleTable& particles) const {
   return scene;
 }
 
-void CtScanner::keep_radiographs(const xray::Radiographs& frames, bool keep_all, double pixel_pitch) {
-  // NXtomo order: projections (image_key 0), then flats (1), then darks (2).
-  const std::size_t frame = static_cast<std::size_t>(frames.rows) * static_cast<std::size_t>(frames.columns);
-  const std::size_t projections = keep_all ? frames.angles.size() : std::min<std::size_t>(1, frames.angles.size());
-  const std::size_t flats = keep_all ? frames.flats.size() / frame : std::min<std::size_t>(1, frames.flats.size() / frame);
-  const std::size_t darks = keep_all ? frames.darks.size() / frame : std::min<std::size_t>(1, frames.darks.size() / frame);
+void CtScanner::keep_radiographs(const h5::Object& entry, const xray::CtParams& acquisition, bool keep_all) {
+  // The file's order is flats, darks, projections; the session's (NXtomo as it stores it)
+  // projections (image_key 0), flats (1), darks (2).
+  const xray::ScanGeometry geometry = xray::make_geometry(acquisition.scan);
+  const auto rows = static_cast<std::uint64_t>(geometry.rows), columns = static_cast<std::uint64_t>(geometry.columns);
+  const std::uint64_t frame = rows * columns;
+  const auto flats_in = static_cast<std::uint64_t>(acquisition.detector.flat_count);
+  const auto darks_in = static_cast<std::uint64_t>(acquisition.detector.dark_count);
+  const auto views = static_cast<std::uint64_t>(geometry.view_count());
+  const std::uint64_t projections = keep_all ? views : std::min<std::uint64_t>(1, views);
+  const std::uint64_t flats = keep_all ? flats_in : std::min<std::uint64_t>(1, flats_in);
+  const std::uint64_t darks = keep_all ? darks_in : std::min<std::uint64_t>(1, darks_in);
   ProjectionStack& r = radiographs_;
-  r.dims = {projections + flats + darks, static_cast<std::uint64_t>(frames.rows), static_cast<std::uint64_t>(frames.columns)};
-  r.pixel_size = pixel_pitch;
-  r.data.assign(frames.projections.begin(), frames.projections.begin() + static_cast<std::ptrdiff_t>(projections * frame));
-  r.data.insert(r.data.end(), frames.flats.begin(), frames.flats.begin() + static_cast<std::ptrdiff_t>(flats * frame));
-  r.data.insert(r.data.end(), frames.darks.begin(), frames.darks.begin() + static_cast<std::ptrdiff_t>(darks * frame));
-  r.rotation_angle.assign(frames.angles.begin(), frames.angles.begin() + static_cast<std::ptrdiff_t>(projections));
+  r.dims = {projections + flats + darks, rows, columns};
+  r.pixel_size = acquisition.scan.detector_pixel_pitch;
+  r.data.resize(r.dims[0] * frame);
+  const h5::Object detector = entry.group("instrument/detector");
+  const auto read = [&](std::uint64_t first, std::uint64_t count, std::uint64_t at) {
+    if (count > 0)
+      detector.read_block<float>("data", {first, 0, 0}, {count, rows, columns},
+                                 std::span<float>(r.data.data() + at * frame, count * frame));
+  };
+  read(flats_in + darks_in, projections, 0);
+  read(0, flats, projections);
+  read(flats_in, darks, projections + flats);
+  r.rotation_angle.clear();
+  for (std::uint64_t k = 0; k < projections; ++k) r.rotation_angle.push_back(geometry.views[k].angle);
   r.rotation_angle.resize(projections + flats + darks, 0.0);
   r.image_key.assign(projections, 0);
   r.image_key.resize(projections + flats, 1);
   r.image_key.resize(projections + flats + darks, 2);
 }
 
-Volume CtScanner::scan(const analysis::ParticleTable& particles, const ScanSettings& settings,
-                       std::int64_t projections, const RotationAxis& axis, const ImagingErrors& errors) {
+ScanRecipe CtScanner::recipe(const analysis::ParticleTable& particles, const ScanSettings& settings,
+                             std::int64_t projections, const RotationAxis& axis, const ImagingErrors& errors) const {
   xray::CtParams ct;
   xray::ScanParams& s = ct.scan;
   s.beam = settings.is_cone_beam ? xray::Beam::cone : xray::Beam::parallel;
@@ -103,20 +122,52 @@ Volume CtScanner::scan(const analysis::ParticleTable& particles, const ScanSetti
   std::uint64_t seed = seed_;
   for (std::size_t i = 0; i < particles.size(); i += 97) seed = seed * 1099511628211ull ^ std::bit_cast<std::uint64_t>(particles.z[i]);
   ct.detector.seed = seed;
-  const xray::Scene sample = scene(particles);
-  const xray::Radiographs frames = xray::acquire(sample, with_imaging_errors(ct, errors));
-  keep_radiographs(frames, settings.keep_projections, s.detector_pixel_pitch);
-  const std::vector<float> lines = xray::corrected_line_integrals(frames);
-  xray::ReconParams recon;
+  ScanRecipe recipe{scene(particles), with_imaging_errors(ct, errors), xray::make_geometry(s), {}};
+  xray::ReconParams& recon = recipe.reconstruction;
   recon.volume.nx = recon.volume.ny = static_cast<int>(grid_.nx);
   recon.volume.nz = static_cast<int>(grid_.nz);
   recon.volume.voxel_size = grid_.voxel_size;
   recon.volume.centre = xray::Vec3(0, 0, grid_.centre_z);
+  return recipe;
+}
+
+Volume CtScanner::scan(const analysis::ParticleTable& particles, const ScanSettings& settings,
+                       std::int64_t projections, const RotationAxis& axis, const ImagingErrors& errors) {
+  const ScanRecipe r = recipe(particles, settings, projections, axis, errors);
+  const std::filesystem::path directory =
+      scratch_directory_.empty() ? std::filesystem::temp_directory_path() : std::filesystem::path(scratch_directory_);
+  const std::filesystem::path path =
+      directory / ("vmst_scan_" + std::to_string(::getpid()) + "_" + std::to_string(reinterpret_cast<std::uintptr_t>(this)) +
+                   "_" + std::to_string(scans_++) + ".h5");
+  // Removed however the scan ends (an exception, a full disk).
+  struct Remove {
+    const std::filesystem::path& path;
+    ~Remove() {
+      std::error_code ignored;
+      std::filesystem::remove(path, ignored);
+    }
+  } remove{path};
   Volume volume;
-  volume.data = xray::reconstruct_volume(xray::make_geometry(s), recon, lines);
   volume.dims = {static_cast<std::uint64_t>(grid_.nz), static_cast<std::uint64_t>(grid_.nx),
                  static_cast<std::uint64_t>(grid_.nx)};
   volume.voxel_size = grid_.voxel_size;
+  volume.data.resize(r.reconstruction.volume.voxel_count());
+  {
+    h5::File file(path.string(), h5::Mode::create_truncate);
+    xray::acquire_nxtomo(r.scene, r.acquisition, file, "entry", xray::CountEncoding::float32);
+    const h5::Object entry = file.group("entry");
+    keep_radiographs(entry, r.acquisition, settings.keep_projections);
+    const xray::NxtomoReader reader(entry);
+    const std::size_t slice = static_cast<std::size_t>(grid_.nx) * static_cast<std::size_t>(grid_.nx);
+    xray::reconstruct(
+        r.geometry, r.reconstruction,
+        [&](int view, int row_begin, int row_end, std::span<float> out) {
+          reader.line_integrals(view, row_begin, row_end, out);
+        },
+        [&](int z_begin, int, std::span<const float> slab) {
+          std::copy(slab.begin(), slab.end(), volume.data.begin() + static_cast<std::ptrdiff_t>(z_begin * slice));
+        });
+  }
   return volume;
 }
 
