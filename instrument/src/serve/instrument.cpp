@@ -276,7 +276,6 @@ void Instrument::worker() {
     if (std::holds_alternative<Scan>(action.action) && !aborted_after_) snapshot_.last_scan_step = snapshot_.steps - 1;
     abort_requested_ = false;
     aborted_after_.reset();
-    publish_locked();  // the aborted condition
     status_.operations_complete();
     idle_.notify_all();
   }
