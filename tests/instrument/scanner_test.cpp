@@ -17,12 +17,31 @@
 namespace vmst::instrument {
 namespace {
 
+// Beads on a loose square lattice in the cell instead of a pour (the pour took minutes on a
+// loaded machine): the scan, not the packing, is under test.
+analysis::ParticleTable lattice(const dem::TorsionCellGeometry& g, double diameter) {
+  analysis::ParticleTable t;
+  const double pitch = 1.5 * diameter, reach = g.cylinder_radius - g.gap - diameter;
+  for (int layer = 0; layer < 3; ++layer) {
+    for (double x = -reach; x <= reach; x += pitch) {
+      for (double y = -reach; y <= reach; y += pitch) {
+        if (std::hypot(x, y) > reach) continue;
+        t.id.push_back(static_cast<std::int64_t>(t.id.size()));
+        t.x.push_back(x), t.y.push_back(y), t.z.push_back(g.lower_z + g.vane_height + (layer + 1) * pitch);
+        t.radius.push_back(0.5 * diameter);
+        t.material.push_back(0);
+      }
+    }
+  }
+  return t;
+}
+
 TEST(CtScanner, TheStreamedScanIsTheScanInMemory) {
   const ProtocolResult loaded = load_protocol(std::string(VMST_SOURCE_DIR) + "/protocols/short.yaml");
   ASSERT_TRUE(loaded.is_valid());
   const Protocol& protocol = loaded.protocol;
   const ScaledExperiment tiny = scale_experiment(protocol, protocol.scan_defaults, *find_preset("tiny"));
-  const join::DemCell cell(protocol, tiny, {});
+  const join::DemCell cell(protocol, tiny, {}, lattice(join::cell_geometry(protocol, tiny), protocol.sample.size.median()));
   const join::TomogramGrid grid = join::tomogram_grid(tiny, cell);
   const auto scratch = std::filesystem::temp_directory_path() / ("vmst_scanner_" + std::to_string(getpid()));
   std::filesystem::create_directories(scratch);
