@@ -74,6 +74,10 @@ std::vector<std::string> SizeDistribution::validate() const {
           problems.push_back("table_cumulative must be ascending at " + std::to_string(k));
       if (!table_cumulative.empty() && (table_cumulative.front() != 0 || table_cumulative.back() != 1))
         problems.push_back("table_cumulative must start at 0 and end at 1");
+      if (d_min < 0 || d_max < 0) problems.push_back("d_min and d_max must not be negative");
+      if (d_max > 0 && d_max <= d_min) problems.push_back("d_max must exceed d_min");
+      if (problems.empty() && !(table_cdf(d_max > 0 ? d_max : table_diameter.back()) > table_cdf(d_min)))
+        problems.push_back("d_min and d_max leave no part of the table to draw from");
       break;
     }
   }
@@ -93,21 +97,37 @@ double SizeDistribution::diameter_at(double u) const {
       return median * std::exp(s * inverse_normal_cdf(p));
     }
     case Kind::tabulated: {
-      const auto it = std::upper_bound(table_cumulative.begin(), table_cumulative.end(), u);
+      // Truncated as the lognormal is: u mapped onto the CDF range [F(d_min), F(d_max)], then
+      // the piecewise-linear inverse; the clamp only removes round-off at the cut.
+      const double lo = d_min > 0 ? table_cdf(d_min) : 0.0;
+      const double hi = d_max > 0 ? table_cdf(d_max) : 1.0;
+      const double p = lo + u * (hi - lo);
+      const auto it = std::upper_bound(table_cumulative.begin(), table_cumulative.end(), p);
       const std::size_t k = std::clamp<std::size_t>(it - table_cumulative.begin(), 1, table_cumulative.size() - 1);
       const double c0 = table_cumulative[k - 1], c1 = table_cumulative[k];
-      const double t = c1 > c0 ? (u - c0) / (c1 - c0) : 0.0;
-      return table_diameter[k - 1] + t * (table_diameter[k] - table_diameter[k - 1]);
+      const double t = c1 > c0 ? (p - c0) / (c1 - c0) : 0.0;
+      const double d = table_diameter[k - 1] + t * (table_diameter[k] - table_diameter[k - 1]);
+      return std::clamp(d, smallest(), largest());
     }
   }
   return 0;
+}
+
+double SizeDistribution::table_cdf(double d) const {
+  if (d <= table_diameter.front()) return 0.0;
+  for (std::size_t k = 1; k < table_diameter.size(); ++k)
+    if (d <= table_diameter[k]) {
+      const double a = table_diameter[k - 1], b = table_diameter[k];
+      return table_cumulative[k - 1] + (d - a) / (b - a) * (table_cumulative[k] - table_cumulative[k - 1]);
+    }
+  return 1.0;
 }
 
 double SizeDistribution::largest() const {
   switch (kind) {
     case Kind::uniform: return d_max;
     case Kind::lognormal: return d_max > 0 ? d_max : diameter_at(1 - 1e-9);
-    case Kind::tabulated: return table_diameter.back();
+    case Kind::tabulated: return d_max > 0 ? std::min(d_max, table_diameter.back()) : table_diameter.back();
   }
   return 0;
 }
@@ -116,7 +136,7 @@ double SizeDistribution::smallest() const {
   switch (kind) {
     case Kind::uniform: return d_min;
     case Kind::lognormal: return d_min > 0 ? d_min : diameter_at(1e-9);
-    case Kind::tabulated: return table_diameter.front();
+    case Kind::tabulated: return std::max(d_min, table_diameter.front());
   }
   return 0;
 }
@@ -124,6 +144,7 @@ double SizeDistribution::smallest() const {
 SizeDistribution SizeDistribution::from_x10_x50_x90(double x10, double x50, double x90) {
   SizeDistribution result;
   result.kind = Kind::tabulated;
+  result.d_min = result.d_max = 0;  // the whole table: no truncation
   const double x0 = std::max(x10 - (x50 - x10) * 0.1 / 0.4, 0.05 * x10);
   const double x100 = x90 + (x90 - x50) * 0.1 / 0.4;
   result.table_diameter = {x0, x10, x50, x90, x100};

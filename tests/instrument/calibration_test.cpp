@@ -169,6 +169,7 @@ PlaneShearParams small(MaterialKind kind) {
     p.sizes.kind = dem::SizeDistribution::Kind::tabulated;
     p.sizes.table_diameter = {10e-6, 20e-6, 40e-6};
     p.sizes.table_cumulative = {0, 0.47, 1};
+    p.sizes.d_min = p.sizes.d_max = 0;  // the table is the cut already
     p.length_x = 10, p.length_y = 7, p.particle_count = 220;
     p.overlap_fraction = 5e-4;  // the linear law does not stiffen in force chains (as vmst calibrate)
   } else {

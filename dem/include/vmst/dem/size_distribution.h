@@ -14,7 +14,8 @@ struct SizeDistribution {
   enum class Kind { uniform, lognormal, tabulated };
   Kind kind = Kind::uniform;
   // uniform: diameters uniform by number in [d_min, d_max] [m].
-  // lognormal and tabulated: d_min / d_max truncate the distribution (0: no truncation).
+  // lognormal and tabulated: d_min / d_max truncate the distribution (0: no truncation); the
+  // defaults are the uniform sieve cut, so a hand-built table sets them (from_x10_x50_x90 sets 0).
   double d_min = 27e-6;
   double d_max = 32e-6;
   double median = 30e-6;        // lognormal: x50 [m]
@@ -32,6 +33,8 @@ struct SizeDistribution {
   // Largest and smallest diameter that can be drawn.
   double largest() const;
   double smallest() const;
+  // tabulated: the table's cumulative fraction at diameter d, before truncation.
+  double table_cdf(double d) const;
   // Tabulated distribution from x10, x50 and x90, closed by extrapolating the end segments
   // linearly to the 0 and 1 quantiles (clamped at a positive diameter).
   static SizeDistribution from_x10_x50_x90(double x10, double x50, double x90);
