@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <initializer_list>
+#include <string>
+#include <vector>
 
 namespace vmst::cli {
 namespace {
@@ -49,6 +51,50 @@ TEST(Cli, OptionsParseValuesAndRejectMalformedNumbers) {
   std::vector<std::string> bad{"--particles", "5x"};
   Options strict("test", "a test command", bad);
   EXPECT_THROW(strict.integer_or("particles", 1, "count"), UsageError);
+}
+
+// The message a UsageError carries, or "" when parsing the list succeeded.
+std::string list_error(const std::string& value) {
+  std::vector<std::string> args{"--rate-times", value};
+  Options options("caking", "a test command", args);
+  constexpr double kFallback[] = {1.0};
+  try {
+    options.numbers_or("rate-times", kFallback, "list");
+  } catch (const UsageError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Cli, ListOptionsParseCommaSeparatedNumbers) {
+  std::vector<std::string> args{"--heights", "6,12.5,-3e-1", "--bracket=0.05,1"};
+  Options options("test", "a test command", args);
+  constexpr double kFallback[] = {0.25, 0.5};
+  EXPECT_EQ(options.numbers_or("heights", kFallback, "heights"), (std::vector<double>{6, 12.5, -0.3}));
+  EXPECT_EQ(options.numbers_or("bracket", kFallback, "bracket"), (std::vector<double>{0.05, 1}));
+  EXPECT_EQ(options.numbers_or("fractions", kFallback, "fractions"), (std::vector<double>{0.25, 0.5}));
+  EXPECT_TRUE(options.finish());
+}
+
+TEST(Cli, ListOptionErrorsNameTheOptionAndTheBadItem) {
+  EXPECT_EQ(list_error("0.3,1,3"), "");
+  EXPECT_EQ(list_error("0.3,x1,3"), "caking: --rate-times: item 2 'x1' of '0.3,x1,3' is not a finite number");
+  EXPECT_EQ(list_error("0.3,,3"), "caking: --rate-times: item 2 of '0.3,,3' is empty");
+  EXPECT_EQ(list_error("0.3,"), "caking: --rate-times: item 2 of '0.3,' is empty");
+  EXPECT_EQ(list_error(" 1"), "caking: --rate-times: item 1 ' 1' of ' 1' is not a finite number");
+  EXPECT_EQ(list_error("1,inf"), "caking: --rate-times: item 2 'inf' of '1,inf' is not a finite number");
+  EXPECT_EQ(list_error("2kPa"), "caking: --rate-times: item 1 '2kPa' of '2kPa' is not a finite number");
+  EXPECT_EQ(list_error(""), "caking: --rate-times wants a comma-separated list of numbers, got nothing");
+}
+
+TEST(Cli, ListOptionsReachTheSubcommands) {
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(run_with({"caking", "--heights", "6,twelve"}), kExitUsage);
+  EXPECT_NE(testing::internal::GetCapturedStderr().find("--heights: item 2 'twelve'"), std::string::npos);
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(run_with({"calibrate", "yield-locus", "--failure-fractions", "0.25,,0.75"}), kExitUsage);
+  EXPECT_NE(testing::internal::GetCapturedStderr().find("--failure-fractions: item 2 of '0.25,,0.75' is empty"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -9,7 +9,6 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <sstream>
 
 #include "json.h"
 #include "subcommands.h"
@@ -23,50 +22,12 @@ namespace {
 using instrument::Dimension;
 using instrument::PlaneShearParams;
 
-std::vector<double> numbers(const std::string& text, const std::string& option) {
-  std::vector<double> out;
-  std::stringstream s(text);
-  std::string item;
-  while (std::getline(s, item, ',')) {
-    try {
-      std::size_t used = 0;
-      out.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw UsageError("--" + option + ": not a comma-separated list of numbers: " + text);
-    }
-  }
-  if (out.empty()) throw UsageError("--" + option + ": empty list");
-  return out;
-}
-
 double quantity(const std::string& text, Dimension dimension, const std::string& option) {
   try {
     return instrument::parse_quantity(text, dimension);
   } catch (const instrument::UnitError& e) {
     throw UsageError("--" + option + ": " + e.what());
   }
-}
-
-// A tabulated distribution conditioned on [lo, hi]: the same piecewise-linear CDF between
-// the knots, renormalised (dem's tabulated kind draws from its whole table).
-dem::SizeDistribution truncated(const dem::SizeDistribution& t, double lo, double hi) {
-  const auto cdf = [&](double d) {
-    for (std::size_t k = 1; k < t.table_diameter.size(); ++k)
-      if (d <= t.table_diameter[k]) {
-        const double a = t.table_diameter[k - 1], b = t.table_diameter[k];
-        return t.table_cumulative[k - 1] + (d - a) / (b - a) * (t.table_cumulative[k] - t.table_cumulative[k - 1]);
-      }
-    return 1.0;
-  };
-  dem::SizeDistribution out = t;
-  out.table_diameter = {lo};
-  for (double d : t.table_diameter)
-    if (d > lo && d < hi) out.table_diameter.push_back(d);
-  out.table_diameter.push_back(hi);
-  out.table_cumulative.clear();
-  for (double d : out.table_diameter) out.table_cumulative.push_back((cdf(d) - cdf(lo)) / (cdf(hi) - cdf(lo)));
-  return out;
 }
 
 // The options both experiments share: material, cell size, rate, strain.
@@ -82,7 +43,8 @@ PlaneShearParams shear_options(Options& options, double default_stress, const ch
     // linear law) and dominate the count, the coarse set the smallest periodic box, so the
     // distribution is cut to [x50/2, 2 x50]; the box is then at least 3 (d_max + skin) wide.
     p.x50 = 20e-6;
-    p.sizes = truncated(dem::SizeDistribution::from_x10_x50_x90(3e-6, 20e-6, 50e-6), 10e-6, 40e-6);
+    p.sizes = dem::SizeDistribution::from_x10_x50_x90(3e-6, 20e-6, 50e-6);
+    p.sizes.d_min = 10e-6, p.sizes.d_max = 40e-6;
     p.length_x = 12, p.length_y = 7, p.particle_count = 400;
     // Model 3's linear loading does not stiffen as Hertz does: force chains and the small
     // pairs overlap several times the typical overlap, so it is halved (as a run's cell does).
@@ -114,9 +76,9 @@ PlaneShearParams shear_options(Options& options, double default_stress, const ch
 
 void print_run(const char* label, double mu, const instrument::PlaneShearResult& r) {
   std::printf("  %-8s mu = %.4f  mu_macro = %.4f +- %.4f  (warm-up %zu of %zu blocks, I = %.2g, solid fraction %.3f, "
-              "max overlap %.2g d, %.0f s)\n",
+              "max overlap %.2g d, %lld steps, %.0f s)\n",
               label, mu, r.mu_macro, r.mu_uncertainty, r.warmup_blocks, r.block_mu.size(), r.inertial_number,
-              r.solid_fraction, r.max_overlap_fraction, r.seconds);
+              r.solid_fraction, r.max_overlap_fraction, static_cast<long long>(r.steps), r.seconds);
   std::fflush(stdout);
 }
 
@@ -132,7 +94,8 @@ void report_setup(const instrument::PlaneShearBench& bench, const instrument::Pl
 int calibrate_friction(std::span<const std::string> args) {
   Options options("calibrate", "contact friction mu giving a target mu_macro = tau/sigma in plane shear", args);
   const auto target = options.value("target-mu-macro", "the macroscopic friction coefficient wanted (required)");
-  const std::string bracket = options.value_or("bracket", "0.05,1", "mu_low,mu_high of the search");
+  constexpr double kBracket[] = {0.05, 1.0};
+  const std::vector<double> ends = options.numbers_or("bracket", kBracket, "mu_low,mu_high of the search");
   const long runs = options.integer_or("max-runs", 6, "plane-shear runs at most, the bracket's ends included");
   const double tolerance = options.number_or("tolerance", 0.005, "stop when |mu_macro - target| <= max(this, its uncertainty)");
   const auto json_path = options.value("json", "also write the curve and the answer to this file");
@@ -142,7 +105,6 @@ int calibrate_friction(std::span<const std::string> args) {
   if (!target) throw UsageError("--target-mu-macro is required");
   instrument::FrictionSearchParams search;
   search.target = quantity(*target, Dimension::dimensionless, "target-mu-macro");
-  const std::vector<double> ends = numbers(bracket, "bracket");
   if (ends.size() != 2) throw UsageError("--bracket: two numbers, mu_low,mu_high");
   search.mu_low = ends[0], search.mu_high = ends[1];
   search.max_evaluations = static_cast<int>(runs);
@@ -185,7 +147,8 @@ int calibrate_friction(std::span<const std::string> args) {
     for (std::size_t k = 0; k < cal.curve.size(); ++k)
       json.begin_object().field("mu", cal.curve[k].mu).field("mu_macro", cal.curve[k].mu_macro)
           .field("uncertainty", cal.curve[k].uncertainty).field("solid_fraction", results[k].solid_fraction)
-          .field("warmup_blocks", static_cast<std::int64_t>(results[k].warmup_blocks)).end_object();
+          .field("warmup_blocks", static_cast<std::int64_t>(results[k].warmup_blocks))
+          .field("steps", results[k].steps).field("seconds", results[k].seconds).end_object();
     json.end_array().end_object();
     std::ofstream(*json_path) << json.str() << "\n";
   }
@@ -194,7 +157,8 @@ int calibrate_friction(std::span<const std::string> args) {
 
 int calibrate_yield_locus(std::span<const std::string> args) {
   Options options("calibrate", "Schulze/Jenike yield locus on the 3D plane-shear cell: cohesion, ff_c, Jenike's class", args);
-  const std::string fractions = options.value_or("failure-fractions", "0.25,0.5,0.75", "sigma_i / sigma_pre");
+  constexpr double kFractions[] = {0.25, 0.5, 0.75};
+  const std::vector<double> fractions = options.numbers_or("failure-fractions", kFractions, "sigma_i / sigma_pre");
   const double failure_strain = options.number_or("failure-strain", 0.2, "shear strain to failure");
   const double window = options.number_or("window-strain", 0.02, "the peak is the largest mean over this strain");
   const double relax = options.number_or("relax-time", 10, "at rest at sigma_i before shearing [x50 sqrt(rho/sigma_pre)]");
@@ -206,7 +170,7 @@ int calibrate_yield_locus(std::span<const std::string> args) {
     return kExitUsage;
   }
   const instrument::PlaneShearBench bench(p);
-  const instrument::YieldTestResult r = bench.yield_test(numbers(fractions, "failure-fractions"), failure_strain, window, relax);
+  const instrument::YieldTestResult r = bench.yield_test(fractions, failure_strain, window, relax);
   const auto kpa = [](double pa) { return pa / 1e3; };
   std::printf("%s, %zu beads, sigma_pre = %.3g kPa, I = %.2g, eta = %.2g at 0.5 kPa\n",
               instrument::material_name(p.material.kind), p.particle_count, kpa(p.normal_stress), p.inertial_number,

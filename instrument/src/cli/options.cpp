@@ -1,4 +1,6 @@
+#include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 
 #include "vmst/instrument/cli.h"
@@ -77,6 +79,37 @@ double Options::number_or(std::string_view name, double fallback, std::string_vi
   auto [end, error] = std::from_chars(text->data(), text->data() + text->size(), result);
   if (error != std::errc() || end != text->data() + text->size())
     throw UsageError(command_ + ": --" + std::string(name) + " wants a number, got '" + *text + "'");
+  return result;
+}
+
+std::vector<double> Options::numbers_or(std::string_view name, std::span<const double> fallback, std::string_view help) {
+  std::string shown;
+  for (const double x : fallback) {
+    char buffer[32];
+    std::snprintf(buffer, sizeof buffer, "%s%g", shown.empty() ? "" : ",", x);
+    shown += buffer;
+  }
+  help_lines_.push_back("  --" + std::string(name) + " X,Y,...\n      " + std::string(help) + " (default " + shown + ")");
+  auto text = take(name, true);
+  if (!text) return {fallback.begin(), fallback.end()};
+  const std::string option = command_ + ": --" + std::string(name);
+  if (text->empty()) throw UsageError(option + " wants a comma-separated list of numbers, got nothing");
+  std::vector<double> result;
+  std::size_t begin = 0;
+  for (std::size_t index = 1;; ++index) {
+    const std::size_t end = std::min(text->find(',', begin), text->size());
+    const std::string_view item(text->data() + begin, end - begin);
+    double x = 0;
+    auto [stop, error] = std::from_chars(item.data(), item.data() + item.size(), x);
+    if (item.empty())
+      throw UsageError(option + ": item " + std::to_string(index) + " of '" + *text + "' is empty");
+    if (error != std::errc() || stop != item.data() + item.size() || !std::isfinite(x))
+      throw UsageError(option + ": item " + std::to_string(index) + " '" + std::string(item) + "' of '" + *text +
+                       "' is not a finite number");
+    result.push_back(x);
+    if (end == text->size()) break;
+    begin = end + 1;
+  }
   return result;
 }
 

@@ -35,6 +35,9 @@ class Options {
   std::string value_or(std::string_view name, std::string_view fallback, std::string_view help);
   long integer_or(std::string_view name, long fallback, std::string_view help);
   double number_or(std::string_view name, double fallback, std::string_view help);
+  // A comma-separated list of finite numbers, `--name 0.3,1,3`; an empty item, a malformed or
+  // non-finite one is a UsageError naming the option and the item.
+  std::vector<double> numbers_or(std::string_view name, std::span<const double> fallback, std::string_view help);
   // Positional arguments, between `min` and `max` of them.
   std::vector<std::string> positionals(std::string_view usage, std::size_t min, std::size_t max);
 
