@@ -118,6 +118,29 @@ BandFit fit_band(const ShearRateProfile& p, double gamma_dot, double w_min, doub
   return fit;
 }
 
+ExponentialDecay fit_exponential_decay(std::span<const double> x, std::span<const double> y) {
+  ExponentialDecay fit;
+  double n = 0, sx = 0, sy = 0;
+  const std::size_t count = std::min(x.size(), y.size());
+  for (std::size_t k = 0; k < count; ++k)
+    if (y[k] > 0) n += 1, sx += x[k], sy += std::log(y[k]);
+  if (n < 3) return fit;
+  const double mx = sx / n, my = sy / n;
+  double sxx = 0, sxy = 0, syy = 0;
+  for (std::size_t k = 0; k < count; ++k)
+    if (y[k] > 0) {
+      const double dx = x[k] - mx, dy = std::log(y[k]) - my;
+      sxx += dx * dx, sxy += dx * dy, syy += dy * dy;
+    }
+  if (!(sxx > 0)) return fit;
+  const double slope = sxy / sxx;
+  fit.rate = -slope;
+  fit.amplitude = std::exp(my - slope * mx);
+  fit.r_squared = syy > 0 ? sxy * sxy / (sxx * syy) : 1.0;
+  fit.points = static_cast<std::size_t>(n);
+  return fit;
+}
+
 double quantile(std::vector<double> values, double q) {
   if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
   std::sort(values.begin(), values.end());

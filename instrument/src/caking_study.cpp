@@ -136,39 +136,51 @@ CakingStudy run_caking_study(const CakingStudyParams& params, const std::functio
       Progress progress("caking: L_y=" + std::to_string(static_cast<int>(cp.height)) +
                             " gamma_dot t_c=" + std::to_string(rate_time),
                         steps_for(run, rws, params.total_strain));
-      shear_caking_cell(run, rws, params.total_strain, profile_steps,
-                        [&](const dem::CakingCell& c, const dem::CakingStepReport& r) {
-                          const dem::ParticleState& p = c.state.particles;
-                          profile.add(p.y, p.vx, p.mass, dem::cell_height(c));
-                          done += profile_steps;
-                          progress.update(done);
-                          if (done % (profile_steps * 10) != 0) return;
-                          strain += 10 * profile_steps * c.shear_rate * rws.time_step;
-                          ++samples;
-                          dem::DiagnosticsOptions options;
-                          options.caking_time = c.t_c;
-                          series.strain.push_back(strain);
-                          series.caked_fraction.push_back(dem::diagnose(c.model, c.state, options).caked_fraction);
-                          if (strain >= params.steady_from * params.total_strain) {
-                            taus.push_back(r.load.tau);
-                            heights.push_back(r.height);
-                          }
-                          if (samples % window_samples != 0) return;
-                          const analysis::ShearRateProfile rate =
-                              analysis::shear_rate_profile(profile, c.shear_rate * profile.mean_height());
-                          const analysis::BandFit fit = analysis::fit_band(rate, c.shear_rate);
-                          series.window_end.push_back(strain);
-                          series.window_w.push_back(fit.w_sb);
-                          series.window_y.push_back(fit.y_sb);
-                          series.window_homogeneous.push_back(fit.is_homogeneous);
-                          series.last_profile = rate;
-                          series.last_fit = fit;
-                          profile.clear();
-                        });
+      try {
+        shear_caking_cell(run, rws, params.total_strain, profile_steps,
+                          [&](const dem::CakingCell& c, const dem::CakingStepReport& r) {
+                            const dem::ParticleState& p = c.state.particles;
+                            profile.add(p.y, p.vx, p.mass, dem::cell_height(c));
+                            done += profile_steps;
+                            progress.update(done);
+                            if (done % (profile_steps * 10) != 0) return;
+                            strain += 10 * profile_steps * c.shear_rate * rws.time_step;
+                            ++samples;
+                            dem::DiagnosticsOptions options;
+                            options.caking_time = c.t_c;
+                            series.strain.push_back(strain);
+                            series.caked_fraction.push_back(dem::diagnose(c.model, c.state, options).caked_fraction);
+                            if (strain >= params.steady_from * params.total_strain) {
+                              taus.push_back(r.load.tau);
+                              heights.push_back(r.height);
+                            }
+                            if (samples % window_samples != 0) return;
+                            const analysis::ShearRateProfile rate =
+                                analysis::shear_rate_profile(profile, c.shear_rate * profile.mean_height());
+                            const analysis::BandFit fit = analysis::fit_band(rate, c.shear_rate);
+                            series.window_end.push_back(strain);
+                            series.window_w.push_back(fit.w_sb);
+                            series.window_y.push_back(fit.y_sb);
+                            series.window_homogeneous.push_back(fit.is_homogeneous);
+                            series.last_profile = rate;
+                            series.last_fit = fit;
+                            profile.clear();
+                          });
+      } catch (const std::runtime_error& e) {
+        series.failure = e.what();
+        say("L_y = " + std::to_string(prep.height) + ", gamma_dot t_c = " + std::to_string(rate_time) +
+            ": stopped at strain " + std::to_string(strain) + " by " + series.failure);
+      }
       series.final_caked_fraction = series.caked_fraction.empty() ? 0 : series.caked_fraction.back();
+      series.caked_decay = analysis::fit_exponential_decay(series.strain, series.caked_fraction);
       std::vector<double> steady_w;
+      std::size_t homogeneous = 0;
       for (std::size_t k = 0; k < series.window_end.size(); ++k)
-        if (series.window_end[k] > params.steady_from * params.total_strain) steady_w.push_back(series.window_w[k]);
+        if (series.window_end[k] > params.steady_from * params.total_strain) {
+          steady_w.push_back(series.window_w[k]);
+          homogeneous += series.window_homogeneous[k];
+        }
+      series.homogeneous_fraction = steady_w.empty() ? 0 : static_cast<double>(homogeneous) / static_cast<double>(steady_w.size());
       series.w_median = analysis::quantile(steady_w, 0.5);
       series.w_q10 = analysis::quantile(steady_w, 0.1);
       series.w_q90 = analysis::quantile(steady_w, 0.9);
@@ -177,8 +189,10 @@ CakingStudy run_caking_study(const CakingStudyParams& params, const std::functio
       series.shear_stress = taus.empty() ? 0 : tau_sum / static_cast<double>(taus.size());
       series.height = heights.empty() ? prep.height : height_sum / static_cast<double>(heights.size());
       say("L_y = " + std::to_string(series.height) + ", gamma_dot t_c = " + std::to_string(rate_time) +
-          ": caked fraction " + std::to_string(series.final_caked_fraction) + ", median w_sb " +
-          std::to_string(series.w_median));
+          ": caked fraction " + std::to_string(series.final_caked_fraction) + " (decay rate " +
+          std::to_string(series.caked_decay.rate) + " per strain, R^2 " + std::to_string(series.caked_decay.r_squared) +
+          "), median w_sb " + std::to_string(series.w_median) + ", homogeneous in " +
+          std::to_string(series.homogeneous_fraction) + " of the steady windows");
       study.series.push_back(std::move(series));
     }
   }

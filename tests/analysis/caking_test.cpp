@@ -80,6 +80,23 @@ TEST(CakingMeasurement, UniformShearIsReportedHomogeneous) {
   EXPECT_TRUE(fit_band(rate, gamma_dot).is_homogeneous);
 }
 
+TEST(CakingMeasurement, ExponentialDecayFitReturnsRateAndAmplitude) {
+  std::vector<double> x, y;
+  for (int k = 0; k <= 20; ++k) x.push_back(0.5 * k), y.push_back(0.9 * std::exp(-0.3 * 0.5 * k));
+  y.push_back(0);  // a cell that lost every caked contact: left out of the log fit
+  x.push_back(11);
+  const ExponentialDecay exact = fit_exponential_decay(x, y);
+  EXPECT_NEAR(exact.rate, 0.3, 1e-12);
+  EXPECT_NEAR(exact.amplitude, 0.9, 1e-12);
+  EXPECT_NEAR(exact.r_squared, 1, 1e-12);
+  EXPECT_EQ(exact.points, 21u);
+  // A linear decay 1 - x/10 is not exponential: its log-linear fit explains visibly less.
+  std::vector<double> linear;
+  for (double v : x) linear.push_back(1 - v / 10.5);
+  EXPECT_LT(fit_exponential_decay(x, linear).r_squared, 0.9);
+  EXPECT_EQ(fit_exponential_decay(std::vector<double>{1, 2}, std::vector<double>{1, 0.5}).points, 0u);
+}
+
 TEST(CakingMeasurement, QuantilesInterpolateLinearly) {
   EXPECT_DOUBLE_EQ(quantile({4, 1, 3, 2, 5}, 0.5), 3);
   EXPECT_DOUBLE_EQ(quantile({1, 2, 3, 4, 5}, 0.1), 1.4);

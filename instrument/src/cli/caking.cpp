@@ -7,7 +7,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
 #include "json.h"
 #include "subcommands.h"
@@ -19,23 +18,6 @@ namespace vmst::cli {
 namespace {
 
 using instrument::CakingStudy;
-
-std::vector<double> numbers(const std::string& text, const std::string& option) {
-  std::vector<double> out;
-  std::stringstream s(text);
-  std::string item;
-  while (std::getline(s, item, ',')) {
-    try {
-      std::size_t used = 0;
-      out.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw UsageError("--" + option + ": not a comma-separated list of numbers: " + text);
-    }
-  }
-  if (out.empty()) throw UsageError("--" + option + ": empty list");
-  return out;
-}
 
 void write_json(const std::filesystem::path& path, const CakingStudy& s) {
   JsonWriter json;
@@ -61,6 +43,9 @@ void write_json(const std::filesystem::path& path, const CakingStudy& s) {
     json.field("particles", static_cast<std::int64_t>(r.particles));
     json.field("final_caked_fraction", r.final_caked_fraction).field("shear_stress", r.shear_stress);
     json.field("w_median", r.w_median).field("w_q10", r.w_q10).field("w_q90", r.w_q90);
+    json.field("homogeneous_fraction", r.homogeneous_fraction).field("failure", r.failure);
+    json.key("caked_decay").begin_object().field("amplitude", r.caked_decay.amplitude).field("rate", r.caked_decay.rate);
+    json.field("r_squared", r.caked_decay.r_squared).field("points", static_cast<std::int64_t>(r.caked_decay.points)).end_object();
     json.key("windows").begin_array();
     for (std::size_t k = 0; k < r.window_end.size(); ++k)
       json.begin_object().field("strain", r.window_end[k]).field("w_sb", r.window_w[k]).field("y_sb", r.window_y[k])
@@ -73,10 +58,12 @@ void write_json(const std::filesystem::path& path, const CakingStudy& s) {
 
 void write_csv(const std::filesystem::path& dir, const CakingStudy& s) {
   std::ofstream runs(dir / "caking_runs.csv");
-  runs << "height,rate_time,particles,final_caked_fraction,w_median,w_q10,w_q90,shear_stress\n";
+  runs << "height,rate_time,particles,final_caked_fraction,caked_decay_rate,caked_decay_r2,w_median,w_q10,w_q90,"
+          "homogeneous_fraction,shear_stress\n";
   for (const auto& r : s.series)
     runs << r.height << ',' << r.rate_time << ',' << r.particles << ',' << r.final_caked_fraction << ','
-         << r.w_median << ',' << r.w_q10 << ',' << r.w_q90 << ',' << r.shear_stress << '\n';
+         << r.caked_decay.rate << ',' << r.caked_decay.r_squared << ',' << r.w_median << ',' << r.w_q10 << ','
+         << r.w_q90 << ',' << r.homogeneous_fraction << ',' << r.shear_stress << '\n';
   std::ofstream caked(dir / "caked_fraction.csv");
   caked << "height,rate_time,strain,caked_fraction\n";
   for (const auto& r : s.series)
@@ -158,16 +145,25 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
   {
     std::vector<Series> curves;
     const double largest = s.params.rate_times.back();
+    // On a log scale, so that an exponential decay is a straight line; a cell that lost every
+    // caked contact ends where its curve stops. The fit is y = A exp(-rate strain).
     for (const auto& r : s.series)
       if (r.rate_time == largest) {
         Series c = named(label("L_y = %.0f", r.height));
-        c.x = r.strain, c.y = r.caked_fraction;
+        for (std::size_t k = 0; k < r.strain.size(); ++k)
+          if (r.caked_fraction[k] > 0) c.x.push_back(r.strain[k]), c.y.push_back(std::log10(r.caked_fraction[k]));
+        if (c.x.empty()) continue;
         curves.push_back(std::move(c));
+        if (r.caked_decay.points == 0) continue;
+        Series f = named(label("exp fit, rate %.3g", r.caked_decay.rate));
+        for (const double x : {r.strain.front(), r.strain.back()})
+          f.x.push_back(x), f.y.push_back(std::log10(r.caked_decay.amplitude) - r.caked_decay.rate * x / std::log(10.0));
+        curves.push_back(std::move(f));
       }
     analysis::plot_lines((dir / "fig7_caked_fraction.png").string(),
                          {.title = label("Caked fraction (t_k > t_c) over strain, gamma_dot t_c = %g", largest),
                           .x_label = "strain gamma_dot t",
-                          .y_label = "caked fraction"},
+                          .y_label = "log10 caked fraction"},
                          curves);
   }
   // Fig. 7 inset: caked fraction after the total strain against gamma_dot t_c.
@@ -241,8 +237,8 @@ int run_caking(std::span<const std::string> args) {
     p.heights = {6, 12};
     p.rate_times = {0.3, 3, 10, 80};
   }
-  const auto heights = options.value("heights", "comma-separated L_y [<d>]");
-  const auto rate_times = options.value("rate-times", "comma-separated gamma_dot t_c");
+  p.heights = options.numbers_or("heights", p.heights, "cell heights L_y [<d>]");
+  p.rate_times = options.numbers_or("rate-times", p.rate_times, "gamma_dot t_c of the sweep");
   p.cell.shear_rate = options.number_or("shear-rate", p.cell.shear_rate, "gamma_dot [sqrt(P/m)]");
   p.cell.stiffness = options.number_or("stiffness", p.cell.stiffness, "k_n / P");
   p.cell.width = options.number_or("width", p.cell.width, "L_x [<d>]");
@@ -252,8 +248,6 @@ int run_caking(std::span<const std::string> args) {
   p.threads = static_cast<int>(options.integer_or("threads", 0, "DEM threads (0: automatic)"));
   p.cell.seed = static_cast<std::uint64_t>(options.integer_or("seed", 1, "seed of sizes and order"));
   if (!options.finish()) return 0;
-  if (heights) p.heights = numbers(*heights, "heights");
-  if (rate_times) p.rate_times = numbers(*rate_times, "rate-times");
   if (const auto problems = p.validate(); !problems.empty()) {
     for (const auto& q : problems) std::fprintf(stderr, "vmst caking: %s\n", q.c_str());
     return kExitUsage;

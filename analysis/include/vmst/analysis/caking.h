@@ -58,6 +58,17 @@ struct BandFit {
 // fixes it by the imposed rate.
 BandFit fit_band(const ShearRateProfile& profile, double gamma_dot, double w_min = 0.25, double w_max = 0);
 
+// y = amplitude exp(-rate x), least squares on ln y over the points with y > 0 (Fig. 7 left:
+// the caked fraction over strain). r_squared is that of the log-linear fit (1: exactly
+// exponential); `points` how many were used. Fewer than 3 usable points: all zero.
+struct ExponentialDecay {
+  double amplitude = 0;
+  double rate = 0;       // [1/x]
+  double r_squared = 0;
+  std::size_t points = 0;
+};
+ExponentialDecay fit_exponential_decay(std::span<const double> x, std::span<const double> y);
+
 // Linear-interpolated quantile q in [0, 1] of the values (empty: NaN).
 double quantile(std::vector<double> values, double q);
 

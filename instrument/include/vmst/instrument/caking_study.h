@@ -44,8 +44,11 @@ struct CakingSeries {
   analysis::ShearRateProfile last_profile;            // Fig. 7 right
   analysis::BandFit last_fit;
   double final_caked_fraction = 0;                    // Fig. 7 inset
+  analysis::ExponentialDecay caked_decay;             // of caked_fraction over strain
   double w_median = 0, w_q10 = 0, w_q90 = 0;          // Fig. 8 right (steady windows)
+  double homogeneous_fraction = 0;                    // of the steady windows fitted without a band
   double shear_stress = 0;                            // mean tau over the steady part [P]
+  std::string failure;                                // the DEM fault that ended the run early ("" none)
 };
 
 struct CakingPreparation {
@@ -68,7 +71,9 @@ struct CakingStudy {
   double seconds = 0;                           // wall clock
 };
 
-// Runs the study; `report` (optional) receives one line per finished run.
+// Runs the study; `report` (optional) receives one line per finished run. A DEM fault in one
+// gamma_dot t_c run ends that run only: its series keeps what was measured up to the fault and
+// names it, and the study goes on (a fault in a preparation throws).
 CakingStudy run_caking_study(const CakingStudyParams& params, const std::function<void(const std::string&)>& report = {});
 
 // Shears `cell` for `strain` (gamma_dot t) with its current laws; `on_sample` sees the cell
