@@ -2,7 +2,7 @@
 // gamma_dot t_c and cell heights, the minimal-dissipation theory with tau_0, tau_1 measured
 // on the way, and the figures of the chapter's Figs. 7 and 8 as PNG with the numbers as JSON
 // and CSV. The default is a reduced run (stiffer rate, softer contacts, smaller cells, shorter
-// strain); --chapter takes the chapter's values (hours to days on 2 cores).
+// strain); --chapter takes the chapter's values (about 43 CPU-days, estimated from a slice).
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -213,7 +213,7 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
 
 int run_caking(std::span<const std::string> args) {
   Options options("caking", "2D caking study: sweep gamma_dot t_c and heights, write Figs. 7-8 and the numbers", args);
-  const bool chapter = options.flag("chapter", "the chapter's values: k_n/P = 1e5, gamma_dot = 5e-4 sqrt(P/m), strain 30, heights 20,40,80 (very long)");
+  const bool chapter = options.flag("chapter", "the chapter's values: k_n/P = 1e5, gamma_dot = 5e-4 sqrt(P/m), strain 30, heights 20,40,80 (never run: 3e13 particle-steps, about 43 CPU-days by a measured slice)");
   const std::string out = options.value_or("out", "out/caking", "output directory");
   instrument::CakingStudyParams p;
   if (chapter) {

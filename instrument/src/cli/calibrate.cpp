@@ -5,7 +5,7 @@
 //   vmst calibrate yield-locus [--material kcl] [--preshear-stress 2kPa]
 //     the Schulze/Jenike yield locus: cohesion, sigma_c, sigma_1, ff_c and Jenike's class
 // The default is reduced (a few hundred beads, I = 1e-2, strain 2: minutes on 2 cores);
-// --chapter takes a larger cell at I = 1e-3 (hours).
+// --chapter takes a larger cell at I = 1e-3 (about 2 CPU-hours per friction, estimated).
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -35,7 +35,7 @@ PlaneShearParams shear_options(Options& options, double default_stress, const ch
                                const char* stress_help) {
   PlaneShearParams p;
   const std::string material = options.value_or("material", "glass", "glass (glass_beads) or kcl");
-  const bool chapter = options.flag("chapter", "larger cell (4000 beads, 20 x 10 x50) at I = 1e-3, strain 3 (hours)");
+  const bool chapter = options.flag("chapter", "larger cell (4000 beads, 20 x 10 x50) at I = 1e-3, strain 3 (never run: about 2 CPU-hours per friction, 6-12 for a search, estimated from a measured run)");
   const std::string stress = options.value_or(stress_option, instrument::format_quantity(default_stress, Dimension::stress), stress_help);
   if (material == "kcl") {
     p.material = instrument::material_defaults(instrument::MaterialKind::kcl);
