@@ -17,6 +17,7 @@ void add_cell_parameters(SessionMetadata& metadata, const Protocol& protocol, co
   add("dem.stiffness_ratio", fig.stiffness_ratio, "");
   add("dem.time_step", fig.time_step, "s");
   add("dem.fill_height", fig.fill_height, "m");
+  add("cell.lower_face", fig.lower_face, "m");
   add("tomogram.nx", static_cast<double>(grid.nx), "");
   add("tomogram.nz", static_cast<double>(grid.nz), "");
   add("tomogram.voxel_size", grid.voxel_size, "m");

@@ -62,6 +62,9 @@ SessionImaging session_imaging(const SessionInfo& info, const std::string& path)
   seg.psf_sigma = 0.8 * grid.voxel_size;     // the detector's blur, one binned pixel a voxel
   seg.container_radius = imaging.cell_radius;  // the capillary's inside; the wall is not sample
   seg.background = 0;                          // tomograms in 1/m: the pores hold air
+  // The lower piston's face bounds the sample (the instrument knows where it is; older sessions
+  // did not record it): beads resting on the piston keep their grey-weighted centres up.
+  if (const auto face = info.metadata.parameter("cell.lower_face")) seg.sample_z_min = *face;
   return imaging;
 }
 

@@ -44,6 +44,7 @@ struct DemCellFigures {
   double stiffness_ratio = 0;   // k_n / (P_max x50)
   double time_step = 0;         // DEM dt [s]
   double fill_height = 0;       // settled bed height [m]
+  double lower_face = 0;        // the lower piston's face, which does not move [m]
   std::int64_t fill_steps = 0;  // pour + settle + piston approach
 };
 

@@ -17,7 +17,7 @@ namespace vmst::instrument::join {
 
 // How a session's tomograms are segmented, with only what an experimenter knows, all read from
 // the session: the capillary's inner radius about the tomogram's axis, the smallest bead the
-// protocol's size distribution gives (the marker mask), air at 0 1/m.
+// protocol's size distribution gives (the marker mask), air at 0 1/m, the lower piston's face.
 struct SessionImaging {
   TomogramGrid grid;
   analysis::SegmentParams segment;
