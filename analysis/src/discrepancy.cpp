@@ -148,6 +148,25 @@ double chi2_survival(double x, double dof) {
   return upper_regularized_gamma(0.5 * dof, 0.5 * x);
 }
 
+double student_t_two_sided_quantile(double alpha, double dof) {
+  if (!(dof > 0)) throw std::invalid_argument("student_t_two_sided_quantile: degrees of freedom must be positive");
+  if (!(alpha > 0 && alpha < 1)) throw std::invalid_argument("student_t_two_sided_quantile: alpha outside (0, 1)");
+  // P(|T| > t) = I_{dof / (dof + t^2)}(dof / 2, 1 / 2); here by Simpson's rule on the density in
+  // u = atan(t / sqrt(dof)), where it is cos(u)^(dof - 1), smooth and on a finite range.
+  const auto tail = [&](double t) {
+    const double top = std::atan(t / std::sqrt(dof)), half = 0.5 * std::numbers::pi;
+    const auto mass = [&](double a, double b) {
+      constexpr int kPanels = 2000;
+      const double h = (b - a) / kPanels;
+      double sum = std::pow(std::cos(a), dof - 1) + std::pow(std::cos(b), dof - 1);
+      for (int i = 1; i < kPanels; ++i) sum += (i % 2 ? 4 : 2) * std::pow(std::cos(a + i * h), dof - 1);
+      return sum * h / 3;
+    };
+    return mass(top, half) / mass(0, half);
+  };
+  return invert_decreasing(tail, alpha, 10.0);
+}
+
 MisfitStatistics misfit_statistics(const Observables& layout, const Eigen::VectorXd& whitened,
                                    int fitted_parameters) {
   if (static_cast<std::size_t>(whitened.size()) != layout.size())
@@ -203,6 +222,38 @@ DetectionThresholds calibrate_thresholds(const Observables& layout,
     return v[i];
   };
   return {upper_quantile(chi2), upper_quantile(structure)};
+}
+
+DetectionThresholds null_moment_thresholds(const Observables& layout, std::span<const Eigen::VectorXd> null_whitened,
+                                           int fitted_parameters, double false_alarm) {
+  const std::size_t k = null_whitened.size();
+  if (k < 3) throw std::invalid_argument("null_moment_thresholds: needs at least three null datasets");
+  const double dof = std::max(1.0, static_cast<double>(layout.size()) - fitted_parameters);
+  const auto groups = sequences_of(layout);
+  const double per_test = false_alarm / (1 + 2 * static_cast<double>(groups.size()));
+  double mean = 0, z_square = 0;
+  int z_count = 0;
+  std::vector<double> chi2;
+  for (const Eigen::VectorXd& r : null_whitened) {
+    if (static_cast<std::size_t>(r.size()) != layout.size())
+      throw std::invalid_argument("null_moment_thresholds: residual and layout differ in length");
+    chi2.push_back(r.squaredNorm());
+    mean += chi2.back() / static_cast<double>(k);
+    for (const auto& [group, sequences] : groups)
+      for (const double z : {lag1_z(sequences.along_position, r), lag1_z(sequences.along_steps, r)})
+        z_square += z * z, ++z_count;
+  }
+  double variance = 0;
+  for (const double x : chi2) variance += (x - mean) * (x - mean) / static_cast<double>(k - 1);
+  // No more degrees of freedom than observables: the variance is at least a scaled chi^2_dof's.
+  variance = std::max(variance, 2 * mean * mean / dof);
+  const double scale = variance / (2 * mean), nu = 2 * mean * mean / variance;
+  const DetectionThresholds white = analytic_thresholds(layout, fitted_parameters, false_alarm);
+  DetectionThresholds t;
+  t.chi2_per_dof = std::max(
+      white.chi2_per_dof, scale * invert_decreasing([&](double x) { return chi2_survival(x, nu); }, per_test, nu) / dof);
+  t.z_structure = white.z_structure * std::max(1.0, std::sqrt(z_square / std::max(1, z_count)));
+  return t;
 }
 
 bool is_discrepant(const MisfitStatistics& s, const DetectionThresholds& t) {
@@ -282,11 +333,13 @@ Ranking rank_candidates(const Eigen::VectorXd& residual, const Eigen::MatrixXd& 
     const double information = projected.back().squaredNorm();
     CandidateScore s;
     s.name = c.name;
+    if (!(c.null_inflation >= 1))
+      throw std::invalid_argument("rank_candidates: null inflation of '" + c.name + "' below 1");
     if (information > 0) {
       const double score = projected.back().dot(r);
-      s.score = score * score / information;
+      s.score = score * score / information / c.null_inflation;
       s.alpha_hat = score / information;
-      s.alpha_sigma = 1 / std::sqrt(information);
+      s.alpha_sigma = std::sqrt(c.null_inflation / information);
     } else {
       s.alpha_sigma = std::numeric_limits<double>::infinity();
     }

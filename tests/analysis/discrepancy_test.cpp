@@ -39,6 +39,14 @@ TEST(Discrepancy, Chi2TailMatchesTabulatedQuantiles) {
   EXPECT_THROW(chi2_survival(1.0, 0), std::invalid_argument);
 }
 
+TEST(Discrepancy, StudentTQuantilesMatchTables) {
+  EXPECT_NEAR(student_t_two_sided_quantile(0.05, 1), 12.706204736174707, 1e-6);
+  EXPECT_NEAR(student_t_two_sided_quantile(0.05, 4), 2.7764451051977987, 1e-6);
+  EXPECT_NEAR(student_t_two_sided_quantile(0.01, 10), 3.169272667175838, 1e-6);
+  EXPECT_NEAR(student_t_two_sided_quantile(0.05, 1000), 1.9623390808264078, 1e-6);
+  EXPECT_THROW(student_t_two_sided_quantile(0.05, 0), std::invalid_argument);
+}
+
 TEST(Discrepancy, WhitenedCorrelatedNoiseHasUnitCovariance) {
   Eigen::Matrix3d sigma;
   sigma << 4.0, 1.2, 0.3, 1.2, 1.0, -0.2, 0.3, -0.2, 0.5;
@@ -94,6 +102,45 @@ TEST(Discrepancy, CalibratedThresholdsComeFromTheNullQuantiles) {
   EXPECT_NEAR(calibrated.chi2_per_dof, analytic.chi2_per_dof, 0.05);
   EXPECT_NEAR(calibrated.z_structure, analytic.z_structure, 0.6);
   EXPECT_THROW(calibrate_thresholds(layout, std::span(nulls).first(5), 0, 0.02), std::invalid_argument);
+}
+
+// Null residuals with a common offset per group (one bed's offset in every step and position,
+// correlation 0.1 between any two of a group's residuals): the white-noise thresholds raise far
+// more false alarms than their rate; thresholds matched to the moments of five nulls of the same
+// kind hold it within the spread five nulls leave, and on white nulls they are the white ones.
+TEST(Discrepancy, NullMomentThresholdsHoldTheFalseAlarmRateOnCorrelatedResiduals) {
+  const Observables layout = layout_of();
+  std::mt19937_64 rng(11);
+  const double rho = 0.1, alpha = 0.05;
+  const auto correlated = [&] {
+    Eigen::VectorXd r = std::sqrt(1 - rho) * white(360, rng);
+    const Eigen::VectorXd offset = std::sqrt(rho) * white(3, rng);
+    for (std::size_t i = 0; i < layout.size(); ++i) r[Eigen::Index(i)] += offset[layout.keys[i].group.back() - '0'];
+    return r;
+  };
+  const DetectionThresholds white_thresholds = analytic_thresholds(layout, 0, alpha);
+  int white_alarms = 0, calibrated_alarms = 0;
+  const int replicates = 400;
+  for (int i = 0; i < replicates; ++i) {
+    std::vector<Eigen::VectorXd> nulls;
+    for (int k = 0; k < 5; ++k) nulls.push_back(correlated());
+    const DetectionThresholds t = null_moment_thresholds(layout, nulls, 0, alpha);
+    EXPECT_GE(t.chi2_per_dof, white_thresholds.chi2_per_dof);
+    const MisfitStatistics s = misfit_statistics(layout, correlated(), 0);
+    white_alarms += is_discrepant(s, white_thresholds);
+    calibrated_alarms += is_discrepant(s, t);
+  }
+  EXPECT_GT(white_alarms, 8 * alpha * replicates) << calibrated_alarms;
+  // Five nulls estimate a variance to +-63 %: the predictive rate exceeds the nominal one, but
+  // by a factor, not by the white thresholds' order of magnitude.
+  EXPECT_LT(calibrated_alarms, 2.5 * alpha * replicates) << white_alarms;
+
+  std::vector<Eigen::VectorXd> whites;
+  for (int k = 0; k < 5; ++k) whites.push_back(white(360, rng));
+  const DetectionThresholds t = null_moment_thresholds(layout, whites, 0, alpha);
+  EXPECT_NEAR(t.chi2_per_dof, white_thresholds.chi2_per_dof, 0.05);
+  EXPECT_NEAR(t.z_structure, white_thresholds.z_structure, 0.6);
+  EXPECT_THROW(null_moment_thresholds(layout, std::span(whites).first(2), 0, alpha), std::invalid_argument);
 }
 
 // A smooth bump along the height in steps 3-5 of one group: the structure test fires for that

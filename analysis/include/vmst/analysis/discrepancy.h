@@ -62,6 +62,9 @@ class Whitener {
 
 // Upper tail of the chi^2 distribution with `dof` degrees of freedom, P(X > x).
 double chi2_survival(double x, double dof);
+// t with P(|T| > t) = alpha for Student's t with `dof` degrees of freedom (an interval whose
+// scale is estimated from `dof` null samples).
+double student_t_two_sided_quantile(double alpha, double dof);
 
 // The statistics a misfit is judged by (B3). Lag-1 autocorrelations of each group's residuals,
 // pooled over its sequences ordered by position within a step ("along position", e.g. along
@@ -95,6 +98,16 @@ DetectionThresholds analytic_thresholds(const Observables& layout, int fitted_pa
 DetectionThresholds calibrate_thresholds(const Observables& layout,
                                          std::span<const Eigen::VectorXd> null_whitened,
                                          int fitted_parameters, double false_alarm);
+// From a handful of null datasets whose residuals are correlated (a model's spread over seeds,
+// whitened by a diagonal covariance: one bed's offset shows in every step): chi^2 matched by its
+// mean and variance over the nulls to a scaled chi^2, c chi^2_nu with nu <= dof (Satterthwaite:
+// correlated residuals give a sum of unequal chi^2_1 terms), the autocorrelation z-scores of
+// every group and null pooled into one RMS scale s; the thresholds are that scaled chi^2's and
+// s x the normal quantile at the analytic per-test rate, never below the white-noise ones. The
+// false-alarm rate holds for the fitted distribution; with few nulls its moments are uncertain,
+// which the caller must state. Needs at least three nulls.
+DetectionThresholds null_moment_thresholds(const Observables& layout, std::span<const Eigen::VectorXd> null_whitened,
+                                           int fitted_parameters, double false_alarm);
 bool is_discrepant(const MisfitStatistics& statistics, const DetectionThresholds& thresholds);
 
 // Localisation (B4): the share of chi^2 carried by each cell of group x step x height third.
@@ -114,13 +127,16 @@ double group_chi2_per_dof(const Observables& layout, const Eigen::VectorXd& whit
 // the base parameters can already absorb projected out. Score statistic S_k = s_k^2 / I_k
 // (s_k = J~_k . r, I_k = J~_k . J~_k) is chi^2_1 under "alpha_k = 0"; alpha_hat = s_k / I_k is
 // the linearised estimate and delta_chi2 = S_k the misfit it removes.
+// With correlated residuals the score's null mean is J~ . R J~ / I_k, not 1: `null_inflation`
+// (at least 1; the caller's estimate from null data) divides S_k and widens alpha_sigma.
 struct CandidateSignature {
   std::string name;
   Eigen::VectorXd whitened_sensitivity;  // per unit of the effect's parameter
+  double null_inflation = 1;
 };
 struct CandidateScore {
   std::string name;
-  double score = 0;  // S_k
+  double score = 0;  // S_k / null_inflation
   double p_value = 1;
   double alpha_hat = 0;    // linearised parameter estimate
   double alpha_sigma = 0;  // its standard error, 1 / sqrt(I_k)
