@@ -20,6 +20,13 @@ namespace {
 
 using namespace vmst::instrument;
 
+void statistics_value(JsonWriter& json, const analysis::MisfitStatistics& s) {
+  json.begin_object().field("chi2_per_dof", s.chi2_per_dof).field("p_value", s.p_value);
+  json.field("z_along_position", s.z_along_position).field("group_along_position", s.group_along_position);
+  json.field("z_along_steps", s.z_along_steps).field("group_along_steps", s.group_along_steps);
+  json.field("dof", s.dof).end_object();
+}
+
 std::string report_json(const diagnose::DiagnoseReport& r, const std::string& session, double wall) {
   JsonWriter json;
   json.begin_object().field("session", session);
@@ -30,16 +37,17 @@ std::string report_json(const diagnose::DiagnoseReport& r, const std::string& se
   for (const std::string& a : r.decision.ambiguous_with) json.value(a);
   json.end_array().end_object();
   const auto statistics = [&](const char* name, const analysis::MisfitStatistics& s) {
-    json.key(name).begin_object().field("chi2_per_dof", s.chi2_per_dof).field("p_value", s.p_value);
-    json.field("z_along_position", s.z_along_position).field("group_along_position", s.group_along_position);
-    json.field("z_along_steps", s.z_along_steps).field("group_along_steps", s.group_along_steps);
-    json.field("dof", s.dof).end_object();
+    json.key(name);
+    statistics_value(json, s);
   };
   json.key("detection").begin_object();
   statistics("before", r.decision.before);
   statistics("after_linear_refit", r.decision.after);
   json.key("thresholds").begin_object().field("chi2_per_dof", r.thresholds.chi2_per_dof);
-  json.field("z_structure", r.thresholds.z_structure).end_object().end_object();
+  json.field("z_structure", r.thresholds.z_structure).end_object();
+  json.key("null_sessions").begin_array();
+  for (const analysis::MisfitStatistics& s : r.nulls) statistics_value(json, s);
+  json.end_array().end_object();
   json.key("localisation").begin_array();
   std::vector<analysis::MisfitCell> cells = r.cells;
   std::sort(cells.begin(), cells.end(), [](const auto& a, const auto& b) { return a.share > b.share; });
@@ -60,8 +68,12 @@ std::string report_json(const diagnose::DiagnoseReport& r, const std::string& se
   for (const diagnose::FittedEffect& f : r.fits) {
     json.begin_object().field("effect", f.name).field("parameter", f.parameter).field("value", f.value);
     json.field("sigma", f.sigma).key("interval").begin_array().value(f.interval_low).value(f.interval_high).end_array();
+    json.field("null_inflation", f.null_inflation);
     json.field("chi2", f.chi2).field("aic", f.aic).field("bic", f.bic).field("evaluations", f.evaluations);
-    json.field("converged", f.converged).end_object();
+    json.field("converged", f.converged);
+    json.key("after");
+    statistics_value(json, f.after);
+    json.end_object();
   }
   json.end_array();
   json.key("base").begin_object().field("aic", r.base_aic).field("bic", r.base_bic).end_object();
@@ -94,6 +106,9 @@ int run_diagnose(std::span<const std::string> raw_args) {
   const auto preset_name = options.value("preset", "preset of the model runs; default: the session's");
   const long seeds = options.integer_or("seeds", 4, "seeds of the ensemble (common random numbers)");
   const long first_seed = options.integer_or("first-seed", 1000, "the ensemble's seeds are first-seed, +1, ...");
+  const long nulls = options.integer_or("null-sessions", 4, "base-model sessions calibrating the thresholds");
+  const long null_first_seed =
+      options.integer_or("null-first-seed", 5000, "their seeds are null-first-seed, +1, ... (not the ensemble's)");
   const double false_alarm = options.number_or("false-alarm", 0.01, "family-wise false-alarm rate");
   const long fit_top = options.integer_or("fit-top", 2, "candidates fitted fully by Levenberg-Marquardt");
   const long iterations = options.integer_or("max-iterations", 4, "of each Levenberg-Marquardt fit");
@@ -129,6 +144,8 @@ int run_diagnose(std::span<const std::string> raw_args) {
   diagnose::DiagnoseOptions o;
   o.seeds = static_cast<int>(seeds);
   o.first_seed = static_cast<std::uint64_t>(first_seed);
+  o.null_sessions = static_cast<int>(nulls);
+  o.null_first_seed = static_cast<std::uint64_t>(null_first_seed);
   o.false_alarm = false_alarm;
   o.fit_top = static_cast<int>(fit_top);
   o.max_iterations = static_cast<int>(iterations);

@@ -208,13 +208,16 @@ Simulator::Prepared& Simulator::prepared(const std::vector<EffectSetting>& prepa
 }
 
 void Simulator::run_into(const std::vector<EffectSetting>& effects, std::uint64_t seed, const std::string& directory) {
-  // Effects that act on the preparation are part of the bed; the others start after the load.
+  // Model and preparation effects act from the pour: the bed is prepared with them (the same seed,
+  // so the same pour column as the base's). Instrument and imaging effects start after the load,
+  // before the first scan: the base's bed, restarted.
   std::vector<EffectSetting> preparation, after_load;
   for (const EffectSetting& e : effects) {
     if (e.is_off()) continue;
-    const bool on_preparation = std::find(params_.preparation_effects.begin(), params_.preparation_effects.end(),
-                                          e.name) != params_.preparation_effects.end();
-    (on_preparation ? preparation : after_load).push_back(e);
+    const EffectType* type = find_effect_type(e.name);
+    if (type == nullptr) throw std::invalid_argument("diagnose: no effect named '" + e.name + "'");
+    const bool from_pour = type->stage == EffectStage::model || type->stage == EffectStage::preparation;
+    (from_pour ? preparation : after_load).push_back(e);
   }
   Prepared& p = prepared(preparation, seed);
   const std::clock_t cpu_start = std::clock();

@@ -110,18 +110,19 @@ double chi2_per_observable(const VectorXd& data, const VectorXd& model, const Ve
 }  // namespace
 
 std::vector<std::string> library_candidates() {
-  // The library's candidates (sensor faults are not: they are calibrated out, never a model's
-  // explanation) that the simulator can switch on at its restart point after the first load:
-  // the instrument's. Model and preparation effects act from the pour and imaging effects on
-  // every scan; the simulator does not yet prepare or rescan per candidate, so they are left out.
+  // Sensor faults are not candidates: they are calibrated out, never a model's explanation.
   std::vector<std::string> names;
   for (const EffectType& type : effect_types())
-    if (type.is_candidate && type.stage == EffectStage::instrument) names.emplace_back(type.name);
+    if (type.is_candidate) names.emplace_back(type.name);
   return names;
 }
 
 DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measured, const DiagnoseOptions& o) {
   if (o.seeds < 3) throw std::invalid_argument("diagnose: needs at least three seeds");
+  if (o.null_sessions < 3) throw std::invalid_argument("diagnose: needs at least three null sessions");
+  if (o.null_first_seed < o.first_seed + static_cast<std::uint64_t>(o.seeds) &&
+      o.first_seed < o.null_first_seed + static_cast<std::uint64_t>(o.null_sessions))
+    throw std::invalid_argument("diagnose: the null sessions' seeds overlap the ensemble's");
   DiagnoseReport report;
   report.measured = measured;
   const std::size_t n = measured.size();
@@ -152,32 +153,27 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
     return select(residual_all, fitted).cwiseQuotient(sigma_fit);
   };
 
-  // Thresholds: the analytic ones for white residuals at the false-alarm rate, scaled by how
-  // much the ensemble's own null residuals (each seed against the mean and spread of the others)
-  // exceed white noise on average: few seeds leave the variances uncertain and the residuals
-  // heavier-tailed than Gaussian. The mean inflation of a handful of nulls is a stable
-  // statistic; their maximum would be a quantile of one in (seeds + 1) only.
-  const analysis::DetectionThresholds white = analytic_thresholds(layout, 0, o.false_alarm);
-  double chi2_inflation = 0, z_square = 0;
-  for (int s = 0; s < o.seeds; ++s) {
-    MatrixXd others(o.seeds - 1, base_runs.cols());
-    for (int r = 0, k = 0; r < o.seeds; ++r)
-      if (r != s) others.row(k++) = base_runs.row(r);
-    const VectorXd mean = others.colwise().mean();
-    const VectorXd var = pooled_variance(others, measured, o.variance_pooling) * (1 + 1.0 / (o.seeds - 1));
-    const VectorXd r_all = (base_runs.row(s).transpose() - mean).cwiseQuotient(var.cwiseSqrt());
-    const analysis::MisfitStatistics null = misfit_statistics(layout, select(r_all, fitted), 0);
-    chi2_inflation += null.chi2_per_dof / o.seeds;
-    z_square += (null.z_along_position * null.z_along_position + null.z_along_steps * null.z_along_steps) / (2.0 * o.seeds);
+  // The null sessions: the base model at seeds of its own, against the ensemble as a
+  // measurement is. Their residuals carry what a diagonal covariance of few seeds leaves out
+  // (the bed-to-bed offsets every step shares), and calibrate the detection thresholds.
+  DiagnoseOptions null_options = o;
+  null_options.seeds = o.null_sessions;
+  null_options.first_seed = o.null_first_seed;
+  const MatrixXd null_runs = ensemble(simulator, {}, null_options, n);
+  std::vector<VectorXd> null_residuals;
+  for (int k = 0; k < o.null_sessions; ++k) {
+    null_residuals.push_back(whiten(null_runs.row(k).transpose() - base));
+    report.nulls.push_back(analysis::misfit_statistics(layout, null_residuals.back(), 0));
   }
-  report.thresholds.chi2_per_dof = white.chi2_per_dof * std::max(1.0, chi2_inflation);
-  report.thresholds.z_structure = white.z_structure * std::max(1.0, std::sqrt(z_square));
+  report.thresholds = analysis::null_moment_thresholds(layout, null_residuals, 0, o.false_alarm);
 
   // Detect and localise.
   const VectorXd residual = whiten(y - base);
   report.cells = analysis::localize(layout, residual);
 
-  // Signatures: one probe per candidate and seed, against the base at the same seeds.
+  // Signatures: one probe per candidate and seed, against the base at the same seeds; each
+  // with its score's inflation on the null residuals (J . r_null)^2 / (J . J), which is 1 for
+  // white residuals.
   std::vector<Candidate> candidates;
   for (const std::string& name : o.candidates.empty() ? library_candidates() : o.candidates) {
     const EffectType* type = find_effect_type(name);
@@ -191,7 +187,13 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
   for (const Candidate& c : candidates) {
     const MatrixXd runs = ensemble(simulator, {setting_of(*c.type, c.probe)}, o, n);
     const VectorXd sensitivity = (runs - base_runs).colwise().mean().transpose() / (c.probe - c.type->parameters[0].off);
-    signatures.push_back({std::string(c.type->name), select(sensitivity, fitted).cwiseQuotient(sigma_fit)});
+    analysis::CandidateSignature signature{std::string(c.type->name), select(sensitivity, fitted).cwiseQuotient(sigma_fit)};
+    const double information = signature.whitened_sensitivity.squaredNorm();
+    double inflation = 0;
+    for (const VectorXd& r : null_residuals)
+      inflation += information > 0 ? std::pow(signature.whitened_sensitivity.dot(r), 2) / information / o.null_sessions : 0;
+    signature.null_inflation = std::max(1.0, inflation);
+    signatures.push_back(std::move(signature));
   }
   const MatrixXd no_base(residual.size(), 0);
   report.ranking = analysis::rank_candidates(residual, no_base, signatures, o.ambiguity_overlap);
@@ -200,15 +202,19 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
   report.base_aic = analysis::aic(report.decision.before.chi2, 0);
   report.base_bic = analysis::bic(report.decision.before.chi2, 0, layout.size());
 
-  // Fit the best few (every one the score test finds significant, up to fit_top) by LM; each
-  // evaluation is the ensemble mean at that value, cached.
-  if (report.decision.verdict == analysis::Verdict::add_effect) {
+  // Discrepant: fit the best few (every one the calibrated score test finds significant, up to
+  // fit_top) by LM, each evaluation the ensemble mean at that value, cached. The linear refit
+  // of decide() only ranks; whether the winner explains the data is judged on its simulation.
+  if (is_discrepant(report.decision.before, report.thresholds)) {
+    report.decision.verdict = analysis::Verdict::unexplained;
     const double per_candidate = o.false_alarm / static_cast<double>(candidates.size());
-    std::vector<VectorXd> models;
+    const double t_quantile = analysis::student_t_two_sided_quantile(0.05, o.null_sessions);
     for (const analysis::CandidateScore& score : report.ranking.scores) {
       if (static_cast<int>(report.fits.size()) >= o.fit_top || score.p_value >= per_candidate) break;
       const Candidate& c = *std::find_if(candidates.begin(), candidates.end(),
                                          [&](const Candidate& k) { return k.type->name == score.name; });
+      const analysis::CandidateSignature& signature = *std::find_if(
+          signatures.begin(), signatures.end(), [&](const analysis::CandidateSignature& k) { return k.name == score.name; });
       const EffectParameter& parameter = c.type->parameters[0];
       const auto model = [&](const VectorXd& alpha) -> VectorXd {
         return select(ensemble(simulator, {setting_of(*c.type, alpha(0))}, o, n).colwise().mean().transpose(), fitted);
@@ -216,8 +222,11 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
       analysis::ModelFitOptions fit_options;
       fit_options.lower = VectorXd::Constant(1, parameter.min);
       fit_options.upper = VectorXd::Constant(1, parameter.max);
-      // A difference step well above the ensemble mean's noise: a fifth of the probe.
-      fit_options.difference_step = VectorXd::Constant(1, 0.2 * (c.probe - parameter.off));
+      // A difference step well above the ensemble mean's noise: a fifth of the probe when the
+      // runs restart from the same beds (instrument and imaging effects), the probe's own step
+      // when each value pours beds of its own, whose paths part from the base's.
+      const bool own_beds = c.type->stage == EffectStage::model || c.type->stage == EffectStage::preparation;
+      fit_options.difference_step = VectorXd::Constant(1, (own_beds ? 1.0 : 0.2) * (c.probe - parameter.off));
       fit_options.max_iterations = o.max_iterations;
       fit_options.relative_tolerance = 1e-3;
       const double start = std::clamp(parameter.off + score.alpha_hat, parameter.min, parameter.max);
@@ -226,26 +235,32 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
       FittedEffect f;
       f.name = score.name;
       f.parameter = std::string(parameter.name);
-      f.value = fit.parameters(0), f.sigma = fit.sigma(0);
-      f.interval_low = fit.interval_low(0), f.interval_high = fit.interval_high(0);
+      f.value = fit.parameters(0);
+      f.null_inflation = signature.null_inflation;
+      f.sigma = fit.sigma(0) * std::sqrt(signature.null_inflation);
+      f.interval_low = std::max(parameter.min, f.value - t_quantile * f.sigma);
+      f.interval_high = std::min(parameter.max, f.value + t_quantile * f.sigma);
       f.chi2 = fit.chi2;
       f.aic = analysis::aic(fit.chi2, 1);
       f.bic = analysis::bic(fit.chi2, 1, layout.size());
       f.evaluations = fit.evaluations;
       f.converged = fit.converged;
+      f.after = analysis::misfit_statistics(layout, whitener.whiten(VectorXd(select(y, fitted) - model(fit.parameters))), 1);
       report.fits.push_back(f);
     }
     std::sort(report.fits.begin(), report.fits.end(), [](const FittedEffect& a, const FittedEffect& b) { return a.aic < b.aic; });
-    if (!report.fits.empty() && report.fits.front().aic < report.base_aic) {
-      // The winner added to the model: its refitted value, every observable (held-out too).
+    if (!report.fits.empty()) {
       const FittedEffect& winner = report.fits.front();
       report.decision.effect = winner.name;
-      report.fitted = ensemble(simulator, {setting_of(*find_effect_type(winner.name), winner.value)}, o, n)
-                          .colwise()
-                          .mean()
-                          .transpose();
-    } else {
-      report.decision.verdict = analysis::Verdict::unexplained;  // the full fit did not hold up
+      report.decision.after = winner.after;
+      // Added when it lowers AIC and leaves no discrepancy behind: never forced onto a residual.
+      if (winner.aic < report.base_aic && !is_discrepant(winner.after, report.thresholds)) {
+        report.decision.verdict = analysis::Verdict::add_effect;
+        report.fitted = ensemble(simulator, {setting_of(*find_effect_type(winner.name), winner.value)}, o, n)
+                            .colwise()
+                            .mean()
+                            .transpose();
+      }
     }
   }
 

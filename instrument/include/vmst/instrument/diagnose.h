@@ -37,15 +37,16 @@ analysis::Observables session_observables(const std::string& session, const anal
 
 // --- Model runs ---
 
-// The candidates of the library the simulator can switch on after the first load (instrument
-// effects; not sensor faults, not yet model, preparation or imaging effects).
+// The library's candidates (is_candidate): instrument effects, switched on at the restart after
+// the first load; imaging effects, switched on there too, before the first scan (the DEM states
+// are the base's, only the scans differ); model and preparation effects, on a bed prepared with
+// them from the pour.
 std::vector<std::string> library_candidates();
 
 struct SimulatorParams {
-  std::string work_directory;                    // cache/ and the runs' scratch sessions
-  std::vector<std::string> preparation_effects;  // effects that act on pouring/loading
-  int threads = 0;                               // DEM threads; 0: dem's choice
-  bool verbose = false;                          // a line per run on stderr
+  std::string work_directory;  // cache/, prepared/ beds and the runs' scratch sessions
+  int threads = 0;             // DEM threads; 0: dem's choice
+  bool verbose = false;        // a line per run on stderr
 };
 
 class Simulator {
@@ -88,11 +89,19 @@ class Simulator {
 struct DiagnoseOptions {
   int seeds = 4;                       // ensemble size (common random numbers)
   std::uint64_t first_seed = 1000;     // seeds first_seed, first_seed + 1, ...
+  // Null sessions calibrating the thresholds, the score test and the intervals: base-model runs
+  // at seeds null_first_seed, +1, ..., none of them the ensemble's (nor, in the tests, a
+  // measurement's): the residual of a model against an independent bed, as a measurement's is.
+  int null_sessions = 4;
+  std::uint64_t null_first_seed = 5000;
   double false_alarm = 0.01;           // family-wise, shared over the tests and the library
   double variance_pooling = 0;         // pulled this far towards the group median (0: a group may mix
                                        // channels of very different noise, images and sensors)
   double probe_fraction = 0.05;        // a candidate's probe: off + this x (max - off) of its first parameter
-  std::map<std::string, double> probe; // per effect, the probe value itself [SI] (overrides the fraction)
+  // Per effect, the probe value itself [SI] (overrides the fraction). Imaging blurs at about a
+  // voxel (4.4 um on the tiny and short presets): a blur adds in quadrature to the nominal PSF,
+  // so well below it the signature is second order and a small probe sees noise.
+  std::map<std::string, double> probe = {{"detector_blur", 4e-6}, {"centre_of_rotation", 4e-6}};
   int fit_top = 2;                     // candidates fitted fully by LM
   int max_iterations = 4;              // of each LM fit
   std::vector<std::string> candidates; // empty: library_candidates()
@@ -101,8 +110,12 @@ struct DiagnoseOptions {
 
 struct FittedEffect {
   std::string name, parameter;
-  double value = 0, sigma = 0, interval_low = 0, interval_high = 0;  // SI
+  // sigma: the LM curvature's, times the square root of the signature's null inflation; the
+  // interval: +- Student's t quantile (dof: the null sessions) x sigma, clipped to the range. SI.
+  double value = 0, sigma = 0, interval_low = 0, interval_high = 0;
+  double null_inflation = 1;
   double chi2 = 0, aic = 0, bic = 0;
+  analysis::MisfitStatistics after;  // of the fitted data with the effect at `value` (simulated)
   int evaluations = 0;
   bool converged = false;
 };
@@ -117,7 +130,8 @@ struct DiagnoseReport {
   Eigen::VectorXd base, fitted;     // model means before and after (= base when nothing is added)
   Eigen::VectorXd sigma;            // per observable, the fixed covariance's diagonal, sqrt
   std::vector<bool> held_out;       // observables not used for detection, ranking or fitting
-  analysis::DetectionThresholds thresholds;
+  analysis::DetectionThresholds thresholds;  // from the null sessions (null_moment_thresholds)
+  std::vector<analysis::MisfitStatistics> nulls;  // of each null session against the base
   analysis::Decision decision;
   analysis::Ranking ranking;
   std::vector<analysis::MisfitCell> cells;  // localisation of the fitted data's misfit
