@@ -473,8 +473,17 @@ ModelFit fit_model(const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>&
   for (int iteration = 0; iteration < options.max_iterations && !fit.converged; ++iteration) {
     const Eigen::MatrixXd normal = j.transpose() * j;
     const Eigen::VectorXd gradient = j.transpose() * r;
+    if (options.step_tolerance > 0) {
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(normal);
+      const Eigen::VectorXd sigma =
+          ldlt.solve(Eigen::MatrixXd::Identity(p, p)).diagonal().cwiseMax(0.0).cwiseSqrt();
+      if ((ldlt.solve(gradient).cwiseAbs().array() < options.step_tolerance * sigma.array()).all()) {
+        fit.converged = true;
+        break;
+      }
+    }
     bool improved = false;
-    for (int attempt = 0; attempt < 10 && !improved; ++attempt) {
+    for (int attempt = 0; attempt < options.max_attempts && !improved; ++attempt) {
       Eigen::MatrixXd damped = normal;
       damped.diagonal() += lambda * normal.diagonal().cwiseMax(1e-12);
       const Eigen::VectorXd trial = clamp(x + damped.ldlt().solve(gradient));

@@ -342,6 +342,19 @@ TEST(Discrepancy, BoundedFitRecoversParametersWithHonestIntervals) {
   EXPECT_GE(covered, int(0.90 * replicates));
   EXPECT_LE(covered, int(0.99 * replicates));
 
+  // Stopping once the Gauss-Newton step is a tenth of a standard error: fewer evaluations (each a
+  // simulation ensemble in the workflow), and an optimum no farther than about that step.
+  {
+    const Eigen::VectorXd data = model(truth) + noise * white(n, rng);
+    const ModelFit full = fit_model(model, data, whitener, Eigen::Vector3d(2.0, 2.0, 0.0), options);
+    ModelFitOptions early = options;
+    early.step_tolerance = 0.1;
+    const ModelFit stopped = fit_model(model, data, whitener, Eigen::Vector3d(2.0, 2.0, 0.0), early);
+    EXPECT_TRUE(stopped.converged);
+    EXPECT_LT(stopped.evaluations, full.evaluations);
+    for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(stopped.parameters[k] - full.parameters[k]), 0.2 * full.sigma[k]) << k;
+  }
+
   // A decay time the bounds exclude: the fit stops at the bound.
   options.upper[1] = 0.5;
   const ModelFit bounded = fit_model(model, model(truth), whitener, Eigen::Vector3d(2.0, 0.3, 0.0), options);

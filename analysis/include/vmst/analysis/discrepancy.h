@@ -188,6 +188,10 @@ struct ModelFitOptions {
   Eigen::VectorXd difference_step;  // forward-difference step of each parameter
   int max_iterations = 20;
   double relative_tolerance = 1e-6;  // stop when chi^2 improves by less than this, relatively
+  int max_attempts = 10;             // damped trials per iteration (each one a model evaluation)
+  // Stop when the undamped Gauss-Newton step of every parameter is below this many of its
+  // standard errors: further steps are below what the data resolve (0: never).
+  double step_tolerance = 0;
 };
 struct ModelFit {
   Eigen::VectorXd parameters;
