@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <cstdio>
 #include <filesystem>
 
 #include "vmst/instrument/session.h"
@@ -61,8 +62,13 @@ World& world() {
     }
     x.params = observable_params(base);
     x.options.seeds = 4;
+    x.options.null_sessions = 4;  // seeds 5000-5003: neither the ensemble's nor a measurement's
     x.options.fit_top = 1;
     x.options.max_iterations = 2;
+    // One candidate of each stage the simulator redoes differently, and a second imaging one
+    // that moves the same group as the first (the ranking must tell them apart).
+    x.options.candidates = {"lower_piston_drag", "rotation_axis_misalignment", "wall_friction", "detector_blur",
+                            "centre_of_rotation"};
     return x;
   }();
   return w;
@@ -82,17 +88,40 @@ EffectSetting setting(const std::string& name, std::vector<double> values) {
 
 // The measured session with `hidden` switched on (its files say nothing of it), read as a
 // measurement is read.
-analysis::Observables measured(Simulator& simulator, const std::string& name, const std::vector<EffectSetting>& hidden,
+analysis::Observables measured(const std::string& name, const std::vector<EffectSetting>& hidden,
                                std::uint64_t seed) {
   const std::string dir = world().work + "/measured_" + name + "_" + std::to_string(seed);
-  if (!fs::exists(dir + "/session.h5")) simulator.write_session(hidden, seed, dir);
+  if (!fs::exists(dir + "/session.h5")) {
+    // A hidden contact law acts from the pour, as it would in a real cell.
+    SimulatorParams writer = simulator_params();
+    writer.model_effects_from_pour = true;
+    Simulator(world().model, *world().preset, world().params, writer).write_session(hidden, seed, dir);
+  }
   const SessionInfo info = read_session_info(dir);
   EXPECT_EQ(info.metadata.protocol_text, world().model.text);  // the protocol as the model has it
   EXPECT_EQ(info.metadata.parameters.find("effects."), std::string::npos);
   return session_observables(dir, world().params);
 }
 
+// What a failure needs to be read (and the README's table), on stderr.
+void print_summary(const char* name, const DiagnoseReport& r) {
+  std::fprintf(stderr, "summary %s: verdict %s (%s); chi2/dof %.3g (threshold %.3g), |z| %.3g/%.3g (threshold %.3g)\n",
+               name, std::string(analysis::to_string(r.decision.verdict)).c_str(), r.decision.effect.c_str(),
+               r.decision.before.chi2_per_dof, r.thresholds.chi2_per_dof, r.decision.before.z_along_position,
+               r.decision.before.z_along_steps, r.thresholds.z_structure);
+  for (const analysis::MisfitStatistics& s : r.nulls) std::fprintf(stderr, "  null chi2/dof %.3g\n", s.chi2_per_dof);
+  for (const analysis::CandidateScore& s : r.ranking.scores)
+    std::fprintf(stderr, "  score %s %.4g (p %.3g, alpha_hat %.4g)\n", s.name.c_str(), s.score, s.p_value, s.alpha_hat);
+  for (const FittedEffect& f : r.fits)
+    std::fprintf(stderr, "  fit %s %.5g [%.5g, %.5g] inflation %.3g, after chi2/dof %.3g z %.3g/%.3g\n", f.name.c_str(),
+                 f.value, f.interval_low, f.interval_high, f.null_inflation, f.after.chi2_per_dof,
+                 f.after.z_along_position, f.after.z_along_steps);
+  for (const GroupMisfit& g : r.groups) std::fprintf(stderr, "  group %s %.4g -> %.4g\n", g.group.c_str(), g.before, g.after);
+  std::fprintf(stderr, "  held out %.4g -> %.4g\n", r.held_out_before, r.held_out_after);
+}
+
 void expect_found(const DiagnoseReport& r, const std::string& effect, double hidden) {
+  print_summary(effect.c_str(), r);
   ASSERT_EQ(r.decision.verdict, analysis::Verdict::add_effect) << r.decision.effect;
   ASSERT_FALSE(r.ranking.scores.empty());
   EXPECT_EQ(r.ranking.scores.front().name, effect);
@@ -125,39 +154,54 @@ TEST(Diagnose, TheSimulatorRepeatsARunBitwiseAndServesItFromTheCache) {
 TEST(Diagnose, NothingHiddenAddsNothingOverSeveralSeeds) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
   for (std::uint64_t seed : {kMeasuredSeed, kMeasuredSeed + 1, kMeasuredSeed + 2}) {
-    const DiagnoseReport r = diagnose(simulator, measured(simulator, "nothing", {}, seed), world().options);
+    const DiagnoseReport r = diagnose(simulator, measured("nothing", {}, seed), world().options);
+    print_summary(("nothing " + std::to_string(seed)).c_str(), r);
     EXPECT_NE(r.decision.verdict, analysis::Verdict::add_effect) << seed << ": " << r.decision.effect;
     EXPECT_TRUE(r.fits.empty()) << seed;
   }
 }
 
-// Disabled: these two passed on the diagnose branch but fail on main since the merge of the DEM,
-// effect-library and segmentation changes (measured 2026-12-13): the drag is ranked first but the
-// decision is "unexplained" (the residual after the refit stays above the detection threshold, as
-// in the README's demonstration), and the axis offset's interval [8.05, ...] um just misses the
-// hidden 8 um. The ensemble of four seeds with a diagonal covariance is too thin a calibration;
-// the thresholds are not to be loosened. Issue 9 stays open on this.
-TEST(Diagnose, DISABLED_AHiddenLowerPistonDragIsNamedFittedAndClosesTheGap) {
+TEST(Diagnose, AHiddenLowerPistonDragIsNamedFittedAndClosesTheGap) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
   const double hidden = 0.25;
   const DiagnoseReport r =
-      diagnose(simulator, measured(simulator, "drag", {setting("lower_piston_drag", {hidden})}, kMeasuredSeed), world().options);
+      diagnose(simulator, measured("drag", {setting("lower_piston_drag", {hidden})}, kMeasuredSeed), world().options);
   expect_found(r, "lower_piston_drag", hidden);
 }
 
-TEST(Diagnose, DISABLED_AHiddenRotationAxisOffsetIsNamedFittedAndClosesTheGap) {
+TEST(Diagnose, AHiddenRotationAxisOffsetIsNamedFittedAndClosesTheGap) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
   const double hidden = 8e-6;
   const DiagnoseReport r = diagnose(
-      simulator, measured(simulator, "axis", {setting("rotation_axis_misalignment", {hidden, 0, 0, 0})}, kMeasuredSeed),
+      simulator, measured("axis", {setting("rotation_axis_misalignment", {hidden, 0, 0, 0})}, kMeasuredSeed),
       world().options);
   expect_found(r, "rotation_axis_misalignment", hidden);
+}
+
+// A model effect: the measured bed was poured with smoother walls; the candidate runs switch the
+// wall friction into the cell at the restart from each seed's base bed.
+TEST(Diagnose, AHiddenWallFrictionIsNamedFittedAndClosesTheGap) {
+  Simulator simulator(world().model, *world().preset, world().params, simulator_params());
+  const double hidden = 0.25;
+  const DiagnoseReport r = diagnose(
+      simulator, measured("wall", {setting("wall_friction", {hidden})}, kMeasuredSeed), world().options);
+  expect_found(r, "wall_friction", hidden);
+}
+
+// An imaging effect: the same DEM states scanned with a blurrier detector.
+TEST(Diagnose, AHiddenDetectorBlurIsNamedFittedAndClosesTheGap) {
+  Simulator simulator(world().model, *world().preset, world().params, simulator_params());
+  const double hidden = 5e-6;
+  const DiagnoseReport r = diagnose(
+      simulator, measured("blur", {setting("detector_blur", {hidden})}, kMeasuredSeed), world().options);
+  expect_found(r, "detector_blur", hidden);
 }
 
 TEST(Diagnose, ATorqueSensorDriftOutsideTheLibraryEndsUnexplained) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
   const DiagnoseReport r = diagnose(
-      simulator, measured(simulator, "drift", {setting("torque_sensor_drift", {0, 1e-8})}, kMeasuredSeed), world().options);
+      simulator, measured("drift", {setting("torque_sensor_drift", {0, 1e-8})}, kMeasuredSeed), world().options);
+  print_summary("drift", r);
   EXPECT_EQ(r.decision.verdict, analysis::Verdict::unexplained) << r.decision.effect;
   EXPECT_TRUE(r.decision.before.chi2_per_dof > r.thresholds.chi2_per_dof ||
               std::abs(r.decision.before.z_along_position) > r.thresholds.z_structure ||

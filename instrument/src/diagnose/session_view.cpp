@@ -1,15 +1,14 @@
 // A session on disk as the observables see it: the sensor logs of its shear moves, and its
-// tomograms segmented and linked with the settings `vmst analyze` uses (join/round_trip.cpp):
+// tomograms segmented and linked with the settings `vmst analyze` uses (join::session_imaging:
 // the capillary's inner radius, the smallest bead of the protocol's size distribution as the
-// marker mask, air at 0; small steps linked directly, large ones through the image's local
+// marker mask, air at 0); small steps linked directly, large ones through the image's local
 // shear field. Nothing here reads the truth.
 #include <cmath>
 
 #include "vmst/analysis/segment.h"
 #include "vmst/analysis/shear.h"
 #include "vmst/instrument/diagnose.h"
-#include "vmst/instrument/join/ct_scanner.h"
-#include "vmst/instrument/join/dem_cell.h"
+#include "vmst/instrument/join/round_trip.h"
 #include "vmst/instrument/session.h"
 
 namespace vmst::instrument::diagnose {
@@ -36,23 +35,11 @@ analysis::ObservableParams observable_params(const std::string& session) {
 
 analysis::SessionView read_session_view(const std::string& path) {
   const SessionInfo info = read_session_info(path);
-  const SessionMetadata& m = info.metadata;
-  join::TomogramGrid grid;
-  grid.nx = static_cast<std::int64_t>(m.required_parameter("tomogram.nx", path));
-  grid.nz = static_cast<std::int64_t>(m.required_parameter("tomogram.nz", path));
-  grid.voxel_size = m.required_parameter("tomogram.voxel_size", path);
-  grid.centre_z = m.required_parameter("tomogram.centre_z", path);
-  const double d = m.required_parameter("tomogram.particle_diameter", path);
-  const double radius = 0.5 * m.required_parameter("cell.diameter", path);
-  const ProtocolResult protocol = parse_protocol(m.protocol_text, m.protocol_file);
-  if (!protocol.is_valid()) throw SessionError(path + ": the session's protocol does not parse");
-
-  analysis::SegmentParams seg;
-  seg.particle_diameter = d;
-  seg.mask_diameter = join::dem_sizes(protocol.protocol.sample.size).smallest();
-  seg.psf_sigma = 0.8 * grid.voxel_size;
-  seg.container_radius = radius;
-  seg.background = 0;
+  // vmst analyze's settings (join::session_imaging); the segmentation itself runs on the volume
+  // the view keeps for the grey profiles and the shear field, read once (segment_step would
+  // read the step again).
+  const join::SessionImaging imaging = join::session_imaging(info, path);
+  const double d = imaging.particle_diameter, radius = imaging.cell_radius;
   const analysis::LinkParams link{0.5 * d};
 
   analysis::SessionView view;
@@ -74,8 +61,8 @@ analysis::SessionView read_session_view(const std::string& path) {
     analysis::ScanView scan;
     scan.step = static_cast<int>(view.scans.size());
     scan.angle = s.angle;
-    scan.tomogram = grid.to_analysis(*record.tomogram);
-    scan.particles = analysis::segment(scan.tomogram, seg).particles;
+    scan.tomogram = imaging.grid.to_analysis(*record.tomogram);
+    scan.particles = analysis::segment(scan.tomogram, imaging.segment).particles;
     scan.shear_before = static_cast<int>(view.shears.size()) - 1;
     if (!view.scans.empty()) {
       const analysis::ScanView& previous = view.scans.back();

@@ -114,7 +114,35 @@ Simulator::Simulator(const Protocol& model, const Preset& preset, const analysis
 Simulator::~Simulator() = default;
 
 std::string Simulator::cache_key(const std::vector<EffectSetting>& effects, std::uint64_t seed) const {
-  return "model=" + model_fingerprint_ + " seed=" + std::to_string(seed) + " effects=" + describe(effects);
+  return "model=" + model_fingerprint_ + " seed=" + std::to_string(seed) + " effects=" + describe(effects) +
+         (params_.model_effects_from_pour ? " model-effects-poured" : "");
+}
+
+Simulator::Prepared& Simulator::prepared(const std::vector<EffectSetting>& preparation, const std::vector<EffectSetting>& law,
+                                         std::uint64_t seed) {
+  if (law.empty()) return prepared(preparation, seed);
+  const std::string key = std::to_string(seed) + "|" + describe(preparation) + "|law:" + describe(law);
+  if (auto it = prepared_.find(key); it != prepared_.end()) return *it->second;
+  // The bed of the seed as the base model poured and loaded it, in a cell of the candidate's
+  // contact law (made without pouring: the checkpoint restores the state, the law stays).
+  const Prepared& bed = prepared(preparation, seed);
+  auto p = std::make_unique<Prepared>();
+  p->protocol = bed.protocol;
+  for (const EffectSetting& e : law) p->protocol.effects.push_back(e);
+  p->timeline = bed.timeline;
+  p->checkpoint = bed.checkpoint;
+  p->plan = bed.plan;
+  join::DemCellParams cell_params;
+  cell_params.threads = params_.threads;
+  cell_params.time_compression = p->plan.compression.factor;
+  cell_params.max_fill_steps = 1;
+  p->cell = std::make_unique<join::DemCell>(p->protocol, p->plan.scaled, cell_params);
+  p->config = bed.config;
+  p->grid = bed.grid;
+  p->scanner = std::make_unique<join::CtScanner>(*p->cell, p->grid, 50e-6 * p->plan.scaled.cell_scale, seed);
+  p->metadata = bed.metadata;
+  p->session = bed.session;
+  return *prepared_.emplace(key, std::move(p)).first->second;
 }
 
 Simulator::Prepared& Simulator::prepared(const std::vector<EffectSetting>& preparation, std::uint64_t seed) {
@@ -208,18 +236,28 @@ Simulator::Prepared& Simulator::prepared(const std::vector<EffectSetting>& prepa
 }
 
 void Simulator::run_into(const std::vector<EffectSetting>& effects, std::uint64_t seed, const std::string& directory) {
-  // Model and preparation effects act from the pour: the bed is prepared with them (the same seed,
-  // so the same pour column as the base's). Instrument and imaging effects start after the load,
-  // before the first scan: the base's bed, restarted.
-  std::vector<EffectSetting> preparation, after_load;
+  // Preparation effects act on the pour and the bed's weight: the bed is prepared with them (the
+  // same seed, so the same pour column as the base's). A model effect's contact law acts from
+  // the pour too, but a pour with another law parts from the base's within a few collisions: its
+  // probe then measures another bed (density, axis harmonic and grey profile move as much as
+  // between seeds) more than the law. So a model candidate runs on the base's loaded bed in a
+  // cell of its law (what the pour did with it is left to the bed-to-bed spread); with
+  // model_effects_from_pour, as a hidden effect really acts, the bed is poured with it.
+  // Instrument and imaging effects start after the load, before the first scan: the base's
+  // bed, restarted.
+  std::vector<EffectSetting> preparation, law, after_load;
   for (const EffectSetting& e : effects) {
     if (e.is_off()) continue;
     const EffectType* type = find_effect_type(e.name);
     if (type == nullptr) throw std::invalid_argument("diagnose: no effect named '" + e.name + "'");
-    const bool from_pour = type->stage == EffectStage::model || type->stage == EffectStage::preparation;
-    (from_pour ? preparation : after_load).push_back(e);
+    if (type->stage == EffectStage::preparation || (type->stage == EffectStage::model && params_.model_effects_from_pour))
+      preparation.push_back(e);
+    else if (type->stage == EffectStage::model)
+      law.push_back(e);
+    else
+      after_load.push_back(e);
   }
-  Prepared& p = prepared(preparation, seed);
+  Prepared& p = prepared(preparation, law, seed);
   const std::clock_t cpu_start = std::clock();
   Timeline timeline = p.timeline;
   timeline.actions[p.checkpoint + 1].action = ChangeEffects{after_load};

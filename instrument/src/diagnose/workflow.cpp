@@ -223,12 +223,16 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
       fit_options.lower = VectorXd::Constant(1, parameter.min);
       fit_options.upper = VectorXd::Constant(1, parameter.max);
       // A difference step well above the ensemble mean's noise: a fifth of the probe when the
-      // runs restart from the same beds (instrument and imaging effects), the probe's own step
-      // when each value pours beds of its own, whose paths part from the base's.
-      const bool own_beds = c.type->stage == EffectStage::model || c.type->stage == EffectStage::preparation;
+      // runs restart from the base's beds, the probe's own step when each value pours beds of
+      // its own (preparation effects), whose paths part from the base's.
+      const bool own_beds = c.type->stage == EffectStage::preparation;
       fit_options.difference_step = VectorXd::Constant(1, (own_beds ? 1.0 : 0.2) * (c.probe - parameter.off));
       fit_options.max_iterations = o.max_iterations;
       fit_options.relative_tolerance = 1e-3;
+      // Every trial is an ensemble of runs: stop once a step is a tenth of a standard error, and
+      // give a rejected step three shorter tries only.
+      fit_options.step_tolerance = 0.1;
+      fit_options.max_attempts = 3;
       const double start = std::clamp(parameter.off + score.alpha_hat, parameter.min, parameter.max);
       const analysis::ModelFit fit =
           analysis::fit_model(model, select(y, fitted), whitener, VectorXd::Constant(1, start), fit_options);

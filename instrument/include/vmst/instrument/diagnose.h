@@ -8,7 +8,7 @@
 // and loading the bed, runs once per seed: the timeline gets a checkpoint after the first
 // set_load, and every candidate restarts from it with its effects switched on there (an effect
 // that acts on the preparation is set in the protocol instead and gets a preparation of its
-// own). Observables of every (model, effects, seed) are cached in the work directory, so a
+// own; one that changes the contact law gets a cell of that law, restored from the base's bed). Observables of every (model, effects, seed) are cached in the work directory, so a
 // re-run, and every LM evaluation that revisits a point, costs nothing.
 #pragma once
 
@@ -39,13 +39,16 @@ analysis::Observables session_observables(const std::string& session, const anal
 
 // The library's candidates (is_candidate): instrument effects, switched on at the restart after
 // the first load; imaging effects, switched on there too, before the first scan (the DEM states
-// are the base's, only the scans differ); model and preparation effects, on a bed prepared with
-// them from the pour.
+// are the base's, only the scans differ); model effects in a cell of their contact law restarted
+// from the base's loaded bed; preparation effects on a bed poured with them.
 std::vector<std::string> library_candidates();
 
 struct SimulatorParams {
   std::string work_directory;  // cache/, prepared/ beds and the runs' scratch sessions
   int threads = 0;             // DEM threads; 0: dem's choice
+  // Model effects (contact law) poured with, as a hidden effect acts (true), or switched into
+  // the cell at the restart from the base's loaded bed (false: the candidates', see run_into).
+  bool model_effects_from_pour = false;
   bool verbose = false;        // a line per run on stderr
 };
 
@@ -72,6 +75,8 @@ class Simulator {
  private:
   struct Prepared;
   Prepared& prepared(const std::vector<EffectSetting>& preparation, std::uint64_t seed);
+  Prepared& prepared(const std::vector<EffectSetting>& preparation, const std::vector<EffectSetting>& law,
+                     std::uint64_t seed);
   void run_into(const std::vector<EffectSetting>& effects, std::uint64_t seed, const std::string& directory);
   std::string cache_key(const std::vector<EffectSetting>& effects, std::uint64_t seed) const;
 
