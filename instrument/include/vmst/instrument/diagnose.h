@@ -105,8 +105,9 @@ struct DiagnoseOptions {
   double probe_fraction = 0.05;        // a candidate's probe: off + this x (max - off) of its first parameter
   // Per effect, the probe value itself [SI] (overrides the fraction). Imaging blurs at about a
   // voxel (4.4 um on the tiny and short presets): a blur adds in quadrature to the nominal PSF,
-  // so well below it the signature is second order and a small probe sees noise.
-  std::map<std::string, double> probe = {{"detector_blur", 4e-6}, {"centre_of_rotation", 4e-6}};
+  // so well below it the signature is second order and a small probe sees noise. Beam hardening
+  // at the chapter's 50 kV: its off value is the monochromatic model, not a low voltage.
+  std::map<std::string, double> probe = {{"detector_blur", 4e-6}, {"centre_of_rotation", 4e-6}, {"beam_hardening", 50e3}};
   int fit_top = 2;                     // candidates fitted fully by LM
   int max_iterations = 4;              // of each LM fit
   std::vector<std::string> candidates; // empty: library_candidates()
