@@ -271,7 +271,7 @@ void Simulator::run_into(const std::vector<EffectSetting>& effects, std::uint64_
   ++runs_;
   if (params_.verbose)
     std::fprintf(stderr, "diagnose: run %d (seed %" PRIu64 ", %s): %.1f s CPU\n", runs_, seed,
-                 after_load.empty() && preparation.empty() ? "base" : describe(effects).c_str(),
+                 after_load.empty() && preparation.empty() && law.empty() ? "base" : describe(effects).c_str(),
                  double(std::clock() - cpu_start) / CLOCKS_PER_SEC);
 }
 
