@@ -38,12 +38,6 @@ MaterialLaws material_laws(const Material& material, const SampleModel& model, c
     glass.normal.f_adh = f_adh;
     glass.friction = dem::contact::glass_bead_friction(out.e_el, x50, model.friction);
     glass.friction.mu_r = model.rolling_friction;
-    // The rolling arm sqrt(2 r_eff xi) is the contact radius of the overlap the real glass would
-    // have under the same force: a softened contact overlaps (E / E_el)^(2/3) times more, which
-    // would lengthen the arm by (E / E_el)^(1/3) (6x at the quick preset) and let a chain of
-    // beads pinched between a fixed vane tip and the turning capillary lock instead of rolling
-    // out (the quick reference run's overlap fault).
-    glass.friction.mu_r_load = std::cbrt(out.e_el / material.youngs_modulus);
     glass.wall.mu = model.wall_friction;
     glass_laws.materials.push_back(glass);
     out.params = glass_laws;
