@@ -117,12 +117,10 @@ dem::TorsionCellGeometry cell_geometry(const Protocol& protocol, const ScaledExp
   dem::TorsionCellGeometry g;
   g.cylinder_radius = 0.5 * scaled.cell_diameter;
   // The chapter's 0.1 mm gap and 60 um vanes scaled with the cell, but never below the
-  // largest bead the DEM draws, x100 of its size table, not x90 (the chapter's gap is there "to
-  // avoid jamming of single particles": the capillary pinches a bead wider than the gap against
-  // a fixed lower vane's tip edge), and one x50 of vane. (Two of the largest beads, as
-  // the chapter's gap is, shortens the scaled cell's vanes so much that the band drops onto the
-  // lower piston: the round-trip test's band fell from the bulk to 13 um.)
-  g.gap = std::max(0.1e-3 * scaled.cell_scale, dem_sizes(sample.size).largest());
+  // largest bead (a narrower gap jams) and one x50 of vane. (Two of the largest beads, as the
+  // chapter's gap is, shortens the scaled cell's vanes so much that the band drops onto the lower
+  // piston: the round-trip test's band fell from the bulk to 13 um.)
+  g.gap = std::max(0.1e-3 * scaled.cell_scale, sample.size.largest());
   g.vane_height = std::max(60e-6 * scaled.cell_scale, x50);
   g.vane_thickness = std::max(40e-6 * scaled.cell_scale, x50);
   g.upper_z = scaled.fill_height;
