@@ -93,10 +93,7 @@ std::string report_json(const diagnose::DiagnoseReport& r, const std::string& se
 
 }  // namespace
 
-int run_diagnose(std::span<const std::string> raw_args) {
-  std::vector<std::string> args(raw_args.begin(), raw_args.end());
-  for (auto& a : args)
-    if (a == "-o") a = "--output";
+int run_diagnose(std::span<const std::string> args) {
   Options options("diagnose",
                   "Finds where a model and a measured session disagree, names the missing effect from the library "
                   "(or says 'unexplained'), fits it and shows the misfit before and after.",

@@ -9,10 +9,7 @@
 
 namespace vmst::cli {
 
-int run_export(std::span<const std::string> raw_args) {
-  std::vector<std::string> args(raw_args.begin(), raw_args.end());
-  for (auto& a : args)
-    if (a == "-o") a = "--output";
+int run_export(std::span<const std::string> args) {
   Options options("export", "Writes a session's tomograms as TIFF stacks, its particles and tracks as CSV, and "
                             "an XDMF file that ParaView opens.", args);
   const auto output = options.value("output", "export directory (-o); default: SESSION/export");

@@ -29,7 +29,7 @@ int run_hide(std::span<const std::string> raw_args) {
       }
       continue;
     }
-    args.push_back(a == "-o" ? "--output" : a);
+    args.push_back(a);
   }
   Options options("hide",
                   "Runs a protocol with effects hidden in it (--effect NAME:PARAM=VALUE[,...], repeatable; see "

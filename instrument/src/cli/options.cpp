@@ -9,7 +9,8 @@ namespace vmst::cli {
 
 Options::Options(std::string command, std::string summary, std::span<const std::string> args)
     : command_(std::move(command)), summary_(std::move(summary)) {
-  for (const auto& arg : args) args_.push_back({arg});
+  // -o is every command's short form of --output.
+  for (const auto& arg : args) args_.push_back({arg == "-o" ? "--output" : arg});
   for (auto& arg : args_) {
     if (arg.text == "--help" || arg.text == "-h") {
       wants_help_ = true;

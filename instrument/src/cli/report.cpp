@@ -11,10 +11,7 @@
 namespace vmst::cli {
 
 int run_report(std::span<const std::string> args) {
-  std::vector<std::string> rewritten(args.begin(), args.end());
-  for (auto& a : rewritten)
-    if (a == "-o") a = "--output";
-  Options options("report", "Writes an HTML report of a session (analysis, instrument log, 3D views).", rewritten);
+  Options options("report", "Writes an HTML report of a session (analysis, instrument log, 3D views).", args);
   const auto output = options.value("output", "report folder (-o); default: SESSION/report");
   const bool no_truth = options.flag("no-truth", "leave out the round-trip scores even when the session has a truth");
   const long width = options.integer_or("view-width", 420, "width of the 3D views [pixels]");

@@ -57,10 +57,7 @@ class ProgressCell final : public Cell {
 
 }  // namespace
 
-int run_run(std::span<const std::string> raw_args) {
-  std::vector<std::string> args(raw_args.begin(), raw_args.end());
-  for (auto& a : args)
-    if (a == "-o") a = "--output";
+int run_run(std::span<const std::string> args) {
   Options options("run", "Runs a protocol on the virtual instrument and writes a session directory.", args);
   const auto output = options.value("output", "session directory (-o); default: out/<protocol name>");
   const std::string preset_name = options.value_or("preset", "quick", "quick, standard or full");

@@ -22,10 +22,7 @@ namespace vmst::cli {
 
 using namespace vmst::instrument;
 
-int run_serve(std::span<const std::string> raw_args) {
-  std::vector<std::string> args(raw_args.begin(), raw_args.end());
-  for (auto& a : args)
-    if (a == "-o") a = "--output";
+int run_serve(std::span<const std::string> args) {
   Options options("serve", "Serves the virtual instrument over TCP (SCPI) and records the session.", args);
   const auto output = options.value("output", "session directory (-o); default: out/<protocol name>-served");
   const std::string preset_name = options.value_or("preset", "quick", "quick, standard, or tiny (tests)");
