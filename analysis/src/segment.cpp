@@ -34,6 +34,17 @@ constexpr std::uint16_t kInside = 65535;  // foreground before the distance tran
 constexpr std::uint16_t kMaxDistance2 = 65534;
 constexpr std::int32_t kContested = INT32_MIN;  // band voxel claimed by two particles
 
+// The queue-driven sweeps (flood, hole fill, grey band) wait on memory: each fetches the words of
+// the out-of-row face neighbours of the voxel kPrefetchAhead entries ahead in its queue.
+constexpr std::size_t kPrefetchAhead = 12;
+template <class T>
+inline void prefetch_neighbours(const T* data, std::size_t a, std::size_t n, std::size_t row, std::size_t plane) {
+  if (a >= plane) __builtin_prefetch(data + a - plane);
+  if (a + plane < n) __builtin_prefetch(data + a + plane);
+  if (a >= row) __builtin_prefetch(data + a - row);
+  if (a + row < n) __builtin_prefetch(data + a + row);
+}
+
 std::string join(const std::vector<std::string>& problems) {
   std::string text;
   for (const auto& p : problems) text += (text.empty() ? "" : "; ") + p;
@@ -509,12 +520,8 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
             seed(volume.index(i, j, k));
     const std::uint32_t row = std::uint32_t(nx), plane = std::uint32_t(nx * ny);
     for (std::size_t head = 0; head < queued; ++head) {
-      if (head + 12 < queued) {  // as in the flood below: fetch the neighbours ahead
-        const std::uint32_t a = queue[head + 12];
-        if (a >= plane) __builtin_prefetch(map.data() + a - plane);
-        if (a + plane < n) __builtin_prefetch(map.data() + a + plane);
-        if (a >= row) __builtin_prefetch(map.data() + a - row);
-        if (a + row < n) __builtin_prefetch(map.data() + a + row);
+      if (head + kPrefetchAhead < queued) {
+        prefetch_neighbours(map.data(), queue[head + kPrefetchAhead], n, row, plane);
       }
       const std::uint32_t p = queue[head];
       const std::uint32_t k = p / plane, rest = p - k * plane, j = rest / row, i = rest - j * row;
@@ -732,17 +739,12 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       if (k + 1 < nz) visit(p + plane32);
     };
     for (std::size_t level = 0; level < buckets.size(); ++level) {
-      // The flood waits on memory: fetch the label words of a voxel's neighbours a few voxels
-      // ahead (the bucket may grow while it is read, so its end is read again each time).
-      constexpr std::size_t kAhead = 12;
+      // The bucket may grow while it is read, so its end is read again each time.
       for (std::size_t head = 0; head < buckets[level].size(); ++head) {
-        if (head + kAhead < buckets[level].size()) {
-          const std::uint32_t a = buckets[level][head + kAhead];
+        if (head + kPrefetchAhead < buckets[level].size()) {
+          const std::uint32_t a = buckets[level][head + kPrefetchAhead];
           __builtin_prefetch(labels.data() + a);
-          if (a >= plane32) __builtin_prefetch(labels.data() + a - plane32);
-          if (a + plane32 < n) __builtin_prefetch(labels.data() + a + plane32);
-          if (a >= nx32) __builtin_prefetch(labels.data() + a - nx32);
-          if (a + nx32 < n) __builtin_prefetch(labels.data() + a + nx32);
+          prefetch_neighbours(labels.data(), a, n, nx32, plane32);
         }
         flood_from(buckets[level][head], level);
       }
@@ -801,12 +803,8 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     for (int layer = 0; layer < params.band_voxels; ++layer) {
       next.clear();
       for (std::size_t f = 0; f < front.size(); ++f) {
-        if (f + 12 < front.size()) {  // as in the flood: fetch the neighbours ahead
-          const std::uint32_t a = front[f + 12];
-          if (a >= plane32) __builtin_prefetch(labels.data() + a - plane32);
-          if (a + plane32 < n) __builtin_prefetch(labels.data() + a + plane32);
-          if (a >= nx32) __builtin_prefetch(labels.data() + a - nx32);
-          if (a + nx32 < n) __builtin_prefetch(labels.data() + a + nx32);
+        if (f + kPrefetchAhead < front.size()) {
+          prefetch_neighbours(labels.data(), front[f + kPrefetchAhead], n, nx32, plane32);
         }
         const std::uint32_t p = front[f];
         const std::int32_t l = labels[p];
