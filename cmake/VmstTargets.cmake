@@ -9,8 +9,12 @@ endif()
 if(VMST_SANITIZE)
   # -O1 as AddressSanitizer's documentation advises: the checks stay complete, and the suite
   # runs several times faster than at -O0 (the DEM tests took over 20 minutes there).
+  # -Wno-uninitialized: GCC 12's AVX-512 headers warn "'__Y' is used uninitialized" at -O1
+  # wherever Eigen transposes a packet (GCC bug 105593, _mm512_undefined_pd; fixed in GCC 13).
+  # The release build keeps the warning; disabling AVX-512 here instead would leave the
+  # hand-written AVX-512 kernels (xray backprojection) unchecked by the sanitizers.
   target_compile_options(vmst_warnings INTERFACE -O1 -fsanitize=address,undefined
-                         -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+                         -fno-omit-frame-pointer -fno-sanitize-recover=undefined -Wno-uninitialized)
   target_link_options(vmst_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
