@@ -21,6 +21,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "segment_sweep.h"
 #include "vmst/analysis/filter.h"
 
 #ifdef _OPENMP
@@ -32,18 +33,8 @@ namespace {
 
 constexpr std::uint16_t kInside = 65535;  // foreground before the distance transform
 constexpr std::uint16_t kMaxDistance2 = 65534;
-constexpr std::int32_t kContested = INT32_MIN;  // band voxel claimed by two particles
-
-// The queue-driven sweeps (flood, hole fill, grey band) wait on memory: each fetches the words of
-// the out-of-row face neighbours of the voxel kPrefetchAhead entries ahead in its queue.
-constexpr std::size_t kPrefetchAhead = 12;
-template <class T>
-inline void prefetch_neighbours(const T* data, std::size_t a, std::size_t n, std::size_t row, std::size_t plane) {
-  if (a >= plane) __builtin_prefetch(data + a - plane);
-  if (a + plane < n) __builtin_prefetch(data + a + plane);
-  if (a >= row) __builtin_prefetch(data + a - row);
-  if (a + row < n) __builtin_prefetch(data + a + row);
-}
+using sweep::kContested;
+using sweep::kNotForeground;
 
 std::string join(const std::vector<std::string>& problems) {
   std::string text;
@@ -453,6 +444,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   const double mask_radius =
       0.5 * (std::isnan(params.mask_diameter) ? params.particle_diameter : params.mask_diameter) / v;
   const SampleRows rows = sample_rows(volume, params);
+  const sweep::Grid grid{std::uint32_t(nx), std::uint32_t(ny), std::uint32_t(nz)};
   const double psf = params.psf_sigma / v;
   // Voxel integration adds the variance of a unit box (1/12) to the optical blur.
   const double sigma_raw = std::sqrt(psf * psf + 1.0 / 12.0);
@@ -470,7 +462,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   // buffer and the label volume: each is dead before the next begins, and on this machine's
   // VM the first touch of fresh pages cost as much CPU as the work done in them.
   const CorrelationLayout layout = correlation_layout(volume.dims, mask_radius);
-  const std::size_t scratch_bytes = std::max(layout.floats(), n) * sizeof(float);
+  const std::size_t scratch_bytes = std::max(layout.floats(), sweep::queue_slots(n)) * sizeof(float);
   const auto scratch = huge_block(scratch_bytes);
   const auto map_block = huge_block(n * sizeof(std::uint16_t));
   const std::span<std::uint16_t> map(::new (map_block.get()) std::uint16_t[n], n);
@@ -505,33 +497,12 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   std::vector<std::uint32_t> hole_voxels;
   if (params.fill_holes) {
     constexpr std::uint16_t kUnvisited = 1;
-    for (auto& m : map) m = m ? kInside : kUnvisited;
-    // The queue lives in the scratch block: each background voxel enters it once, so n slots
-    // suffice and it never grows.
-    std::uint32_t* const queue = ::new (scratch.get()) std::uint32_t[n];
-    std::size_t queued = 0;
-    auto seed = [&](std::size_t p) {
-      if (map[p] == kUnvisited) map[p] = 0, queue[queued++] = static_cast<std::uint32_t>(p);
-    };
-    for (std::size_t k = 0; k < nz; ++k)
-      for (std::size_t j = 0; j < ny; ++j)
-        for (std::size_t i = 0; i < nx; ++i)
-          if (i == 0 || j == 0 || k == 0 || i + 1 == nx || j + 1 == ny || k + 1 == nz)
-            seed(volume.index(i, j, k));
-    const std::uint32_t row = std::uint32_t(nx), plane = std::uint32_t(nx * ny);
-    for (std::size_t head = 0; head < queued; ++head) {
-      if (head + kPrefetchAhead < queued) {
-        prefetch_neighbours(map.data(), queue[head + kPrefetchAhead], n, row, plane);
-      }
-      const std::uint32_t p = queue[head];
-      const std::uint32_t k = p / plane, rest = p - k * plane, j = rest / row, i = rest - j * row;
-      if (i > 0) seed(p - 1);
-      if (i + 1 < nx) seed(p + 1);
-      if (j > 0) seed(p - nx);
-      if (j + 1 < ny) seed(p + nx);
-      if (k > 0) seed(p - nx * ny);
-      if (k + 1 < nz) seed(p + nx * ny);
-    }
+#pragma omp parallel for schedule(static)
+    for (std::size_t p = 0; p < n; ++p) map[p] = map[p] ? kInside : kUnvisited;
+    // The queue lives in the scratch block (it is dead between the smoothed image and the FFT).
+    const std::size_t slots = sweep::queue_slots(n);
+    sweep::clear_border_connected(map, grid, kUnvisited,
+                                  std::span<std::uint32_t>(::new (scratch.get()) std::uint32_t[slots], slots));
     for (std::size_t p = 0; p < n; ++p)
       if (map[p] == kUnvisited) map[p] = kInside, hole_voxels.push_back(static_cast<std::uint32_t>(p));
   }
@@ -694,62 +665,30 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   }
   std::sort(markers.begin(), markers.end());  // labels in scan order, as before
   // While flooding, a voxel's label word holds what the flood asks of it, so each neighbour
-  // costs one random read (the flood waits on memory: a level's voxels lie on shells all over
-  // the volume): kNotForeground on the background, -1 - level on foreground not yet reached,
-  // the label once reached. Levels are the squared distances, highest first.
-  constexpr std::int32_t kNotForeground = INT32_MIN + 1;
+  // costs one random read: kNotForeground on the background, -1 - level on foreground not yet
+  // reached, the label once reached. Levels are the squared distances, highest first.
   const std::span<std::int32_t> labels(::new (scratch.get()) std::int32_t[n], n);
   std::uint16_t max_d2 = 0;
 #pragma omp parallel for schedule(static) reduction(max : max_d2)
   for (std::size_t p = 0; p < n; ++p) max_d2 = std::max(max_d2, map[p]);
   std::vector<std::size_t> level_count(std::size_t(max_d2) + 1, 0);
-  for (std::size_t p = 0; p < n; ++p) {
-    const std::int32_t level = std::int32_t(max_d2) - std::int32_t(map[p]);
-    labels[p] = map[p] ? -1 - level : kNotForeground;
-    level_count[std::size_t(level)] += map[p] != 0;
+#pragma omp parallel
+  {
+    std::vector<std::size_t> count(level_count.size(), 0);
+#pragma omp for schedule(static) nowait
+    for (std::size_t p = 0; p < n; ++p) {
+      const std::int32_t level = std::int32_t(max_d2) - std::int32_t(map[p]);
+      labels[p] = map[p] ? -1 - level : kNotForeground;
+      count[std::size_t(level)] += map[p] != 0;
+    }
+#pragma omp critical
+    for (std::size_t b = 0; b < count.size(); ++b) level_count[b] += count[b];
   }
   auto is_unreached = [](std::int32_t l) { return l < 0 && l != kNotForeground; };
-  std::int32_t next_label = 0;
-  const std::uint32_t nx32 = std::uint32_t(nx), plane32 = std::uint32_t(nx * ny);  // 32-bit index arithmetic
+  if (markers.size() >= std::size_t(sweep::kMaxLabel)) throw std::runtime_error("segment: too many markers");
+  sweep::flood_markers(labels, grid, markers, 1, level_count);
+  std::int32_t next_label = std::int32_t(markers.size());
   {
-    // Most voxels wait in the bucket of their own level: reserving those sizes avoids the
-    // doubling copies (reserved pages are only touched, so counted, when filled).
-    std::vector<std::vector<std::uint32_t>> buckets(level_count.size());
-    for (std::size_t b = 0; b < buckets.size(); ++b) buckets[b].reserve(level_count[b]);
-    for (auto m : markers) {
-      buckets[std::size_t(-1 - labels[m])].push_back(m);
-      labels[m] = ++next_label;
-    }
-    auto flood_from = [&](std::uint32_t p, std::size_t level) {
-      // 32-bit division: the volume is below 2^32 voxels, and this runs once per voxel.
-      const std::uint32_t k = p / plane32, rest = p - k * plane32, j = rest / nx32, i = rest - j * nx32;
-      const std::int32_t l = labels[p];
-      auto visit = [&](std::uint32_t q) {
-        const std::int32_t lq = labels[q];
-        if (is_unreached(lq)) {
-          labels[q] = l;
-          buckets[std::max(level, std::size_t(-1 - lq))].push_back(q);
-        }
-      };
-      if (i > 0) visit(p - 1);
-      if (i + 1 < nx) visit(p + 1);
-      if (j > 0) visit(p - nx32);
-      if (j + 1 < ny) visit(p + nx32);
-      if (k > 0) visit(p - plane32);
-      if (k + 1 < nz) visit(p + plane32);
-    };
-    for (std::size_t level = 0; level < buckets.size(); ++level) {
-      // The bucket may grow while it is read, so its end is read again each time.
-      for (std::size_t head = 0; head < buckets[level].size(); ++head) {
-        if (head + kPrefetchAhead < buckets[level].size()) {
-          const std::uint32_t a = buckets[level][head + kPrefetchAhead];
-          __builtin_prefetch(labels.data() + a);
-          prefetch_neighbours(labels.data(), a, n, nx32, plane32);
-        }
-        flood_from(buckets[level][head], level);
-      }
-      std::vector<std::uint32_t>().swap(buckets[level]);
-    }
     // Foreground components no marker reached (hollow shells with a weak correlation, small
     // fragments) get one label each; the size filter decides on them.
     std::vector<std::uint32_t> component;
@@ -786,51 +725,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   // 6. Grey tail: each label grows band_voxels into the background, one layer at a time from
   //    the label surfaces. A voxel reached by two labels in the same layer is contested and
   //    given to neither: any tie rule would shift both centres the same way.
-  {
-    std::vector<std::uint32_t> front;
-    for (std::size_t k = 0; k < nz; ++k)
-      for (std::size_t j = 0; j < ny; ++j)
-        for (std::size_t i = 0, p = volume.index(0, j, k); i < nx; ++i, ++p) {
-          if (!map[p]) continue;
-          const bool surface = (i > 0 && !map[p - 1]) || (i + 1 < nx && !map[p + 1]) ||
-                               (j > 0 && !map[p - nx]) || (j + 1 < ny && !map[p + nx]) ||
-                               (k > 0 && !map[p - nx * ny]) || (k + 1 < nz && !map[p + nx * ny]);
-          if (surface) front.push_back(static_cast<std::uint32_t>(p));
-        }
-    // Within a layer a newly reached voxel holds -label; a second, different label makes it
-    // contested. The outcome does not depend on the visiting order.
-    std::vector<std::uint32_t> next;
-    for (int layer = 0; layer < params.band_voxels; ++layer) {
-      next.clear();
-      for (std::size_t f = 0; f < front.size(); ++f) {
-        if (f + kPrefetchAhead < front.size()) {
-          prefetch_neighbours(labels.data(), front[f + kPrefetchAhead], n, nx32, plane32);
-        }
-        const std::uint32_t p = front[f];
-        const std::int32_t l = labels[p];
-        const std::uint32_t k = p / plane32, rest = p - k * plane32, j = rest / nx32, i = rest - j * nx32;
-        // Foreground and earlier layers hold positive labels: left alone.
-        auto visit = [&](std::uint32_t q) {
-          const std::int32_t lq = labels[q];
-          if (lq == 0) {
-            labels[q] = -l;
-            next.push_back(q);
-          } else if (lq < 0 && lq != kContested && lq != -l) {
-            labels[q] = kContested;
-          }
-        };
-        if (i > 0) visit(p - 1);
-        if (i + 1 < nx) visit(p + 1);
-        if (j > 0) visit(p - nx32);
-        if (j + 1 < ny) visit(p + nx32);
-        if (k > 0) visit(p - plane32);
-        if (k + 1 < nz) visit(p + plane32);
-      }
-      front.clear();
-      for (auto q : next)
-        if (labels[q] != kContested) labels[q] = -labels[q], front.push_back(q);
-    }
-  }
+  sweep::grow_band(labels, map, grid, params.band_voxels);
   for (auto p : hole_voxels) labels[p] = -labels[p];  // negative: a filled hole of |label|
 
   // 7. Grey levels refined on the segmentation: background from voxels beyond every band,

@@ -113,6 +113,37 @@ TEST(Segment, SizeFilterRemovesArtefactsAndDeterministicOverThreads) {
   EXPECT_NEAR(mean_sphericity, 1.0, 0.03);
 }
 
+TEST(Segment, LabelsAreTheSameForOneTwoAndThreeThreads) {
+  // A dense, noisy packing large enough that the flood's fronts are shared out over the threads
+  // (fronts above 4096 voxels), with hollow beads for the hole fill: ties at every neck, and
+  // three threads on two cores interleave the claims differently on every run.
+  auto s = synthetic::pack_box({128, 128, 128}, kD, 520, 3.0, 17);
+  for (std::size_t i = 0; i < s.size(); i += 7) s[i].hollow = 0.5 * s[i].r;
+  synthetic::Imaging im;
+  im.cnr = 3;
+  const Volume v = synthetic::render(s, {128, 128, 128}, kVoxel, im);
+  SegmentParams p = params();
+  p.keep_labels = true;
+  const int threads = omp_get_max_threads();
+  std::vector<Segmentation> runs;
+  for (int t : {1, 2, 3}) {
+    omp_set_num_threads(t);
+    runs.push_back(segment(v, p));
+  }
+  omp_set_num_threads(threads);
+  ASSERT_GT(runs[0].particles.size(), 500u);
+  for (std::size_t r = 1; r < runs.size(); ++r) {
+    EXPECT_EQ(runs[0].labels, runs[r].labels) << r + 1 << " threads";
+    EXPECT_EQ(runs[0].voxel_count, runs[r].voxel_count) << r + 1 << " threads";
+    ASSERT_EQ(runs[0].particles.size(), runs[r].particles.size());
+    for (std::size_t i = 0; i < runs[0].particles.size(); ++i) {
+      EXPECT_EQ(runs[0].particles.id[i], runs[r].particles.id[i]);
+      // The per-label grey sums are merged in thread order: equal to rounding.
+      EXPECT_NEAR(runs[0].particles.z[i], runs[r].particles.z[i], 1e-12);
+    }
+  }
+}
+
 TEST(Segment, RejectsBadParameters) {
   SegmentParams p = params();
   p.particle_diameter = -1;

@@ -1,0 +1,314 @@
+#include "segment_sweep.h"
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <stdexcept>
+#include <vector>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace vmst::analysis::sweep {
+namespace {
+
+int thread_count() {
+#ifdef _OPENMP
+  return omp_get_max_threads();
+#else
+  return 1;
+#endif
+}
+
+int thread_id() {
+#ifdef _OPENMP
+  return omp_get_thread_num();
+#else
+  return 0;
+#endif
+}
+
+// The sweeps wait on memory (a front's voxels lie on shells all over the volume): each fetches
+// the words of the out-of-row face neighbours of the voxel kPrefetchAhead entries ahead.
+constexpr std::size_t kPrefetchAhead = 12;
+constexpr std::size_t kQueueChunk = 4096;  // hole fill queue chunk [voxels]
+constexpr std::size_t kSerialFront = 4096;  // flood fronts smaller than this run on one thread
+template <class T>
+inline void prefetch_around(const T* data, std::uint32_t a, const Grid& g) {
+  const std::size_t n = g.size(), row = g.nx, plane = std::size_t(g.nx) * g.ny;
+  __builtin_prefetch(data + a);
+  if (a >= plane) __builtin_prefetch(data + a - plane);
+  if (a + plane < n) __builtin_prefetch(data + a + plane);
+  if (a >= row) __builtin_prefetch(data + a - row);
+  if (a + row < n) __builtin_prefetch(data + a + row);
+}
+
+inline std::array<std::int32_t, 3> coordinates(std::uint32_t p, const Grid& g) {
+  const std::uint32_t plane = g.nx * g.ny;
+  const std::uint32_t k = p / plane, rest = p - k * plane, j = rest / g.nx, i = rest - j * g.nx;
+  return {std::int32_t(i), std::int32_t(j), std::int32_t(k)};
+}
+
+template <class F>
+inline void for_each_face_neighbour(std::uint32_t p, const Grid& g, F&& visit) {
+  const std::uint32_t plane = g.nx * g.ny;
+  const std::uint32_t k = p / plane, rest = p - k * plane, j = rest / g.nx, i = rest - j * g.nx;
+  if (i > 0) visit(p - 1);
+  if (i + 1 < g.nx) visit(p + 1);
+  if (j > 0) visit(p - g.nx);
+  if (j + 1 < g.ny) visit(p + g.nx);
+  if (k > 0) visit(p - plane);
+  if (k + 1 < g.nz) visit(p + plane);
+}
+
+// A front held as one list per thread (each thread appends only to its own). Every thread of
+// the team calls sweep(), which shares all lists' entries out over the team; the calls return
+// together.
+struct Front {
+  std::vector<std::vector<std::uint32_t>> lists;
+  explicit Front(int threads) : lists(std::size_t(threads)) {}
+  // Shared total, read by all threads between two barriers.
+  std::size_t size() const {
+    std::size_t total = 0;
+    for (const auto& l : lists) total += l.size();
+    return total;
+  }
+  template <class T, class F>
+  void sweep(const T* words, const Grid& g, F&& from) const {
+    for (const auto& l : lists) {
+#pragma omp for schedule(dynamic, 1024) nowait
+      for (std::size_t e = 0; e < l.size(); ++e) {
+        if (e + kPrefetchAhead < l.size()) prefetch_around(words, l[e + kPrefetchAhead], g);
+        from(l[e]);
+      }
+    }
+#pragma omp barrier
+  }
+};
+
+// Boundary voxels of the grid, slice k (all of slice 0 and nz - 1, the rim of the others).
+template <class F>
+void for_each_border_voxel(const Grid& g, std::uint32_t k, F&& f) {
+  const std::uint32_t row = g.nx, plane = g.nx * g.ny;
+  for (std::uint32_t j = 0; j < g.ny; ++j) {
+    const std::uint32_t start = k * plane + j * row;
+    if (k == 0 || k + 1 == g.nz || j == 0 || j + 1 == g.ny) {
+      for (std::uint32_t i = 0; i < g.nx; ++i) f(start + i);
+    } else {
+      f(start);
+      if (g.nx > 1) f(start + g.nx - 1);
+    }
+  }
+}
+
+}  // namespace
+
+void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const std::uint32_t> seeds,
+                   std::int32_t first_label, std::span<const std::size_t> level_count) {
+  const std::size_t levels = level_count.size();
+  // Claimed in the current front: kClaimBase + label, below every word of a voxel not yet
+  // reached (-1 - level >= -65536), so the smallest label is the smallest word.
+  constexpr std::int32_t kClaimBase = kNotForeground + 1;
+  constexpr std::int32_t kClaimTop = kClaimBase + kMaxLabel;
+  auto is_unreached = [](std::int32_t w) { return w < 0 && w > kClaimTop; };
+  auto is_claim = [](std::int32_t w) { return w > kNotForeground && w <= kClaimTop; };
+
+  const int threads = thread_count();
+  struct Lists {
+    std::vector<std::vector<std::uint32_t>> bucket;  // per level: voxels reached from a higher one
+    std::vector<std::uint32_t> claimed;              // claimed in this front
+  };
+  std::vector<Lists> own(static_cast<std::size_t>(threads));
+  for (auto& o : own) {
+    // Most voxels wait in the bucket of their own level: reserving those sizes avoids the
+    // doubling copies (reserved pages are only touched, so counted, when filled).
+    o.bucket.resize(levels);
+    for (std::size_t b = 0; b < levels; ++b) o.bucket[b].reserve(level_count[b]);
+  }
+  for (std::size_t s = 0; s < seeds.size(); ++s) {
+    const std::uint32_t m = seeds[s];
+    own[0].bucket[std::size_t(-1 - labels[m])].push_back(m);
+    labels[m] = first_label + std::int32_t(s);
+  }
+  // The tie rule: of two labels reaching q in the same front, the one whose seed is nearer to q
+  // (then the smaller). Nearest seed splits a neck between two beads at its middle; the smaller
+  // label alone gave every tie to the bead below (labels follow the scan), and the centres of a
+  // packing rose by 0.06 voxel.
+  std::vector<std::array<std::int32_t, 3>> seed_at(seeds.size());
+  for (std::size_t s = 0; s < seeds.size(); ++s) seed_at[s] = coordinates(seeds[s], grid);
+  auto is_nearer = [&](std::int32_t a, std::int32_t b, std::uint32_t q) {
+    const auto c = coordinates(q, grid);
+    auto distance2 = [&](std::int32_t l) {
+      const auto& m = seed_at[std::size_t(l - first_label)];
+      const std::int64_t di = m[0] - c[0], dj = m[1] - c[1], dk = m[2] - c[2];
+      return di * di + dj * dj + dk * dk;
+    };
+    const std::int64_t da = distance2(a), db = distance2(b);
+    return da < db || (da == db && a < b);
+  };
+  // Claims p's neighbours for p's label; the voxels claimed go to `next` (this level) or to
+  // the bucket of their own level.
+  auto flood_from = [&](std::uint32_t p, std::size_t level, Lists& mine, std::vector<std::uint32_t>& next) {
+    const std::int32_t claim = kClaimBase + labels[p];  // p's label is final
+    for_each_face_neighbour(p, grid, [&](std::uint32_t q) {
+      std::atomic_ref<std::int32_t> word(labels[q]);
+      std::int32_t w = word.load(std::memory_order_relaxed);
+      for (;;) {
+        if (is_unreached(w)) {
+          if (!word.compare_exchange_weak(w, claim, std::memory_order_relaxed)) continue;
+          const std::size_t own_level = std::size_t(-1 - w);
+          (own_level > level ? mine.bucket[own_level] : next).push_back(q);
+          mine.claimed.push_back(q);
+          return;
+        }
+        if (is_claim(w) && w != claim && is_nearer(claim - kClaimBase, w - kClaimBase, q)) {
+          if (word.compare_exchange_weak(w, claim, std::memory_order_relaxed)) return;
+          continue;
+        }
+        return;
+      }
+    });
+  };
+  // The front is done: its claims become labels.
+  auto settle = [&](Lists& mine) {
+    for (auto q : mine.claimed) labels[q] -= kClaimBase;
+    mine.claimed.clear();
+  };
+  Front front(threads), next(threads);
+
+#pragma omp parallel num_threads(threads)
+  {
+    const std::size_t t = std::size_t(thread_id());
+    Lists& mine = own[t];
+    for (std::size_t level = 0; level < levels; ++level) {
+      if (level_count[level] == 0) continue;  // (the same for all threads)
+#pragma omp barrier
+      // (Every thread has read the last front's size before any front list changes.)
+      front.lists[t].swap(mine.bucket[level]);
+      std::vector<std::uint32_t>().swap(mine.bucket[level]);
+      for (;;) {
+#pragma omp barrier
+        const std::size_t size = front.size();
+        if (size == 0) break;
+        if (size < kSerialFront) {
+          // The level's last fronts are small (a plateau's rim): one thread floods them all,
+          // so they cost two barriers, not one each. Same fronts, same rule, same labels.
+#pragma omp barrier
+          // (All threads have read the size before the single thread empties the lists.)
+#pragma omp single
+          {
+            std::vector<std::uint32_t> current, following;
+            for (auto& l : front.lists) current.insert(current.end(), l.begin(), l.end()), l.clear();
+            while (!current.empty()) {
+              for (auto p : current) flood_from(p, level, mine, following);
+              settle(mine);
+              current.swap(following);
+              following.clear();
+            }
+          }
+          break;
+        }
+        front.sweep(labels.data(), grid, [&](std::uint32_t p) { flood_from(p, level, mine, next.lists[t]); });
+        settle(mine);
+        front.lists[t].clear();
+        front.lists[t].swap(next.lists[t]);
+      }
+    }
+  }
+}
+
+std::size_t queue_slots(std::size_t voxels) {
+  return voxels + std::size_t(thread_count()) * kQueueChunk;
+}
+
+void clear_border_connected(std::span<std::uint16_t> map, Grid grid, std::uint16_t unvisited,
+                            std::span<std::uint32_t> queue_space) {
+  // Reach is a set: no fronts and no barriers are needed. Each thread floods from its share of
+  // the border until its own queue runs dry; the queues are chunks of queue_space, taken as
+  // they fill (each voxel is queued once, so voxels + one part-filled chunk per thread suffice).
+  if (queue_space.size() < queue_slots(grid.size()))
+    throw std::invalid_argument("segment: hole fill queue space too small");
+  std::atomic<std::size_t> chunks_taken{0};
+#pragma omp parallel
+  {
+    std::vector<std::size_t> chunks;  // starts of this thread's chunks, in order
+    std::size_t read_chunk = 0, read_at = 0, write_at = kQueueChunk;
+    auto claim = [&](std::uint32_t q) {
+      std::atomic_ref<std::uint16_t> word(map[q]);
+      std::uint16_t expected = unvisited;
+      if (word.load(std::memory_order_relaxed) != unvisited ||
+          !word.compare_exchange_strong(expected, 0, std::memory_order_relaxed))
+        return;
+      if (write_at == kQueueChunk) {
+        chunks.push_back(chunks_taken.fetch_add(1, std::memory_order_relaxed) * kQueueChunk);
+        write_at = 0;
+      }
+      queue_space[chunks.back() + write_at++] = q;
+    };
+#pragma omp for schedule(static) nowait
+    for (std::uint32_t k = 0; k < grid.nz; ++k) for_each_border_voxel(grid, k, claim);
+    for (;;) {
+      const bool is_last = read_chunk + 1 >= chunks.size();
+      const std::size_t end = is_last ? write_at : kQueueChunk;
+      if (read_chunk >= chunks.size() || (is_last && read_at == end)) break;
+      if (read_at == end) {
+        ++read_chunk, read_at = 0;
+        continue;
+      }
+      const std::uint32_t* chunk = queue_space.data() + chunks[read_chunk];
+      if (read_at + kPrefetchAhead < end) prefetch_around(map.data(), chunk[read_at + kPrefetchAhead], grid);
+      for_each_face_neighbour(chunk[read_at++], grid, claim);
+    }
+  }
+}
+
+void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> map, Grid grid, int layers) {
+  const int threads = thread_count();
+  Front front(threads), next(threads);
+#pragma omp parallel num_threads(threads)
+  {
+    const std::size_t t = std::size_t(thread_id());
+    const std::uint32_t row = grid.nx, plane = grid.nx * grid.ny;
+    // The labels' surfaces: foreground voxels with a background face neighbour.
+#pragma omp for schedule(static)
+    for (std::uint32_t k = 0; k < grid.nz; ++k)
+      for (std::uint32_t j = 0; j < grid.ny; ++j)
+        for (std::uint32_t i = 0, p = k * plane + j * row; i < grid.nx; ++i, ++p) {
+          if (!map[p]) continue;
+          const bool surface = (i > 0 && !map[p - 1]) || (i + 1 < grid.nx && !map[p + 1]) ||
+                               (j > 0 && !map[p - row]) || (j + 1 < grid.ny && !map[p + row]) ||
+                               (k > 0 && !map[p - plane]) || (k + 1 < grid.nz && !map[p + plane]);
+          if (surface) front.lists[t].push_back(p);
+        }
+    // Within a layer a newly reached voxel holds -label; a second, different label makes it
+    // contested. Foreground and earlier layers hold positive labels: left alone.
+    for (int layer = 0; layer < layers; ++layer) {
+#pragma omp barrier
+      front.sweep(labels.data(), grid, [&](std::uint32_t p) {
+        const std::int32_t l = labels[p];
+        for_each_face_neighbour(p, grid, [&](std::uint32_t q) {
+          std::atomic_ref<std::int32_t> word(labels[q]);
+          std::int32_t w = word.load(std::memory_order_relaxed);
+          for (;;) {
+            if (w == 0) {
+              if (!word.compare_exchange_weak(w, -l, std::memory_order_relaxed)) continue;
+              next.lists[t].push_back(q);
+              return;
+            }
+            if (w < 0 && w != kContested && w != -l) {
+              if (!word.compare_exchange_weak(w, kContested, std::memory_order_relaxed)) continue;
+            }
+            return;
+          }
+        });
+      });
+      front.lists[t].clear();
+      for (auto q : next.lists[t])
+        if (labels[q] != kContested) labels[q] = -labels[q], front.lists[t].push_back(q);
+      next.lists[t].clear();
+    }
+  }
+}
+
+}  // namespace vmst::analysis::sweep

@@ -1,0 +1,49 @@
+// The segmentation's three queue-driven sweeps over a voxel grid (6-connected), parallel and
+// deterministic: the marker flood of the watershed, the hole fill's reach from the border and
+// the grey band grown around the labels. Each runs front by front; within a front the threads
+// claim voxels with atomic compare-exchange, and a voxel claimed twice in one front is decided
+// by a rule that does not depend on the order of the claims, so the result is the same for any
+// number of threads (test: segment_details_test, labels for 1 and 2 threads).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <span>
+
+namespace vmst::analysis::sweep {
+
+// Label words shared with segment.cpp.
+constexpr std::int32_t kContested = std::numeric_limits<std::int32_t>::min();  // band voxel of two labels
+constexpr std::int32_t kNotForeground = kContested + 1;
+constexpr std::int32_t kMaxLabel = std::int32_t(1) << 30;  // labels are 1 .. kMaxLabel - 1
+
+struct Grid {
+  std::uint32_t nx = 0, ny = 0, nz = 0;  // below 2^32 voxels in all: 32-bit index arithmetic
+  std::size_t size() const { return std::size_t(nx) * ny * nz; }
+};
+
+// Marker-based priority flood (the watershed). On entry a foreground voxel not yet reached holds
+// -1 - level (level 0 is flooded first), the background kNotForeground, and nothing else is
+// touched. Seed s (a foreground voxel) gets label first_label + s and starts at its own level.
+// Levels are flooded in order; within a level, front by front from the voxels already reached:
+// a voxel goes to the first front that reaches it, and among the labels reaching it in that
+// front to the one whose seed is nearest (then the smallest label). A voxel reached from a higher level waits for its own; one of a lower
+// (or the same) level is flooded in the current one.
+void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const std::uint32_t> seeds,
+                   std::int32_t first_label, std::span<const std::size_t> level_count);
+
+// Hole fill's reach: every voxel holding `unvisited` that is connected through such voxels to
+// the grid's border is set to 0; the others keep `unvisited` (they are holes). The queues live
+// in queue_space, at least queue_slots(grid.size()) words (for this many threads).
+std::size_t queue_slots(std::size_t voxels);
+void clear_border_connected(std::span<std::uint16_t> map, Grid grid, std::uint16_t unvisited,
+                            std::span<std::uint32_t> queue_space);
+
+// Grey band: each positive label grows `layers` voxels into the background (label 0, where
+// map is 0), one layer at a time from the label surfaces; a voxel reached by two labels in the
+// same layer becomes kContested, given to neither. Negative words other than those of the
+// band's own layer are left alone.
+void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> map, Grid grid, int layers);
+
+}  // namespace vmst::analysis::sweep
