@@ -107,6 +107,24 @@ void for_each_sample_voxel(const float* image, std::array<std::size_t, 3> dims, 
     }
 }
 
+// Indices p = 0, step, 2 step, ... below n with keep(p), in increasing order, found on all
+// threads (each scans one block; the blocks are joined in order).
+template <typename Keep>
+std::vector<std::uint32_t> indices_where(std::size_t n, std::size_t step, Keep keep) {
+  const std::size_t count = (n + step - 1) / step;
+  std::vector<std::vector<std::uint32_t>> parts(static_cast<std::size_t>(omp_get_max_threads()));
+#pragma omp parallel num_threads(int(parts.size()))
+  {
+    auto& part = parts[std::size_t(omp_get_thread_num())];
+#pragma omp for schedule(static)
+    for (std::size_t c = 0; c < count; ++c)
+      if (keep(c * step)) part.push_back(std::uint32_t(c * step));
+  }
+  std::vector<std::uint32_t> all;
+  for (auto& part : parts) all.insert(all.end(), part.begin(), part.end());
+  return all;
+}
+
 // A first background level for the voxels outside the container, before the levels are
 // estimated: the mean of the sample voxels below the sample's mean (pores and particle rims).
 double provisional_background(const float* image, std::array<std::size_t, 3> dims, const SampleRows& rows) {
@@ -124,15 +142,30 @@ double provisional_background(const float* image, std::array<std::size_t, 3> dim
 std::pair<double, double> estimate_levels(const float* image, std::array<std::size_t, 3> dims,
                                           const SampleRows& rows) {
   float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
-  for_each_sample_voxel(image, dims, rows, [&](float v) {
-    lo = std::min(lo, v);
-    hi = std::max(hi, v);
-  });
+  const auto [nx, ny, nz] = dims;
+#pragma omp parallel for schedule(static) reduction(min : lo) reduction(max : hi)
+  for (std::size_t k = rows.k_begin; k < rows.k_end; ++k)
+    for (std::size_t j = 0; j < ny; ++j) {
+      const float* row = image + (k * ny + j) * nx;
+      for (std::size_t i = rows.begin[j]; i < rows.end[j]; ++i) lo = std::min(lo, row[i]), hi = std::max(hi, row[i]);
+    }
   if (!(lo < hi)) throw std::invalid_argument("segment: the sample region holds no contrast");
   constexpr int kBins = 1024;
   std::vector<double> hist(kBins, 0.0);
   const double scale = (kBins - 1) / std::max(1e-30, double(hi - lo));
-  for_each_sample_voxel(image, dims, rows, [&](float v) { hist[static_cast<int>((v - lo) * scale)] += 1.0; });
+  // Counts, so the sum over threads is exact in any order.
+#pragma omp parallel
+  {
+    std::vector<double> own(kBins, 0.0);
+#pragma omp for schedule(static) nowait
+    for (std::size_t k = rows.k_begin; k < rows.k_end; ++k)
+      for (std::size_t j = 0; j < ny; ++j) {
+        const float* row = image + (k * ny + j) * nx;
+        for (std::size_t i = rows.begin[j]; i < rows.end[j]; ++i) own[static_cast<int>((row[i] - lo) * scale)] += 1.0;
+      }
+#pragma omp critical
+    for (int b = 0; b < kBins; ++b) hist[b] += own[b];
+  }
   double total = 0, sum_all = 0;
   for (int b = 0; b < kBins; ++b) total += hist[b], sum_all += b * hist[b];
   double w0 = 0, sum0 = 0, best = -1;
@@ -469,7 +502,9 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   double bg = params.background, fg = params.foreground;
   {
     const std::span<float> smooth(::new (scratch.get()) float[n], n);
-    std::copy(volume.data.begin(), volume.data.end(), smooth.begin());
+#pragma omp parallel for schedule(static)
+    for (std::size_t k = 0; k < nz; ++k)
+      std::memcpy(smooth.data() + k * nx * ny, volume.data.data() + k * nx * ny, nx * ny * sizeof(float));
     if (!rows.is_whole) {
       const float outside =
           static_cast<float>(std::isnan(bg) ? provisional_background(volume.data.data(), volume.dims, rows) : bg);
@@ -503,8 +538,8 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     const std::size_t slots = sweep::queue_slots(n);
     sweep::clear_border_connected(map, grid, kUnvisited,
                                   std::span<std::uint32_t>(::new (scratch.get()) std::uint32_t[slots], slots));
-    for (std::size_t p = 0; p < n; ++p)
-      if (map[p] == kUnvisited) map[p] = kInside, hole_voxels.push_back(static_cast<std::uint32_t>(p));
+    hole_voxels = indices_where(n, 1, [&](std::size_t p) { return map[p] == kUnvisited; });
+    for (auto p : hole_voxels) map[p] = kInside;
   }
 
   // 3. Markers: local maxima of the correlation with the ideal ball (the mask) above half its
@@ -692,7 +727,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     // Foreground components no marker reached (hollow shells with a weak correlation, small
     // fragments) get one label each; the size filter decides on them.
     std::vector<std::uint32_t> component;
-    for (std::size_t p = 0; p < n; ++p) {
+    for (std::size_t p : indices_where(n, 1, [&](std::size_t q) { return is_unreached(labels[q]); })) {
       if (!is_unreached(labels[p])) continue;
       labels[p] = ++next_label;
       component.assign(1, static_cast<std::uint32_t>(p));
@@ -736,12 +771,9 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     const std::uint16_t deep = static_cast<std::uint16_t>(std::min(65534.0, depth * depth));
     const std::size_t step = std::max<std::size_t>(1, n / 4000000);
     std::vector<float> far, inner;
-    for (std::size_t p = 0; p < n; p += step) {
-      if (!labels[p])
-        far.push_back(volume.data[p]);
-      else if (labels[p] > 0 && map[p] >= deep)
-        inner.push_back(volume.data[p]);
-    }
+    for (auto p : indices_where(n, step, [&](std::size_t q) { return !labels[q]; })) far.push_back(volume.data[p]);
+    for (auto p : indices_where(n, step, [&](std::size_t q) { return labels[q] > 0 && map[q] >= deep; }))
+      inner.push_back(volume.data[p]);
     auto median = [](std::vector<float>& s) {
       std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
       return double(s[s.size() / 2]);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <barrier>
 #include <stdexcept>
 #include <vector>
 
@@ -19,6 +20,20 @@ int thread_count() {
 #else
   return 1;
 #endif
+}
+
+// The size of the team a parallel region gets here (1 inside another region): the sweeps' own
+// barriers must count the threads that really run.
+int team_size() {
+  int size = 1;
+#ifdef _OPENMP
+#pragma omp parallel
+  {
+#pragma omp single
+    size = omp_get_num_threads();
+  }
+#endif
+  return size;
 }
 
 int thread_id() {
@@ -63,11 +78,13 @@ inline void for_each_face_neighbour(std::uint32_t p, const Grid& g, F&& visit) {
 }
 
 // A front held as one list per thread (each thread appends only to its own). Every thread of
-// the team calls sweep(), which shares all lists' entries out over the team; the calls return
-// together.
+// the team calls sweep(), which shares each list out in equal parts over the team; the calls
+// return together. The fronts' barriers are std::barrier's, which sleep: OpenMP's spin for
+// milliseconds first, and on the shared machine a waiting thread spun away as much CPU as the
+// flood's work (one barrier per front, hundreds per volume).
 struct Front {
   std::vector<std::vector<std::uint32_t>> lists;
-  explicit Front(int threads) : lists(std::size_t(threads)) {}
+  explicit Front(int threads) : lists(static_cast<std::size_t>(threads)) {}
   // Shared total, read by all threads between two barriers.
   std::size_t size() const {
     std::size_t total = 0;
@@ -75,15 +92,16 @@ struct Front {
     return total;
   }
   template <class T, class F>
-  void sweep(const T* words, const Grid& g, F&& from) const {
+  void sweep(const T* words, const Grid& g, std::size_t t, std::barrier<>& sync, F&& from) const {
+    const std::size_t team = lists.size();
     for (const auto& l : lists) {
-#pragma omp for schedule(dynamic, 1024) nowait
-      for (std::size_t e = 0; e < l.size(); ++e) {
-        if (e + kPrefetchAhead < l.size()) prefetch_around(words, l[e + kPrefetchAhead], g);
+      const std::size_t begin = l.size() * t / team, end = l.size() * (t + 1) / team;
+      for (std::size_t e = begin; e < end; ++e) {
+        if (e + kPrefetchAhead < end) prefetch_around(words, l[e + kPrefetchAhead], g);
         from(l[e]);
       }
     }
-#pragma omp barrier
+    sync.arrive_and_wait();
   }
 };
 
@@ -114,7 +132,7 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
   auto is_unreached = [](std::int32_t w) { return w < 0 && w > kClaimTop; };
   auto is_claim = [](std::int32_t w) { return w > kNotForeground && w <= kClaimTop; };
 
-  const int threads = thread_count();
+  const int threads = team_size();
   struct Lists {
     std::vector<std::vector<std::uint32_t>> bucket;  // per level: voxels reached from a higher one
     std::vector<std::uint32_t> claimed;              // claimed in this front
@@ -176,6 +194,7 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
     mine.claimed.clear();
   };
   Front front(threads), next(threads);
+  std::barrier<> sync(threads);
 
 #pragma omp parallel num_threads(threads)
   {
@@ -183,21 +202,20 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
     Lists& mine = own[t];
     for (std::size_t level = 0; level < levels; ++level) {
       if (level_count[level] == 0) continue;  // (the same for all threads)
-#pragma omp barrier
+      sync.arrive_and_wait();
       // (Every thread has read the last front's size before any front list changes.)
       front.lists[t].swap(mine.bucket[level]);
       std::vector<std::uint32_t>().swap(mine.bucket[level]);
       for (;;) {
-#pragma omp barrier
+        sync.arrive_and_wait();
         const std::size_t size = front.size();
         if (size == 0) break;
         if (size < kSerialFront) {
           // The level's last fronts are small (a plateau's rim): one thread floods them all,
           // so they cost two barriers, not one each. Same fronts, same rule, same labels.
-#pragma omp barrier
-          // (All threads have read the size before the single thread empties the lists.)
-#pragma omp single
-          {
+          sync.arrive_and_wait();
+          // (All threads have read the size before one thread empties the lists.)
+          if (t == 0) {
             std::vector<std::uint32_t> current, following;
             for (auto& l : front.lists) current.insert(current.end(), l.begin(), l.end()), l.clear();
             while (!current.empty()) {
@@ -207,9 +225,10 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
               following.clear();
             }
           }
+          sync.arrive_and_wait();
           break;
         }
-        front.sweep(labels.data(), grid, [&](std::uint32_t p) { flood_from(p, level, mine, next.lists[t]); });
+        front.sweep(labels.data(), grid, t, sync, [&](std::uint32_t p) { flood_from(p, level, mine, next.lists[t]); });
         settle(mine);
         front.lists[t].clear();
         front.lists[t].swap(next.lists[t]);
@@ -264,8 +283,9 @@ void clear_border_connected(std::span<std::uint16_t> map, Grid grid, std::uint16
 }
 
 void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> map, Grid grid, int layers) {
-  const int threads = thread_count();
+  const int threads = team_size();
   Front front(threads), next(threads);
+  std::barrier<> sync(threads);
 #pragma omp parallel num_threads(threads)
   {
     const std::size_t t = std::size_t(thread_id());
@@ -284,8 +304,8 @@ void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> ma
     // Within a layer a newly reached voxel holds -label; a second, different label makes it
     // contested. Foreground and earlier layers hold positive labels: left alone.
     for (int layer = 0; layer < layers; ++layer) {
-#pragma omp barrier
-      front.sweep(labels.data(), grid, [&](std::uint32_t p) {
+      sync.arrive_and_wait();
+      front.sweep(labels.data(), grid, t, sync, [&](std::uint32_t p) {
         const std::int32_t l = labels[p];
         for_each_face_neighbour(p, grid, [&](std::uint32_t q) {
           std::atomic_ref<std::int32_t> word(labels[q]);
