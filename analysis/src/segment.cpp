@@ -44,12 +44,81 @@ std::string join(const std::vector<std::string>& problems) {
 
 // The sample part of the image: voxels i in [begin[j], end[j]) of row j in the slices
 // [k_begin, k_end) lie inside the container and between the pistons; all of them when there
-// are none.
+// are none. In the slices of a vane band, the vanes' runs of each row are set aside too.
 struct SampleRows {
+  using Run = std::pair<std::size_t, std::size_t>;  // voxels [first, second) of a row
+  struct VaneBand {
+    std::size_t k_begin = 0, k_end = 0;
+    std::vector<std::vector<Run>> runs;  // per row j: sorted, disjoint, inside [begin[j], end[j])
+  };
   std::vector<std::size_t> begin, end;
   std::size_t k_begin = 0, k_end = 0;
+  std::vector<VaneBand> vanes;  // one per piston face with vanes in view
   bool is_whole = true;
+
+  // The vane runs of row j in slice k (none outside the bands).
+  const std::vector<Run>* vane_runs(std::size_t k, std::size_t j) const {
+    for (const auto& b : vanes)
+      if (k >= b.k_begin && k < b.k_end) return &b.runs[j];
+    return nullptr;
+  }
+  // Calls f(first, last) for the sample runs of row j in slice k (k in [k_begin, k_end)).
+  template <typename F>
+  void for_each_run(std::size_t k, std::size_t j, F f) const {
+    std::size_t from = begin[j];
+    if (const auto* cut = vane_runs(k, j))
+      for (const Run& r : *cut) {
+        if (r.first > from) f(from, r.first);
+        from = std::max(from, r.second);
+      }
+    if (end[j] > from) f(from, end[j]);
+  }
 };
+
+// Voxel centres x (row y, in the band of slices of one face) on the vanes: plates from the axis
+// (cx, cy) out to `length`, of the given thickness, the first at `angle` from +x.
+std::vector<std::vector<SampleRows::Run>> vane_runs(const Volume& volume, const SegmentParams& params,
+                                                    const SampleRows& rows, double angle) {
+  const std::size_t ny = volume.dims[1];
+  const double v = volume.voxel_size;
+  const double length = params.container_radius > 0 ? params.container_radius : std::numeric_limits<double>::infinity();
+  // {x : lo <= a x + b <= hi}, an interval (maybe empty or unbounded).
+  auto solve = [](double a, double b, double lo, double hi) -> std::pair<double, double> {
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    if (std::abs(a) < 1e-12) return (lo <= b && b <= hi) ? std::pair{-kInf, kInf} : std::pair{kInf, -kInf};
+    const double x0 = (lo - b) / a, x1 = (hi - b) / a;
+    return {std::min(x0, x1), std::max(x0, x1)};
+  };
+  std::vector<std::vector<SampleRows::Run>> runs(ny);
+  for (std::size_t j = 0; j < ny; ++j) {
+    const double w = volume.position(1, double(j)) - params.container_y;
+    std::vector<SampleRows::Run>& row = runs[j];
+    for (int k = 0; k < params.vane_count; ++k) {
+      const double phi = angle + 2 * std::numbers::pi * k / params.vane_count;
+      const double c = std::cos(phi), s = std::sin(phi);
+      // Across the plate -s u + c w in [-t/2, t/2], along it c u + s w in [0, length], u = x - cx.
+      const auto across = solve(-s, c * w, -0.5 * params.vane_thickness, 0.5 * params.vane_thickness);
+      const auto along = solve(c, s * w, 0.0, length);
+      const double u0 = std::max(across.first, along.first), u1 = std::min(across.second, along.second);
+      if (!(u0 <= u1)) continue;
+      const double x0 = params.container_x + u0 - volume.origin[0], x1 = params.container_x + u1 - volume.origin[0];
+      const double first = std::clamp(std::ceil(x0 / v), double(rows.begin[j]), double(rows.end[j]));
+      const double last = std::clamp(std::floor(x1 / v) + 1, double(rows.begin[j]), double(rows.end[j]));
+      if (first < last) row.push_back({std::size_t(first), std::size_t(last)});
+    }
+    // The plates meet at the axis: merge overlapping runs.
+    std::sort(row.begin(), row.end());
+    std::vector<SampleRows::Run> merged;
+    for (const auto& r : row) {
+      if (!merged.empty() && r.first <= merged.back().second)
+        merged.back().second = std::max(merged.back().second, r.second);
+      else
+        merged.push_back(r);
+    }
+    row = std::move(merged);
+  }
+  return runs;
+}
 
 SampleRows sample_rows(const Volume& volume, const SegmentParams& params) {
   const auto [nx, ny, nz] = volume.dims;
@@ -62,23 +131,42 @@ SampleRows sample_rows(const Volume& volume, const SegmentParams& params) {
   rows.k_begin = std::size_t(std::clamp(k0, 0.0, double(nz)));
   rows.k_end = std::max(rows.k_begin, std::size_t(std::clamp(k1, 0.0, double(nz))));
   rows.is_whole = rows.k_begin == 0 && rows.k_end == nz;
-  if (!(params.container_radius > 0)) return rows;
-  rows.is_whole = false;
-  const double r2 = params.container_radius * params.container_radius;
-  for (std::size_t j = 0; j < ny; ++j) {
-    const double dy = volume.position(1, double(j)) - params.container_y;
-    rows.begin[j] = rows.end[j] = 0;
-    if (dy * dy > r2) continue;
-    const double half = std::sqrt(r2 - dy * dy);
-    const double first = std::ceil((params.container_x - half - volume.origin[0]) / v);
-    const double last = std::floor((params.container_x + half - volume.origin[0]) / v);
-    const double b = std::clamp(first, 0.0, double(nx)), e = std::clamp(last + 1, 0.0, double(nx));
-    if (b < e) rows.begin[j] = std::size_t(b), rows.end[j] = std::size_t(e);
+  if (params.container_radius > 0) {
+    rows.is_whole = false;
+    const double r2 = params.container_radius * params.container_radius;
+    for (std::size_t j = 0; j < ny; ++j) {
+      const double dy = volume.position(1, double(j)) - params.container_y;
+      rows.begin[j] = rows.end[j] = 0;
+      if (dy * dy > r2) continue;
+      const double half = std::sqrt(r2 - dy * dy);
+      const double first = std::ceil((params.container_x - half - volume.origin[0]) / v);
+      const double last = std::floor((params.container_x + half - volume.origin[0]) / v);
+      const double b = std::clamp(first, 0.0, double(nx)), e = std::clamp(last + 1, 0.0, double(nx));
+      if (b < e) rows.begin[j] = std::size_t(b), rows.end[j] = std::size_t(e);
+    }
+  }
+  // Vane bands: the sample slices whose centres lie within vane_height of a finite face.
+  if (params.vane_count > 0) {
+    auto band = [&](double z_lo, double z_hi, double angle) {
+      const double b0 = std::ceil((z_lo - volume.origin[2]) / v), b1 = std::floor((z_hi - volume.origin[2]) / v) + 1;
+      SampleRows::VaneBand b;
+      b.k_begin = std::max(rows.k_begin, std::size_t(std::clamp(b0, 0.0, double(nz))));
+      b.k_end = std::min(rows.k_end, std::size_t(std::clamp(b1, 0.0, double(nz))));
+      if (b.k_begin >= b.k_end) return;
+      b.runs = vane_runs(volume, params, rows, angle);
+      rows.vanes.push_back(std::move(b));
+      rows.is_whole = false;
+    };
+    if (std::isfinite(params.sample_z_min))
+      band(params.sample_z_min, params.sample_z_min + params.vane_height, params.lower_vane_angle);
+    if (std::isfinite(params.sample_z_max))
+      band(params.sample_z_max - params.vane_height, params.sample_z_max, params.upper_vane_angle);
   }
   return rows;
 }
 
-// Calls f(first, count) for each run of voxels outside the container (linear indices).
+// Calls f(first, count) for each run of voxels outside the sample (linear indices): outside the
+// container, beyond the pistons' faces, on the vanes.
 template <typename F>
 void for_each_outside_run(const SampleRows& rows, std::array<std::size_t, 3> dims, F f) {
   if (rows.is_whole) return;
@@ -92,6 +180,8 @@ void for_each_outside_run(const SampleRows& rows, std::array<std::size_t, 3> dim
       const std::size_t row = (k * ny + j) * nx;
       if (rows.begin[j] > 0) f(row, rows.begin[j]);
       if (rows.end[j] < nx) f(row + rows.end[j], nx - rows.end[j]);
+      if (const auto* cut = rows.vane_runs(k, j))
+        for (const auto& r : *cut) f(row + r.first, r.second - r.first);
     }
   }
 }
@@ -103,7 +193,9 @@ void for_each_sample_voxel(const float* image, std::array<std::size_t, 3> dims, 
   for (std::size_t k = rows.k_begin; k < rows.k_end; ++k)
     for (std::size_t j = 0; j < ny; ++j) {
       const float* row = image + (k * ny + j) * nx;
-      for (std::size_t i = rows.begin[j]; i < rows.end[j]; ++i) f(row[i]);
+      rows.for_each_run(k, j, [&](std::size_t first, std::size_t last) {
+        for (std::size_t i = first; i < last; ++i) f(row[i]);
+      });
     }
 }
 
@@ -147,7 +239,9 @@ std::pair<double, double> estimate_levels(const float* image, std::array<std::si
   for (std::size_t k = rows.k_begin; k < rows.k_end; ++k)
     for (std::size_t j = 0; j < ny; ++j) {
       const float* row = image + (k * ny + j) * nx;
-      for (std::size_t i = rows.begin[j]; i < rows.end[j]; ++i) lo = std::min(lo, row[i]), hi = std::max(hi, row[i]);
+      rows.for_each_run(k, j, [&](std::size_t first, std::size_t last) {
+        for (std::size_t i = first; i < last; ++i) lo = std::min(lo, row[i]), hi = std::max(hi, row[i]);
+      });
     }
   if (!(lo < hi)) throw std::invalid_argument("segment: the sample region holds no contrast");
   constexpr int kBins = 1024;
@@ -161,7 +255,9 @@ std::pair<double, double> estimate_levels(const float* image, std::array<std::si
     for (std::size_t k = rows.k_begin; k < rows.k_end; ++k)
       for (std::size_t j = 0; j < ny; ++j) {
         const float* row = image + (k * ny + j) * nx;
-        for (std::size_t i = rows.begin[j]; i < rows.end[j]; ++i) own[static_cast<int>((row[i] - lo) * scale)] += 1.0;
+        rows.for_each_run(k, j, [&](std::size_t first, std::size_t last) {
+          for (std::size_t i = first; i < last; ++i) own[static_cast<int>((row[i] - lo) * scale)] += 1.0;
+        });
       }
 #pragma omp critical
     for (int b = 0; b < kBins; ++b) hist[b] += own[b];
@@ -285,6 +381,8 @@ Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, co
         std::memcpy(dst, volume.data.data() + volume.index(0, j, k), nx * sizeof(float));
         std::fill(dst, dst + rows.begin[j], pad_value);
         std::fill(dst + rows.end[j], dst + row, pad_value);
+        if (const auto* cut = rows.vane_runs(k, j))
+          for (const auto& r : *cut) std::fill(dst + r.first, dst + r.second, pad_value);
       } else {
         std::fill(dst, dst + row, pad_value);
       }
@@ -437,6 +535,11 @@ std::vector<std::string> SegmentParams::validate() const {
     p.push_back("segment: container_radius must be >= 0 [m] (0: no container)");
   if (!(sample_z_min < sample_z_max))
     p.push_back("segment: need sample_z_min < sample_z_max [m] (the lower and upper piston faces)");
+  if (vane_count < 0 || vane_count > 64) p.push_back("segment: vane_count must be in [0, 64]");
+  if (vane_count > 0 && !(vane_height > 0 && vane_thickness > 0))
+    p.push_back("segment: vanes need vane_height > 0 and vane_thickness > 0 [m]");
+  if (!(std::isfinite(lower_vane_angle) && std::isfinite(upper_vane_angle)))
+    p.push_back("segment: the vane angles must be finite [rad]");
   if (!(psf_sigma >= 0)) p.push_back("segment: psf_sigma must be >= 0 [m]");
   if (!(smoothing_sigma_voxels >= 0)) p.push_back("segment: smoothing_sigma_voxels must be >= 0");
   if (!(marker_min_distance > 0 && marker_min_distance < 1))
@@ -788,9 +891,17 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   // the sample. Per slice, subtracted from the grey weights. The piston's grey is the median of
   // its body (sample rows of the slices beyond the face).
   std::vector<double> face_background(nz, 0.0);
+  // The vanes' blur likewise, per voxel near a vane (same piston grey): the blurred plate
+  // (across and along it) times the blurred band of its height. Without it a bead beside a
+  // vane brighter than PEEK was pulled 0.16 voxel towards it (test: segment_vane_test).
+  struct VaneFace {
+    double z_lo = 0, z_hi = 0, angle = 0, excess = 0;  // [voxels], [rad], [grey]
+  };
+  std::vector<VaneFace> vane_faces;
+  const double reach = std::ceil(4.0 * sigma_raw);
   {
-    const double reach = std::ceil(4.0 * sigma_raw);
-    auto add_face = [&](std::size_t k_first, std::size_t k_last, double face) {  // body slices, face [voxels]
+    auto add_face = [&](std::size_t k_first, std::size_t k_last, double face, double vane_top,
+                        double vane_angle) {  // body slices; face, vane top [voxels]
       std::vector<float> body;
       for (std::size_t k = k_first; k < k_last; ++k)
         for (std::size_t j = 0; j < ny; j += 2)
@@ -798,18 +909,45 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       if (body.size() < 100) return;
       std::nth_element(body.begin(), body.begin() + std::ptrdiff_t(body.size() / 2), body.end());
       const double excess = double(body[body.size() / 2]) - bg;
+      if (params.vane_count > 0)
+        vane_faces.push_back({std::min(face, vane_top), std::max(face, vane_top), vane_angle, excess});
       for (std::size_t k = rows.k_begin; k < rows.k_end; ++k) {
         const double distance = std::abs(double(k) - face);
         if (distance <= reach)
           face_background[k] += excess * 0.5 * std::erfc(distance / (std::sqrt(2.0) * sigma_raw));
       }
     };
-    const double z0 = volume.origin[2];
+    const double z0 = volume.origin[2], height = params.vane_height / v;
     if (rows.k_begin > 0 && std::isfinite(params.sample_z_min))
-      add_face(0, rows.k_begin, (params.sample_z_min - z0) / v);
+      add_face(0, rows.k_begin, (params.sample_z_min - z0) / v, (params.sample_z_min - z0) / v + height,
+               params.lower_vane_angle);
     if (rows.k_end < nz && std::isfinite(params.sample_z_max))
-      add_face(rows.k_end, nz, (params.sample_z_max - z0) / v);
+      add_face(rows.k_end, nz, (params.sample_z_max - z0) / v, (params.sample_z_max - z0) / v - height,
+               params.upper_vane_angle);
   }
+  std::vector<char> is_near_vanes(nz, 0);
+  for (const VaneFace& f : vane_faces)
+    for (std::size_t k = 0; k < nz; ++k) is_near_vanes[k] |= double(k) > f.z_lo - reach && double(k) < f.z_hi + reach;
+  const double axis_i = (params.container_x - volume.origin[0]) / v, axis_j = (params.container_y - volume.origin[1]) / v;
+  const double half_thickness = 0.5 * params.vane_thickness / v, spread = std::sqrt(2.0) * sigma_raw;
+  auto vane_background = [&](double i, double j, double k) {
+    double sum = 0;
+    for (const VaneFace& f : vane_faces) {
+      const double in_height = 0.5 * (std::erf((f.z_hi - k) / spread) - std::erf((f.z_lo - k) / spread));
+      if (in_height < 1e-6) continue;
+      double on_plate = 0;  // the plates meet at the axis: the nearest one counts
+      for (int q = 0; q < params.vane_count; ++q) {
+        const double phi = f.angle + 2 * std::numbers::pi * q / params.vane_count;
+        const double c = std::cos(phi), s = std::sin(phi), u = i - axis_i, w = j - axis_j;
+        const double along = c * u + s * w, across = -s * u + c * w;
+        if (std::abs(across) > half_thickness + reach || along < -reach) continue;
+        const double a = 0.5 * (std::erf((half_thickness - across) / spread) + std::erf((half_thickness + across) / spread));
+        on_plate = std::max(on_plate, a * 0.5 * std::erfc(-along / spread));
+      }
+      sum += f.excess * in_height * on_plate;
+    }
+    return sum;
+  };
 
   // 8. Per-label sums: grey-weighted centre with weight (I - bg) (filled holes weigh a full
   //    contrast), envelope volume, voxel count, exposed faces, bounding box.
@@ -832,7 +970,9 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
           if (!raw || raw == kContested) continue;
           const std::int32_t l = std::abs(raw);
           Sums& s = local[l];
-          const double w = raw < 0 ? contrast : volume.data[p] - bg - face_background[k];
+          const double w = raw < 0 ? contrast
+                                   : volume.data[p] - bg - face_background[k] -
+                                         (is_near_vanes[k] ? vane_background(double(i), double(j), double(k)) : 0.0);
           s.w += w, s.wx += w * double(i), s.wy += w * double(j), s.wz += w * double(k);
           if (!map[p]) continue;  // band voxels: grey only
           ++s.count;

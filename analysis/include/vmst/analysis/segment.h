@@ -34,6 +34,15 @@ struct SegmentParams {
   // -0.3 voxel). Infinite: no piston in view.
   double sample_z_min = -std::numeric_limits<double>::infinity();
   double sample_z_max = std::numeric_limits<double>::infinity();
+  // Radial vanes on each finite piston face (the DEM cell's TorsionCellGeometry): vane_count
+  // plates from the container's axis (container_x, container_y) out to its wall (unbounded
+  // without a container), vane_thickness across, standing vane_height into the sample; the
+  // first at lower_vane_angle (upper_vane_angle) from +x about the axis, the others evenly
+  // spaced. Voxels whose centres lie on a vane are set aside as the pistons are, so a vane is
+  // never a particle and its grey never weighs in a bead's centre. 0: flat pistons.
+  int vane_count = 0;
+  double vane_height = 0, vane_thickness = 0;         // [m]
+  double lower_vane_angle = 0, upper_vane_angle = 0;  // [rad]
   double psf_sigma = 2.2e-6;            // Gaussian blur of the imaging system [m]
   double smoothing_sigma_voxels = 1.0;  // extra denoising blur before binarizing [voxels]
   double marker_min_distance = 0.43;    // markers closer than this (x mask diameter) are suppressed [-]
