@@ -197,6 +197,8 @@ void DemCell::prepare(const Protocol& protocol, const ScaledExperiment& scaled, 
   }
   figures_.fill_height = 2 * moment / volume;
   figures_.lower_face = lower_face();
+  figures_.vane_count = geometry_.vane_count;
+  figures_.vane_height = geometry_.vane_height, figures_.vane_thickness = geometry_.vane_thickness;
   std::fprintf(stderr, "vmst run: %s bed %.3f mm high after %lld DEM steps\n", has_packing ? "relaxed" : "sieved",
                figures_.fill_height * 1e3, static_cast<long long>(figures_.fill_steps));
   // The upper piston is put just above the bed (vane tips clear of it) and lowered until

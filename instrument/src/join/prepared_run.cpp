@@ -18,6 +18,9 @@ void add_cell_parameters(SessionMetadata& metadata, const Protocol& protocol, co
   add("dem.time_step", fig.time_step, "s");
   add("dem.fill_height", fig.fill_height, "m");
   add("cell.lower_face", fig.lower_face, "m");
+  add("cell.vane_count", static_cast<double>(fig.vane_count), "");
+  add("cell.vane_height", fig.vane_height, "m");
+  add("cell.vane_thickness", fig.vane_thickness, "m");
   add("tomogram.nx", static_cast<double>(grid.nx), "");
   add("tomogram.nz", static_cast<double>(grid.nz), "");
   add("tomogram.voxel_size", grid.voxel_size, "m");

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <unordered_map>
@@ -65,13 +66,39 @@ SessionImaging session_imaging(const SessionInfo& info, const std::string& path)
   // The lower piston's face bounds the sample (the instrument knows where it is; older sessions
   // did not record it): beads resting on the piston keep their grey-weighted centres up.
   if (const auto face = info.metadata.parameter("cell.lower_face")) seg.sample_z_min = *face;
+  // The vanes (sessions before session 5 did not record them: flat faces).
+  const auto vanes = info.metadata.parameter("cell.vane_count");
+  const auto height = info.metadata.parameter("cell.vane_height");
+  const auto thickness = info.metadata.parameter("cell.vane_thickness");
+  if (vanes && height && thickness && *vanes > 0) {
+    seg.vane_count = static_cast<int>(std::lround(*vanes));
+    seg.vane_height = *height, seg.vane_thickness = *thickness;
+  }
   return imaging;
+}
+
+analysis::SegmentParams step_segment_params(const SessionImaging& imaging, const StepRecord& record) {
+  analysis::SegmentParams seg = imaging.segment;
+  auto scan_start = [&](SensorId id) -> std::optional<double> {
+    const SensorSeries& series = record.sensors[static_cast<int>(id)];
+    if (series.value.empty()) return std::nullopt;
+    double sum = 0;
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < series.value.size() && series.time[i] <= series.time.front() + 1.0; ++i)
+      sum += series.value[i], ++count;
+    return sum / static_cast<double>(count);
+  };
+  const auto gap = scan_start(SensorId::axial_position);
+  if (gap && std::isfinite(seg.sample_z_min)) seg.sample_z_max = seg.sample_z_min + *gap;
+  if (const auto angle = scan_start(SensorId::lower_angle)) seg.lower_vane_angle = *angle;
+  if (const auto angle = scan_start(SensorId::upper_angle)) seg.upper_vane_angle = *angle;
+  return seg;
 }
 
 analysis::Segmentation segment_step(const SessionImaging& imaging, const std::string& path, std::int64_t index) {
   const StepRecord record = read_step(path, index);
   if (!record.tomogram) throw SessionError(path + ": step " + std::to_string(index) + " holds no tomogram");
-  return analysis::segment(imaging.grid.to_analysis(*record.tomogram), imaging.segment);
+  return analysis::segment(imaging.grid.to_analysis(*record.tomogram), step_segment_params(imaging, record));
 }
 
 RoundTrip analyze_session(const std::string& path, bool with_truth) {
@@ -97,7 +124,7 @@ RoundTrip analyze_session(const std::string& path, bool with_truth) {
     if (s.tomogram_dims.empty()) continue;
     const StepRecord record = read_step(path, s.index);
     analysis::Volume volume = grid.to_analysis(*record.tomogram);
-    const analysis::Segmentation seg = analysis::segment(volume, imaging.segment);
+    const analysis::Segmentation seg = analysis::segment(volume, step_segment_params(imaging, record));
     StepScore score;
     score.step = s.index;
     score.angle = s.angle;

@@ -17,7 +17,9 @@ namespace vmst::instrument::join {
 
 // How a session's tomograms are segmented, with only what an experimenter knows, all read from
 // the session: the capillary's inner radius about the tomogram's axis, the smallest bead the
-// protocol's size distribution gives (the marker mask), air at 0 1/m, the lower piston's face.
+// protocol's size distribution gives (the marker mask), air at 0 1/m, the lower piston's face
+// and the vanes on both faces. What moves (the upper face, the pistons' angles) is per step:
+// step_segment_params.
 struct SessionImaging {
   TomogramGrid grid;
   analysis::SegmentParams segment;
@@ -27,6 +29,13 @@ struct SessionImaging {
 
 // `info` read from `path`; throws SessionError when a parameter or the protocol is missing.
 SessionImaging session_imaging(const SessionInfo& info, const std::string& path);
+
+// The segmentation of the tomogram of `record`: the imaging's, with the upper piston's face
+// (lower face + the axial position sensor's gap) and the two pistons' vane angles (their angle
+// sensors), each the mean of the first second of readings of the scan (the radiographs see the
+// sample as the scan starts). Without readings, the upper face stays open (sample_z_max
+// infinite) and the vanes at angle 0.
+analysis::SegmentParams step_segment_params(const SessionImaging& imaging, const StepRecord& record);
 
 // The particles found in the tomogram of step `index` (vmst analyze's segmentation).
 analysis::Segmentation segment_step(const SessionImaging& imaging, const std::string& path, std::int64_t index);
