@@ -4,6 +4,7 @@
 #include <array>
 #include <atomic>
 #include <barrier>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
@@ -22,18 +23,14 @@ int thread_count() {
 #endif
 }
 
-// The size of the team a parallel region gets here (1 inside another region): the sweeps' own
-// barriers must count the threads that really run.
-int team_size() {
-  int size = 1;
+// The size of the team running now (1 outside a parallel region or inside a nested one): the
+// sweeps' own barriers must count the threads that really run, which may be fewer than asked.
+std::size_t team_now() {
 #ifdef _OPENMP
-#pragma omp parallel
-  {
-#pragma omp single
-    size = omp_get_num_threads();
-  }
+  return static_cast<std::size_t>(omp_get_num_threads());
+#else
+  return 1;
 #endif
-  return size;
 }
 
 int thread_id() {
@@ -92,8 +89,7 @@ struct Front {
     return total;
   }
   template <class T, class F>
-  void sweep(const T* words, const Grid& g, std::size_t t, std::barrier<>& sync, F&& from) const {
-    const std::size_t team = lists.size();
+  void sweep(const T* words, const Grid& g, std::size_t t, std::size_t team, std::barrier<>& sync, F&& from) const {
     for (const auto& l : lists) {
       const std::size_t begin = l.size() * t / team, end = l.size() * (t + 1) / team;
       for (std::size_t e = begin; e < end; ++e) {
@@ -132,7 +128,7 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
   auto is_unreached = [](std::int32_t w) { return w < 0 && w > kClaimTop; };
   auto is_claim = [](std::int32_t w) { return w > kNotForeground && w <= kClaimTop; };
 
-  const int threads = team_size();
+  const int threads = thread_count();  // at most; the team may be smaller
   struct Lists {
     std::vector<std::vector<std::uint32_t>> bucket;  // per level: voxels reached from a higher one
     std::vector<std::uint32_t> claimed;              // claimed in this front
@@ -194,26 +190,28 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
     mine.claimed.clear();
   };
   Front front(threads), next(threads);
-  std::barrier<> sync(threads);
+  std::optional<std::barrier<>> sync;
 
 #pragma omp parallel num_threads(threads)
   {
-    const std::size_t t = std::size_t(thread_id());
+    const std::size_t t = std::size_t(thread_id()), team = team_now();
+#pragma omp single
+    sync.emplace(static_cast<std::ptrdiff_t>(team));
     Lists& mine = own[t];
     for (std::size_t level = 0; level < levels; ++level) {
       if (level_count[level] == 0) continue;  // (the same for all threads)
-      sync.arrive_and_wait();
+      sync->arrive_and_wait();
       // (Every thread has read the last front's size before any front list changes.)
       front.lists[t].swap(mine.bucket[level]);
       std::vector<std::uint32_t>().swap(mine.bucket[level]);
       for (;;) {
-        sync.arrive_and_wait();
+        sync->arrive_and_wait();
         const std::size_t size = front.size();
         if (size == 0) break;
         if (size < kSerialFront) {
           // The level's last fronts are small (a plateau's rim): one thread floods them all,
           // so they cost two barriers, not one each. Same fronts, same rule, same labels.
-          sync.arrive_and_wait();
+          sync->arrive_and_wait();
           // (All threads have read the size before one thread empties the lists.)
           if (t == 0) {
             std::vector<std::uint32_t> current, following;
@@ -225,10 +223,10 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
               following.clear();
             }
           }
-          sync.arrive_and_wait();
+          sync->arrive_and_wait();
           break;
         }
-        front.sweep(labels.data(), grid, t, sync, [&](std::uint32_t p) { flood_from(p, level, mine, next.lists[t]); });
+        front.sweep(labels.data(), grid, t, team, *sync, [&](std::uint32_t p) { flood_from(p, level, mine, next.lists[t]); });
         settle(mine);
         front.lists[t].clear();
         front.lists[t].swap(next.lists[t]);
@@ -283,12 +281,14 @@ void clear_border_connected(std::span<std::uint16_t> map, Grid grid, std::uint16
 }
 
 void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> map, Grid grid, int layers) {
-  const int threads = team_size();
+  const int threads = thread_count();  // at most; the team may be smaller
   Front front(threads), next(threads);
-  std::barrier<> sync(threads);
+  std::optional<std::barrier<>> sync;
 #pragma omp parallel num_threads(threads)
   {
-    const std::size_t t = std::size_t(thread_id());
+    const std::size_t t = std::size_t(thread_id()), team = team_now();
+#pragma omp single
+    sync.emplace(static_cast<std::ptrdiff_t>(team));
     const std::uint32_t row = grid.nx, plane = grid.nx * grid.ny;
     // The labels' surfaces: foreground voxels with a background face neighbour.
 #pragma omp for schedule(static)
@@ -304,8 +304,8 @@ void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> ma
     // Within a layer a newly reached voxel holds -label; a second, different label makes it
     // contested. Foreground and earlier layers hold positive labels: left alone.
     for (int layer = 0; layer < layers; ++layer) {
-      sync.arrive_and_wait();
-      front.sweep(labels.data(), grid, t, sync, [&](std::uint32_t p) {
+      sync->arrive_and_wait();
+      front.sweep(labels.data(), grid, t, team, *sync, [&](std::uint32_t p) {
         const std::int32_t l = labels[p];
         for_each_face_neighbour(p, grid, [&](std::uint32_t q) {
           std::atomic_ref<std::int32_t> word(labels[q]);
