@@ -21,6 +21,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "segment_sweep.h"
 #include "vmst/analysis/filter.h"
 
 #ifdef _OPENMP
@@ -32,18 +33,8 @@ namespace {
 
 constexpr std::uint16_t kInside = 65535;  // foreground before the distance transform
 constexpr std::uint16_t kMaxDistance2 = 65534;
-constexpr std::int32_t kContested = INT32_MIN;  // band voxel claimed by two particles
-
-// The queue-driven sweeps (flood, hole fill, grey band) wait on memory: each fetches the words of
-// the out-of-row face neighbours of the voxel kPrefetchAhead entries ahead in its queue.
-constexpr std::size_t kPrefetchAhead = 12;
-template <class T>
-inline void prefetch_neighbours(const T* data, std::size_t a, std::size_t n, std::size_t row, std::size_t plane) {
-  if (a >= plane) __builtin_prefetch(data + a - plane);
-  if (a + plane < n) __builtin_prefetch(data + a + plane);
-  if (a >= row) __builtin_prefetch(data + a - row);
-  if (a + row < n) __builtin_prefetch(data + a + row);
-}
+using sweep::kContested;
+using sweep::kNotForeground;
 
 std::string join(const std::vector<std::string>& problems) {
   std::string text;
@@ -53,12 +44,81 @@ std::string join(const std::vector<std::string>& problems) {
 
 // The sample part of the image: voxels i in [begin[j], end[j]) of row j in the slices
 // [k_begin, k_end) lie inside the container and between the pistons; all of them when there
-// are none.
+// are none. In the slices of a vane band, the vanes' runs of each row are set aside too.
 struct SampleRows {
+  using Run = std::pair<std::size_t, std::size_t>;  // voxels [first, second) of a row
+  struct VaneBand {
+    std::size_t k_begin = 0, k_end = 0;
+    std::vector<std::vector<Run>> runs;  // per row j: sorted, disjoint, inside [begin[j], end[j])
+  };
   std::vector<std::size_t> begin, end;
   std::size_t k_begin = 0, k_end = 0;
+  std::vector<VaneBand> vanes;  // one per piston face with vanes in view
   bool is_whole = true;
+
+  // The vane runs of row j in slice k (none outside the bands).
+  const std::vector<Run>* vane_runs(std::size_t k, std::size_t j) const {
+    for (const auto& b : vanes)
+      if (k >= b.k_begin && k < b.k_end) return &b.runs[j];
+    return nullptr;
+  }
+  // Calls f(first, last) for the sample runs of row j in slice k (k in [k_begin, k_end)).
+  template <typename F>
+  void for_each_run(std::size_t k, std::size_t j, F f) const {
+    std::size_t from = begin[j];
+    if (const auto* cut = vane_runs(k, j))
+      for (const Run& r : *cut) {
+        if (r.first > from) f(from, r.first);
+        from = std::max(from, r.second);
+      }
+    if (end[j] > from) f(from, end[j]);
+  }
 };
+
+// Voxel centres x (row y, in the band of slices of one face) on the vanes: plates from the axis
+// (cx, cy) out to `length`, of the given thickness, the first at `angle` from +x.
+std::vector<std::vector<SampleRows::Run>> vane_runs(const Volume& volume, const SegmentParams& params,
+                                                    const SampleRows& rows, double angle) {
+  const std::size_t ny = volume.dims[1];
+  const double v = volume.voxel_size;
+  const double length = params.container_radius > 0 ? params.container_radius : std::numeric_limits<double>::infinity();
+  // {x : lo <= a x + b <= hi}, an interval (maybe empty or unbounded).
+  auto solve = [](double a, double b, double lo, double hi) -> std::pair<double, double> {
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    if (std::abs(a) < 1e-12) return (lo <= b && b <= hi) ? std::pair{-kInf, kInf} : std::pair{kInf, -kInf};
+    const double x0 = (lo - b) / a, x1 = (hi - b) / a;
+    return {std::min(x0, x1), std::max(x0, x1)};
+  };
+  std::vector<std::vector<SampleRows::Run>> runs(ny);
+  for (std::size_t j = 0; j < ny; ++j) {
+    const double w = volume.position(1, double(j)) - params.container_y;
+    std::vector<SampleRows::Run>& row = runs[j];
+    for (int k = 0; k < params.vane_count; ++k) {
+      const double phi = angle + 2 * std::numbers::pi * k / params.vane_count;
+      const double c = std::cos(phi), s = std::sin(phi);
+      // Across the plate -s u + c w in [-t/2, t/2], along it c u + s w in [0, length], u = x - cx.
+      const auto across = solve(-s, c * w, -0.5 * params.vane_thickness, 0.5 * params.vane_thickness);
+      const auto along = solve(c, s * w, 0.0, length);
+      const double u0 = std::max(across.first, along.first), u1 = std::min(across.second, along.second);
+      if (!(u0 <= u1)) continue;
+      const double x0 = params.container_x + u0 - volume.origin[0], x1 = params.container_x + u1 - volume.origin[0];
+      const double first = std::clamp(std::ceil(x0 / v), double(rows.begin[j]), double(rows.end[j]));
+      const double last = std::clamp(std::floor(x1 / v) + 1, double(rows.begin[j]), double(rows.end[j]));
+      if (first < last) row.push_back({std::size_t(first), std::size_t(last)});
+    }
+    // The plates meet at the axis: merge overlapping runs.
+    std::sort(row.begin(), row.end());
+    std::vector<SampleRows::Run> merged;
+    for (const auto& r : row) {
+      if (!merged.empty() && r.first <= merged.back().second)
+        merged.back().second = std::max(merged.back().second, r.second);
+      else
+        merged.push_back(r);
+    }
+    row = std::move(merged);
+  }
+  return runs;
+}
 
 SampleRows sample_rows(const Volume& volume, const SegmentParams& params) {
   const auto [nx, ny, nz] = volume.dims;
@@ -71,23 +131,42 @@ SampleRows sample_rows(const Volume& volume, const SegmentParams& params) {
   rows.k_begin = std::size_t(std::clamp(k0, 0.0, double(nz)));
   rows.k_end = std::max(rows.k_begin, std::size_t(std::clamp(k1, 0.0, double(nz))));
   rows.is_whole = rows.k_begin == 0 && rows.k_end == nz;
-  if (!(params.container_radius > 0)) return rows;
-  rows.is_whole = false;
-  const double r2 = params.container_radius * params.container_radius;
-  for (std::size_t j = 0; j < ny; ++j) {
-    const double dy = volume.position(1, double(j)) - params.container_y;
-    rows.begin[j] = rows.end[j] = 0;
-    if (dy * dy > r2) continue;
-    const double half = std::sqrt(r2 - dy * dy);
-    const double first = std::ceil((params.container_x - half - volume.origin[0]) / v);
-    const double last = std::floor((params.container_x + half - volume.origin[0]) / v);
-    const double b = std::clamp(first, 0.0, double(nx)), e = std::clamp(last + 1, 0.0, double(nx));
-    if (b < e) rows.begin[j] = std::size_t(b), rows.end[j] = std::size_t(e);
+  if (params.container_radius > 0) {
+    rows.is_whole = false;
+    const double r2 = params.container_radius * params.container_radius;
+    for (std::size_t j = 0; j < ny; ++j) {
+      const double dy = volume.position(1, double(j)) - params.container_y;
+      rows.begin[j] = rows.end[j] = 0;
+      if (dy * dy > r2) continue;
+      const double half = std::sqrt(r2 - dy * dy);
+      const double first = std::ceil((params.container_x - half - volume.origin[0]) / v);
+      const double last = std::floor((params.container_x + half - volume.origin[0]) / v);
+      const double b = std::clamp(first, 0.0, double(nx)), e = std::clamp(last + 1, 0.0, double(nx));
+      if (b < e) rows.begin[j] = std::size_t(b), rows.end[j] = std::size_t(e);
+    }
+  }
+  // Vane bands: the sample slices whose centres lie within vane_height of a finite face.
+  if (params.vane_count > 0) {
+    auto band = [&](double z_lo, double z_hi, double angle) {
+      const double b0 = std::ceil((z_lo - volume.origin[2]) / v), b1 = std::floor((z_hi - volume.origin[2]) / v) + 1;
+      SampleRows::VaneBand b;
+      b.k_begin = std::max(rows.k_begin, std::size_t(std::clamp(b0, 0.0, double(nz))));
+      b.k_end = std::min(rows.k_end, std::size_t(std::clamp(b1, 0.0, double(nz))));
+      if (b.k_begin >= b.k_end) return;
+      b.runs = vane_runs(volume, params, rows, angle);
+      rows.vanes.push_back(std::move(b));
+      rows.is_whole = false;
+    };
+    if (std::isfinite(params.sample_z_min))
+      band(params.sample_z_min, params.sample_z_min + params.vane_height, params.lower_vane_angle);
+    if (std::isfinite(params.sample_z_max))
+      band(params.sample_z_max - params.vane_height, params.sample_z_max, params.upper_vane_angle);
   }
   return rows;
 }
 
-// Calls f(first, count) for each run of voxels outside the container (linear indices).
+// Calls f(first, count) for each run of voxels outside the sample (linear indices): outside the
+// container, beyond the pistons' faces, on the vanes.
 template <typename F>
 void for_each_outside_run(const SampleRows& rows, std::array<std::size_t, 3> dims, F f) {
   if (rows.is_whole) return;
@@ -101,6 +180,8 @@ void for_each_outside_run(const SampleRows& rows, std::array<std::size_t, 3> dim
       const std::size_t row = (k * ny + j) * nx;
       if (rows.begin[j] > 0) f(row, rows.begin[j]);
       if (rows.end[j] < nx) f(row + rows.end[j], nx - rows.end[j]);
+      if (const auto* cut = rows.vane_runs(k, j))
+        for (const auto& r : *cut) f(row + r.first, r.second - r.first);
     }
   }
 }
@@ -112,8 +193,28 @@ void for_each_sample_voxel(const float* image, std::array<std::size_t, 3> dims, 
   for (std::size_t k = rows.k_begin; k < rows.k_end; ++k)
     for (std::size_t j = 0; j < ny; ++j) {
       const float* row = image + (k * ny + j) * nx;
-      for (std::size_t i = rows.begin[j]; i < rows.end[j]; ++i) f(row[i]);
+      rows.for_each_run(k, j, [&](std::size_t first, std::size_t last) {
+        for (std::size_t i = first; i < last; ++i) f(row[i]);
+      });
     }
+}
+
+// Indices p = 0, step, 2 step, ... below n with keep(p), in increasing order, found on all
+// threads (each scans one block; the blocks are joined in order).
+template <typename Keep>
+std::vector<std::uint32_t> indices_where(std::size_t n, std::size_t step, Keep keep) {
+  const std::size_t count = (n + step - 1) / step;
+  std::vector<std::vector<std::uint32_t>> parts(static_cast<std::size_t>(omp_get_max_threads()));
+#pragma omp parallel num_threads(int(parts.size()))
+  {
+    auto& part = parts[std::size_t(omp_get_thread_num())];
+#pragma omp for schedule(static)
+    for (std::size_t c = 0; c < count; ++c)
+      if (keep(c * step)) part.push_back(std::uint32_t(c * step));
+  }
+  std::vector<std::uint32_t> all;
+  for (auto& part : parts) all.insert(all.end(), part.begin(), part.end());
+  return all;
 }
 
 // A first background level for the voxels outside the container, before the levels are
@@ -133,15 +234,34 @@ double provisional_background(const float* image, std::array<std::size_t, 3> dim
 std::pair<double, double> estimate_levels(const float* image, std::array<std::size_t, 3> dims,
                                           const SampleRows& rows) {
   float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
-  for_each_sample_voxel(image, dims, rows, [&](float v) {
-    lo = std::min(lo, v);
-    hi = std::max(hi, v);
-  });
+  const auto [nx, ny, nz] = dims;
+#pragma omp parallel for schedule(static) reduction(min : lo) reduction(max : hi)
+  for (std::size_t k = rows.k_begin; k < rows.k_end; ++k)
+    for (std::size_t j = 0; j < ny; ++j) {
+      const float* row = image + (k * ny + j) * nx;
+      rows.for_each_run(k, j, [&](std::size_t first, std::size_t last) {
+        for (std::size_t i = first; i < last; ++i) lo = std::min(lo, row[i]), hi = std::max(hi, row[i]);
+      });
+    }
   if (!(lo < hi)) throw std::invalid_argument("segment: the sample region holds no contrast");
   constexpr int kBins = 1024;
   std::vector<double> hist(kBins, 0.0);
   const double scale = (kBins - 1) / std::max(1e-30, double(hi - lo));
-  for_each_sample_voxel(image, dims, rows, [&](float v) { hist[static_cast<int>((v - lo) * scale)] += 1.0; });
+  // Counts, so the sum over threads is exact in any order.
+#pragma omp parallel
+  {
+    std::vector<double> own(kBins, 0.0);
+#pragma omp for schedule(static) nowait
+    for (std::size_t k = rows.k_begin; k < rows.k_end; ++k)
+      for (std::size_t j = 0; j < ny; ++j) {
+        const float* row = image + (k * ny + j) * nx;
+        rows.for_each_run(k, j, [&](std::size_t first, std::size_t last) {
+          for (std::size_t i = first; i < last; ++i) own[static_cast<int>((row[i] - lo) * scale)] += 1.0;
+        });
+      }
+#pragma omp critical
+    for (int b = 0; b < kBins; ++b) hist[b] += own[b];
+  }
   double total = 0, sum_all = 0;
   for (int b = 0; b < kBins; ++b) total += hist[b], sum_all += b * hist[b];
   double w0 = 0, sum0 = 0, best = -1;
@@ -261,6 +381,8 @@ Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, co
         std::memcpy(dst, volume.data.data() + volume.index(0, j, k), nx * sizeof(float));
         std::fill(dst, dst + rows.begin[j], pad_value);
         std::fill(dst + rows.end[j], dst + row, pad_value);
+        if (const auto* cut = rows.vane_runs(k, j))
+          for (const auto& r : *cut) std::fill(dst + r.first, dst + r.second, pad_value);
       } else {
         std::fill(dst, dst + row, pad_value);
       }
@@ -413,6 +535,11 @@ std::vector<std::string> SegmentParams::validate() const {
     p.push_back("segment: container_radius must be >= 0 [m] (0: no container)");
   if (!(sample_z_min < sample_z_max))
     p.push_back("segment: need sample_z_min < sample_z_max [m] (the lower and upper piston faces)");
+  if (vane_count < 0 || vane_count > 64) p.push_back("segment: vane_count must be in [0, 64]");
+  if (vane_count > 0 && !(vane_height > 0 && vane_thickness > 0))
+    p.push_back("segment: vanes need vane_height > 0 and vane_thickness > 0 [m]");
+  if (!(std::isfinite(lower_vane_angle) && std::isfinite(upper_vane_angle)))
+    p.push_back("segment: the vane angles must be finite [rad]");
   if (!(psf_sigma >= 0)) p.push_back("segment: psf_sigma must be >= 0 [m]");
   if (!(smoothing_sigma_voxels >= 0)) p.push_back("segment: smoothing_sigma_voxels must be >= 0");
   if (!(marker_min_distance > 0 && marker_min_distance < 1))
@@ -453,6 +580,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   const double mask_radius =
       0.5 * (std::isnan(params.mask_diameter) ? params.particle_diameter : params.mask_diameter) / v;
   const SampleRows rows = sample_rows(volume, params);
+  const sweep::Grid grid{std::uint32_t(nx), std::uint32_t(ny), std::uint32_t(nz)};
   const double psf = params.psf_sigma / v;
   // Voxel integration adds the variance of a unit box (1/12) to the optical blur.
   const double sigma_raw = std::sqrt(psf * psf + 1.0 / 12.0);
@@ -470,14 +598,16 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   // buffer and the label volume: each is dead before the next begins, and on this machine's
   // VM the first touch of fresh pages cost as much CPU as the work done in them.
   const CorrelationLayout layout = correlation_layout(volume.dims, mask_radius);
-  const std::size_t scratch_bytes = std::max(layout.floats(), n) * sizeof(float);
+  const std::size_t scratch_bytes = std::max(layout.floats(), sweep::queue_slots(n)) * sizeof(float);
   const auto scratch = huge_block(scratch_bytes);
   const auto map_block = huge_block(n * sizeof(std::uint16_t));
   const std::span<std::uint16_t> map(::new (map_block.get()) std::uint16_t[n], n);
   double bg = params.background, fg = params.foreground;
   {
     const std::span<float> smooth(::new (scratch.get()) float[n], n);
-    std::copy(volume.data.begin(), volume.data.end(), smooth.begin());
+#pragma omp parallel for schedule(static)
+    for (std::size_t k = 0; k < nz; ++k)
+      std::memcpy(smooth.data() + k * nx * ny, volume.data.data() + k * nx * ny, nx * ny * sizeof(float));
     if (!rows.is_whole) {
       const float outside =
           static_cast<float>(std::isnan(bg) ? provisional_background(volume.data.data(), volume.dims, rows) : bg);
@@ -505,35 +635,14 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   std::vector<std::uint32_t> hole_voxels;
   if (params.fill_holes) {
     constexpr std::uint16_t kUnvisited = 1;
-    for (auto& m : map) m = m ? kInside : kUnvisited;
-    // The queue lives in the scratch block: each background voxel enters it once, so n slots
-    // suffice and it never grows.
-    std::uint32_t* const queue = ::new (scratch.get()) std::uint32_t[n];
-    std::size_t queued = 0;
-    auto seed = [&](std::size_t p) {
-      if (map[p] == kUnvisited) map[p] = 0, queue[queued++] = static_cast<std::uint32_t>(p);
-    };
-    for (std::size_t k = 0; k < nz; ++k)
-      for (std::size_t j = 0; j < ny; ++j)
-        for (std::size_t i = 0; i < nx; ++i)
-          if (i == 0 || j == 0 || k == 0 || i + 1 == nx || j + 1 == ny || k + 1 == nz)
-            seed(volume.index(i, j, k));
-    const std::uint32_t row = std::uint32_t(nx), plane = std::uint32_t(nx * ny);
-    for (std::size_t head = 0; head < queued; ++head) {
-      if (head + kPrefetchAhead < queued) {
-        prefetch_neighbours(map.data(), queue[head + kPrefetchAhead], n, row, plane);
-      }
-      const std::uint32_t p = queue[head];
-      const std::uint32_t k = p / plane, rest = p - k * plane, j = rest / row, i = rest - j * row;
-      if (i > 0) seed(p - 1);
-      if (i + 1 < nx) seed(p + 1);
-      if (j > 0) seed(p - nx);
-      if (j + 1 < ny) seed(p + nx);
-      if (k > 0) seed(p - nx * ny);
-      if (k + 1 < nz) seed(p + nx * ny);
-    }
-    for (std::size_t p = 0; p < n; ++p)
-      if (map[p] == kUnvisited) map[p] = kInside, hole_voxels.push_back(static_cast<std::uint32_t>(p));
+#pragma omp parallel for schedule(static)
+    for (std::size_t p = 0; p < n; ++p) map[p] = map[p] ? kInside : kUnvisited;
+    // The queue lives in the scratch block (it is dead between the smoothed image and the FFT).
+    const std::size_t slots = sweep::queue_slots(n);
+    sweep::clear_border_connected(map, grid, kUnvisited,
+                                  std::span<std::uint32_t>(::new (scratch.get()) std::uint32_t[slots], slots));
+    hole_voxels = indices_where(n, 1, [&](std::size_t p) { return map[p] == kUnvisited; });
+    for (auto p : hole_voxels) map[p] = kInside;
   }
 
   // 3. Markers: local maxima of the correlation with the ideal ball (the mask) above half its
@@ -694,66 +803,34 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   }
   std::sort(markers.begin(), markers.end());  // labels in scan order, as before
   // While flooding, a voxel's label word holds what the flood asks of it, so each neighbour
-  // costs one random read (the flood waits on memory: a level's voxels lie on shells all over
-  // the volume): kNotForeground on the background, -1 - level on foreground not yet reached,
-  // the label once reached. Levels are the squared distances, highest first.
-  constexpr std::int32_t kNotForeground = INT32_MIN + 1;
+  // costs one random read: kNotForeground on the background, -1 - level on foreground not yet
+  // reached, the label once reached. Levels are the squared distances, highest first.
   const std::span<std::int32_t> labels(::new (scratch.get()) std::int32_t[n], n);
   std::uint16_t max_d2 = 0;
 #pragma omp parallel for schedule(static) reduction(max : max_d2)
   for (std::size_t p = 0; p < n; ++p) max_d2 = std::max(max_d2, map[p]);
   std::vector<std::size_t> level_count(std::size_t(max_d2) + 1, 0);
-  for (std::size_t p = 0; p < n; ++p) {
-    const std::int32_t level = std::int32_t(max_d2) - std::int32_t(map[p]);
-    labels[p] = map[p] ? -1 - level : kNotForeground;
-    level_count[std::size_t(level)] += map[p] != 0;
+#pragma omp parallel
+  {
+    std::vector<std::size_t> count(level_count.size(), 0);
+#pragma omp for schedule(static) nowait
+    for (std::size_t p = 0; p < n; ++p) {
+      const std::int32_t level = std::int32_t(max_d2) - std::int32_t(map[p]);
+      labels[p] = map[p] ? -1 - level : kNotForeground;
+      count[std::size_t(level)] += map[p] != 0;
+    }
+#pragma omp critical
+    for (std::size_t b = 0; b < count.size(); ++b) level_count[b] += count[b];
   }
   auto is_unreached = [](std::int32_t l) { return l < 0 && l != kNotForeground; };
-  std::int32_t next_label = 0;
-  const std::uint32_t nx32 = std::uint32_t(nx), plane32 = std::uint32_t(nx * ny);  // 32-bit index arithmetic
+  if (markers.size() >= std::size_t(sweep::kMaxLabel)) throw std::runtime_error("segment: too many markers");
+  sweep::flood_markers(labels, grid, markers, 1, level_count);
+  std::int32_t next_label = std::int32_t(markers.size());
   {
-    // Most voxels wait in the bucket of their own level: reserving those sizes avoids the
-    // doubling copies (reserved pages are only touched, so counted, when filled).
-    std::vector<std::vector<std::uint32_t>> buckets(level_count.size());
-    for (std::size_t b = 0; b < buckets.size(); ++b) buckets[b].reserve(level_count[b]);
-    for (auto m : markers) {
-      buckets[std::size_t(-1 - labels[m])].push_back(m);
-      labels[m] = ++next_label;
-    }
-    auto flood_from = [&](std::uint32_t p, std::size_t level) {
-      // 32-bit division: the volume is below 2^32 voxels, and this runs once per voxel.
-      const std::uint32_t k = p / plane32, rest = p - k * plane32, j = rest / nx32, i = rest - j * nx32;
-      const std::int32_t l = labels[p];
-      auto visit = [&](std::uint32_t q) {
-        const std::int32_t lq = labels[q];
-        if (is_unreached(lq)) {
-          labels[q] = l;
-          buckets[std::max(level, std::size_t(-1 - lq))].push_back(q);
-        }
-      };
-      if (i > 0) visit(p - 1);
-      if (i + 1 < nx) visit(p + 1);
-      if (j > 0) visit(p - nx32);
-      if (j + 1 < ny) visit(p + nx32);
-      if (k > 0) visit(p - plane32);
-      if (k + 1 < nz) visit(p + plane32);
-    };
-    for (std::size_t level = 0; level < buckets.size(); ++level) {
-      // The bucket may grow while it is read, so its end is read again each time.
-      for (std::size_t head = 0; head < buckets[level].size(); ++head) {
-        if (head + kPrefetchAhead < buckets[level].size()) {
-          const std::uint32_t a = buckets[level][head + kPrefetchAhead];
-          __builtin_prefetch(labels.data() + a);
-          prefetch_neighbours(labels.data(), a, n, nx32, plane32);
-        }
-        flood_from(buckets[level][head], level);
-      }
-      std::vector<std::uint32_t>().swap(buckets[level]);
-    }
     // Foreground components no marker reached (hollow shells with a weak correlation, small
     // fragments) get one label each; the size filter decides on them.
     std::vector<std::uint32_t> component;
-    for (std::size_t p = 0; p < n; ++p) {
+    for (std::size_t p : indices_where(n, 1, [&](std::size_t q) { return is_unreached(labels[q]); })) {
       if (!is_unreached(labels[p])) continue;
       labels[p] = ++next_label;
       component.assign(1, static_cast<std::uint32_t>(p));
@@ -786,51 +863,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   // 6. Grey tail: each label grows band_voxels into the background, one layer at a time from
   //    the label surfaces. A voxel reached by two labels in the same layer is contested and
   //    given to neither: any tie rule would shift both centres the same way.
-  {
-    std::vector<std::uint32_t> front;
-    for (std::size_t k = 0; k < nz; ++k)
-      for (std::size_t j = 0; j < ny; ++j)
-        for (std::size_t i = 0, p = volume.index(0, j, k); i < nx; ++i, ++p) {
-          if (!map[p]) continue;
-          const bool surface = (i > 0 && !map[p - 1]) || (i + 1 < nx && !map[p + 1]) ||
-                               (j > 0 && !map[p - nx]) || (j + 1 < ny && !map[p + nx]) ||
-                               (k > 0 && !map[p - nx * ny]) || (k + 1 < nz && !map[p + nx * ny]);
-          if (surface) front.push_back(static_cast<std::uint32_t>(p));
-        }
-    // Within a layer a newly reached voxel holds -label; a second, different label makes it
-    // contested. The outcome does not depend on the visiting order.
-    std::vector<std::uint32_t> next;
-    for (int layer = 0; layer < params.band_voxels; ++layer) {
-      next.clear();
-      for (std::size_t f = 0; f < front.size(); ++f) {
-        if (f + kPrefetchAhead < front.size()) {
-          prefetch_neighbours(labels.data(), front[f + kPrefetchAhead], n, nx32, plane32);
-        }
-        const std::uint32_t p = front[f];
-        const std::int32_t l = labels[p];
-        const std::uint32_t k = p / plane32, rest = p - k * plane32, j = rest / nx32, i = rest - j * nx32;
-        // Foreground and earlier layers hold positive labels: left alone.
-        auto visit = [&](std::uint32_t q) {
-          const std::int32_t lq = labels[q];
-          if (lq == 0) {
-            labels[q] = -l;
-            next.push_back(q);
-          } else if (lq < 0 && lq != kContested && lq != -l) {
-            labels[q] = kContested;
-          }
-        };
-        if (i > 0) visit(p - 1);
-        if (i + 1 < nx) visit(p + 1);
-        if (j > 0) visit(p - nx32);
-        if (j + 1 < ny) visit(p + nx32);
-        if (k > 0) visit(p - plane32);
-        if (k + 1 < nz) visit(p + plane32);
-      }
-      front.clear();
-      for (auto q : next)
-        if (labels[q] != kContested) labels[q] = -labels[q], front.push_back(q);
-    }
-  }
+  sweep::grow_band(labels, map, grid, params.band_voxels);
   for (auto p : hole_voxels) labels[p] = -labels[p];  // negative: a filled hole of |label|
 
   // 7. Grey levels refined on the segmentation: background from voxels beyond every band,
@@ -841,12 +874,9 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     const std::uint16_t deep = static_cast<std::uint16_t>(std::min(65534.0, depth * depth));
     const std::size_t step = std::max<std::size_t>(1, n / 4000000);
     std::vector<float> far, inner;
-    for (std::size_t p = 0; p < n; p += step) {
-      if (!labels[p])
-        far.push_back(volume.data[p]);
-      else if (labels[p] > 0 && map[p] >= deep)
-        inner.push_back(volume.data[p]);
-    }
+    for (auto p : indices_where(n, step, [&](std::size_t q) { return !labels[q]; })) far.push_back(volume.data[p]);
+    for (auto p : indices_where(n, step, [&](std::size_t q) { return labels[q] > 0 && map[q] >= deep; }))
+      inner.push_back(volume.data[p]);
     auto median = [](std::vector<float>& s) {
       std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
       return double(s[s.size() / 2]);
@@ -861,9 +891,17 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   // the sample. Per slice, subtracted from the grey weights. The piston's grey is the median of
   // its body (sample rows of the slices beyond the face).
   std::vector<double> face_background(nz, 0.0);
+  // The vanes' blur likewise, per voxel near a vane (same piston grey): the blurred plate
+  // (across and along it) times the blurred band of its height. Without it a bead beside a
+  // vane brighter than PEEK was pulled 0.16 voxel towards it (test: segment_vane_test).
+  struct VaneFace {
+    double z_lo = 0, z_hi = 0, angle = 0, excess = 0;  // [voxels], [rad], [grey]
+  };
+  std::vector<VaneFace> vane_faces;
+  const double reach = std::ceil(4.0 * sigma_raw);
   {
-    const double reach = std::ceil(4.0 * sigma_raw);
-    auto add_face = [&](std::size_t k_first, std::size_t k_last, double face) {  // body slices, face [voxels]
+    auto add_face = [&](std::size_t k_first, std::size_t k_last, double face, double vane_top,
+                        double vane_angle) {  // body slices; face, vane top [voxels]
       std::vector<float> body;
       for (std::size_t k = k_first; k < k_last; ++k)
         for (std::size_t j = 0; j < ny; j += 2)
@@ -871,18 +909,45 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       if (body.size() < 100) return;
       std::nth_element(body.begin(), body.begin() + std::ptrdiff_t(body.size() / 2), body.end());
       const double excess = double(body[body.size() / 2]) - bg;
+      if (params.vane_count > 0)
+        vane_faces.push_back({std::min(face, vane_top), std::max(face, vane_top), vane_angle, excess});
       for (std::size_t k = rows.k_begin; k < rows.k_end; ++k) {
         const double distance = std::abs(double(k) - face);
         if (distance <= reach)
           face_background[k] += excess * 0.5 * std::erfc(distance / (std::sqrt(2.0) * sigma_raw));
       }
     };
-    const double z0 = volume.origin[2];
+    const double z0 = volume.origin[2], height = params.vane_height / v;
     if (rows.k_begin > 0 && std::isfinite(params.sample_z_min))
-      add_face(0, rows.k_begin, (params.sample_z_min - z0) / v);
+      add_face(0, rows.k_begin, (params.sample_z_min - z0) / v, (params.sample_z_min - z0) / v + height,
+               params.lower_vane_angle);
     if (rows.k_end < nz && std::isfinite(params.sample_z_max))
-      add_face(rows.k_end, nz, (params.sample_z_max - z0) / v);
+      add_face(rows.k_end, nz, (params.sample_z_max - z0) / v, (params.sample_z_max - z0) / v - height,
+               params.upper_vane_angle);
   }
+  std::vector<char> is_near_vanes(nz, 0);
+  for (const VaneFace& f : vane_faces)
+    for (std::size_t k = 0; k < nz; ++k) is_near_vanes[k] |= double(k) > f.z_lo - reach && double(k) < f.z_hi + reach;
+  const double axis_i = (params.container_x - volume.origin[0]) / v, axis_j = (params.container_y - volume.origin[1]) / v;
+  const double half_thickness = 0.5 * params.vane_thickness / v, spread = std::sqrt(2.0) * sigma_raw;
+  auto vane_background = [&](double i, double j, double k) {
+    double sum = 0;
+    for (const VaneFace& f : vane_faces) {
+      const double in_height = 0.5 * (std::erf((f.z_hi - k) / spread) - std::erf((f.z_lo - k) / spread));
+      if (in_height < 1e-6) continue;
+      double on_plate = 0;  // the plates meet at the axis: the nearest one counts
+      for (int q = 0; q < params.vane_count; ++q) {
+        const double phi = f.angle + 2 * std::numbers::pi * q / params.vane_count;
+        const double c = std::cos(phi), s = std::sin(phi), u = i - axis_i, w = j - axis_j;
+        const double along = c * u + s * w, across = -s * u + c * w;
+        if (std::abs(across) > half_thickness + reach || along < -reach) continue;
+        const double a = 0.5 * (std::erf((half_thickness - across) / spread) + std::erf((half_thickness + across) / spread));
+        on_plate = std::max(on_plate, a * 0.5 * std::erfc(-along / spread));
+      }
+      sum += f.excess * in_height * on_plate;
+    }
+    return sum;
+  };
 
   // 8. Per-label sums: grey-weighted centre with weight (I - bg) (filled holes weigh a full
   //    contrast), envelope volume, voxel count, exposed faces, bounding box.
@@ -905,7 +970,9 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
           if (!raw || raw == kContested) continue;
           const std::int32_t l = std::abs(raw);
           Sums& s = local[l];
-          const double w = raw < 0 ? contrast : volume.data[p] - bg - face_background[k];
+          const double w = raw < 0 ? contrast
+                                   : volume.data[p] - bg - face_background[k] -
+                                         (is_near_vanes[k] ? vane_background(double(i), double(j), double(k)) : 0.0);
           s.w += w, s.wx += w * double(i), s.wy += w * double(j), s.wz += w * double(k);
           if (!map[p]) continue;  // band voxels: grey only
           ++s.count;
