@@ -111,11 +111,25 @@ BandFit fit_band(const ShearRateProfile& p, double gamma_dot, double w_min, doub
   const double centre = fit.y_sb;
   scan(centre - 0.25 * dy, centre + 0.25 * dy, 0.025 * dy);
   fit.y_sb -= p.height * std::floor(fit.y_sb / p.height);
+  double homogeneous = 0;
   std::size_t used = 0;
-  for (double r : p.rate) used += std::isfinite(r);
-  fit.rms = used ? std::sqrt(best / static_cast<double>(used)) : 0.0;
-  fit.is_homogeneous = fit.w_sb > 0.99 * w_max;
+  for (double r : p.rate)
+    if (std::isfinite(r)) homogeneous += (r - gamma_dot) * (r - gamma_dot), ++used;
+  if (used == 0) return fit;
+  const double n = static_cast<double>(used);
+  fit.rms = std::sqrt(best / n);
+  fit.homogeneous_rms = std::sqrt(homogeneous / n);
+  // A floor far below any measured noise keeps ln(RSS) finite for exact profiles.
+  const double floor = n * 1e-24 * gamma_dot * gamma_dot;
+  fit.delta_bic = n * std::log((best + floor) / (homogeneous + floor)) + 2 * std::log(n);
+  fit.is_homogeneous = fit.w_sb > 0.99 * w_max || fit.w_sb >= p.height || fit.delta_bic >= 0;
   return fit;
+}
+
+double peak_inertial_number(const BandFit& fit, double height, double gamma_dot, double diameter, double pressure,
+                            double density) {
+  const double peak = fit.is_homogeneous ? gamma_dot : band_profile(fit.y_sb, fit.y_sb, fit.w_sb, height, gamma_dot);
+  return peak * diameter / std::sqrt(pressure / density);
 }
 
 ExponentialDecay fit_exponential_decay(std::span<const double> x, std::span<const double> y) {

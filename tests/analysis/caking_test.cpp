@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
+#include <random>
 #include <vector>
 
 #include "vmst/analysis/caking.h"
@@ -78,6 +80,64 @@ TEST(CakingMeasurement, UniformShearIsReportedHomogeneous) {
   const ShearRateProfile rate = shear_rate_profile(profile, gamma_dot * height);
   for (double g : rate.rate) EXPECT_NEAR(g, gamma_dot, 1e-12);
   EXPECT_TRUE(fit_band(rate, gamma_dot).is_homogeneous);
+}
+
+// Slab rates drawn from eq. 8 (or homogeneous shear for w <= 0) with independent Gaussian
+// noise of `noise` gamma_dot per slab.
+ShearRateProfile noisy_profile(double height, std::size_t bins, double y_sb, double w, double gamma_dot, double noise,
+                               std::mt19937_64& rng) {
+  std::normal_distribution<double> normal(0.0, noise * gamma_dot);
+  ShearRateProfile p;
+  p.height = height;
+  for (std::size_t k = 0; k < bins; ++k) {
+    const double y = static_cast<double>(k + 1) * height / static_cast<double>(bins);
+    p.y.push_back(y);
+    p.rate.push_back((w > 0 ? band_profile(y, y_sb, w, height, gamma_dot) : gamma_dot) + normal(rng));
+  }
+  return p;
+}
+
+// The information criterion on noisy profiles: homogeneous shear with noise of half the rate
+// per slab is rarely taken for a band (eq. 8's two parameters must pay for themselves; the
+// likelihood ratio of two nested parameters exceeds 2 ln 20 = 6 with probability 5 % for
+// chi^2_2, more with the scan over y_sb, so 12 % allows for that), and a band of width L_y/10
+// in the same noise is always found, its width on average within 5 % (single fits scatter
+// by about 10 %).
+TEST(CakingMeasurement, InformationCriterionTellsBandsFromNoisyHomogeneousShear) {
+  const double height = 20, gamma_dot = 0.01, w = 2;
+  std::mt19937_64 rng(7);
+  int false_bands = 0, missed_bands = 0;
+  double width_sum = 0;
+  const int trials = 200;
+  for (int t = 0; t < trials; ++t) {
+    const BandFit flat = fit_band(noisy_profile(height, 20, 0, 0, gamma_dot, 0.5, rng), gamma_dot);
+    false_bands += !flat.is_homogeneous;
+    const BandFit band = fit_band(noisy_profile(height, 20, 6.3, w, gamma_dot, 0.5, rng), gamma_dot);
+    missed_bands += band.is_homogeneous;
+    EXPECT_LT(band.delta_bic, 0);
+    width_sum += band.w_sb;
+  }
+  EXPECT_LT(false_bands, 0.12 * trials) << false_bands << " of " << trials;
+  EXPECT_EQ(missed_bands, 0);
+  EXPECT_NEAR(width_sum / trials, w, 0.05 * w);
+}
+
+// Noise-free: a band half the cell wide is a band; one wider than the cell is homogeneous flow
+// although eq. 8 fits it exactly.
+TEST(CakingMeasurement, BandAsWideAsTheCellIsHomogeneousFlow) {
+  const double height = 20, gamma_dot = 0.01;
+  std::mt19937_64 rng(1);
+  const BandFit half = fit_band(noisy_profile(height, 40, 5, 0.5 * height, gamma_dot, 0, rng), gamma_dot);
+  EXPECT_FALSE(half.is_homogeneous);
+  EXPECT_NEAR(half.w_sb, 0.5 * height, 1e-3 * height);
+  const BandFit wide = fit_band(noisy_profile(height, 40, 5, 1.2 * height, gamma_dot, 0, rng), gamma_dot);
+  EXPECT_TRUE(wide.is_homogeneous);
+  EXPECT_NEAR(wide.w_sb, 1.2 * height, 1e-3 * height);
+  EXPECT_DOUBLE_EQ(peak_inertial_number(wide, height, gamma_dot, 1, 1, 1), gamma_dot);
+  // The peak of eq. 8: gamma_dot L_y / (sqrt(2 pi) w erf(L_y / (2 sqrt 2 w))).
+  EXPECT_NEAR(peak_inertial_number(half, height, gamma_dot, 1, 1, 1),
+              gamma_dot * height / (std::sqrt(2 * std::numbers::pi) * half.w_sb * std::erf(height / (2 * std::sqrt(2.0) * half.w_sb))),
+              1e-12);
 }
 
 TEST(CakingMeasurement, ExponentialDecayFitReturnsRateAndAmplitude) {

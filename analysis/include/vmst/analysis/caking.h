@@ -49,14 +49,29 @@ double band_profile(double y, double y_sb, double w_sb, double height, double ga
 struct BandFit {
   double y_sb = 0;        // [length], in [0, L_y)
   double w_sb = 0;        // [length]
-  double rms = 0;         // RMS residual of the rate [1/time]
-  bool is_homogeneous = false;  // the best width hit the upper bound (no band)
+  double rms = 0;         // RMS residual of eq. 8 [1/time]
+  double homogeneous_rms = 0;  // RMS residual of homogeneous shear, Gamma = gamma_dot [1/time]
+  double delta_bic = 0;   // BIC(eq. 8) - BIC(homogeneous): negative favours the band
+  bool is_homogeneous = false;  // see fit_band
 };
 
 // Least squares of eq. 8 over y_sb (a scan at a quarter slab, then refined) and w_sb (golden
 // section on log w in [w_min, w_max]; w_max = 0: 10 L_y). The amplitude is not free: eq. 8
 // fixes it by the imposed rate.
+//
+// Band or homogeneous flow: eq. 8 tends to homogeneous shear as w_sb -> infinity, so the two
+// are nested models, compared by the Bayesian information criterion n ln(RSS/n) + k ln n on
+// the n finite slab rates (k = 2 for eq. 8: y_sb and w_sb; k = 0 for Gamma = gamma_dot). A
+// profile is homogeneous when the criterion does not favour eq. 8 (delta_bic >= 0) or when
+// the fitted band is as wide as the cell (w_sb >= L_y: the rate varies by less than 12 %
+// over the cell). A band found in noise must thus beat its two extra parameters.
 BandFit fit_band(const ShearRateProfile& profile, double gamma_dot, double w_min = 0.25, double w_max = 0);
+
+// The largest local inertial number of a fitted profile, Gamma_max <d> / sqrt(P / rho) with
+// Gamma_max the peak of eq. 8 (gamma_dot for homogeneous flow): whether the band's own rate is
+// still quasi-static (I < 1e-3) or dense-inertial.
+double peak_inertial_number(const BandFit& fit, double height, double gamma_dot, double diameter, double pressure,
+                            double density);
 
 // y = amplitude exp(-rate x), least squares on ln y over the points with y > 0 (Fig. 7 left:
 // the caked fraction over strain). r_squared is that of the log-linear fit (1: exactly
