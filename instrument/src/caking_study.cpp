@@ -64,6 +64,88 @@ void shear_caking_cell(dem::CakingCell& cell, dem::Workspace& ws, double strain,
   }
 }
 
+CakingSeries run_caking_series(const dem::CakingCell& prepared, double prepared_height, double rate_time,
+                               const CakingStudyParams& params) {
+  dem::CakingCell run = prepared;
+  dem::set_accommodation_time(run, rate_time / run.shear_rate, true);
+  dem::Workspace ws(run.model, run.state, params.threads);
+  dem::refresh(run.model, run.state, ws);
+  CakingSeries series;
+  series.rate_time = rate_time;
+  series.particles = run.state.particles.size();
+  const auto bins = static_cast<std::size_t>(std::max(4.0, std::round(prepared_height / params.slab)));
+  analysis::VelocityProfile profile(bins);
+  const std::int64_t sample_steps = std::max<std::int64_t>(1, steps_for(run, ws, params.sample_strain));
+  const std::int64_t window_samples =
+      std::max<std::int64_t>(1, static_cast<std::int64_t>(std::lround(params.window_strain / params.sample_strain)));
+  // Velocities are sampled 10 times per caked-fraction sample for a smoother profile.
+  const std::int64_t profile_steps = std::max<std::int64_t>(1, sample_steps / 10);
+  const double steady_strain = params.steady_from * params.total_strain;
+  std::vector<double> taus, heights, steady_w, steady_peak_i;
+  std::size_t steady_windows = 0, homogeneous = 0;
+  std::int64_t samples = 0, done = 0;
+  double strain = 0;
+  Progress progress("caking: L_y=" + std::to_string(static_cast<int>(std::lround(prepared_height))) +
+                        " gamma_dot t_c=" + std::to_string(rate_time),
+                    steps_for(run, ws, params.total_strain));
+  try {
+    shear_caking_cell(run, ws, params.total_strain, profile_steps,
+                      [&](const dem::CakingCell& c, const dem::CakingStepReport& r) {
+                        const dem::ParticleState& p = c.state.particles;
+                        profile.add(p.y, p.vx, p.mass, dem::cell_height(c));
+                        series.max_overlap = std::max(series.max_overlap, r.step.max_overlap_fraction);
+                        done += profile_steps;
+                        progress.update(done);
+                        if (done % (profile_steps * 10) != 0) return;
+                        strain += 10 * profile_steps * c.shear_rate * ws.time_step;
+                        ++samples;
+                        dem::DiagnosticsOptions options;
+                        options.caking_time = c.t_c;
+                        series.strain.push_back(strain);
+                        series.caked_fraction.push_back(dem::diagnose(c.model, c.state, options).caked_fraction);
+                        if (strain >= steady_strain) {
+                          taus.push_back(r.load.tau);
+                          heights.push_back(r.height);
+                        }
+                        if (samples % window_samples != 0) return;
+                        const analysis::ShearRateProfile rate =
+                            analysis::shear_rate_profile(profile, c.shear_rate * profile.mean_height());
+                        const analysis::BandFit fit = analysis::fit_band(rate, c.shear_rate);
+                        series.window_end.push_back(strain);
+                        series.window_w.push_back(fit.w_sb);
+                        series.window_y.push_back(fit.y_sb);
+                        series.window_delta_bic.push_back(fit.delta_bic);
+                        series.window_homogeneous.push_back(fit.is_homogeneous);
+                        series.last_profile = rate;
+                        series.last_fit = fit;
+                        if (strain > steady_strain) {
+                          ++steady_windows;
+                          homogeneous += fit.is_homogeneous;
+                          if (!fit.is_homogeneous) steady_w.push_back(fit.w_sb);
+                          // Natural units: <d> = P = rho = 1.
+                          steady_peak_i.push_back(analysis::peak_inertial_number(fit, rate.height, c.shear_rate, 1, 1, 1));
+                        }
+                        profile.clear();
+                      });
+  } catch (const std::runtime_error& e) {
+    series.failure = e.what();
+  }
+  series.final_caked_fraction = series.caked_fraction.empty() ? 0 : series.caked_fraction.back();
+  series.caked_decay = analysis::fit_exponential_decay(series.strain, series.caked_fraction);
+  series.homogeneous_fraction =
+      steady_windows ? static_cast<double>(homogeneous) / static_cast<double>(steady_windows) : 0;
+  series.is_homogeneous = 2 * homogeneous > steady_windows;
+  series.w_median = analysis::quantile(steady_w, 0.5);
+  series.w_q10 = analysis::quantile(steady_w, 0.1);
+  series.w_q90 = analysis::quantile(steady_w, 0.9);
+  series.peak_inertial_number = analysis::quantile(steady_peak_i, 0.5);
+  double tau_sum = 0, height_sum = 0;
+  for (std::size_t k = 0; k < taus.size(); ++k) tau_sum += taus[k], height_sum += heights[k];
+  series.shear_stress = taus.empty() ? 0 : tau_sum / static_cast<double>(taus.size());
+  series.height = heights.empty() ? prepared_height : height_sum / static_cast<double>(heights.size());
+  return series;
+}
+
 CakingStudy run_caking_study(const CakingStudyParams& params, const std::function<void(const std::string&)>& report) {
   if (const auto problems = params.validate(); !problems.empty()) {
     std::string text = "caking study:";
@@ -96,103 +178,45 @@ CakingStudy run_caking_study(const CakingStudyParams& params, const std::functio
                         steps_for(cell, ws, params.preparation_strain));
       std::int64_t done = 0;
       double strain = 0;
-      shear_caking_cell(cell, ws, params.preparation_strain, sample_steps,
-                        [&](const dem::CakingCell& c, const dem::CakingStepReport& r) {
-                          done += sample_steps;
-                          strain += sample_steps * c.shear_rate * ws.time_step;
-                          progress.update(done);
-                          prep.strain.push_back(strain);
-                          prep.sigma_yy.push_back(r.load.sigma_yy);
-                          prep.tau.push_back(r.load.tau);
-                          prep.cell_height.push_back(r.height);
-                          prep.max_overlap = std::max(prep.max_overlap, r.step.max_overlap_fraction);
-                        });
+      try {
+        shear_caking_cell(cell, ws, params.preparation_strain, sample_steps,
+                          [&](const dem::CakingCell& c, const dem::CakingStepReport& r) {
+                            done += sample_steps;
+                            strain += sample_steps * c.shear_rate * ws.time_step;
+                            progress.update(done);
+                            prep.strain.push_back(strain);
+                            prep.sigma_yy.push_back(r.load.sigma_yy);
+                            prep.tau.push_back(r.load.tau);
+                            prep.cell_height.push_back(r.height);
+                            prep.max_overlap = std::max(prep.max_overlap, r.step.max_overlap_fraction);
+                          });
+      } catch (const std::runtime_error& e) {
+        prep.failure = e.what();
+      }
     }
     prep.shear_stress = mean_of_second_half(prep.tau);
     prep.height = mean_of_second_half(prep.cell_height);
+    study.preparations.push_back(prep);
+    if (!prep.failure.empty()) {
+      say("preparing L_y = " + std::to_string(cp.height) + " stopped by " + prep.failure + ": its runs are left out");
+      continue;
+    }
     say("prepared L_y = " + std::to_string(prep.height) + " (" + std::to_string(prep.particles) +
         " disks): tau/P = " + std::to_string(prep.shear_stress));
-    study.preparations.push_back(prep);
 
     // 2. Each gamma_dot t_c from the same accommodated state.
     for (const double rate_time : params.rate_times) {
-      dem::CakingCell run = cell;
-      const double t_c = rate_time / run.shear_rate;
-      dem::set_accommodation_time(run, t_c, true);
-      dem::Workspace rws(run.model, run.state, params.threads);
-      dem::refresh(run.model, run.state, rws);
-      CakingSeries series;
-      series.rate_time = rate_time;
-      series.particles = run.state.particles.size();
-      const auto bins = static_cast<std::size_t>(std::max(4.0, std::round(prep.height / params.slab)));
-      analysis::VelocityProfile profile(bins);
-      const std::int64_t window_samples =
-          std::max<std::int64_t>(1, static_cast<std::int64_t>(std::lround(params.window_strain / params.sample_strain)));
-      // Velocities are sampled 10 times per caked-fraction sample for a smoother profile.
-      const std::int64_t profile_steps = std::max<std::int64_t>(1, sample_steps / 10);
-      std::vector<double> taus, heights;
-      std::int64_t samples = 0, done = 0;
-      double strain = 0;
-      Progress progress("caking: L_y=" + std::to_string(static_cast<int>(cp.height)) +
-                            " gamma_dot t_c=" + std::to_string(rate_time),
-                        steps_for(run, rws, params.total_strain));
-      try {
-        shear_caking_cell(run, rws, params.total_strain, profile_steps,
-                          [&](const dem::CakingCell& c, const dem::CakingStepReport& r) {
-                            const dem::ParticleState& p = c.state.particles;
-                            profile.add(p.y, p.vx, p.mass, dem::cell_height(c));
-                            done += profile_steps;
-                            progress.update(done);
-                            if (done % (profile_steps * 10) != 0) return;
-                            strain += 10 * profile_steps * c.shear_rate * rws.time_step;
-                            ++samples;
-                            dem::DiagnosticsOptions options;
-                            options.caking_time = c.t_c;
-                            series.strain.push_back(strain);
-                            series.caked_fraction.push_back(dem::diagnose(c.model, c.state, options).caked_fraction);
-                            if (strain >= params.steady_from * params.total_strain) {
-                              taus.push_back(r.load.tau);
-                              heights.push_back(r.height);
-                            }
-                            if (samples % window_samples != 0) return;
-                            const analysis::ShearRateProfile rate =
-                                analysis::shear_rate_profile(profile, c.shear_rate * profile.mean_height());
-                            const analysis::BandFit fit = analysis::fit_band(rate, c.shear_rate);
-                            series.window_end.push_back(strain);
-                            series.window_w.push_back(fit.w_sb);
-                            series.window_y.push_back(fit.y_sb);
-                            series.window_homogeneous.push_back(fit.is_homogeneous);
-                            series.last_profile = rate;
-                            series.last_fit = fit;
-                            profile.clear();
-                          });
-      } catch (const std::runtime_error& e) {
-        series.failure = e.what();
-        say("L_y = " + std::to_string(prep.height) + ", gamma_dot t_c = " + std::to_string(rate_time) +
-            ": stopped at strain " + std::to_string(strain) + " by " + series.failure);
-      }
-      series.final_caked_fraction = series.caked_fraction.empty() ? 0 : series.caked_fraction.back();
-      series.caked_decay = analysis::fit_exponential_decay(series.strain, series.caked_fraction);
-      std::vector<double> steady_w;
-      std::size_t homogeneous = 0;
-      for (std::size_t k = 0; k < series.window_end.size(); ++k)
-        if (series.window_end[k] > params.steady_from * params.total_strain) {
-          steady_w.push_back(series.window_w[k]);
-          homogeneous += series.window_homogeneous[k];
-        }
-      series.homogeneous_fraction = steady_w.empty() ? 0 : static_cast<double>(homogeneous) / static_cast<double>(steady_w.size());
-      series.w_median = analysis::quantile(steady_w, 0.5);
-      series.w_q10 = analysis::quantile(steady_w, 0.1);
-      series.w_q90 = analysis::quantile(steady_w, 0.9);
-      double tau_sum = 0, height_sum = 0;
-      for (std::size_t k = 0; k < taus.size(); ++k) tau_sum += taus[k], height_sum += heights[k];
-      series.shear_stress = taus.empty() ? 0 : tau_sum / static_cast<double>(taus.size());
-      series.height = heights.empty() ? prep.height : height_sum / static_cast<double>(heights.size());
+      CakingSeries series = run_caking_series(cell, prep.height, rate_time, params);
+      if (!series.failure.empty())
+        say("L_y = " + std::to_string(series.height) + ", gamma_dot t_c = " + std::to_string(rate_time) +
+            ": stopped at strain " + std::to_string(series.strain.empty() ? 0.0 : series.strain.back()) + " by " +
+            series.failure);
       say("L_y = " + std::to_string(series.height) + ", gamma_dot t_c = " + std::to_string(rate_time) +
           ": caked fraction " + std::to_string(series.final_caked_fraction) + " (decay rate " +
           std::to_string(series.caked_decay.rate) + " per strain, R^2 " + std::to_string(series.caked_decay.r_squared) +
-          "), median w_sb " + std::to_string(series.w_median) + ", homogeneous in " +
-          std::to_string(series.homogeneous_fraction) + " of the steady windows");
+          "), " + (series.is_homogeneous ? "homogeneous flow" : "band, median w_sb " + std::to_string(series.w_median)) +
+          " (homogeneous in " + std::to_string(series.homogeneous_fraction) + " of the steady windows), peak I " +
+          std::to_string(series.peak_inertial_number));
       study.series.push_back(std::move(series));
     }
   }
@@ -209,17 +233,26 @@ CakingStudy run_caking_study(const CakingStudyParams& params, const std::functio
     Progress progress("caking: cohesionless", steps_for(cell, ws, params.preparation_strain));
     std::int64_t done = 0;
     const std::int64_t sample_steps = std::max<std::int64_t>(1, steps_for(cell, ws, params.sample_strain));
-    shear_caking_cell(cell, ws, params.preparation_strain, sample_steps,
-                      [&](const dem::CakingCell&, const dem::CakingStepReport& r) {
-                        done += sample_steps;
-                        progress.update(done);
-                        taus.push_back(r.load.tau);
-                      });
-    study.tau_cohesionless = mean_of_second_half(taus);
+    try {
+      shear_caking_cell(cell, ws, params.preparation_strain, sample_steps,
+                        [&](const dem::CakingCell&, const dem::CakingStepReport& r) {
+                          done += sample_steps;
+                          progress.update(done);
+                          taus.push_back(r.load.tau);
+                        });
+      study.tau_cohesionless = mean_of_second_half(taus);
+    } catch (const std::runtime_error& e) {
+      // Without tau_0 there is no theory; the measured runs stand.
+      study.cohesionless_failure = e.what();
+      study.tau_cohesionless = std::numeric_limits<double>::quiet_NaN();
+      say("the cohesionless run stopped by " + study.cohesionless_failure + ": no theory");
+    }
   }
   double tau_adhesive = 0;
-  for (const auto& p : study.preparations) tau_adhesive += p.shear_stress;
-  study.tau_adhesive = tau_adhesive / static_cast<double>(study.preparations.size());
+  std::size_t prepared = 0;
+  for (const auto& p : study.preparations)
+    if (p.failure.empty()) tau_adhesive += p.shear_stress, ++prepared;
+  study.tau_adhesive = prepared ? tau_adhesive / static_cast<double>(prepared) : std::numeric_limits<double>::quiet_NaN();
 
   // Eq. 11 in the two limits: tau = tau_min + b sqrt(m P) gamma_dot.
   analysis::CakingRheologyParams& rh = study.rheology;

@@ -27,6 +27,7 @@ void write_json(const std::filesystem::path& path, const CakingStudy& s) {
   json.field("width", s.params.cell.width).field("total_strain", s.params.total_strain);
   json.field("preparation_strain", s.params.preparation_strain).field("seconds", s.seconds);
   json.field("tau_adhesive", s.tau_adhesive).field("tau_cohesionless", s.tau_cohesionless);
+  json.field("cohesionless_failure", s.cohesionless_failure);
   json.key("rheology").begin_object();
   json.field("tau_0", s.rheology.tau_0).field("tau_1", s.rheology.tau_1);
   json.field("b_0", s.rheology.b_0).field("b_1", s.rheology.b_1).end_object();
@@ -34,7 +35,7 @@ void write_json(const std::filesystem::path& path, const CakingStudy& s) {
   for (const auto& p : s.preparations) {
     json.begin_object().field("height", p.height).field("particles", static_cast<std::int64_t>(p.particles));
     json.field("shear_stress", p.shear_stress).field("max_overlap", p.max_overlap);
-    json.field("final_sigma_yy", p.sigma_yy.empty() ? 0.0 : p.sigma_yy.back()).end_object();
+    json.field("final_sigma_yy", p.sigma_yy.empty() ? 0.0 : p.sigma_yy.back()).field("failure", p.failure).end_object();
   }
   json.end_array();
   json.key("series").begin_array();
@@ -42,14 +43,17 @@ void write_json(const std::filesystem::path& path, const CakingStudy& s) {
     json.begin_object().field("height", r.height).field("rate_time", r.rate_time);
     json.field("particles", static_cast<std::int64_t>(r.particles));
     json.field("final_caked_fraction", r.final_caked_fraction).field("shear_stress", r.shear_stress);
+    json.field("flow", r.is_homogeneous ? "homogeneous" : "band");
     json.field("w_median", r.w_median).field("w_q10", r.w_q10).field("w_q90", r.w_q90);
-    json.field("homogeneous_fraction", r.homogeneous_fraction).field("failure", r.failure);
+    json.field("homogeneous_fraction", r.homogeneous_fraction).field("peak_inertial_number", r.peak_inertial_number);
+    json.field("max_overlap", r.max_overlap).field("failure", r.failure);
     json.key("caked_decay").begin_object().field("amplitude", r.caked_decay.amplitude).field("rate", r.caked_decay.rate);
     json.field("r_squared", r.caked_decay.r_squared).field("points", static_cast<std::int64_t>(r.caked_decay.points)).end_object();
     json.key("windows").begin_array();
     for (std::size_t k = 0; k < r.window_end.size(); ++k)
       json.begin_object().field("strain", r.window_end[k]).field("w_sb", r.window_w[k]).field("y_sb", r.window_y[k])
-          .field("homogeneous", static_cast<bool>(r.window_homogeneous[k])).end_object();
+          .field("delta_bic", r.window_delta_bic[k]).field("homogeneous", static_cast<bool>(r.window_homogeneous[k]))
+          .end_object();
     json.end_array().end_object();
   }
   json.end_array().end_object();
@@ -58,12 +62,13 @@ void write_json(const std::filesystem::path& path, const CakingStudy& s) {
 
 void write_csv(const std::filesystem::path& dir, const CakingStudy& s) {
   std::ofstream runs(dir / "caking_runs.csv");
-  runs << "height,rate_time,particles,final_caked_fraction,caked_decay_rate,caked_decay_r2,w_median,w_q10,w_q90,"
-          "homogeneous_fraction,shear_stress\n";
+  runs << "height,rate_time,particles,final_caked_fraction,caked_decay_rate,caked_decay_r2,flow,w_median,w_q10,w_q90,"
+          "homogeneous_fraction,peak_inertial_number,shear_stress,failed\n";
   for (const auto& r : s.series)
     runs << r.height << ',' << r.rate_time << ',' << r.particles << ',' << r.final_caked_fraction << ','
-         << r.caked_decay.rate << ',' << r.caked_decay.r_squared << ',' << r.w_median << ',' << r.w_q10 << ','
-         << r.w_q90 << ',' << r.homogeneous_fraction << ',' << r.shear_stress << '\n';
+         << r.caked_decay.rate << ',' << r.caked_decay.r_squared << ',' << (r.is_homogeneous ? "homogeneous" : "band")
+         << ',' << r.w_median << ',' << r.w_q10 << ',' << r.w_q90 << ',' << r.homogeneous_fraction << ','
+         << r.peak_inertial_number << ',' << r.shear_stress << ',' << (r.failure.empty() ? 0 : 1) << '\n';
   std::ofstream caked(dir / "caked_fraction.csv");
   caked << "height,rate_time,strain,caked_fraction\n";
   for (const auto& r : s.series)
@@ -88,9 +93,15 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
   using analysis::Series;
   const double gamma_dot = s.shear_rate;
   const double width = s.params.cell.width;
+  // The heights whose preparation finished; the theory only if tau_0 and tau_1 were measured.
+  std::vector<instrument::CakingPreparation> preparations;
+  for (const auto& p : s.preparations)
+    if (p.failure.empty()) preparations.push_back(p);
+  if (preparations.empty()) return;
+  const bool has_theory = std::isfinite(s.rheology.tau_0) && std::isfinite(s.rheology.tau_1);
   // Fig. 8 left: E_dis(w) / E_homogeneous at the largest height, for several gamma_dot t_c.
-  {
-    const double height = s.preparations.back().height;
+  if (has_theory) {
+    const double height = preparations.back().height;
     std::vector<Series> curves;
     for (const double rt : {0.1, 1.0, 3.0, 10.0, 100.0}) {
       analysis::CakingRheologyParams rh = s.rheology;
@@ -114,17 +125,18 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
   // Fig. 8 right: measured median w_sb with the 0.1-0.9 quantiles, and the predicted width.
   {
     std::vector<Series> curves;
-    for (const auto& prep : s.preparations) {
+    for (const auto& prep : preparations) {
       Series median = named(label("measured, L_y = %.0f", prep.height), true);
       Series q10 = named(label("q0.1, L_y = %.0f", prep.height)), q90 = named(label("q0.9, L_y = %.0f", prep.height));
       for (const auto& r : s.series) {
-        if (std::abs(r.height - prep.height) > 0.2 * prep.height || !std::isfinite(r.w_median)) continue;
+        if (std::abs(r.height - prep.height) > 0.2 * prep.height || r.is_homogeneous || !std::isfinite(r.w_median))
+          continue;
         median.x.push_back(std::log10(r.rate_time)), median.y.push_back(std::log10(r.w_median));
         q10.x.push_back(std::log10(r.rate_time)), q10.y.push_back(std::log10(r.w_q10));
         q90.x.push_back(std::log10(r.rate_time)), q90.y.push_back(std::log10(r.w_q90));
       }
       Series theory = named(label("theory, L_y = %.0f", prep.height));
-      for (int k = 0; k <= 40; ++k) {
+      for (int k = 0; k <= 40 && has_theory; ++k) {
         const double rt = std::pow(10.0, -1.5 + 4.0 * k / 40);
         analysis::CakingRheologyParams rh = s.rheology;
         rh.t_c = rt / gamma_dot;
@@ -169,7 +181,7 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
   // Fig. 7 inset: caked fraction after the total strain against gamma_dot t_c.
   {
     std::vector<Series> curves;
-    for (const auto& prep : s.preparations) {
+    for (const auto& prep : preparations) {
       Series c = named(label("L_y = %.0f", prep.height), true);
       for (const auto& r : s.series)
         if (std::abs(r.height - prep.height) <= 0.2 * prep.height)
@@ -185,11 +197,12 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
   // Fig. 7 right: the last local shear-rate profile of each run at the largest height, with its fit.
   {
     std::vector<Series> curves;
-    const double height = s.preparations.back().height;
+    const double height = preparations.back().height;
     for (const auto& r : s.series) {
       if (std::abs(r.height - height) > 0.2 * height || r.last_profile.y.empty()) continue;
       Series m = named(label("gamma_dot t_c = %g", r.rate_time), true);
-      Series f = named(label("eq. 8, w_sb = %.2f", r.last_fit.w_sb));
+      Series f = named(r.last_fit.is_homogeneous ? std::string("eq. 8: homogeneous")
+                                                 : label("eq. 8, w_sb = %.2f", r.last_fit.w_sb));
       for (std::size_t k = 0; k < r.last_profile.y.size(); ++k) {
         m.x.push_back(r.last_profile.y[k]), m.y.push_back(r.last_profile.rate[k] / gamma_dot);
       }

@@ -40,14 +40,21 @@ struct CakingSeries {
   std::size_t particles = 0;
   std::vector<double> strain, caked_fraction;         // Fig. 7 left
   std::vector<double> window_end, window_w, window_y;  // fits of eq. 8 per window
+  std::vector<double> window_delta_bic;               // BIC(eq. 8) - BIC(homogeneous) per window
   std::vector<bool> window_homogeneous;
   analysis::ShearRateProfile last_profile;            // Fig. 7 right
   analysis::BandFit last_fit;
   double final_caked_fraction = 0;                    // Fig. 7 inset
   analysis::ExponentialDecay caked_decay;             // of caked_fraction over strain
-  double w_median = 0, w_q10 = 0, w_q90 = 0;          // Fig. 8 right (steady windows)
+  // The run's flow: homogeneous when more than half of the steady windows are (see
+  // analysis::fit_band for the criterion), else a band; the width statistics are over the
+  // steady windows with a band (NaN if none).
+  bool is_homogeneous = false;
+  double w_median = 0, w_q10 = 0, w_q90 = 0;          // Fig. 8 right (steady band windows)
   double homogeneous_fraction = 0;                    // of the steady windows fitted without a band
+  double peak_inertial_number = 0;                    // median over the steady windows of the profile's peak I
   double shear_stress = 0;                            // mean tau over the steady part [P]
+  double max_overlap = 0;                             // largest overlap at the profile samples [of a diameter]
   std::string failure;                                // the DEM fault that ended the run early ("" none)
 };
 
@@ -57,6 +64,7 @@ struct CakingPreparation {
   std::vector<double> strain, sigma_yy, tau, cell_height;  // sampled over the preparation
   double shear_stress = 0;           // mean tau over the second half [P]
   double max_overlap = 0;            // of a diameter
+  std::string failure;               // the DEM fault that stopped it ("" none): the height's runs are left out
 };
 
 struct CakingStudy {
@@ -66,15 +74,24 @@ struct CakingStudy {
   double mean_mass = 0;
   std::vector<CakingPreparation> preparations;  // per height
   std::vector<CakingSeries> series;             // per height and gamma_dot t_c
-  double tau_adhesive = 0, tau_cohesionless = 0;  // steady shear stress at t_c = 0 / without adhesion [P]
+  double tau_adhesive = 0, tau_cohesionless = 0;  // steady shear stress at t_c = 0 / without adhesion [P] (NaN: not measured)
+  std::string cohesionless_failure;             // the DEM fault that stopped the cohesionless run ("" none)
   analysis::CakingRheologyParams rheology;      // tau_0, tau_1 filled from them
   double seconds = 0;                           // wall clock
 };
 
-// Runs the study; `report` (optional) receives one line per finished run. A DEM fault in one
-// gamma_dot t_c run ends that run only: its series keeps what was measured up to the fault and
-// names it, and the study goes on (a fault in a preparation throws).
+// Runs the study; `report` (optional) receives one line per finished run. A DEM fault ends
+// only the run it happens in, named there, and the study goes on: a gamma_dot t_c run keeps
+// what it measured (run_caking_series), a failed preparation leaves its height's runs out, a
+// failed cohesionless run leaves tau_0 and the theory NaN.
 CakingStudy run_caking_study(const CakingStudyParams& params, const std::function<void(const std::string&)>& report = {});
+
+// One gamma_dot t_c run of the study: a copy of `prepared` (sheared at t_c = 0 to a mean
+// height `prepared_height`) has its touching contacts caked and is sheared on to
+// params.total_strain with t_c = rate_time / gamma_dot. A DEM fault ends this run only: the
+// series keeps what was measured up to the fault and names the fault in `failure`.
+CakingSeries run_caking_series(const dem::CakingCell& prepared, double prepared_height, double rate_time,
+                               const CakingStudyParams& params);
 
 // Shears `cell` for `strain` (gamma_dot t) with its current laws; `on_sample` sees the cell
 // every `sample_steps` steps. Throws on a DEM failure, naming it.
