@@ -148,7 +148,7 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
         if (!c->x.empty()) curves.push_back(std::move(*c));
     }
     analysis::plot_lines((dir / "fig8_band_width.png").string(),
-                         {.title = "Shear band width: measured (median, 0.1-0.9 quantiles) and eq. 12 minimum",
+                         {.title = "Band width of the runs with a band: median, 0.1-0.9 quantiles; eq. 12 minimum",
                           .x_label = "log10 gamma_dot t_c",
                           .y_label = "log10 w_sb [<d>]"},
                          curves);
