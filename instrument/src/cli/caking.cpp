@@ -184,7 +184,7 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
     for (const auto& prep : preparations) {
       Series c = named(label("L_y = %.0f", prep.height), true);
       for (const auto& r : s.series)
-        if (std::abs(r.height - prep.height) <= 0.2 * prep.height)
+        if (std::abs(r.height - prep.height) <= 0.2 * prep.height && r.failure.empty())  // a faulted run ended early
           c.x.push_back(std::log10(r.rate_time)), c.y.push_back(r.final_caked_fraction);
       curves.push_back(std::move(c));
     }
