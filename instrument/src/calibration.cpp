@@ -401,4 +401,61 @@ FrictionCalibration find_friction(const FrictionSearchParams& params,
   return out;
 }
 
+std::vector<std::string> FrictionFitParams::validate() const {
+  std::vector<std::string> problems;
+  if (!(target > 0)) problems.push_back("target must be positive");
+  if (!(target_uncertainty >= 0)) problems.push_back("target_uncertainty must be >= 0");
+  if (!(mu_low >= 0 && mu_high > mu_low)) problems.push_back("the range needs 0 <= mu_low < mu_high");
+  if (points < 3) problems.push_back("points must be >= 3 (a line and its scatter)");
+  return problems;
+}
+
+FrictionFit fit_friction(const FrictionFitParams& params, const std::function<FrictionPoint(double mu)>& evaluate) {
+  throw_if_invalid("friction fit", params.validate());
+  FrictionFit out;
+  for (int k = 0; k < params.points; ++k) {
+    const double mu = params.mu_low + (params.mu_high - params.mu_low) * k / (params.points - 1);
+    out.curve.push_back(evaluate(mu));
+    if (!(out.curve.back().uncertainty > 0))
+      throw std::invalid_argument("friction fit: the point at mu = " + std::to_string(mu) + " has no positive uncertainty");
+  }
+  // Weighted least squares about the weighted mean of mu (a, b uncorrelated there).
+  double sw = 0, swx = 0, swy = 0;
+  for (const FrictionPoint& p : out.curve) {
+    const double w = 1 / (p.uncertainty * p.uncertainty);
+    sw += w, swx += w * p.mu, swy += w * p.mu_macro;
+  }
+  const double x_mean = swx / sw, y_mean = swy / sw;
+  double sxx = 0, sxy = 0;
+  for (const FrictionPoint& p : out.curve) {
+    const double w = 1 / (p.uncertainty * p.uncertainty);
+    sxx += w * (p.mu - x_mean) * (p.mu - x_mean), sxy += w * (p.mu - x_mean) * (p.mu_macro - y_mean);
+  }
+  out.slope = sxy / sxx;
+  out.intercept = y_mean - out.slope * x_mean;
+  double chi2 = 0;
+  for (const FrictionPoint& p : out.curve) {
+    const double r = (p.mu_macro - out.intercept - out.slope * p.mu) / p.uncertainty;
+    chi2 += r * r;
+  }
+  out.scatter_ratio = std::max(1.0, std::sqrt(chi2 / static_cast<double>(params.points - 2)));
+  const double scale2 = out.scatter_ratio * out.scatter_ratio;
+  const double var_b = scale2 / sxx, var_mean = scale2 / sw;
+  out.slope_error = std::sqrt(var_b);
+  out.covariance = -x_mean * var_b;  // a = y_mean - b x_mean
+  out.intercept_error = std::sqrt(var_mean + x_mean * x_mean * var_b);
+  out.is_increasing = out.slope > 2 * out.slope_error;
+  if (!(out.slope > 0)) {
+    out.mu = std::numeric_limits<double>::quiet_NaN();
+    out.mu_uncertainty = std::numeric_limits<double>::infinity();
+    return out;
+  }
+  // mu = (t - a) / b; by the delta method about the mean, where a and b decouple.
+  out.mu = (params.target - out.intercept) / out.slope;
+  const double dx = out.mu - x_mean;
+  out.mu_uncertainty = std::sqrt(var_mean + dx * dx * var_b + params.target_uncertainty * params.target_uncertainty) / out.slope;
+  out.is_bracketed = out.mu >= params.mu_low && out.mu <= params.mu_high;
+  return out;
+}
+
 }  // namespace vmst::instrument

@@ -63,6 +63,56 @@ TEST(FrictionSearch, ReportsATargetOutsideTheBracket) {
   EXPECT_THROW(find_friction(p, closed_form), std::invalid_argument);
 }
 
+// A line with scatter five times the errors the points claim (as the small DEM cell's runs):
+// mu_macro = 0.1 + 2 mu + e_k, e_k up to 0.012 against a claimed 0.002; target 0.26 at mu = 0.08.
+FrictionPoint scattered_line(double mu) {
+  const double e[5] = {0.01, -0.012, 0.004, 0.008, -0.01};
+  return {mu, 0.1 + 2 * mu + e[std::lround(mu / 0.025)], 0.002};
+}
+
+TEST(FrictionFit, AnExactLineGivesItsRootAndThePropagatedError) {
+  FrictionFitParams p;
+  p.target = 0.26;
+  p.target_uncertainty = 0.003;
+  p.mu_low = 0, p.mu_high = 0.1;
+  const FrictionFit f = fit_friction(p, [](double mu) { return FrictionPoint{mu, 0.1 + 2 * mu, 0.002}; });
+  ASSERT_EQ(f.curve.size(), 5u);
+  EXPECT_NEAR(f.slope, 2, 1e-12);
+  EXPECT_NEAR(f.intercept, 0.1, 1e-12);
+  EXPECT_DOUBLE_EQ(f.scatter_ratio, 1) << "no scatter: the points' errors stand";
+  EXPECT_NEAR(f.mu, 0.08, 1e-12);
+  // var = (u^2/n + (mu - mean)^2 u^2 / Sxx + u_t^2) / b^2 with Sxx = 0.00625 (unit weights).
+  const double u = 0.002, expected = std::sqrt(u * u / 5 + 0.03 * 0.03 * u * u / 0.00625 + 0.003 * 0.003) / 2;
+  EXPECT_NEAR(f.mu_uncertainty, expected, 1e-12);
+  EXPECT_TRUE(f.is_increasing);
+  EXPECT_TRUE(f.is_bracketed);
+}
+
+TEST(FrictionFit, ScatterBeyondThePointsErrorsWidensTheInterval) {
+  FrictionFitParams p;
+  p.target = 0.26;
+  p.mu_low = 0, p.mu_high = 0.1;
+  const FrictionFit f = fit_friction(p, scattered_line);
+  std::printf("fit: mu = %.5f +- %.5f (Birge ratio %.2f), slope %.3f +- %.3f\n", f.mu, f.mu_uncertainty,
+              f.scatter_ratio, f.slope, f.slope_error);
+  EXPECT_GT(f.scatter_ratio, 3) << "the residuals are ~5x the claimed errors";
+  EXPECT_NEAR(f.mu, 0.08, 2 * f.mu_uncertainty);
+  // The points' own errors would put the truth 2 of them away: the scaling is what covers it.
+  EXPECT_GT(std::abs(f.mu - 0.08), 1.5 * f.mu_uncertainty / f.scatter_ratio);
+  EXPECT_TRUE(f.is_increasing);
+}
+
+TEST(FrictionFit, AFlatCurveHasNoRootAndBadInputThrows) {
+  FrictionFitParams p;
+  p.mu_low = 0, p.mu_high = 0.1;
+  const FrictionFit f = fit_friction(p, [](double mu) { return FrictionPoint{mu, 0.3 + (mu > 0.04 ? 0.005 : -0.005), 0.01}; });
+  EXPECT_FALSE(f.is_increasing) << "a step of one error bar over the range is no slope";
+  p.points = 2;
+  EXPECT_THROW(fit_friction(p, scattered_line), std::invalid_argument);
+  p.points = 5;
+  EXPECT_THROW(fit_friction(p, [](double mu) { return FrictionPoint{mu, mu, 0}; }), std::invalid_argument);
+}
+
 // A small cell of glass beads at 5 kPa: 8 x 5 x50 periodic box, 150 beads, short runs.
 PlaneShearParams small_glass() {
   PlaneShearParams p;
@@ -127,23 +177,30 @@ TEST_F(PlaneShear, MacroscopicFrictionRisesWithContactFrictionFromALowValue) {
 }
 
 // The calibration run backwards: the target is mu_macro measured at mu = 0.05 on the same
-// packing (the runs are deterministic), the search starts from [0, 0.1], where the curve is
-// steep; above mu ~ 0.15 it flattens into the noise of this small cell.
-TEST_F(PlaneShear, RootSearchRecoversAFrictionFromItsOwnMacroscopicFriction) {
+// packing (the runs are deterministic); the line is fitted through five runs on [0, 0.1], where
+// the curve is steep (above mu ~ 0.15 it flattens into the noise of this small cell). The runs
+// scatter about the line by more than their block errors (chapter-scale cells average more
+// contacts), which the fit's Birge ratio carries into the interval; the target, one such run, is
+// uncertain by its own error scaled alike.
+TEST_F(PlaneShear, LineFitRecoversAFrictionFromItsOwnMacroscopicFriction) {
   const double truth = 0.05;
-  FrictionSearchParams p;
-  p.target = at(truth).mu_macro;
+  const PlaneShearResult& at_truth = at(truth);
+  FrictionFitParams p;
+  p.target = at_truth.mu_macro;
   p.mu_low = 0, p.mu_high = 0.1;
-  p.max_evaluations = 4;
-  p.tolerance = 0.005;
-  const FrictionCalibration c = find_friction(p, [](double mu) {
+  p.points = 5;
+  const FrictionFit f = fit_friction(p, [](double mu) {
     const PlaneShearResult& r = at(mu);
     return FrictionPoint{mu, r.mu_macro, r.mu_uncertainty};
   });
-  ASSERT_TRUE(c.is_bracketed);
-  std::printf("recovered mu = %.4f +- %.4f (truth %.2f) after %zu runs\n", c.mu, c.mu_uncertainty, truth, c.curve.size());
-  EXPECT_NEAR(c.mu, truth, std::max(3 * c.mu_uncertainty, 0.01));
-  EXPECT_LT(c.mu_uncertainty, 0.02);
+  const double target_part = f.scatter_ratio * at_truth.mu_uncertainty / f.slope;
+  const double uncertainty = std::hypot(f.mu_uncertainty, target_part);
+  std::printf("fit: mu_macro = %.4f + %.3f mu (slope +- %.3f, Birge ratio %.2f); recovered mu = %.4f +- %.4f (truth %.2f)\n",
+              f.intercept, f.slope, f.slope_error, f.scatter_ratio, f.mu, uncertainty, truth);
+  ASSERT_TRUE(f.is_increasing);
+  ASSERT_TRUE(f.is_bracketed);
+  EXPECT_NEAR(f.mu, truth, 3 * uncertainty);
+  EXPECT_LT(uncertainty, 0.015) << "the calibration resolves mu to 30 % of the truth";
 }
 
 }  // namespace

@@ -141,4 +141,34 @@ struct FrictionCalibration {
 FrictionCalibration find_friction(const FrictionSearchParams& params,
                                   const std::function<FrictionPoint(double mu)>& evaluate);
 
+// The calibration for a noisy curve: mu_macro measured at `points` frictions spread evenly over
+// [mu_low, mu_high], a straight line fitted by weighted least squares (weights 1/u_i^2) and
+// solved for the target. A root search trusts each point to its own standard error; in a small
+// cell the block means are correlated and those errors understate the run-to-run scatter (a
+// 150-bead cell's mu_macro fell by 3.5 of them from mu = 0.05 to 0.063), so that one point can
+// send the search off. When the residuals' chi^2 / (n - 2) exceeds 1, every uncertainty is
+// scaled by its square root (the Birge ratio) before the interval is formed.
+struct FrictionFitParams {
+  double target = 0.45;              // mu_macro wanted
+  double target_uncertainty = 0;     // of the target itself (a measurement), in quadrature
+  double mu_low = 0.05, mu_high = 1.0;  // where the curve is measured
+  int points = 5;                    // runs, evenly spaced, both ends included
+
+  std::vector<std::string> validate() const;
+};
+
+struct FrictionFit {
+  std::vector<FrictionPoint> curve;   // every run, in the order done
+  double intercept = 0, slope = 0;    // mu_macro = intercept + slope mu
+  double intercept_error = 0, slope_error = 0, covariance = 0;  // after the Birge scaling
+  double scatter_ratio = 1;           // the Birge ratio applied (>= 1)
+  double mu = 0;                      // the line's root for the target
+  double mu_uncertainty = 0;          // from the line's and the target's uncertainties
+  bool is_increasing = false;         // slope above twice its error
+  bool is_bracketed = false;          // the root lies within [mu_low, mu_high]
+};
+
+// Throws std::invalid_argument for bad parameters or a point without a positive uncertainty.
+FrictionFit fit_friction(const FrictionFitParams& params, const std::function<FrictionPoint(double mu)>& evaluate);
+
 }  // namespace vmst::instrument
