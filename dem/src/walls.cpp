@@ -73,6 +73,8 @@ std::vector<std::string> TorsionCellGeometry::validate() const {
   if (gap < 0 || gap >= cylinder_radius) problems.push_back("gap must be in [0, cylinder_radius)");
   if (vane_count > 0 && cylinder_radius - gap <= vane_thickness)
     problems.push_back("vanes have no length: cylinder_radius - gap must exceed vane_thickness");
+  if (vane_count > 0 && pointed_vane_tips && cylinder_radius - gap <= 1.5 * vane_thickness)
+    problems.push_back("pointed vanes have no length: cylinder_radius - gap must exceed 1.5 vane_thickness");
   if (!(upper_z > lower_z + 2 * vane_height)) problems.push_back("upper_z must exceed lower_z + 2 vane_height");
   return problems;
 }
@@ -94,6 +96,22 @@ WallFeature radial_vane(std::uint32_t body, double angle, double tip, double thi
   vane.axes.col(2) = Eigen::Vector3d::UnitZ();
   vane.half_extent = Eigen::Vector3d(0.5 * (tip - inner), 0.5 * thickness, 0.5 * height);
   return vane;
+}
+
+// The pointed end of a vane: a square column turned 45 degrees about z, centred at radius
+// `centre` with half-diagonal `half_t` (half the vane's thickness), so its far edge is at centre + half_t.
+WallFeature vane_edge(std::uint32_t body, double angle, double centre, double half_t, double height, double side) {
+  WallFeature edge;
+  edge.kind = WallFeature::Kind::box;
+  edge.body = body;
+  const double turned = angle + M_PI / 4;
+  edge.point = centre * Eigen::Vector3d(std::cos(angle), std::sin(angle), 0) + Eigen::Vector3d(0, 0, side * 0.5 * height);
+  edge.axes.col(0) = Eigen::Vector3d(std::cos(turned), std::sin(turned), 0);
+  edge.axes.col(1) = Eigen::Vector3d(-std::sin(turned), std::cos(turned), 0);
+  edge.axes.col(2) = Eigen::Vector3d::UnitZ();
+  const double half_side = half_t / std::sqrt(2.0);
+  edge.half_extent = Eigen::Vector3d(half_side, half_side, 0.5 * height);
+  return edge;
 }
 
 WallFeature plane(std::uint32_t body, double side) {
@@ -132,9 +150,17 @@ TorsionCellBodies add_torsion_walls(const TorsionCellGeometry& geometry, double 
     }
     bodies.push_back(piston);
     features.push_back(plane(body, side));
-    for (int k = 0; k < geometry.vane_count; ++k)
-      features.push_back(radial_vane(body, 2 * M_PI * k / geometry.vane_count, tip,
-                                     geometry.vane_thickness, geometry.vane_height, side));
+    const double half_t = 0.5 * geometry.vane_thickness;
+    for (int k = 0; k < geometry.vane_count; ++k) {
+      const double angle = 2 * M_PI * k / geometry.vane_count;
+      if (!geometry.pointed_vane_tips) {
+        features.push_back(radial_vane(body, angle, tip, geometry.vane_thickness, geometry.vane_height, side));
+        continue;
+      }
+      // The body stops half a thickness short; the turned square centred there reaches the tip.
+      features.push_back(radial_vane(body, angle, tip - half_t, geometry.vane_thickness, geometry.vane_height, side));
+      features.push_back(vane_edge(body, angle, tip - half_t, half_t, geometry.vane_height, side));
+    }
     WallState state;
     state.position = state.position_ref = Eigen::Vector3d(0, 0, z);
     walls.push_back(state);

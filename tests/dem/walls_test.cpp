@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "dem_test_support.h"
 
@@ -79,6 +80,36 @@ TEST(TorsionWalls, VanesStopTheGapShortOfTheWall) {
     EXPECT_NEAR(std::abs(placed.point.z() - face), 0.5 * g.vane_height, 1e-12);
   }
   EXPECT_EQ(vanes, 2 * g.vane_count);
+}
+
+// Pointed tips: the vane's body stops half a thickness short and a square turned 45 degrees
+// carries it to the tip, where only an edge remains: a point beside the flat tip face's corner
+// is outside the pointed vane, one on the vane's axis just inside the tip is inside.
+TEST(TorsionWalls, PointedVanesEndInAnEdgeAtTheTip) {
+  TorsionCellGeometry g;
+  g.pointed_vane_tips = true;
+  ASSERT_TRUE(g.validate().empty());
+  std::vector<WallBody> bodies;
+  std::vector<WallFeature> features;
+  std::vector<WallState> walls;
+  const TorsionCellBodies ids = add_torsion_walls(g, 0, bodies, features, walls);
+  ASSERT_EQ(features.size(), 1u + 2 * (1 + 2 * g.vane_count));
+  const double tip = g.cylinder_radius - g.gap, t = g.vane_thickness, z = g.lower_z + 0.5 * g.vane_height;
+  // The nearest distance to the lower piston's vanes (the face itself is below z = lower_z).
+  const auto distance = [&](const Eigen::Vector3d& c) {
+    double d = std::numeric_limits<double>::infinity();
+    for (const WallFeature& f : features)
+      if (f.body == ids.lower_piston && f.kind == WallFeature::Kind::box)
+        d = std::min(d, wall_geometry(place(f, walls[f.body]), c, {false, false, false}, Eigen::Vector3d::Zero()).distance);
+    return d;
+  };
+  EXPECT_NEAR(distance(Eigen::Vector3d(tip + 1e-6, 0, z)), 1e-6, 1e-12) << "the edge is at the tip";
+  EXPECT_LT(distance(Eigen::Vector3d(tip - 1e-6, 0, z)), 0) << "inside, just short of the edge";
+  // At the flat face's corner (tip, t/2) the pointed vane's surface is t/2 / sqrt(2) away
+  // (perpendicular to the 45-degree face through (tip - t/2, t/2)).
+  EXPECT_NEAR(distance(Eigen::Vector3d(tip, 0.5 * t, z)), 0.5 * t / std::sqrt(2.0), 1e-12);
+  g.gap = g.cylinder_radius - 1.2 * g.vane_thickness;
+  EXPECT_FALSE(g.validate().empty()) << "no room for a pointed vane";
 }
 
 // A sphere stuck (high sliding and rolling thresholds) on a floor that spins up at constant

@@ -79,6 +79,11 @@ struct TorsionCellGeometry {
   double gap = 0.1e-3;               // between vane tips (piston edge) and the cylinder wall [m]
   double lower_z = 0;                // lower piston face height at angle 0 [m]
   double upper_z = 2.1e-3;           // upper piston face height [m]
+  // Each vane ends in a vertical 90-degree edge at the tip instead of a flat tip face (a square
+  // column turned 45 degrees, its diagonal the vane's thickness). A bead pinched between a flat
+  // tip face and the turning cylinder can be held there by friction while the wall squeezes it;
+  // on the edge its contact normal turns as it moves and it is pushed round the tip.
+  bool pointed_vane_tips = false;
 
   std::vector<std::string> validate() const;
 };
