@@ -52,7 +52,8 @@ class PairGrid {
 };
 
 // A bead crossing vane k of the lower piston (at angle 0, as in a new cell; dem/walls.cpp: a
-// box from r = thickness to the tip, thickness wide, vane_height high) is moved out of it along
+// box from r = thickness to the tip, thickness wide, vane_height high; a pointed vane lies within
+// that box, so a bead out of the box is out of the vane) is moved out of it along
 // the line from the box's nearest point, or, with its centre inside, out of the nearest face.
 // Returns the overlap it had [m].
 double out_of_vane(const dem::TorsionCellGeometry& g, int k, double& x, double& y, double& z, double radius) {
