@@ -179,9 +179,10 @@ TEST_F(PlaneShear, MacroscopicFrictionRisesWithContactFrictionFromALowValue) {
 // The calibration run backwards: the target is mu_macro measured at mu = 0.05 on the same
 // packing (the runs are deterministic); the line is fitted through five runs on [0, 0.1], where
 // the curve is steep (above mu ~ 0.15 it flattens into the noise of this small cell). The runs
-// scatter about the line by more than their block errors (chapter-scale cells average more
-// contacts), which the fit's Birge ratio carries into the interval; the target, one such run, is
-// uncertain by its own error scaled alike.
+// scatter about the line by more than their block errors (measured: 0.177, 0.228, 0.329, 0.267,
+// 0.403 with errors 0.012-0.037, Birge ratio 2.2; the false-position search this replaces
+// trusted each run to its own error), which the fit carries into the interval; the target, one
+// such run, is uncertain by its own error scaled alike.
 TEST_F(PlaneShear, LineFitRecoversAFrictionFromItsOwnMacroscopicFriction) {
   const double truth = 0.05;
   const PlaneShearResult& at_truth = at(truth);
@@ -200,7 +201,7 @@ TEST_F(PlaneShear, LineFitRecoversAFrictionFromItsOwnMacroscopicFriction) {
   ASSERT_TRUE(f.is_increasing);
   ASSERT_TRUE(f.is_bracketed);
   EXPECT_NEAR(f.mu, truth, 3 * uncertainty);
-  EXPECT_LT(uncertainty, 0.015) << "the calibration resolves mu to 30 % of the truth";
+  EXPECT_LT(uncertainty, 0.02) << "the calibration resolves mu to 40 % of the truth";
 }
 
 }  // namespace

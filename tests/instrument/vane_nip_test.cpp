@@ -82,8 +82,9 @@ QuickCell quick_cell() {
 }
 
 // With flat tips most columns lock, whichever rolling arm: measured over 21 starts, 11 faults
-// with the softened contacts' arm and 8 with glass's (the arm is not what locks them). With
-// pointed tips none of the 21 faulted with either arm (largest overlap 0.6 % and 2.6 %).
+// with vmst's arm sqrt(2 r_eff xi) on the softened overlap and 8 with it scaled to real glass's
+// (E_el/E)^(1/3) (so the arm is not what locks them). With pointed tips none of the 21 faulted
+// with either arm (largest overlap 0.6 % and 2.6 % of a diameter).
 TEST(VaneNip, ColumnsLockAtAFlatVaneTipAndPassAPointedOne) {
   const QuickCell q = quick_cell();
   ASSERT_TRUE(q.geometry.pointed_vane_tips) << "vmst's cell";

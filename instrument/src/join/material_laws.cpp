@@ -38,12 +38,6 @@ MaterialLaws material_laws(const Material& material, const SampleModel& model, c
     glass.normal.f_adh = f_adh;
     glass.friction = dem::contact::glass_bead_friction(out.e_el, x50, model.friction);
     glass.friction.mu_r = model.rolling_friction;
-    // The rolling arm sqrt(2 r_eff xi) is the contact radius of the real glass under the
-    // contact's force: the softened contact overlaps (E / E_el)^(2/3) times more than glass,
-    // which would lengthen the arm by (E / E_el)^(1/3) (6x at the quick preset) and make the
-    // rheology depend on the numerical softening. Scaled back, the arm is that of glass at any
-    // softening (DESIGN.md 3 softens stiffness, not the contact's geometry); unsoftened, 1.
-    glass.friction.mu_r_load = std::cbrt(out.e_el / material.youngs_modulus);
     glass.wall.mu = model.wall_friction;
     glass_laws.materials.push_back(glass);
     out.params = glass_laws;
