@@ -124,11 +124,6 @@ dem::TorsionCellGeometry cell_geometry(const Protocol& protocol, const ScaledExp
   g.vane_height = std::max(60e-6 * scaled.cell_scale, x50);
   g.vane_thickness = std::max(40e-6 * scaled.cell_scale, x50);
   g.upper_z = scaled.fill_height;
-  // The gap admits two beads side by side (largest + smallest > gap), and a column of them
-  // between a flat tip face and the turning capillary locks by friction and is squeezed until
-  // the DEM faults (the quick reference run at 12.81 deg; with the lower vanes' tips pointed, the
-  // beads are pushed round the edge: tests/instrument/vane_nip_test.cpp).
-  g.pointed_vane_tips = true;
   return g;
 }
 
