@@ -12,8 +12,10 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 
 #include "vmst/instrument/session.h"
 #include "vmst/instrument/version.h"
@@ -149,6 +151,43 @@ TEST(Diagnose, TheSimulatorRepeatsARunBitwiseAndServesItFromTheCache) {
   const analysis::Observables rerun = session_observables(scratch, world().params);
   fs::remove_all(scratch);
   EXPECT_EQ(first.values, rerun.values);
+}
+
+// An imaging candidate scans the base's DEM states again (no DEM run): the same observables as a
+// whole run with the effect on, whose scanner streams its radiographs through a file and
+// reconstructs slab by slab. Equal to the float round-off of the two FBP paths: far below the
+// spread of the ensemble over seeds (a thousandth of it), which is what the comparison rests on.
+TEST(Diagnose, AnImagingCandidateScansTheBaseStatesAgainAsAWholeRunWouldScanThem) {
+  Simulator simulator(world().model, *world().preset, world().params, simulator_params());
+  const std::uint64_t seed = world().options.first_seed;
+  const std::vector<EffectSetting> blur = {setting("detector_blur", {3e-6})};
+  const analysis::Observables base = simulator.observables({}, seed);
+  const int runs = simulator.runs();
+  const analysis::Observables rescanned = simulator.observables(blur, seed);
+  EXPECT_EQ(simulator.runs(), runs);  // no DEM run
+  EXPECT_EQ(simulator.rescans(), 1);
+  const std::string scratch = world().work + "/whole_blur_run_" + std::to_string(getpid());
+  simulator.write_session(blur, seed, scratch);
+  const analysis::Observables whole = session_observables(scratch, world().params);
+  fs::remove_all(scratch);
+  ASSERT_EQ(whole.size(), rescanned.size());
+  // The ensemble's spread per group (seeds first_seed + 1..3 and the one above).
+  std::vector<analysis::Observables> ensemble = {base};
+  for (std::uint64_t s = seed + 1; s < seed + 4; ++s) ensemble.push_back(simulator.observables({}, s));
+  std::map<std::string, double> spread;
+  for (std::size_t i = 0; i < base.size(); ++i) {
+    double mean = 0, square = 0;
+    for (const auto& e : ensemble) mean += e.values[i] / double(ensemble.size());
+    for (const auto& e : ensemble) square += std::pow(e.values[i] - mean, 2) / double(ensemble.size() - 1);
+    spread[base.keys[i].group] = std::max(spread[base.keys[i].group], std::sqrt(square));
+  }
+  double moved = 0;  // the blur does move the observables: the test compares something
+  for (std::size_t i = 0; i < whole.size(); ++i) {
+    const std::string& group = whole.keys[i].group;
+    EXPECT_NEAR(rescanned.values[i], whole.values[i], 1e-3 * spread[group]) << group << " " << whole.keys[i].step;
+    moved = std::max(moved, std::abs(whole.values[i] - base.values[i]) / spread[group]);
+  }
+  EXPECT_GT(moved, 1.0);
 }
 
 TEST(Diagnose, NothingHiddenAddsNothingOverSeveralSeeds) {

@@ -33,7 +33,7 @@ analysis::ObservableParams observable_params(const std::string& session) {
   return p;
 }
 
-analysis::SessionView read_session_view(const std::string& path) {
+analysis::SessionView read_session_view(const std::string& path, const std::map<std::int64_t, Volume>& tomograms) {
   const SessionInfo info = read_session_info(path);
   // vmst analyze's settings (join::session_imaging); the segmentation itself runs on the volume
   // the view keeps for the grey profiles and the shear field, read once (segment_step would
@@ -57,11 +57,11 @@ analysis::SessionView read_session_view(const std::string& path) {
       continue;
     }
     if (s.tomogram_dims.empty()) continue;
-    const StepRecord record = read_step(path, s.index);
+    const auto replaced = tomograms.find(s.index);
     analysis::ScanView scan;
     scan.step = static_cast<int>(view.scans.size());
     scan.angle = s.angle;
-    scan.tomogram = imaging.grid.to_analysis(*record.tomogram);
+    scan.tomogram = imaging.grid.to_analysis(replaced != tomograms.end() ? replaced->second : *read_step(path, s.index).tomogram);
     scan.particles = analysis::segment(scan.tomogram, imaging.segment).particles;
     scan.shear_before = static_cast<int>(view.shears.size()) - 1;
     if (!view.scans.empty()) {
@@ -88,8 +88,9 @@ analysis::SessionView read_session_view(const std::string& path) {
   return view;
 }
 
-analysis::Observables session_observables(const std::string& session, const analysis::ObservableParams& params) {
-  return analysis::compute_observables(read_session_view(session), params);
+analysis::Observables session_observables(const std::string& session, const analysis::ObservableParams& params,
+                                          const std::map<std::int64_t, Volume>& tomograms) {
+  return analysis::compute_observables(read_session_view(session, tomograms), params);
 }
 
 }  // namespace vmst::instrument::diagnose

@@ -17,6 +17,8 @@
 #include "vmst/instrument/run.h"
 #include "vmst/instrument/session.h"
 #include "vmst/instrument/version.h"
+#include "vmst/xray/acquire.h"
+#include "vmst/xray/reconstruct.h"
 
 namespace vmst::instrument::diagnose {
 namespace fs = std::filesystem;
@@ -79,7 +81,76 @@ std::optional<analysis::Observables> read_cache(const std::string& file, const s
   return o;
 }
 
+// Effects by what a run must redo to show them (see run_into).
+struct Split {
+  std::vector<EffectSetting> preparation, law, after_load, imaging;
+};
+Split split(const std::vector<EffectSetting>& effects, bool model_effects_from_pour) {
+  Split out;
+  for (const EffectSetting& e : effects) {
+    if (e.is_off()) continue;
+    const EffectType* type = find_effect_type(e.name);
+    if (type == nullptr) throw std::invalid_argument("diagnose: no effect named '" + e.name + "'");
+    if (type->stage == EffectStage::preparation || (type->stage == EffectStage::model && model_effects_from_pour))
+      out.preparation.push_back(e);
+    else if (type->stage == EffectStage::model)
+      out.law.push_back(e);
+    else if (type->stage == EffectStage::imaging)
+      out.imaging.push_back(e);
+    else
+      out.after_load.push_back(e);
+  }
+  return out;
+}
+
+std::vector<EffectSetting> without_imaging(const Split& s) {
+  std::vector<EffectSetting> out = s.preparation;
+  out.insert(out.end(), s.law.begin(), s.law.end());
+  out.insert(out.end(), s.after_load.begin(), s.after_load.end());
+  return out;
+}
+
+// The run's scanner, and a note of the cell's pistons at every scan: what a scan sees besides
+// the particles (which the session's truth keeps), so that the same states can be scanned again.
+class PistonRecorder final : public Scanner {
+ public:
+  PistonRecorder(join::CtScanner& inner, std::vector<std::vector<xray::Piston>>& pistons)
+      : inner_(inner), pistons_(pistons) {}
+  Volume scan(const analysis::ParticleTable& particles, const ScanSettings& settings, std::int64_t projections,
+              const RotationAxis& axis, const ImagingErrors& errors) override {
+    pistons_.push_back(inner_.scene(analysis::ParticleTable{}).pistons);
+    return inner_.scan(particles, settings, projections, axis, errors);
+  }
+  std::optional<ProjectionStack> radiographs() const override { return inner_.radiographs(); }
+
+ private:
+  join::CtScanner& inner_;
+  std::vector<std::vector<xray::Piston>>& pistons_;
+};
+
+void write_pistons(const std::string& file, const std::vector<std::int64_t>& steps,
+                   const std::vector<std::vector<xray::Piston>>& pistons) {
+  std::ofstream out(file);
+  char line[512];
+  for (std::size_t k = 0; k < steps.size(); ++k)
+    for (const xray::Piston& q : pistons[k]) {
+      std::snprintf(line, sizeof line, "%" PRId64 " %.17g %.17g %.17g %.17g %.17g %d %d %.17g %.17g %.17g %d\n", steps[k],
+                    q.x, q.y, q.radius, q.z_min, q.z_max, q.faces_up ? 1 : 0, q.vane_count, q.vane_height,
+                    q.vane_thickness, q.angle, q.material);
+      out << line;
+    }
+  if (!out) throw std::runtime_error("diagnose: cannot write " + file);
+}
+
 }  // namespace
+
+// A model run kept on disk with the cell's pistons at each scan: its DEM states scanned again
+// with an imaging candidate's errors, with no new DEM run (exact common random numbers).
+struct Simulator::Source {
+  std::string session;
+  std::vector<std::int64_t> steps;                     // its scans after the restart
+  std::vector<std::vector<xray::Piston>> pistons;      // at each of them
+};
 
 // A seed's poured and loaded bed: the cell (kept in memory, restored for every run) and a
 // session holding the steps up to the checkpoint after the first load.
@@ -106,7 +177,7 @@ Simulator::Simulator(const Protocol& model, const Preset& preset, const analysis
                 observables.grey_bins, observables.grey_extent);
   // kObservables: bumped whenever compute_observables changes what it returns, so that a cache
   // of an earlier definition is never read as this one.
-  constexpr std::string_view kObservables = "observables-4";
+  constexpr std::string_view kObservables = "observables-5";
   model_fingerprint_ = hex(fnv1a(model.text + grid + kVersion + std::string(kObservables)));
   fs::create_directories(fs::path(params_.work_directory) / "cache");
 }
@@ -235,7 +306,8 @@ Simulator::Prepared& Simulator::prepared(const std::vector<EffectSetting>& prepa
   return *prepared_.emplace(key, std::move(p)).first->second;
 }
 
-void Simulator::run_into(const std::vector<EffectSetting>& effects, std::uint64_t seed, const std::string& directory) {
+void Simulator::run_into(const std::vector<EffectSetting>& effects, std::uint64_t seed, const std::string& directory,
+                         std::vector<std::vector<xray::Piston>>* pistons) {
   // Preparation effects act on the pour and the bed's weight: the bed is prepared with them (the
   // same seed, so the same pour column as the base's). A model effect's contact law acts from
   // the pour too, but a pour with another law parts from the base's within a few collisions: its
@@ -245,34 +317,98 @@ void Simulator::run_into(const std::vector<EffectSetting>& effects, std::uint64_
   // model_effects_from_pour, as a hidden effect really acts, the bed is poured with it.
   // Instrument and imaging effects start after the load, before the first scan: the base's
   // bed, restarted.
-  std::vector<EffectSetting> preparation, law, after_load;
-  for (const EffectSetting& e : effects) {
-    if (e.is_off()) continue;
-    const EffectType* type = find_effect_type(e.name);
-    if (type == nullptr) throw std::invalid_argument("diagnose: no effect named '" + e.name + "'");
-    if (type->stage == EffectStage::preparation || (type->stage == EffectStage::model && params_.model_effects_from_pour))
-      preparation.push_back(e);
-    else if (type->stage == EffectStage::model)
-      law.push_back(e);
-    else
-      after_load.push_back(e);
-  }
-  Prepared& p = prepared(preparation, law, seed);
+  const Split parts = split(effects, params_.model_effects_from_pour);
+  std::vector<EffectSetting> after_load = parts.after_load;
+  after_load.insert(after_load.end(), parts.imaging.begin(), parts.imaging.end());
+  Prepared& p = prepared(parts.preparation, parts.law, seed);
   const std::clock_t cpu_start = std::clock();
   Timeline timeline = p.timeline;
   timeline.actions[p.checkpoint + 1].action = ChangeEffects{after_load};
   fs::remove_all(directory);
   fs::create_directories(fs::path(directory).parent_path());
   fs::copy(p.session, directory, fs::copy_options::recursive);
-  ProtocolRun run(p.protocol, timeline, p.config, *p.cell, *p.scanner);
+  std::optional<PistonRecorder> recorder;
+  if (pistons != nullptr) recorder.emplace(*p.scanner, *pistons);
+  Scanner& scanner = recorder ? static_cast<Scanner&>(*recorder) : *p.scanner;
+  ProtocolRun run(p.protocol, timeline, p.config, *p.cell, scanner);
   const std::int64_t keep = run.restore_from(directory);
   SessionWriter session = SessionWriter::resume(directory, keep);
   run.execute(session);
   ++runs_;
   if (params_.verbose)
     std::fprintf(stderr, "diagnose: run %d (seed %" PRIu64 ", %s): %.1f s CPU\n", runs_, seed,
-                 after_load.empty() && preparation.empty() && law.empty() ? "base" : describe(effects).c_str(),
+                 describe(effects).empty() ? "base" : describe(effects).c_str(),
                  double(std::clock() - cpu_start) / CLOCKS_PER_SEC);
+}
+
+Simulator::Source& Simulator::source(const std::vector<EffectSetting>& effects, std::uint64_t seed) {
+  const std::string key = cache_key(effects, seed);
+  if (auto it = sources_.find(key); it != sources_.end()) return *it->second;
+  auto s = std::make_unique<Source>();
+  const fs::path directory = fs::path(params_.work_directory) / "sources" / hex(fnv1a(key));
+  s->session = (directory / "session").string();
+  if (!fs::exists(directory / "complete")) {
+    // Made under a name of this process and renamed into place, as a prepared bed is.
+    const fs::path scratch = directory.string() + ".tmp" + std::to_string(getpid());
+    fs::remove_all(scratch);
+    std::vector<std::vector<xray::Piston>> pistons;
+    run_into(effects, seed, (scratch / "session").string(), &pistons);
+    // The scans after the restart, in order: those the recorder saw.
+    const Prepared& p = prepared(split(effects, params_.model_effects_from_pour).preparation,
+                                 split(effects, params_.model_effects_from_pour).law, seed);
+    std::vector<std::int64_t> steps;
+    for (const StepSummary& step : read_session_info((scratch / "session").string()).steps)
+      if (!step.tomogram_dims.empty() && step.index > static_cast<std::int64_t>(p.checkpoint)) steps.push_back(step.index);
+    if (steps.size() != pistons.size())
+      throw std::runtime_error("diagnose: a run's scans and the scanner's record disagree");
+    write_pistons((scratch / "pistons.txt").string(), steps, pistons);
+    std::ofstream(scratch / "complete") << "source\n";
+    std::error_code taken;
+    fs::rename(scratch, directory, taken);  // fails when another process was first: theirs is the same run
+    if (taken) fs::remove_all(scratch);
+  }
+  std::ifstream in(directory / "pistons.txt");
+  std::int64_t step = 0;
+  xray::Piston q;
+  int faces_up = 0;
+  while (in >> step >> q.x >> q.y >> q.radius >> q.z_min >> q.z_max >> faces_up >> q.vane_count >> q.vane_height >>
+         q.vane_thickness >> q.angle >> q.material) {
+    q.faces_up = faces_up != 0;
+    if (s->steps.empty() || s->steps.back() != step) s->steps.push_back(step), s->pistons.emplace_back();
+    s->pistons.back().push_back(q);
+  }
+  return *sources_.emplace(key, std::move(s)).first->second;
+}
+
+analysis::Observables Simulator::rescanned(const std::vector<EffectSetting>& effects, std::uint64_t seed) {
+  // The DEM states of the run without the imaging effects, scanned as scan() does (the scanner's
+  // recipe, with the errors the reconstruction does not know), in memory: the same tomograms as
+  // the streamed scan to float round-off.
+  const Split parts = split(effects, params_.model_effects_from_pour);
+  const Source& s = source(without_imaging(parts), seed);
+  Prepared& p = prepared(parts.preparation, parts.law, seed);
+  const RotationAxis axis = EffectSet(parts.after_load).rotation_axis();
+  const ImagingErrors errors = EffectSet(parts.imaging).imaging_errors();
+  const std::clock_t cpu_start = std::clock();
+  std::map<std::int64_t, Volume> tomograms;
+  for (std::size_t k = 0; k < s.steps.size(); ++k) {
+    const std::int64_t step = s.steps[k];
+    const ScanSettings& settings = std::get<Scan>(p.timeline.actions[static_cast<std::size_t>(step)].action).settings;
+    const std::int64_t projections = p.config.projections > 0 ? p.config.projections : settings.projections;
+    join::ScanRecipe recipe = p.scanner->recipe(read_truth(s.session, step).particles, settings, projections, axis, errors);
+    recipe.scene.pistons = s.pistons[k];
+    Volume& volume = tomograms[step];
+    volume.dims = {static_cast<std::uint64_t>(p.grid.nz), static_cast<std::uint64_t>(p.grid.nx),
+                   static_cast<std::uint64_t>(p.grid.nx)};
+    volume.voxel_size = p.grid.voxel_size;
+    volume.data = xray::reconstruct_volume(recipe.geometry, recipe.reconstruction,
+                                           xray::corrected_line_integrals(xray::acquire(recipe.scene, recipe.acquisition)));
+  }
+  ++rescans_;
+  if (params_.verbose)
+    std::fprintf(stderr, "diagnose: rescan %d (seed %" PRIu64 ", %s): %.1f s CPU\n", rescans_, seed,
+                 describe(effects).c_str(), double(std::clock() - cpu_start) / CLOCKS_PER_SEC);
+  return session_observables(s.session, observable_params_, tomograms);
 }
 
 analysis::Observables Simulator::observables(const std::vector<EffectSetting>& effects, std::uint64_t seed) {
@@ -282,15 +418,25 @@ analysis::Observables Simulator::observables(const std::vector<EffectSetting>& e
     ++cache_hits_;
     return *cached;
   }
-  const std::string directory =
-      (fs::path(params_.work_directory) / "runs" / (hex(fnv1a(key)) + "_" + std::to_string(getpid()))).string();
-  run_into(effects, seed, directory);
+  // An imaging effect scans the DEM states of the run without it again; the base's run is kept
+  // for that; any other run keeps only its observables.
+  const Split parts = split(effects, params_.model_effects_from_pour);
   const std::clock_t cpu_start = std::clock();
-  analysis::Observables o = session_observables(directory, observable_params_);
+  analysis::Observables o;
+  if (!parts.imaging.empty()) {
+    o = rescanned(effects, seed);
+  } else if (describe(effects).empty()) {
+    o = session_observables(source(effects, seed).session, observable_params_);
+  } else {
+    const std::string directory =
+        (fs::path(params_.work_directory) / "runs" / (hex(fnv1a(key)) + "_" + std::to_string(getpid()))).string();
+    run_into(effects, seed, directory);
+    o = session_observables(directory, observable_params_);
+    fs::remove_all(directory);
+  }
   if (params_.verbose)
     std::fprintf(stderr, "diagnose: observables %.1f s CPU\n", double(std::clock() - cpu_start) / CLOCKS_PER_SEC);
   write_cache(file, key, o);
-  fs::remove_all(directory);  // the observables are what is kept
   return o;
 }
 

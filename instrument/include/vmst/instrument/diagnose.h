@@ -8,7 +8,8 @@
 // and loading the bed, runs once per seed: the timeline gets a checkpoint after the first
 // set_load, and every candidate restarts from it with its effects switched on there (an effect
 // that acts on the preparation is set in the protocol instead and gets a preparation of its
-// own; one that changes the contact law gets a cell of that law, restored from the base's bed). Observables of every (model, effects, seed) are cached in the work directory, so a
+// own; one that changes the contact law gets a cell of that law, restored from the base's bed;
+// an imaging effect needs no DEM run: the base's DEM states are scanned again). Observables of every (model, effects, seed) are cached in the work directory, so a
 // re-run, and every LM evaluation that revisits a point, costs nothing.
 #pragma once
 
@@ -23,6 +24,8 @@
 #include "vmst/instrument/effects.h"
 #include "vmst/instrument/preset.h"
 #include "vmst/instrument/protocol.h"
+#include "vmst/instrument/session.h"
+#include "vmst/xray/scene.h"
 
 namespace vmst::instrument::diagnose {
 
@@ -31,15 +34,18 @@ namespace vmst::instrument::diagnose {
 // The observable grid a session implies: capillary radius, bead size and the bed's height
 // range, from the session's parameters (what an experimenter knows: no truth).
 analysis::ObservableParams observable_params(const std::string& session);
-// Sensor logs of its shear moves, and its tomograms segmented and linked as `vmst analyze` does.
-analysis::SessionView read_session_view(const std::string& session);
-analysis::Observables session_observables(const std::string& session, const analysis::ObservableParams& params);
+// Sensor logs of its shear moves, and its tomograms segmented and linked as `vmst analyze` does;
+// the tomograms of the steps `tomograms` holds are replaced by those (the same DEM states scanned
+// again with other imaging errors).
+analysis::SessionView read_session_view(const std::string& session, const std::map<std::int64_t, Volume>& tomograms = {});
+analysis::Observables session_observables(const std::string& session, const analysis::ObservableParams& params,
+                                          const std::map<std::int64_t, Volume>& tomograms = {});
 
 // --- Model runs ---
 
 // The library's candidates (is_candidate): instrument effects, switched on at the restart after
-// the first load; imaging effects, switched on there too, before the first scan (the DEM states
-// are the base's, only the scans differ); model effects in a cell of their contact law restarted
+// the first load; imaging effects, the DEM states of the base's run (kept on disk) scanned again
+// with the candidate's imaging errors, no DEM run; model effects in a cell of their contact law restarted
 // from the base's loaded bed; preparation effects on a bed poured with them.
 std::vector<std::string> library_candidates();
 
@@ -68,16 +74,23 @@ class Simulator {
   // session's protocol and parameters are the model's, as a measurement's would be.
   void write_session(const std::vector<EffectSetting>& effects, std::uint64_t seed, const std::string& directory);
 
-  int runs() const { return runs_; }
+  int runs() const { return runs_; }          // DEM runs
+  int rescans() const { return rescans_; }    // runs' DEM states scanned again (imaging candidates)
   int cache_hits() const { return cache_hits_; }
   int preparations() const { return preparations_; }
 
  private:
   struct Prepared;
+  struct Source;
   Prepared& prepared(const std::vector<EffectSetting>& preparation, std::uint64_t seed);
   Prepared& prepared(const std::vector<EffectSetting>& preparation, const std::vector<EffectSetting>& law,
                      std::uint64_t seed);
-  void run_into(const std::vector<EffectSetting>& effects, std::uint64_t seed, const std::string& directory);
+  // `pistons`, when given, receives the cell's pistons at every scan of the run.
+  void run_into(const std::vector<EffectSetting>& effects, std::uint64_t seed, const std::string& directory,
+                std::vector<std::vector<xray::Piston>>* pistons = nullptr);
+  // The run of `effects` (no imaging effect) kept on disk with what its scans saw.
+  Source& source(const std::vector<EffectSetting>& effects, std::uint64_t seed);
+  analysis::Observables rescanned(const std::vector<EffectSetting>& effects, std::uint64_t seed);
   std::string cache_key(const std::vector<EffectSetting>& effects, std::uint64_t seed) const;
 
   Protocol model_;
@@ -86,7 +99,8 @@ class Simulator {
   SimulatorParams params_;
   std::string model_fingerprint_;
   std::map<std::string, std::unique_ptr<Prepared>> prepared_;
-  int runs_ = 0, cache_hits_ = 0, preparations_ = 0;
+  std::map<std::string, std::unique_ptr<Source>> sources_;
+  int runs_ = 0, rescans_ = 0, cache_hits_ = 0, preparations_ = 0;
 };
 
 // --- The workflow ---
