@@ -197,6 +197,24 @@ Observables compute_observables(const SessionView& view, const ObservableParams&
       const auto k = static_cast<std::size_t>(b);
       out.add("grey_profile", scan.step, (b + 0.5) / p.grey_bins * extent, count[k] ? sum[k] / double(count[k]) : 0.0);
     }
+
+    // Where the axis of the reconstruction is relative to the capillary: the grey-weighted centre
+    // of the ring from the capillary's inner radius out to the profile's extent (its wall). A
+    // blur or a misplaced centre of rotation spreads the wall alike on all sides and leaves this
+    // centre where it is; an axis off the capillary's axis moves it, which the radial profile
+    // alone cannot tell from a blur.
+    double wx = 0, wy = 0, w = 0;
+    for (std::size_t k = k0; k <= k1 && t.size() > 0; ++k)
+      for (std::size_t j = 0; j < t.dims[1]; ++j)
+        for (std::size_t i = 0; i < t.dims[0]; ++i) {
+          const double x = t.position(0, double(i)), y = t.position(1, double(j));
+          const double r = std::hypot(x, y);
+          if (r < p.cell_radius || r >= extent) continue;
+          const double value = t.at(i, j, k);
+          wx += value * x, wy += value * y, w += value;
+        }
+    out.add("axis_harmonic", scan.step, 4, w > 0 ? wx / w : 0.0);
+    out.add("axis_harmonic", scan.step, 5, w > 0 ? wy / w : 0.0);
   }
   return out;
 }

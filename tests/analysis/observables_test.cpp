@@ -101,12 +101,39 @@ TEST(Observables, AnOffsetAxisShowsInTheFirstHarmonic) {
   torsion.dtheta = 3 * kDeg, torsion.z_sb = 20, torsion.w_sb = 8;
   torsion.x0 = 4, torsion.y0 = -3;  // voxels
   const Observables o = compute_observables(twisted_session(torsion, 3 * kDeg, 5), params_for_bed());
-  const auto h = values_of(o, "axis_harmonic");
-  ASSERT_EQ(h.size(), 4u);
+  std::vector<double> h;  // the linked tomogram's harmonic (positions 0-3; 4 and 5: the wall's centre)
+  for (std::size_t i = 0; i < o.size(); ++i)
+    if (o.keys[i].group == "axis_harmonic" && o.keys[i].step == 1 && o.keys[i].position < 4) h.push_back(o.values[i]);
   EXPECT_NEAR(h[0], 4 * kVoxel, 0.2 * kVoxel);
   EXPECT_NEAR(h[1], -3 * kVoxel, 0.2 * kVoxel);
   EXPECT_NEAR(h[2], 0, 0.2 * kVoxel);
   EXPECT_NEAR(h[3], 0, 0.2 * kVoxel);
+}
+
+// The capillary's wall, a ring off the volume's centre by (1.5, -1) voxels, from 1.06 to 1.12 of
+// the cell radius (wholly inside the ring the centre is taken over, and inside the volume): its
+// grey-weighted centre is the offset, to the voxel grid's discretisation.
+TEST(Observables, TheWallsCentreShowsWhereTheCapillaryIsInTheTomogram) {
+  SessionView view = twisted_session(syn::Torsion{}, 1 * kDeg, 11);
+  const ObservableParams p = params_for_bed();
+  const double dx = 1.5 * kVoxel, dy = -1 * kVoxel;
+  for (ScanView& scan : view.scans) {
+    Volume& t = scan.tomogram;
+    for (std::size_t k = 0; k < t.dims[2]; ++k)
+      for (std::size_t j = 0; j < t.dims[1]; ++j)
+        for (std::size_t i = 0; i < t.dims[0]; ++i) {
+          const double r = std::hypot(t.position(0, double(i)) - dx, t.position(1, double(j)) - dy);
+          if (r >= 1.06 * p.cell_radius && r < 1.12 * p.cell_radius) t.data[t.index(i, j, k)] = 1;
+        }
+  }
+  const Observables o = compute_observables(view, p);
+  int found = 0;
+  for (std::size_t i = 0; i < o.size(); ++i) {
+    if (o.keys[i].group != "axis_harmonic" || o.keys[i].position < 4) continue;
+    EXPECT_NEAR(o.values[i], o.keys[i].position == 4 ? dx : dy, 0.05 * kVoxel) << o.keys[i].step;
+    ++found;
+  }
+  EXPECT_EQ(found, 4);  // x and y of both tomograms
 }
 
 TEST(Observables, PistonRotationsFromTheImagesAndTheSensors) {

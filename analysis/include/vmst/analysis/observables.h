@@ -11,7 +11,9 @@
 //                           position: the bin's centre radius [m]
 //   axis_harmonic           per linked tomogram, the first azimuthal harmonic of the
 //                           displacements as the axis it implies (fit_axis): offset x, y at the
-//                           mid-height and the tilts times the bed height [m]; position 0..3
+//                           mid-height and the tilts times the bed height [m]; position 0..3;
+//                           and per tomogram, the grey-weighted centre x, y of the capillary's
+//                           wall ring (inner radius to grey_extent) [m]; position 4, 5
 //   density                 per tomogram, the packing fraction n(r, z) coarse-grained (w = 14.9 um)
 //                           on a coarse grid [-]; position: z [m] (r runs fastest)
 //   piston_rotation         per linked tomogram, the rotation of the lowest and the highest layer
