@@ -83,6 +83,22 @@ TEST(EffectLibrary, ModelEffectsChangeTheSampleModelAsTheirParametersSay) {
   EXPECT_EQ(set.shear_increment(0.01).lower, 0.0);
 }
 
+// The base model's friction, refitted with a winner: scales the beads' and the walls' sliding
+// coefficients alike, and a wall friction then acts relative to the scaled one.
+TEST(EffectLibrary, TheContactFrictionScalesBothCoefficientsBeforeAWallFrictionActs) {
+  const EffectType* type = find_effect_type("contact_friction");
+  ASSERT_NE(type, nullptr);
+  EXPECT_FALSE(type->is_candidate);
+  EXPECT_EQ(type->stage, EffectStage::model);
+  const SampleModel scaled = EffectSet(std::vector<EffectSetting>{{"contact_friction", {1.5}}}).sample_model(some_model());
+  EXPECT_DOUBLE_EQ(scaled.friction, 0.6);
+  EXPECT_DOUBLE_EQ(scaled.wall_friction, 0.6);
+  const SampleModel both =
+      EffectSet(std::vector<EffectSetting>{{"wall_friction", {0.25}}, {"contact_friction", {1.5}}}).sample_model(some_model());
+  EXPECT_DOUBLE_EQ(both.friction, 0.6);
+  EXPECT_DOUBLE_EQ(both.wall_friction, 0.15);
+}
+
 TEST(EffectLibrary, ImagingErrorsChangeTheAcquisitionAndNotTheScanTheReconstructionAssumes) {
   xray::CtParams nominal;
   nominal.scan.beam = xray::Beam::parallel;

@@ -9,6 +9,7 @@
   X(kRotationAxisMisalignment)     \
   X(kForceSensorDrift)             \
   X(kTorqueSensorDrift)            \
+  X(kContactFriction)              \
   X(kWallFriction)                 \
   X(kRollingResistance)            \
   X(kCakingTime)                   \
