@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "json.h"
 #include "protocol_input.h"
@@ -76,17 +77,39 @@ std::string report_json(const diagnose::DiagnoseReport& r, const std::string& se
     json.end_object();
   }
   json.end_array();
+  json.key("refit");
+  if (r.refit) {
+    json.begin_object().key("parameters").begin_array();
+    for (const diagnose::FittedEffect& f : r.refit->parameters) {
+      json.begin_object().field("effect", f.name).field("parameter", f.parameter).field("value", f.value);
+      json.field("sigma", f.sigma).key("interval").begin_array().value(f.interval_low).value(f.interval_high).end_array();
+      json.field("null_inflation", f.null_inflation).end_object();
+    }
+    json.end_array().field("chi2", r.refit->chi2).field("aic", r.refit->aic).field("bic", r.refit->bic);
+    json.field("evaluations", r.refit->evaluations).field("converged", r.refit->converged);
+    json.field("held_out_after", r.refit->held_out_after).key("after");
+    statistics_value(json, r.refit->after);
+    json.end_object();
+  } else {
+    json.begin_object().key("parameters").begin_array().end_array().end_object();  // nothing added
+  }
   json.key("base").begin_object().field("aic", r.base_aic).field("bic", r.base_bic).end_object();
   json.key("misfit").begin_object();
-  for (const char* which : {"before", "after"}) {
+  for (const char* which : {"before", "after", "after_refit"}) {
     json.key(which).begin_object();
-    for (const diagnose::GroupMisfit& g : r.groups) json.field(g.group, which[0] == 'b' ? g.before : g.after);
+    for (const diagnose::GroupMisfit& g : r.groups)
+      json.field(g.group, which[0] == 'b' ? g.before : which[5] == '_' ? g.after_refit : g.after);
     json.end_object();
   }
   json.end_object();
   json.key("held_out_misfit").begin_object().field("before", r.held_out_before).field("after", r.held_out_after);
-  json.end_object();
-  json.field("model_runs", r.simulations).field("cache_hits", r.cache_hits).field("wall_time_s", wall);
+  json.field("after_refit", r.refit ? r.refit->held_out_after : r.held_out_after);
+  json.key("groups").begin_object();
+  for (const diagnose::GroupMisfit& g : r.groups)
+    json.key(g.group).begin_object().field("before", g.held_out_before).field("after", g.held_out_after).end_object();
+  json.end_object().end_object();
+  json.field("model_runs", r.simulations).field("rescans", r.rescans).field("cache_hits", r.cache_hits);
+  json.field("wall_time_s", wall);
   json.end_object();
   return json.str();
 }
@@ -108,8 +131,12 @@ int run_diagnose(std::span<const std::string> args) {
       options.integer_or("null-first-seed", 5000, "their seeds are null-first-seed, +1, ... (not the ensemble's)");
   const double false_alarm = options.number_or("false-alarm", 0.01, "family-wise false-alarm rate");
   const long fit_top = options.integer_or("fit-top", 2, "candidates fitted fully by Levenberg-Marquardt");
+  const bool no_refit = options.flag("no-refit", "do not refit the added effect together with the beads' friction");
   const long iterations = options.integer_or("max-iterations", 4, "of each Levenberg-Marquardt fit");
   const long threads = options.integer_or("threads", 0, "DEM threads (0: automatic)");
+  const auto candidates = options.value("candidates", "comma-separated effects to try; default: every library candidate");
+  const bool from_packing = options.flag(
+      "initial-packing", "start every model run from the particles of the measured session's first tomogram (no pour)");
   const bool as_json = options.flag("json", "print the report as JSON");
   const auto files = options.positionals("MEASURED_SESSION", 1, 1);
   if (!options.finish()) return 0;
@@ -137,6 +164,7 @@ int run_diagnose(std::span<const std::string> args) {
   sim.work_directory = dir;
   sim.threads = static_cast<int>(threads);
   sim.verbose = true;
+  if (from_packing) sim.initial_packing = session;
   diagnose::Simulator simulator(*model, preset, params, sim);
   diagnose::DiagnoseOptions o;
   o.seeds = static_cast<int>(seeds);
@@ -146,6 +174,14 @@ int run_diagnose(std::span<const std::string> args) {
   o.false_alarm = false_alarm;
   o.fit_top = static_cast<int>(fit_top);
   o.max_iterations = static_cast<int>(iterations);
+  if (no_refit) o.base_parameters.clear();
+  if (candidates) {
+    std::stringstream list(*candidates);
+    for (std::string name; std::getline(list, name, ',');) {
+      if (find_effect_type(name) == nullptr) throw UsageError("diagnose: --candidates: no effect named '" + name + "'");
+      o.candidates.push_back(name);
+    }
+  }
   const diagnose::DiagnoseReport r = diagnose::diagnose(simulator, measured, o);
   diagnose::write_figures(r, dir);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
@@ -183,15 +219,25 @@ int run_diagnose(std::span<const std::string> args) {
     std::printf("fit        %s.%s = %.4g [%.4g, %.4g] (95 %%), AIC %.1f vs base %.1f, BIC %.1f vs %.1f\n",
                 f.name.c_str(), f.parameter.c_str(), f.value, f.interval_low, f.interval_high, f.aic, r.base_aic,
                 f.bic, r.base_bic);
+  if (r.refit) {
+    std::printf("refit      with the base parameters (AIC %.1f):", r.refit->aic);
+    for (const diagnose::FittedEffect& f : r.refit->parameters)
+      std::printf(" %s.%s = %.4g [%.4g, %.4g]", f.name.c_str(), f.parameter.c_str(), f.value, f.interval_low,
+                  f.interval_high);
+    std::printf("\n");
+  }
   std::printf("\ndecision   %s%s%s\n", std::string(analysis::to_string(r.decision.verdict)).c_str(),
               r.decision.verdict == analysis::Verdict::add_effect ? ": " : "",
               r.decision.verdict == analysis::Verdict::add_effect ? r.decision.effect.c_str() : "");
   for (const std::string& a : r.decision.ambiguous_with) std::printf("           not told apart from %s\n", a.c_str());
-  std::printf("\n%-18s %14s %14s   (chi2 per observable, fitted data)\n", "group", "before", "after");
-  for (const diagnose::GroupMisfit& g : r.groups) std::printf("%-18s %14.3g %14.3g\n", g.group.c_str(), g.before, g.after);
-  std::printf("%-18s %14.3g %14.3g\n", "held out", r.held_out_before, r.held_out_after);
-  std::printf("\nmodel runs %d (%d from the cache), wall time %.0f s; report %s/report.json\n", r.simulations,
-              r.cache_hits, wall, dir.c_str());
+  std::printf("\n%-18s %14s %14s %14s   (chi2 per observable, fitted data)\n", "group", "before", "after",
+              "after refit");
+  for (const diagnose::GroupMisfit& g : r.groups)
+    std::printf("%-18s %14.3g %14.3g %14.3g\n", g.group.c_str(), g.before, g.after, g.after_refit);
+  std::printf("%-18s %14.3g %14.3g %14.3g\n", "held out", r.held_out_before, r.held_out_after,
+              r.refit ? r.refit->held_out_after : r.held_out_after);
+  std::printf("\nmodel runs %d, rescans %d (%d from the cache), wall time %.0f s; report %s/report.json\n",
+              r.simulations, r.rescans, r.cache_hits, wall, dir.c_str());
   return 0;
 }
 

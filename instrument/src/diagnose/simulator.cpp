@@ -13,6 +13,7 @@
 #include "vmst/instrument/diagnose.h"
 #include "vmst/instrument/join/ct_scanner.h"
 #include "vmst/instrument/join/dem_cell.h"
+#include "vmst/instrument/join/initial_packing.h"
 #include "vmst/instrument/plan_summary.h"
 #include "vmst/instrument/run.h"
 #include "vmst/instrument/session.h"
@@ -177,7 +178,7 @@ Simulator::Simulator(const Protocol& model, const Preset& preset, const analysis
                 observables.grey_bins, observables.grey_extent);
   // kObservables: bumped whenever compute_observables changes what it returns, so that a cache
   // of an earlier definition is never read as this one.
-  constexpr std::string_view kObservables = "observables-5";
+  constexpr std::string_view kObservables = "observables-6";
   model_fingerprint_ = hex(fnv1a(model.text + grid + kVersion + std::string(kObservables)));
   fs::create_directories(fs::path(params_.work_directory) / "cache");
 }
@@ -186,7 +187,8 @@ Simulator::~Simulator() = default;
 
 std::string Simulator::cache_key(const std::vector<EffectSetting>& effects, std::uint64_t seed) const {
   return "model=" + model_fingerprint_ + " seed=" + std::to_string(seed) + " effects=" + describe(effects) +
-         (params_.model_effects_from_pour ? " model-effects-poured" : "");
+         (params_.model_effects_from_pour ? " model-effects-poured" : "") +
+         (params_.initial_packing.empty() ? "" : " packing=" + params_.initial_packing);
 }
 
 Simulator::Prepared& Simulator::prepared(const std::vector<EffectSetting>& preparation, const std::vector<EffectSetting>& law,
@@ -219,6 +221,8 @@ Simulator::Prepared& Simulator::prepared(const std::vector<EffectSetting>& prepa
 Simulator::Prepared& Simulator::prepared(const std::vector<EffectSetting>& preparation, std::uint64_t seed) {
   const std::string key = std::to_string(seed) + "|" + describe(preparation);
   if (auto it = prepared_.find(key); it != prepared_.end()) return *it->second;
+  if (!params_.initial_packing.empty() && !preparation.empty())
+    throw std::invalid_argument("diagnose: " + describe(preparation) + " acts on a pour; the model starts from a measured packing");
   auto p = std::make_unique<Prepared>();
   p->protocol = model_;
   p->protocol.seed = seed;
@@ -243,7 +247,7 @@ Simulator::Prepared& Simulator::prepared(const std::vector<EffectSetting>& prepa
   // A bed another process (or an earlier diagnosis) prepared is on disk: its cell is made
   // without pouring (one fill step) and restored from the checkpoint by every run anyway.
   // Named by the model and the build only: a bed does not depend on how it is observed.
-  const std::string bed = hex(fnv1a(model_.text + std::string(preset_.name) + kVersion));
+  const std::string bed = hex(fnv1a(model_.text + std::string(preset_.name) + kVersion + "|" + params_.initial_packing));
   p->session = (fs::path(params_.work_directory) / "prepared" / (hex(fnv1a(key)) + "_" + bed)).string();
   const bool on_disk = fs::exists(fs::path(p->session) / "complete");
   join::DemCellParams cell_params;
@@ -251,7 +255,17 @@ Simulator::Prepared& Simulator::prepared(const std::vector<EffectSetting>& prepa
   cell_params.time_compression = p->plan.compression.factor;
   if (on_disk) cell_params.max_fill_steps = 1;
   const std::clock_t cpu_start = std::clock();
-  p->cell = std::make_unique<join::DemCell>(p->protocol, p->plan.scaled, cell_params);
+  if (!params_.initial_packing.empty() && !packing_) {
+    const join::InitialPacking k = join::place_packing(join::first_tomogram_particles(params_.initial_packing),
+                                                       join::cell_geometry(p->protocol, p->plan.scaled));
+    if (k.taken() == 0) throw std::runtime_error("diagnose: no particle of " + params_.initial_packing + "'s first tomogram is in the cell");
+    if (params_.verbose)
+      std::fprintf(stderr, "diagnose: initial packing from %s: %zu particles found, %zu taken\n",
+                   params_.initial_packing.c_str(), k.found, k.taken());
+    packing_ = k.particles;
+  }
+  p->cell = packing_ ? std::make_unique<join::DemCell>(p->protocol, p->plan.scaled, cell_params, *packing_)
+                     : std::make_unique<join::DemCell>(p->protocol, p->plan.scaled, cell_params);
   p->config = run_config(p->plan);
   p->config.controller.cycle = kDemStepsPerCycle * p->cell->time_step();
   // The grid as the session's parameters hold it (9 digits), in both cases: a bed prepared here

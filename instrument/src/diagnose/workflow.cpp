@@ -21,6 +21,14 @@ struct Candidate {
   double probe = 0;  // value of the first parameter the signature is taken at [SI]
 };
 
+// A difference step well above the ensemble mean's noise: a fifth of the probe when the runs
+// restart from the base's beds, the probe's own step when each value pours beds of its own
+// (preparation effects), whose paths part from the base's.
+double difference_step(const Candidate& c) {
+  const bool own_beds = c.type->stage == EffectStage::preparation;
+  return (own_beds ? 1.0 : 0.2) * (c.probe - c.type->parameters[0].off);
+}
+
 // One effect with its first parameter at `value`, every other parameter off.
 EffectSetting setting_of(const EffectType& type, double value) {
   EffectSetting s{std::string(type.name), {}};
@@ -178,6 +186,8 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
   for (const std::string& name : o.candidates.empty() ? library_candidates() : o.candidates) {
     const EffectType* type = find_effect_type(name);
     if (type == nullptr) throw std::invalid_argument("diagnose: no effect named '" + name + "'");
+    // A measured packing has absorbed whatever the preparation did: nothing to try there.
+    if (type->stage == EffectStage::preparation && simulator.starts_from_measured_packing()) continue;
     const EffectParameter& first = type->parameters[0];
     const auto it = o.probe.find(name);
     const double probe = it != o.probe.end() ? it->second : first.off + o.probe_fraction * (first.max - first.off);
@@ -222,11 +232,7 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
       analysis::ModelFitOptions fit_options;
       fit_options.lower = VectorXd::Constant(1, parameter.min);
       fit_options.upper = VectorXd::Constant(1, parameter.max);
-      // A difference step well above the ensemble mean's noise: a fifth of the probe when the
-      // runs restart from the base's beds, the probe's own step when each value pours beds of
-      // its own (preparation effects), whose paths part from the base's.
-      const bool own_beds = c.type->stage == EffectStage::preparation;
-      fit_options.difference_step = VectorXd::Constant(1, (own_beds ? 1.0 : 0.2) * (c.probe - parameter.off));
+      fit_options.difference_step = VectorXd::Constant(1, difference_step(c));
       fit_options.max_iterations = o.max_iterations;
       fit_options.relative_tolerance = 1e-3;
       // Every trial is an ensemble of runs: stop once a step is a tenth of a standard error, and
@@ -268,19 +274,102 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
     }
   }
 
-  // Misfit per group on the fitted data, and on the held-out data, before and after.
-  std::map<std::string, std::vector<bool>> of_group;
-  for (std::size_t i = 0; i < n; ++i) {
-    auto& mask = of_group[measured.keys[i].group];
-    if (mask.empty()) mask.assign(n, false);
-    mask[i] = fitted[i];
+  // Step 6: the added effect refitted together with the base parameters, from the winner's value
+  // and the base's; each interval from the joint curvature, widened by that parameter's null
+  // inflation (of its signature at the start, which the fit's first Jacobian evaluates anyway).
+  if (report.decision.verdict == analysis::Verdict::add_effect && !o.base_parameters.empty()) {
+    const FittedEffect& winner = report.fits.front();
+    const Candidate& c = *std::find_if(candidates.begin(), candidates.end(),
+                                       [&](const Candidate& k) { return k.type->name == winner.name; });
+    std::vector<const EffectType*> types = {c.type};
+    for (const std::string& name : o.base_parameters) {
+      const EffectType* type = find_effect_type(name);
+      if (type == nullptr) throw std::invalid_argument("diagnose: no base parameter named '" + name + "'");
+      types.push_back(type);
+    }
+    const auto p = static_cast<Eigen::Index>(types.size());
+    const auto effects_at = [&](const VectorXd& alpha) {
+      std::vector<EffectSetting> effects;
+      for (Eigen::Index k = 0; k < p; ++k) effects.push_back(setting_of(*types[static_cast<std::size_t>(k)], alpha(k)));
+      return effects;
+    };
+    const auto mean_at = [&](const VectorXd& alpha) -> VectorXd {
+      return ensemble(simulator, effects_at(alpha), o, n).colwise().mean().transpose();
+    };
+    analysis::ModelFitOptions fit_options;
+    fit_options.lower.resize(p), fit_options.upper.resize(p), fit_options.difference_step.resize(p);
+    VectorXd start(p);
+    for (Eigen::Index k = 0; k < p; ++k) {
+      const EffectParameter& q = types[static_cast<std::size_t>(k)]->parameters[0];
+      fit_options.lower(k) = q.min, fit_options.upper(k) = q.max;
+      fit_options.difference_step(k) = k == 0 ? difference_step(c) : o.base_step_fraction * (q.max - q.off);
+      start(k) = k == 0 ? winner.value : q.off;
+    }
+    fit_options.max_iterations = o.max_iterations;
+    fit_options.relative_tolerance = 1e-3;
+    fit_options.step_tolerance = 0.1;
+    fit_options.max_attempts = 3;
+    const analysis::ModelFit fit = analysis::fit_model(
+        [&](const VectorXd& alpha) -> VectorXd { return select(mean_at(alpha), fitted); }, select(y, fitted), whitener,
+        start, fit_options);
+    const double t_quantile = analysis::student_t_two_sided_quantile(0.05, o.null_sessions);
+    const VectorXd at_start = whiten(mean_at(start));
+    JointRefit refit;
+    for (Eigen::Index k = 0; k < p; ++k) {
+      const EffectParameter& q = types[static_cast<std::size_t>(k)]->parameters[0];
+      FittedEffect f;
+      f.name = std::string(types[static_cast<std::size_t>(k)]->name);
+      f.parameter = std::string(q.name);
+      f.value = fit.parameters(k);
+      if (k == 0) {
+        f.null_inflation = winner.null_inflation;
+      } else {
+        VectorXd step = start;
+        step(k) += fit_options.difference_step(k);
+        const VectorXd j = (whiten(mean_at(step)) - at_start) / fit_options.difference_step(k);
+        double inflation = 0;
+        for (const VectorXd& r : null_residuals)
+          inflation += j.squaredNorm() > 0 ? std::pow(j.dot(r), 2) / j.squaredNorm() / o.null_sessions : 0;
+        f.null_inflation = std::max(1.0, inflation);
+      }
+      f.sigma = fit.sigma(k) * std::sqrt(f.null_inflation);
+      f.interval_low = std::max(q.min, f.value - t_quantile * f.sigma);
+      f.interval_high = std::min(q.max, f.value + t_quantile * f.sigma);
+      f.evaluations = fit.evaluations;
+      f.converged = fit.converged;
+      refit.parameters.push_back(f);
+    }
+    refit.chi2 = fit.chi2;
+    refit.aic = analysis::aic(fit.chi2, static_cast<int>(p));
+    refit.bic = analysis::bic(fit.chi2, static_cast<int>(p), layout.size());
+    refit.evaluations = fit.evaluations;
+    refit.converged = fit.converged;
+    refit.fitted = mean_at(fit.parameters);
+    refit.after = analysis::misfit_statistics(layout, whiten(y - refit.fitted), static_cast<int>(p));
+    refit.held_out_after = chi2_per_observable(y, refit.fitted, report.sigma, report.held_out);
+    report.refit = std::move(refit);
   }
-  for (const auto& [group, mask] : of_group)
-    report.groups.push_back({group, chi2_per_observable(y, base, report.sigma, mask),
-                             chi2_per_observable(y, report.fitted, report.sigma, mask)});
+
+  // Misfit per group on the fitted data, and on the held-out data, before and after.
+  std::map<std::string, std::pair<std::vector<bool>, std::vector<bool>>> of_group;  // fitted, held out
+  for (std::size_t i = 0; i < n; ++i) {
+    auto& [mask, held] = of_group[measured.keys[i].group];
+    if (mask.empty()) mask.assign(n, false), held.assign(n, false);
+    mask[i] = fitted[i];
+    held[i] = report.held_out[i];
+  }
+  for (const auto& [group, masks] : of_group) {
+    const auto& [mask, held] = masks;
+    const double after = chi2_per_observable(y, report.fitted, report.sigma, mask);
+    report.groups.push_back({group, chi2_per_observable(y, base, report.sigma, mask), after,
+                             report.refit ? chi2_per_observable(y, report.refit->fitted, report.sigma, mask) : after,
+                             chi2_per_observable(y, base, report.sigma, held),
+                             chi2_per_observable(y, report.fitted, report.sigma, held)});
+  }
   report.held_out_before = chi2_per_observable(y, base, report.sigma, report.held_out);
   report.held_out_after = chi2_per_observable(y, report.fitted, report.sigma, report.held_out);
   report.simulations = simulator.runs();
+  report.rescans = simulator.rescans();
   report.cache_hits = simulator.cache_hits();
   return report;
 }

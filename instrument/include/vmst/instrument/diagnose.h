@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -56,6 +57,11 @@ struct SimulatorParams {
   // the cell at the restart from the base's loaded bed (false: the candidates', see run_into).
   bool model_effects_from_pour = false;
   bool verbose = false;        // a line per run on stderr
+  // A session whose first tomogram's particles (segmented as `vmst analyze` does) are every
+  // seed's initial packing instead of a pour (issue 9: a model that starts where the measurement
+  // started); empty: each seed pours its own bed. The seeds then differ by the noise of the
+  // sensors and the scans only, and preparation effects, which act on a pour, cannot be run.
+  std::string initial_packing;
 };
 
 class Simulator {
@@ -78,6 +84,7 @@ class Simulator {
   int rescans() const { return rescans_; }    // runs' DEM states scanned again (imaging candidates)
   int cache_hits() const { return cache_hits_; }
   int preparations() const { return preparations_; }
+  bool starts_from_measured_packing() const { return !params_.initial_packing.empty(); }
 
  private:
   struct Prepared;
@@ -100,6 +107,7 @@ class Simulator {
   std::string model_fingerprint_;
   std::map<std::string, std::unique_ptr<Prepared>> prepared_;
   std::map<std::string, std::unique_ptr<Source>> sources_;
+  std::optional<analysis::ParticleTable> packing_;  // placed in the cell, when initial_packing is set
   int runs_ = 0, rescans_ = 0, cache_hits_ = 0, preparations_ = 0;
 };
 
@@ -123,6 +131,11 @@ struct DiagnoseOptions {
   // at the chapter's 50 kV: its off value is the monochromatic model, not a low voltage.
   std::map<std::string, double> probe = {{"detector_blur", 4e-6}, {"centre_of_rotation", 4e-6}, {"beam_hardening", 50e3}};
   int fit_top = 2;                     // candidates fitted fully by LM
+  // Base-model parameters (effects that are not candidates, from their off values) refitted
+  // together with an added effect (step 6), each with a difference step of this fraction of its
+  // range above the off value. Empty: the winner alone.
+  std::vector<std::string> base_parameters = {"contact_friction"};
+  double base_step_fraction = 0.05;
   int max_iterations = 4;              // of each LM fit
   std::vector<std::string> candidates; // empty: library_candidates()
   double ambiguity_overlap = 0.9;
@@ -140,9 +153,22 @@ struct FittedEffect {
   bool converged = false;
 };
 
+// The added effect refitted together with the base parameters (step 6).
+struct JointRefit {
+  std::vector<FittedEffect> parameters;  // the winner first, then the base parameters (value, sigma, interval)
+  double chi2 = 0, aic = 0, bic = 0;
+  analysis::MisfitStatistics after;
+  int evaluations = 0;
+  bool converged = false;
+  Eigen::VectorXd fitted;                // model means at the joint values
+  double held_out_after = 0;             // chi^2 per observable
+};
+
 struct GroupMisfit {
   std::string group;
   double before = 0, after = 0;  // chi^2 per observable, fitted data
+  double after_refit = 0;        // with the joint refit (= after when there is none)
+  double held_out_before = 0, held_out_after = 0;  // chi^2 per observable of its held-out step
 };
 
 struct DiagnoseReport {
@@ -156,10 +182,11 @@ struct DiagnoseReport {
   analysis::Ranking ranking;
   std::vector<analysis::MisfitCell> cells;  // localisation of the fitted data's misfit
   std::vector<FittedEffect> fits;           // best AIC first
+  std::optional<JointRefit> refit;          // when an effect is added and base parameters are named
   double base_aic = 0, base_bic = 0;
   std::vector<GroupMisfit> groups;
   double held_out_before = 0, held_out_after = 0;  // chi^2 per observable
-  int simulations = 0, cache_hits = 0;
+  int simulations = 0, rescans = 0, cache_hits = 0;  // DEM runs, imaging rescans of kept runs, cache hits
 };
 
 DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measured, const DiagnoseOptions& options);
