@@ -14,6 +14,7 @@
 #include "protocol_input.h"
 #include "subcommands.h"
 #include "vmst/instrument/diagnose.h"
+#include "vmst/instrument/hide.h"
 #include "vmst/instrument/session.h"
 
 namespace vmst::cli {
@@ -135,6 +136,7 @@ int run_diagnose(std::span<const std::string> args) {
   const long iterations = options.integer_or("max-iterations", 4, "of each Levenberg-Marquardt fit");
   const long threads = options.integer_or("threads", 0, "DEM threads (0: automatic)");
   const auto candidates = options.value("candidates", "comma-separated effects to try; default: every library candidate");
+  const auto probe = options.value("probe", "NAME:PARAM=VALUE: one candidate's probe (its first parameter) at this value");
   const bool from_packing = options.flag(
       "initial-packing", "start every model run from the particles of the measured session's first tomogram (no pour)");
   const bool as_json = options.flag("json", "print the report as JSON");
@@ -175,6 +177,10 @@ int run_diagnose(std::span<const std::string> args) {
   o.fit_top = static_cast<int>(fit_top);
   o.max_iterations = static_cast<int>(iterations);
   if (no_refit) o.base_parameters.clear();
+  if (probe) {
+    const EffectSetting setting = parse_effect_option(*probe);
+    o.probe[setting.name] = setting.values.front();
+  }
   if (candidates) {
     std::stringstream list(*candidates);
     for (std::string name; std::getline(list, name, ',');) {

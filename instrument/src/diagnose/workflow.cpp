@@ -219,8 +219,17 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
     report.decision.verdict = analysis::Verdict::unexplained;
     const double per_candidate = o.false_alarm / static_cast<double>(candidates.size());
     const double t_quantile = analysis::student_t_two_sided_quantile(0.05, o.null_sessions);
+    // Beyond the best fit_top, a candidate the signatures cannot tell from one already fitted
+    // (an ambiguous pair) is fitted too: then its simulation, not its linearised score, decides.
+    const auto is_ambiguous_with_a_fit = [&](const std::string& name) {
+      for (const auto& [a, b] : report.ranking.ambiguous)
+        for (const FittedEffect& f : report.fits)
+          if ((a == name && b == f.name) || (b == name && a == f.name)) return true;
+      return false;
+    };
     for (const analysis::CandidateScore& score : report.ranking.scores) {
-      if (static_cast<int>(report.fits.size()) >= o.fit_top || score.p_value >= per_candidate) break;
+      if (score.p_value >= per_candidate) break;
+      if (static_cast<int>(report.fits.size()) >= o.fit_top && !is_ambiguous_with_a_fit(score.name)) break;
       const Candidate& c = *std::find_if(candidates.begin(), candidates.end(),
                                          [&](const Candidate& k) { return k.type->name == score.name; });
       const analysis::CandidateSignature& signature = *std::find_if(

@@ -130,7 +130,7 @@ struct DiagnoseOptions {
   // so well below it the signature is second order and a small probe sees noise. Beam hardening
   // at the chapter's 50 kV: its off value is the monochromatic model, not a low voltage.
   std::map<std::string, double> probe = {{"detector_blur", 4e-6}, {"centre_of_rotation", 4e-6}, {"beam_hardening", 50e3}};
-  int fit_top = 2;                     // candidates fitted fully by LM
+  int fit_top = 2;                     // candidates fitted fully by LM, and any ambiguous with one of them
   // Base-model parameters (effects that are not candidates, from their off values) refitted
   // together with an added effect (step 6), each with a difference step of this fraction of its
   // range above the off value. Empty: the winner alone.
