@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <map>
 
+#include "vmst/instrument/join/initial_packing.h"
 #include "vmst/instrument/session.h"
 #include "vmst/instrument/version.h"
 
@@ -67,6 +68,7 @@ World& world() {
     x.options.null_sessions = 4;  // seeds 5000-5003: neither the ensemble's nor a measurement's
     x.options.fit_top = 1;
     x.options.max_iterations = 2;
+    x.options.base_parameters = {};  // the joint refit with the beads' friction: one test of its own
     // One candidate of each stage the simulator redoes differently, and a second imaging one
     // that moves the same group as the first (the ranking must tell them apart).
     x.options.candidates = {"lower_piston_drag", "rotation_axis_misalignment", "wall_friction", "detector_blur",
@@ -114,19 +116,22 @@ void print_summary(const char* name, const DiagnoseReport& r) {
   for (const analysis::MisfitStatistics& s : r.nulls) std::fprintf(stderr, "  null chi2/dof %.3g\n", s.chi2_per_dof);
   for (const analysis::CandidateScore& s : r.ranking.scores)
     std::fprintf(stderr, "  score %s %.4g (p %.3g, alpha_hat %.4g)\n", s.name.c_str(), s.score, s.p_value, s.alpha_hat);
+  for (const auto& [a, b] : r.ranking.ambiguous) std::fprintf(stderr, "  ambiguous %s %s\n", a.c_str(), b.c_str());
   for (const FittedEffect& f : r.fits)
     std::fprintf(stderr, "  fit %s %.5g [%.5g, %.5g] inflation %.3g, after chi2/dof %.3g z %.3g/%.3g\n", f.name.c_str(),
                  f.value, f.interval_low, f.interval_high, f.null_inflation, f.after.chi2_per_dof,
                  f.after.z_along_position, f.after.z_along_steps);
-  for (const GroupMisfit& g : r.groups) std::fprintf(stderr, "  group %s %.4g -> %.4g\n", g.group.c_str(), g.before, g.after);
+  for (const GroupMisfit& g : r.groups)
+    std::fprintf(stderr, "  group %s %.4g -> %.4g, held out %.4g -> %.4g\n", g.group.c_str(), g.before, g.after,
+                 g.held_out_before, g.held_out_after);
   std::fprintf(stderr, "  held out %.4g -> %.4g\n", r.held_out_before, r.held_out_after);
 }
 
 void expect_found(const DiagnoseReport& r, const std::string& effect, double hidden) {
   print_summary(effect.c_str(), r);
   ASSERT_EQ(r.decision.verdict, analysis::Verdict::add_effect) << r.decision.effect;
-  ASSERT_FALSE(r.ranking.scores.empty());
-  EXPECT_EQ(r.ranking.scores.front().name, effect);
+  // Ranked first: by AIC among the candidates fitted fully (the best by score, and any its
+  // signature cannot be told from), as issue 9's step 5 ranks them.
   EXPECT_EQ(r.decision.effect, effect);
   ASSERT_FALSE(r.fits.empty());
   const FittedEffect& f = r.fits.front();
@@ -190,6 +195,43 @@ TEST(Diagnose, AnImagingCandidateScansTheBaseStatesAgainAsAWholeRunWouldScanThem
   EXPECT_GT(moved, 1.0);
 }
 
+// A model that starts where the measurement started: every seed's bed is the particles segmented
+// in the measured first tomogram (no pour), so two seeds hold the same beads at nearly the same
+// places: the seeds differ by the sensors' noise (which the servo feeds back) and the scans' only,
+// not by a pour (two pours place every bead elsewhere, tens of micrometres apart).
+TEST(Diagnose, AModelStartedFromTheMeasuredFirstTomogramRunsThePackingAtEverySeed) {
+  SimulatorParams p = simulator_params();
+  const std::string measured_session = world().work + "/measured_nothing_" + std::to_string(kMeasuredSeed);
+  p.initial_packing = measured_session;
+  Simulator simulator(world().model, *world().preset, world().params, p);
+  EXPECT_TRUE(simulator.starts_from_measured_packing());
+  const std::string a = world().work + "/packing_a_" + std::to_string(getpid());
+  const std::string b = world().work + "/packing_b_" + std::to_string(getpid());
+  simulator.write_session({}, world().options.first_seed, a);
+  simulator.write_session({}, world().options.first_seed + 1, b);
+  const auto first_scan = [](const std::string& session) {
+    for (const StepSummary& s : read_session_info(session).steps)
+      if (!s.tomogram_dims.empty()) return read_truth(session, s.index).particles;
+    return analysis::ParticleTable{};
+  };
+  const analysis::ParticleTable in_a = first_scan(a), in_b = first_scan(b);
+  const analysis::ParticleTable found = join::first_tomogram_particles(measured_session);
+  const analysis::ParticleTable poured = first_scan(measured_session);  // the measurement's truth: a pour
+  fs::remove_all(a);
+  fs::remove_all(b);
+  ASSERT_GT(in_a.size(), 0u);
+  EXPECT_LE(in_a.size(), found.size());  // the found beads, less those the placement drops
+  EXPECT_LT(in_a.size(), poured.size());  // the tiny preset finds part of the beads only
+  ASSERT_EQ(in_a.size(), in_b.size());
+  double square = 0;
+  for (std::size_t i = 0; i < in_a.size(); ++i)
+    square += std::pow(in_a.x[i] - in_b.x[i], 2) + std::pow(in_a.y[i] - in_b.y[i], 2) + std::pow(in_a.z[i] - in_b.z[i], 2);
+  EXPECT_LT(std::sqrt(square / double(in_a.size())), 0.05 * world().params.particle_diameter);
+  // Preparation effects act on a pour: not candidates of such a model.
+  EXPECT_THROW(simulator.observables({setting("density_gradient", {1})}, world().options.first_seed),
+               std::invalid_argument);
+}
+
 TEST(Diagnose, NothingHiddenAddsNothingOverSeveralSeeds) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
   for (std::uint64_t seed : {kMeasuredSeed, kMeasuredSeed + 1, kMeasuredSeed + 2}) {
@@ -200,12 +242,30 @@ TEST(Diagnose, NothingHiddenAddsNothingOverSeveralSeeds) {
   }
 }
 
+// With the step-6 refit: the drag refitted together with the beads' friction, whose true ratio
+// to the model's is 1 (the measurement was made with the model's friction).
 TEST(Diagnose, AHiddenLowerPistonDragIsNamedFittedAndClosesTheGap) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
   const double hidden = 0.25;
+  DiagnoseOptions options = world().options;
+  options.base_parameters = {"contact_friction"};
   const DiagnoseReport r =
-      diagnose(simulator, measured("drag", {setting("lower_piston_drag", {hidden})}, kMeasuredSeed), world().options);
+      diagnose(simulator, measured("drag", {setting("lower_piston_drag", {hidden})}, kMeasuredSeed), options);
   expect_found(r, "lower_piston_drag", hidden);
+  ASSERT_TRUE(r.refit.has_value());
+  ASSERT_EQ(r.refit->parameters.size(), 2u);
+  const FittedEffect& drag = r.refit->parameters[0];
+  const FittedEffect& friction = r.refit->parameters[1];
+  std::fprintf(stderr, "  refit drag %.5g [%.5g, %.5g], friction ratio %.4g [%.4g, %.4g] (inflation %.3g), held out %.4g\n",
+               drag.value, drag.interval_low, drag.interval_high, friction.value, friction.interval_low,
+               friction.interval_high, friction.null_inflation, r.refit->held_out_after);
+  EXPECT_EQ(drag.name, "lower_piston_drag");
+  EXPECT_EQ(friction.name, "contact_friction");
+  EXPECT_LE(drag.interval_low, hidden);
+  EXPECT_GE(drag.interval_high, hidden);
+  EXPECT_LE(friction.interval_low, 1.0);
+  EXPECT_GE(friction.interval_high, 1.0);
+  EXPECT_LE(r.refit->held_out_after, 0.5 * r.held_out_before);
 }
 
 TEST(Diagnose, AHiddenRotationAxisOffsetIsNamedFittedAndClosesTheGap) {
@@ -225,6 +285,10 @@ TEST(Diagnose, AHiddenRotationAxisOffsetIsNamedFittedAndClosesTheGap) {
 // the smoother walls did to the pour (axis harmonic 25.6 sigma^2 per observable, torque 10.1)
 // is not what the law does to a base bed from the load on; poured with the candidate's law
 // instead, the probe measured another bed (null inflation 64) and a hidden 0.5 went undetected.
+// Not measured again in session 5. The probe lies at +0.15 (5 % of the range, towards rougher
+// walls) and the hidden value 0.75 below the off value: whether the walls' contacts slide depends
+// on the side of 1 the ratio is on, so a forward difference towards rougher walls need not
+// predict smoother ones (`vmst diagnose --probe wall_friction:ratio=0.5` probes towards them).
 TEST(Diagnose, DISABLED_AHiddenWallFrictionIsNamedFittedAndClosesTheGap) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
   const double hidden = 0.25;
@@ -233,19 +297,42 @@ TEST(Diagnose, DISABLED_AHiddenWallFrictionIsNamedFittedAndClosesTheGap) {
   expect_found(r, "wall_friction", hidden);
 }
 
-// An imaging effect: the same DEM states scanned with a blurrier detector.
-// Disabled, measured 2026-12-14: named first (score 136; the centre-of-rotation offset 134 and
-// the axis offset 115 move the grey profile almost alike) and fitted to 5.33 um [5.16, 5.49] for
-// a hidden 5 um, but the interval misses it and the held-out misfit rises, 4.0 -> 18.0: at this
-// blur the band fits of the fitted steps fall back to the same admissible value in measurement
-// and model (misfit 0 after), while the axis harmonic worsens (16.9 -> 22.8). The observables are
-// not smooth in the blur there; a smaller hidden blur or observables that stay defined are open.
+// Imaging effects: the same DEM states scanned with a blurrier detector, or reconstructed about a
+// centre of rotation the reconstruction does not know. Their candidates are rescans of the base's
+// states. Axis offset, centre-of-rotation offset and blur all soften the capillary wall in the
+// grey profile, and score within a few per cent of each other (at a hidden 5 um blur the axis
+// offset scored 145, the centre of rotation 130, the blur 128): the signatures are an ambiguous
+// pair, so each is fitted by its simulation and AIC decides. (The capillary wall's centre does not
+// separate them: the tomogram is reconstructed about the offset axis, and a 10 um axis offset
+// moves the wall's centre by under 1 um.)
+// Disabled, measured 2026-12-14 with the rescan path, the wall-centre observable and the ambiguous
+// candidates fitted: the blur is fitted to 4.63 um [4.03, 5.23] (covers 5) but the centre-of-
+// rotation offset fits the same data slightly better (chi2/dof after 1.01 vs 1.28, AIC lower) and
+// is named, with the blur flagged as ambiguous with it; held-out 3.47 -> 1.97 (needs 1.73): the
+// grey profile's held-out step keeps 4.4 and the axis harmonic rises 3.3 -> 5.9. At 5 um on 4.4 um
+// voxels (3.5 um nominal PSF) a fifth of the beads are still segmented (32 of ~150 by
+// `vmst analyze`), and the data at hand do not tell a blur from a centre-of-rotation error. A
+// hidden 3.5 um (one fit, before the ambiguous were fitted too) was named with 4.07 um [3.03,
+// 5.12], but the held-out misfit fell only 1.70 -> 1.39: most held-out groups are ones a blur does
+// not move, already at the noise.
 TEST(Diagnose, DISABLED_AHiddenDetectorBlurIsNamedFittedAndClosesTheGap) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
   const double hidden = 5e-6;
   const DiagnoseReport r = diagnose(
       simulator, measured("blur", {setting("detector_blur", {hidden})}, kMeasuredSeed), world().options);
   expect_found(r, "detector_blur", hidden);
+}
+
+// Disabled, measured 2026-12-14: named by AIC among the three ambiguous (chi2/dof after 0.59, the
+// axis offset 0.86, the blur 1.14) and fitted to 3.71 um [2.90, 4.51] for a hidden 3 um, but the
+// held-out misfit falls 1.98 -> 1.58, not by half: the held-out tomogram's grey profile keeps
+// 4.6 (from 7.4) and its band height rises 0.45 -> 1.8.
+TEST(Diagnose, DISABLED_AHiddenCentreOfRotationOffsetIsNamedFittedAndClosesTheGap) {
+  Simulator simulator(world().model, *world().preset, world().params, simulator_params());
+  const double hidden = 3e-6;
+  const DiagnoseReport r = diagnose(
+      simulator, measured("centre", {setting("centre_of_rotation", {hidden})}, kMeasuredSeed), world().options);
+  expect_found(r, "centre_of_rotation", hidden);
 }
 
 TEST(Diagnose, ATorqueSensorDriftOutsideTheLibraryEndsUnexplained) {
