@@ -198,11 +198,11 @@ Observables compute_observables(const SessionView& view, const ObservableParams&
       out.add("grey_profile", scan.step, (b + 0.5) / p.grey_bins * extent, count[k] ? sum[k] / double(count[k]) : 0.0);
     }
 
-    // Where the axis of the reconstruction is relative to the capillary: the grey-weighted centre
-    // of the ring from the capillary's inner radius out to the profile's extent (its wall). A
-    // blur or a misplaced centre of rotation spreads the wall alike on all sides and leaves this
-    // centre where it is; an axis off the capillary's axis moves it, which the radial profile
-    // alone cannot tell from a blur.
+    // Where the capillary is in the tomogram: the grey-weighted centre of the ring from its inner
+    // radius out to the profile's extent (its wall). A blur or a misplaced centre of rotation
+    // spreads the wall alike on all sides and leaves this centre where it is; a capillary off the
+    // reconstruction's axis moves it. (vmst's virtual CT reconstructs a rotation-axis offset
+    // about the capillary: 10 um of it moved this centre by under 1 um.)
     double wx = 0, wy = 0, w = 0;
     for (std::size_t k = k0; k <= k1 && t.size() > 0; ++k)
       for (std::size_t j = 0; j < t.dims[1]; ++j)
