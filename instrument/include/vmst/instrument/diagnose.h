@@ -8,13 +8,15 @@
 // and loading the bed, runs once per seed: the timeline gets a checkpoint after the first
 // set_load, and every candidate restarts from it with its effects switched on there (an effect
 // that acts on the preparation is set in the protocol instead and gets a preparation of its
-// own; one that changes the contact law gets a cell of that law, restored from the base's bed). Observables of every (model, effects, seed) are cached in the work directory, so a
+// own; one that changes the contact law gets a cell of that law, restored from the base's bed;
+// an imaging effect needs no DEM run: the base's DEM states are scanned again). Observables of every (model, effects, seed) are cached in the work directory, so a
 // re-run, and every LM evaluation that revisits a point, costs nothing.
 #pragma once
 
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +25,8 @@
 #include "vmst/instrument/effects.h"
 #include "vmst/instrument/preset.h"
 #include "vmst/instrument/protocol.h"
+#include "vmst/instrument/session.h"
+#include "vmst/xray/scene.h"
 
 namespace vmst::instrument::diagnose {
 
@@ -31,15 +35,18 @@ namespace vmst::instrument::diagnose {
 // The observable grid a session implies: capillary radius, bead size and the bed's height
 // range, from the session's parameters (what an experimenter knows: no truth).
 analysis::ObservableParams observable_params(const std::string& session);
-// Sensor logs of its shear moves, and its tomograms segmented and linked as `vmst analyze` does.
-analysis::SessionView read_session_view(const std::string& session);
-analysis::Observables session_observables(const std::string& session, const analysis::ObservableParams& params);
+// Sensor logs of its shear moves, and its tomograms segmented and linked as `vmst analyze` does;
+// the tomograms of the steps `tomograms` holds are replaced by those (the same DEM states scanned
+// again with other imaging errors).
+analysis::SessionView read_session_view(const std::string& session, const std::map<std::int64_t, Volume>& tomograms = {});
+analysis::Observables session_observables(const std::string& session, const analysis::ObservableParams& params,
+                                          const std::map<std::int64_t, Volume>& tomograms = {});
 
 // --- Model runs ---
 
 // The library's candidates (is_candidate): instrument effects, switched on at the restart after
-// the first load; imaging effects, switched on there too, before the first scan (the DEM states
-// are the base's, only the scans differ); model effects in a cell of their contact law restarted
+// the first load; imaging effects, the DEM states of the base's run (kept on disk) scanned again
+// with the candidate's imaging errors, no DEM run; model effects in a cell of their contact law restarted
 // from the base's loaded bed; preparation effects on a bed poured with them.
 std::vector<std::string> library_candidates();
 
@@ -50,6 +57,11 @@ struct SimulatorParams {
   // the cell at the restart from the base's loaded bed (false: the candidates', see run_into).
   bool model_effects_from_pour = false;
   bool verbose = false;        // a line per run on stderr
+  // A session whose first tomogram's particles (segmented as `vmst analyze` does) are every
+  // seed's initial packing instead of a pour (issue 9: a model that starts where the measurement
+  // started); empty: each seed pours its own bed. The seeds then differ by the noise of the
+  // sensors and the scans only, and preparation effects, which act on a pour, cannot be run.
+  std::string initial_packing;
 };
 
 class Simulator {
@@ -68,16 +80,24 @@ class Simulator {
   // session's protocol and parameters are the model's, as a measurement's would be.
   void write_session(const std::vector<EffectSetting>& effects, std::uint64_t seed, const std::string& directory);
 
-  int runs() const { return runs_; }
+  int runs() const { return runs_; }          // DEM runs
+  int rescans() const { return rescans_; }    // runs' DEM states scanned again (imaging candidates)
   int cache_hits() const { return cache_hits_; }
   int preparations() const { return preparations_; }
+  bool starts_from_measured_packing() const { return !params_.initial_packing.empty(); }
 
  private:
   struct Prepared;
+  struct Source;
   Prepared& prepared(const std::vector<EffectSetting>& preparation, std::uint64_t seed);
   Prepared& prepared(const std::vector<EffectSetting>& preparation, const std::vector<EffectSetting>& law,
                      std::uint64_t seed);
-  void run_into(const std::vector<EffectSetting>& effects, std::uint64_t seed, const std::string& directory);
+  // `pistons`, when given, receives the cell's pistons at every scan of the run.
+  void run_into(const std::vector<EffectSetting>& effects, std::uint64_t seed, const std::string& directory,
+                std::vector<std::vector<xray::Piston>>* pistons = nullptr);
+  // The run of `effects` (no imaging effect) kept on disk with what its scans saw.
+  Source& source(const std::vector<EffectSetting>& effects, std::uint64_t seed);
+  analysis::Observables rescanned(const std::vector<EffectSetting>& effects, std::uint64_t seed);
   std::string cache_key(const std::vector<EffectSetting>& effects, std::uint64_t seed) const;
 
   Protocol model_;
@@ -86,7 +106,9 @@ class Simulator {
   SimulatorParams params_;
   std::string model_fingerprint_;
   std::map<std::string, std::unique_ptr<Prepared>> prepared_;
-  int runs_ = 0, cache_hits_ = 0, preparations_ = 0;
+  std::map<std::string, std::unique_ptr<Source>> sources_;
+  std::optional<analysis::ParticleTable> packing_;  // placed in the cell, when initial_packing is set
+  int runs_ = 0, rescans_ = 0, cache_hits_ = 0, preparations_ = 0;
 };
 
 // --- The workflow ---
@@ -108,7 +130,12 @@ struct DiagnoseOptions {
   // so well below it the signature is second order and a small probe sees noise. Beam hardening
   // at the chapter's 50 kV: its off value is the monochromatic model, not a low voltage.
   std::map<std::string, double> probe = {{"detector_blur", 4e-6}, {"centre_of_rotation", 4e-6}, {"beam_hardening", 50e3}};
-  int fit_top = 2;                     // candidates fitted fully by LM
+  int fit_top = 2;                     // candidates fitted fully by LM, and any ambiguous with one of them
+  // Base-model parameters (effects that are not candidates, from their off values) refitted
+  // together with an added effect (step 6), each with a difference step of this fraction of its
+  // range above the off value. Empty: the winner alone.
+  std::vector<std::string> base_parameters = {"contact_friction"};
+  double base_step_fraction = 0.05;
   int max_iterations = 4;              // of each LM fit
   std::vector<std::string> candidates; // empty: library_candidates()
   double ambiguity_overlap = 0.9;
@@ -126,9 +153,22 @@ struct FittedEffect {
   bool converged = false;
 };
 
+// The added effect refitted together with the base parameters (step 6).
+struct JointRefit {
+  std::vector<FittedEffect> parameters;  // the winner first, then the base parameters (value, sigma, interval)
+  double chi2 = 0, aic = 0, bic = 0;
+  analysis::MisfitStatistics after;
+  int evaluations = 0;
+  bool converged = false;
+  Eigen::VectorXd fitted;                // model means at the joint values
+  double held_out_after = 0;             // chi^2 per observable
+};
+
 struct GroupMisfit {
   std::string group;
   double before = 0, after = 0;  // chi^2 per observable, fitted data
+  double after_refit = 0;        // with the joint refit (= after when there is none)
+  double held_out_before = 0, held_out_after = 0;  // chi^2 per observable of its held-out step
 };
 
 struct DiagnoseReport {
@@ -142,10 +182,11 @@ struct DiagnoseReport {
   analysis::Ranking ranking;
   std::vector<analysis::MisfitCell> cells;  // localisation of the fitted data's misfit
   std::vector<FittedEffect> fits;           // best AIC first
+  std::optional<JointRefit> refit;          // when an effect is added and base parameters are named
   double base_aic = 0, base_bic = 0;
   std::vector<GroupMisfit> groups;
   double held_out_before = 0, held_out_after = 0;  // chi^2 per observable
-  int simulations = 0, cache_hits = 0;
+  int simulations = 0, rescans = 0, cache_hits = 0;  // DEM runs, imaging rescans of kept runs, cache hits
 };
 
 DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measured, const DiagnoseOptions& options);
