@@ -61,8 +61,10 @@ analysis::SessionView read_session_view(const std::string& path, const std::map<
     analysis::ScanView scan;
     scan.step = static_cast<int>(view.scans.size());
     scan.angle = s.angle;
-    scan.tomogram = imaging.grid.to_analysis(replaced != tomograms.end() ? replaced->second : *read_step(path, s.index).tomogram);
-    scan.particles = analysis::segment(scan.tomogram, imaging.segment).particles;
+    const StepRecord record = read_step(path, s.index);
+    scan.tomogram = imaging.grid.to_analysis(replaced != tomograms.end() ? replaced->second : *record.tomogram);
+    // The step's own piston faces and vane angles, as vmst analyze segments it.
+    scan.particles = analysis::segment(scan.tomogram, join::step_segment_params(imaging, record)).particles;
     scan.shear_before = static_cast<int>(view.shears.size()) - 1;
     if (!view.scans.empty()) {
       const analysis::ScanView& previous = view.scans.back();
