@@ -198,6 +198,7 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
 #pragma omp single
     sync.emplace(static_cast<std::ptrdiff_t>(team));
     Lists& mine = own[t];
+    std::vector<std::uint32_t> current, following;  // a level's small fronts, on thread 0 (kept across levels)
     for (std::size_t level = 0; level < levels; ++level) {
       if (level_count[level] == 0) continue;  // (the same for all threads)
       sync->arrive_and_wait();
@@ -214,7 +215,6 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
           sync->arrive_and_wait();
           // (All threads have read the size before one thread empties the lists.)
           if (t == 0) {
-            std::vector<std::uint32_t> current, following;
             for (auto& l : front.lists) current.insert(current.end(), l.begin(), l.end()), l.clear();
             while (!current.empty()) {
               for (auto p : current) flood_from(p, level, mine, following);
