@@ -341,66 +341,6 @@ PlaneShearResult run_plane_shear(const PlaneShearParams& params) {
   return r;
 }
 
-std::vector<std::string> FrictionSearchParams::validate() const {
-  std::vector<std::string> problems;
-  if (!(target > 0)) problems.push_back("target must be positive");
-  if (!(mu_low >= 0 && mu_high > mu_low)) problems.push_back("the bracket needs 0 <= mu_low < mu_high");
-  if (max_evaluations < 3) problems.push_back("max_evaluations must be >= 3 (the two ends and one inside)");
-  if (!(tolerance > 0)) problems.push_back("tolerance must be positive");
-  return problems;
-}
-
-FrictionCalibration find_friction(const FrictionSearchParams& params,
-                                  const std::function<FrictionPoint(double mu)>& evaluate) {
-  throw_if_invalid("friction search", params.validate());
-  FrictionCalibration out;
-  auto run = [&](double mu) {
-    out.curve.push_back(evaluate(mu));
-    return out.curve.back();
-  };
-  // The bracket's ends: their points and the (Illinois-scaled) residuals used to interpolate.
-  FrictionPoint lo = run(params.mu_low), hi = run(params.mu_high);
-  double f_lo = lo.mu_macro - params.target, f_hi = hi.mu_macro - params.target;
-  const auto slope_answer = [&](const FrictionPoint& a, const FrictionPoint& b, const FrictionPoint& at) {
-    const double slope = (b.mu_macro - a.mu_macro) / (b.mu - a.mu);
-    out.mu_uncertainty = slope > 0 ? at.uncertainty / slope : std::numeric_limits<double>::infinity();
-  };
-  if (!(f_lo <= 0 && f_hi >= 0)) {
-    // Not bracketed: the nearer end is the best there is.
-    out.mu = std::abs(f_lo) < std::abs(f_hi) ? lo.mu : hi.mu;
-    slope_answer(lo, hi, std::abs(f_lo) < std::abs(f_hi) ? lo : hi);
-    return out;
-  }
-  out.is_bracketed = true;
-  int side = 0;  // which end moved last: -1 low, +1 high (Illinois halves the other's residual)
-  for (int k = 2; k < params.max_evaluations; ++k) {
-    const double mu = (lo.mu * f_hi - hi.mu * f_lo) / (f_hi - f_lo);
-    const FrictionPoint p = run(mu);
-    const double f = p.mu_macro - params.target;
-    if (std::abs(f) <= std::max(params.tolerance, p.uncertainty)) {
-      out.mu = mu;
-      out.is_converged = true;
-      slope_answer(lo, hi, p);
-      return out;
-    }
-    if (f < 0) {
-      lo = p, f_lo = f;
-      if (side == -1) f_hi *= 0.5;
-      side = -1;
-    } else {
-      hi = p, f_hi = f;
-      if (side == 1) f_lo *= 0.5;
-      side = 1;
-    }
-  }
-  // Out of runs: the straight line through the final bracket's measured points.
-  out.mu = hi.mu_macro > lo.mu_macro
-               ? lo.mu + (params.target - lo.mu_macro) * (hi.mu - lo.mu) / (hi.mu_macro - lo.mu_macro)
-               : 0.5 * (lo.mu + hi.mu);
-  slope_answer(lo, hi, std::abs(lo.mu_macro - params.target) < std::abs(hi.mu_macro - params.target) ? lo : hi);
-  return out;
-}
-
 std::vector<std::string> FrictionFitParams::validate() const {
   std::vector<std::string> problems;
   if (!(target > 0)) problems.push_back("target must be positive");

@@ -36,31 +36,25 @@ TEST(SteadyState, AStationarySeriesKeepsEveryBlock) {
 // mu_macro = 0.1 + 0.5 mu / (0.2 + mu) reaches 0.4 at mu = 0.3 exactly.
 FrictionPoint closed_form(double mu) { return {mu, 0.1 + 0.5 * mu / (0.2 + mu), 0.002}; }
 
-TEST(FrictionSearch, FindsTheRootOfAClosedFormCurve) {
-  FrictionSearchParams p;
+// The DEM curve's shape: steep at small mu, levelling off. A line over a wide range misfits it,
+// and the fit must say so (the scatter ratio); on a narrow range about the root it recovers it.
+TEST(FrictionFit, ACurvedRangeShowsInTheScatterRatioAndANarrowOneFindsTheRoot) {
+  FrictionFitParams p;
   p.target = 0.4;
   p.mu_low = 0.02, p.mu_high = 1.5;
-  p.max_evaluations = 10;
-  p.tolerance = 1e-4;
-  const FrictionCalibration c = find_friction(p, closed_form);
-  ASSERT_TRUE(c.is_bracketed);
-  ASSERT_TRUE(c.is_converged) << c.curve.size() << " evaluations";
-  // |f| <= 0.002 (the point's uncertainty) and the slope at 0.3 is 0.5 * 0.2 / 0.25 = 0.4.
-  EXPECT_NEAR(c.mu, 0.3, 0.002 / 0.4 * 1.01);
-  EXPECT_NEAR(c.mu_uncertainty, 0.002 / 0.4, 0.002 / 0.4 * 0.8) << "the point's uncertainty over a secant slope";
-  EXPECT_LE(c.curve.size(), 10u);
-}
-
-TEST(FrictionSearch, ReportsATargetOutsideTheBracket) {
-  FrictionSearchParams p;
-  p.target = 0.7;  // the curve never exceeds 0.6
-  const FrictionCalibration c = find_friction(p, closed_form);
-  EXPECT_FALSE(c.is_bracketed);
-  EXPECT_FALSE(c.is_converged);
-  EXPECT_EQ(c.curve.size(), 2u) << "only the ends were run";
-  EXPECT_DOUBLE_EQ(c.mu, p.mu_high) << "the nearer end";
-  p.mu_low = -1;
-  EXPECT_THROW(find_friction(p, closed_form), std::invalid_argument);
+  const FrictionFit wide = fit_friction(p, closed_form);
+  EXPECT_GT(wide.scatter_ratio, 10) << "a line through a saturating curve, errors of 0.002";
+  EXPECT_GT(std::abs(wide.mu - 0.3), 3 * 0.002 / 0.4) << "the wide line's root is off";
+  EXPECT_GT(wide.mu_uncertainty, wide.scatter_ratio * 0.002 / 0.4 / std::sqrt(5.0)) << "and its interval says so";
+  p.mu_low = 0.27, p.mu_high = 0.33;
+  const FrictionFit narrow = fit_friction(p, closed_form);
+  // The curvature (f'' = -1.6) bends the points by at most 0.0007 from a line over +-0.03: within
+  // their errors, so no widening; the line's root is biased by f''/2 <(mu - 0.3)^2> / f' = 0.0009,
+  // inside its interval (0.0022). Over +-0.05 that bias is 0.0025 and would not be.
+  EXPECT_DOUBLE_EQ(narrow.scatter_ratio, 1);
+  EXPECT_TRUE(narrow.is_increasing && narrow.is_bracketed);
+  EXPECT_NEAR(narrow.mu, 0.3, narrow.mu_uncertainty);
+  EXPECT_LT(narrow.mu_uncertainty, 0.004);
 }
 
 // A line with scatter five times the errors the points claim (as the small DEM cell's runs):

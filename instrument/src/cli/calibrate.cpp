@@ -1,7 +1,8 @@
 // `vmst calibrate`: the plane-shear calibration experiments of issue 8 part 2 (chapter
 // sections 2.3.2-2.3.4) on the 3D vane-wall cell (instrument/calibration.h).
 //   vmst calibrate friction --target-mu-macro 0.45 [--normal-stress 5kPa] [--material glass]
-//     the contact friction mu giving a macroscopic tau/sigma, by a bracketed root search
+//     the contact friction mu giving a macroscopic tau/sigma, from a line fitted to runs at
+//     evenly spaced frictions (instrument::fit_friction)
 //   vmst calibrate yield-locus [--material kcl] [--preshear-stress 2kPa]
 //     the Schulze/Jenike yield locus: cohesion, sigma_c, sigma_1, ff_c and Jenike's class
 // The default is reduced (a few hundred beads, I = 1e-2, strain 2: minutes on 2 cores);
@@ -94,23 +95,23 @@ void report_setup(const instrument::PlaneShearBench& bench, const instrument::Pl
 int calibrate_friction(std::span<const std::string> args) {
   Options options("calibrate", "contact friction mu giving a target mu_macro = tau/sigma in plane shear", args);
   const auto target = options.value("target-mu-macro", "the macroscopic friction coefficient wanted (required)");
-  constexpr double kBracket[] = {0.05, 1.0};
-  const std::vector<double> ends = options.numbers_or("bracket", kBracket, "mu_low,mu_high of the search");
-  const long runs = options.integer_or("max-runs", 6, "plane-shear runs at most, the bracket's ends included");
-  const double tolerance = options.number_or("tolerance", 0.005, "stop when |mu_macro - target| <= max(this, its uncertainty)");
+  const double target_uncertainty = options.number_or("target-uncertainty", 0, "of the target (a measurement), in quadrature");
+  constexpr double kRange[] = {0.05, 1.0};
+  const std::vector<double> range = options.numbers_or("range", kRange, "mu_low,mu_high: where mu_macro(mu) is measured");
+  const long points = options.integer_or("points", 5, "plane-shear runs, evenly spaced over the range, both ends included");
   const auto json_path = options.value("json", "also write the curve and the answer to this file");
   PlaneShearParams p = shear_options(options, 5e3, "normal-stress", "normal stress of the calibration (chapter: 5 kPa)");
   options.positionals("friction", 1, 1);
   if (!options.finish()) return 0;
   if (!target) throw UsageError("--target-mu-macro is required");
-  instrument::FrictionSearchParams search;
-  search.target = quantity(*target, Dimension::dimensionless, "target-mu-macro");
-  if (ends.size() != 2) throw UsageError("--bracket: two numbers, mu_low,mu_high");
-  search.mu_low = ends[0], search.mu_high = ends[1];
-  search.max_evaluations = static_cast<int>(runs);
-  search.tolerance = tolerance;
+  instrument::FrictionFitParams fit_params;
+  fit_params.target = quantity(*target, Dimension::dimensionless, "target-mu-macro");
+  fit_params.target_uncertainty = target_uncertainty;
+  if (range.size() != 2) throw UsageError("--range: two numbers, mu_low,mu_high");
+  fit_params.mu_low = range[0], fit_params.mu_high = range[1];
+  fit_params.points = static_cast<int>(points);
   std::vector<std::string> problems = p.validate();
-  for (const auto& q : search.validate()) problems.push_back(q);
+  for (const auto& q : fit_params.validate()) problems.push_back(q);
   if (!problems.empty()) {
     for (const auto& q : problems) std::fprintf(stderr, "vmst calibrate friction: %s\n", q.c_str());
     return kExitUsage;
@@ -118,41 +119,46 @@ int calibrate_friction(std::span<const std::string> args) {
 
   const instrument::PlaneShearBench bench(p);
   std::vector<instrument::PlaneShearResult> results;
-  const instrument::FrictionCalibration cal = instrument::find_friction(search, [&](double mu) {
+  const instrument::FrictionFit fit = instrument::fit_friction(fit_params, [&](double mu) {
     results.push_back(bench.shear(mu));
     if (results.size() == 1) report_setup(bench, results.front());
     print_run(("run " + std::to_string(results.size())).c_str(), mu, results.back());
     return instrument::FrictionPoint{mu, results.back().mu_macro, results.back().mu_uncertainty};
   });
-  std::printf("curve mu_macro(mu), sorted:\n");
-  std::vector<instrument::FrictionPoint> sorted = cal.curve;
-  std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.mu < b.mu; });
-  for (const auto& q : sorted) std::printf("  %.4f  %.4f +- %.4f\n", q.mu, q.mu_macro, q.uncertainty);
   double inertial = 0;
   for (const auto& r : results) inertial += r.inertial_number / static_cast<double>(results.size());
-  if (!cal.is_bracketed)
-    std::printf("target mu_macro = %.4f is outside [%.4f, %.4f] of the bracket: widen --bracket\n", search.target,
-                cal.curve[0].mu_macro, cal.curve[1].mu_macro);
-  std::printf("mu = %.4f +- %.4f for mu_macro = %.4f at sigma = %s (%s, inertial number I = %.2g)\n", cal.mu,
-              cal.mu_uncertainty, search.target, instrument::format_quantity(p.normal_stress, Dimension::stress).c_str(),
-              cal.is_converged ? "converged" : "not converged: interpolated in the last bracket", inertial);
+  std::printf("line mu_macro = %.4f (+- %.4f) + %.4f (+- %.4f) mu, scatter over the block errors x%.2f\n", fit.intercept,
+              fit.intercept_error, fit.slope, fit.slope_error, fit.scatter_ratio);
+  // mu_macro(mu) rises steeply at small mu and levels off: on a wide range a line is a poor
+  // model, which shows as a large scatter ratio; the answer is then only as good as that line.
+  if (fit.scatter_ratio > 2)
+    std::printf("the runs scatter %.1f times their errors about the line: the curve is not straight on this range "
+                "(or the cell is too small); narrow --range about the answer\n", fit.scatter_ratio);
+  if (!fit.is_increasing) std::printf("mu_macro does not rise measurably with mu on this range: no answer\n");
+  else if (!fit.is_bracketed)
+    std::printf("the line reaches mu_macro = %.4f outside [%.4f, %.4f]: move --range\n", fit_params.target,
+                fit_params.mu_low, fit_params.mu_high);
+  std::printf("mu = %.4f +- %.4f for mu_macro = %.4f at sigma = %s (inertial number I = %.2g)\n", fit.mu,
+              fit.mu_uncertainty, fit_params.target,
+              instrument::format_quantity(p.normal_stress, Dimension::stress).c_str(), inertial);
   if (json_path) {
     JsonWriter json;
     json.begin_object().field("material", instrument::material_name(p.material.kind));
     json.field("normal_stress", p.normal_stress).field("particles", static_cast<std::int64_t>(p.particle_count));
-    json.field("inertial_number", inertial).field("target_mu_macro", search.target);
-    json.field("mu", cal.mu).field("mu_uncertainty", cal.mu_uncertainty);
-    json.field("bracketed", cal.is_bracketed).field("converged", cal.is_converged);
+    json.field("inertial_number", inertial).field("target_mu_macro", fit_params.target);
+    json.field("mu", fit.mu).field("mu_uncertainty", fit.mu_uncertainty);
+    json.field("intercept", fit.intercept).field("slope", fit.slope).field("scatter_ratio", fit.scatter_ratio);
+    json.field("increasing", fit.is_increasing).field("bracketed", fit.is_bracketed);
     json.key("curve").begin_array();
-    for (std::size_t k = 0; k < cal.curve.size(); ++k)
-      json.begin_object().field("mu", cal.curve[k].mu).field("mu_macro", cal.curve[k].mu_macro)
-          .field("uncertainty", cal.curve[k].uncertainty).field("solid_fraction", results[k].solid_fraction)
+    for (std::size_t k = 0; k < fit.curve.size(); ++k)
+      json.begin_object().field("mu", fit.curve[k].mu).field("mu_macro", fit.curve[k].mu_macro)
+          .field("uncertainty", fit.curve[k].uncertainty).field("solid_fraction", results[k].solid_fraction)
           .field("warmup_blocks", static_cast<std::int64_t>(results[k].warmup_blocks))
           .field("steps", results[k].steps).field("seconds", results[k].seconds).end_object();
     json.end_array().end_object();
     std::ofstream(*json_path) << json.str() << "\n";
   }
-  return cal.is_bracketed ? 0 : kExitFailure;
+  return fit.is_increasing && fit.is_bracketed ? 0 : kExitFailure;
 }
 
 int calibrate_yield_locus(std::span<const std::string> args) {

@@ -120,33 +120,12 @@ struct FrictionPoint {
   double mu_macro = 0, uncertainty = 0;
 };
 
-struct FrictionSearchParams {
-  double target = 0.45;                  // mu_macro wanted
-  double mu_low = 0.05, mu_high = 1.0;   // the bracket of contact friction
-  int max_evaluations = 6;               // runs, the two ends included
-  double tolerance = 0.005;              // stop when |mu_macro - target| <= max(tolerance, its uncertainty)
-
-  std::vector<std::string> validate() const;
-};
-
-struct FrictionCalibration {
-  std::vector<FrictionPoint> curve;  // every run, in the order done
-  double mu = 0;                     // the answer
-  double mu_uncertainty = 0;         // mu_macro's uncertainty through the local slope
-  bool is_bracketed = false;         // the target lies between mu_macro at the bracket's ends
-  bool is_converged = false;         // the tolerance was met within max_evaluations
-};
-
-// The root search on any monotone increasing curve (the DEM one, or a closed form in tests).
-FrictionCalibration find_friction(const FrictionSearchParams& params,
-                                  const std::function<FrictionPoint(double mu)>& evaluate);
-
 // The calibration for a noisy curve: mu_macro measured at `points` frictions spread evenly over
 // [mu_low, mu_high], a straight line fitted by weighted least squares (weights 1/u_i^2) and
-// solved for the target. A root search trusts each point to its own standard error; in a small
-// cell the block means are correlated and those errors understate the run-to-run scatter (a
-// 150-bead cell's mu_macro fell by 3.5 of them from mu = 0.05 to 0.063), so that one point can
-// send the search off. When the residuals' chi^2 / (n - 2) exceeds 1, every uncertainty is
+// solved for the target. Not a root search: that trusts each point to its own standard error, and
+// in a small cell the block means are correlated and those errors understate the run-to-run
+// scatter (a 150-bead cell's mu_macro fell by 3.5 of them from mu = 0.05 to 0.063), so that one
+// point can send the search off. When the residuals' chi^2 / (n - 2) exceeds 1, every uncertainty is
 // scaled by its square root (the Birge ratio) before the interval is formed.
 struct FrictionFitParams {
   double target = 0.45;              // mu_macro wanted
