@@ -64,19 +64,23 @@ const Bed& nominal_bed() {
   return bed;
 }
 
-TEST(ModelEffects, GravityChangesTheBedHeightAndStrongerAdhesionRaisesIt) {
+TEST(ModelEffects, GravityScalesTheBeadsWeightAndStrongerAdhesionRaisesTheBed) {
   const Bed& nominal = nominal_bed();
-  // Gravity scales the fill's raised gravity too, so the beads land harder as well as weigh
-  // more: the bed height changes (measured: it rises by ~2 % at 4 g, where the Bond number
-  // alone says it should sink; see the report) -- only the change is asserted.
-  const Bed heavy = pour({{"gravity", {4}}});
-  EXPECT_EQ(heavy.particles, nominal.particles);
-  EXPECT_GT(std::abs(heavy.height / nominal.height - 1), 0.01);
+  // The bed height is no test of gravity: raised gravity also scales the fill's, so the beads land
+  // harder as well as weigh more, and one pour's height moves by a few per cent either way (it
+  // rose by ~2 % at 4 g, where the Bond number alone says it should sink). What gravity must do
+  // is set the beads' weight for the rest of the run.
+  Protocol heavy_protocol = short_protocol();
+  heavy_protocol.effects = {{"gravity", {4}}};
+  const join::DemCell heavy(heavy_protocol, tiny_cell(heavy_protocol), {});
+  EXPECT_DOUBLE_EQ(nominal_cell().figures().gravity, 9.81);
+  EXPECT_DOUBLE_EQ(heavy.figures().gravity, 4 * 9.81);
+  EXPECT_EQ(measure(heavy).particles, nominal.particles);
   // Ten times the adhesion: the beads stick where they land, the bed stands looser.
   const Bed sticky = pour({{"cohesion", {10}}});
   EXPECT_GT(sticky.height, 1.02 * nominal.height);
   std::printf("fill height: nominal %.4g mm, gravity x4 %.4g mm, cohesion x10 %.4g mm\n", nominal.height * 1e3,
-              heavy.height * 1e3, sticky.height * 1e3);
+              measure(heavy).height * 1e3, sticky.height * 1e3);
 }
 
 TEST(ModelEffects, AGradedPourPacksTheBottomOfTheBedDenser) {
