@@ -2,6 +2,8 @@
 // carry-over of contact histories by stable ids across rebuilds and reordering.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <stdexcept>
 
 #include "engine.h"
 #include "vmst/dem/step.h"
@@ -30,6 +32,16 @@ Grid make_grid(const Model& model, const ParticleState& p) {
   const Eigen::Vector3d length = model.domain.length();
   for (int k = 0; k < 3; ++k) {
     const bool is_flat = k == 2 && model.domain.dimension == 2;
+    // Model::validate() asks 3 cutoffs of a periodic length, but a length can shrink in a run
+    // (the caking cell's height control): two cells still list every pair at its one nearest
+    // image; below two cutoffs a particle meets two images of a partner, which one list entry
+    // per pair cannot hold.
+    if (!is_flat && model.domain.is_periodic[k] && length[k] < 2 * cutoff) {
+      char text[160];
+      std::snprintf(text, sizeof text, "the periodic length %.4g in direction %d fell below twice the neighbour cutoff %.4g",
+                    length[k], k, cutoff);
+      throw std::runtime_error(text);
+    }
     grid.cells[k] = is_flat ? 1 : std::max(1, static_cast<int>(std::floor(length[k] / cutoff)));
     // Bound the cell count so a huge empty box does not cost memory (cells are then larger).
     grid.cells[k] = std::min(grid.cells[k], 1 << 10);
@@ -154,7 +166,7 @@ void build_contact_list(const Model& model, State& state, Workspace& ws) {
               cn[k] = c[k] + o[k];
               s[k] = 0;
               if (cn[k] < 0 || cn[k] >= grid.cells[k]) {
-                if (!domain.is_periodic[k] || grid.cells[k] < 3) {
+                if (!domain.is_periodic[k]) {
                   is_valid = false;
                   break;
                 }
@@ -167,16 +179,18 @@ void build_contact_list(const Model& model, State& state, Workspace& ws) {
             }
             if (!is_valid) continue;
             // Across a Lees-Edwards boundary the partner row is displaced by the offset: search
-            // around x_i - sy offset, and take each partner at its nearest x image.
+            // around x_i - sy offset, and take each partner at its nearest x image. With two
+            // cells in x, ox = -1 and +1 are one cell: visited once.
             const bool is_across = is_sheared && s[1] != 0;
             if (is_across) {
+              if (grid.cells[0] == 2 && ox == 1) continue;
               const double x_seen = xi.x() - s[1] * le_offset;
               const double wrapped = x_seen - length.x() * std::floor((x_seen - domain.lo.x()) / length.x());
               cn[0] = grid.coordinate(wrapped, 0) + ox;
               cn[0] = (cn[0] + grid.cells[0]) % grid.cells[0];
             }
-            // A periodic direction with fewer than 3 cells is handled as images of one row:
-            // Model::validate() rejects it, so s stays within {-1, 0, 1}.
+            // With two cells in a periodic direction the other cell is visited at two images
+            // (o = -1 and +1); the distance test keeps the nearer, the only one within reach.
             const std::uint32_t cell = grid.index(cn[0], cn[1], cn[2]);
             for (std::uint32_t q = ws.cell_start[cell]; q < ws.cell_start[cell + 1]; ++q) {
               const std::uint32_t j = ws.cell_items[q];

@@ -5,6 +5,9 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <set>
+#include <stdexcept>
+#include <utility>
 
 #include "dem_test_support.h"
 #include "vmst/dem/contact/friction.h"
@@ -164,6 +167,64 @@ TEST(LeesEdwards, MomentumChangesOnlyByBoundaryCrossings) {
   const Eigen::Vector2d change = momentum() - start;
   EXPECT_NEAR(change.x(), crossing_sum, 1e-10 * std::abs(crossing_sum));
   EXPECT_NEAR(change.y(), 0.0, 1e-10);
+}
+
+// Pairs within r_i + r_j + skin at the nearest Lees-Edwards image, by brute force: the partner
+// row at +-L_y is displaced by +-offset along x.
+std::set<std::pair<std::uint64_t, std::uint64_t>> sheared_pairs(const Model& model, const State& state) {
+  const ParticleState& p = state.particles;
+  const Eigen::Vector3d length = model.domain.length();
+  std::set<std::pair<std::uint64_t, std::uint64_t>> pairs;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = i + 1; j < p.size(); ++j)
+      for (int sy = -1; sy <= 1; ++sy) {
+        const double dy = p.y[i] - p.y[j] - sy * length.y();
+        double dx = p.x[i] - p.x[j] - sy * state.lees_edwards.offset;
+        dx -= length.x() * std::nearbyint(dx / length.x());
+        const double cut = p.radius[i] + p.radius[j] + model.neighbor.skin;
+        if (dx * dx + dy * dy < cut * cut) pairs.insert({std::min(p.id[i], p.id[j]), std::max(p.id[i], p.id[j])});
+      }
+  return pairs;
+}
+
+// A sheared cell whose height control has squeezed it to fewer than three grid cells (L_y
+// between two and three cutoffs, as the caking cell's L_y ~ 5 <d>), and one also narrow in x:
+// every pair across the boundary is listed, once. Two cells in y used to skip the boundary
+// (the 16 x 5.5 <d> caking cell's disks then passed through each other), two in x listed the
+// partners across it twice.
+TEST(LeesEdwards, ANarrowSheetListsEveryPairAcrossTheBoundaryOnce) {
+  const double cutoff = 1.5 + 0.1;  // d_max + skin
+  for (const double lx : {2.5 * cutoff, 10.0}) {
+    Model model = sheared_box(lx, 2.5 * cutoff, 0);
+    State state;
+    std::mt19937_64 g(5);
+    std::uniform_real_distribution<double> u(0, 1);
+    for (std::uint64_t k = 0; k < 60; ++k) add_disk(state, 2 * k + 1, u(g) * lx, u(g) * 2.5 * cutoff, 0.5 + u(g));
+    Workspace ws(model, state);
+    for (const double offset : {0.0, 0.3 * lx, -0.45 * lx, 0.49 * lx}) {
+      state.lees_edwards.offset = offset;
+      build_contact_list(model, state, ws);
+      std::set<std::pair<std::uint64_t, std::uint64_t>> pairs;
+      const ParticleState& p = state.particles;
+      for (std::size_t i = 0; i < p.size(); ++i)
+        for (std::uint32_t k = state.contacts.offsets[i]; k < state.contacts.offsets[i + 1]; ++k)
+          EXPECT_TRUE(pairs.insert({p.id[i], p.id[state.contacts.partner[k]]}).second)
+              << "pair listed twice, L_x " << lx << ", offset " << offset;
+      EXPECT_EQ(pairs, sheared_pairs(model, state)) << "L_x " << lx << ", offset " << offset;
+    }
+  }
+}
+
+// Below two cutoffs a disk would meet two images of one partner: the build says so.
+TEST(LeesEdwards, ASheetSqueezedBelowTwoCutoffsIsRefused) {
+  Model model = sheared_box(10, 4, 0);
+  State state;
+  add_disk(state, 1, 1, 1, 1.5);
+  add_disk(state, 2, 5, 3, 0.5);
+  Workspace ws(model, state);
+  build_contact_list(model, state, ws);
+  model.domain.hi.y() = 3;  // squeezed: 2 (1.5 + 0.1) = 3.2
+  EXPECT_THROW(build_contact_list(model, state, ws), std::runtime_error);
 }
 
 }  // namespace
