@@ -6,6 +6,7 @@
 #include <map>
 #include <numbers>
 #include <random>
+#include <string>
 
 #include "vmst/analysis/segment.h"
 #include "vmst/analysis/synthetic.h"
@@ -43,7 +44,14 @@ void BM_Segment(benchmark::State& state) {
   p.particle_diameter = kD * kVoxel;
   p.psf_sigma = kVoxel;
   std::size_t found = 0;
-  for (auto _ : state) found = segment(v, p).particles.size();
+  std::map<std::string, double> stage_ms;  // CPU per stage, all threads, summed over iterations
+  for (auto _ : state) {
+    const Segmentation seg = segment(v, p);
+    found = seg.particles.size();
+    for (const auto& s : seg.stages) stage_ms[s.name] += 1e3 * s.cpu_seconds;
+  }
+  for (const auto& [name, ms] : stage_ms)
+    state.counters["ms " + name] = benchmark::Counter(ms, benchmark::Counter::kAvgIterations);
   state.counters["voxels/s"] =
       benchmark::Counter(double(v.size()), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["particles"] = double(found);

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <memory>
 #include <mutex>
 #include <new>
@@ -35,6 +36,26 @@ constexpr std::uint16_t kInside = 65535;  // foreground before the distance tran
 constexpr std::uint16_t kMaxDistance2 = 65534;
 using sweep::kContested;
 using sweep::kNotForeground;
+
+// Marks the end of each stage with the process's CPU time since the last mark.
+class StageClock {
+ public:
+  explicit StageClock(std::vector<Segmentation::Stage>& stages) : stages_(stages), last_(now()) {}
+  void mark(const char* name) {
+    const double t = now();
+    stages_.push_back({name, t - last_});
+    last_ = t;
+  }
+
+ private:
+  static double now() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+  }
+  std::vector<Segmentation::Stage>& stages_;
+  double last_;
+};
 
 std::string join(const std::vector<std::string>& problems) {
   std::string text;
@@ -592,6 +613,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
 #endif
 
   Segmentation out;
+  StageClock clock(out.stages);
   // 1. Smooth, estimate grey levels, binarize at the level the blurred ideal ball has on its
   //    true surface (so an isolated particle's iso-surface sits at its radius).
   // One scratch block serves, in turn, as the smoothed image, the hole fill's queue, the FFT
@@ -616,10 +638,12 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       });
     }
     gaussian_blur(smooth, volume.dims, params.smoothing_sigma_voxels);
+    clock.mark("smooth");
     if (std::isnan(bg))
       std::tie(bg, fg) = estimate_levels(smooth.data(), volume.dims, rows);
     else if (std::isnan(fg))
       fg = estimate_levels(smooth.data(), volume.dims, rows).second;
+    clock.mark("levels");
     const double threshold = bg + (fg - bg) * blurred_ball_profile(radius, radius, sigma_smooth);
     out.threshold = threshold;
     const float t = static_cast<float>(threshold);
@@ -628,6 +652,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     for_each_outside_run(rows, volume.dims, [&](std::size_t first, std::size_t count) {
       std::fill_n(map.begin() + std::ptrdiff_t(first), count, std::uint16_t(0));
     });
+    clock.mark("binarize");
   }
 
   // 2. Holes (background not connected to the volume border) become foreground, so a hollow
@@ -643,6 +668,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
                                   std::span<std::uint32_t>(::new (scratch.get()) std::uint32_t[slots], slots));
     hole_voxels = indices_where(n, 1, [&](std::size_t p) { return map[p] == kUnvisited; });
     for (auto p : hole_voxels) map[p] = kInside;
+    clock.mark("hole fill");
   }
 
   // 3. Markers: local maxima of the correlation with the ideal ball (the mask) above half its
@@ -663,6 +689,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     float* const buffer = ::new (scratch.get()) float[layout.floats()];
     const Correlation c = correlate_with_ball(volume, rows, layout, buffer, mask_radius, static_cast<float>(bg),
                                               threads, hole_voxels, static_cast<float>(fg));
+    clock.mark("correlation");
     const float mt = static_cast<float>(out.marker_threshold);
     // Relative to the mask, i.e. the smallest particles: two small ones in contact keep a
     // marker each.
@@ -695,6 +722,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
           if (is_max) per_slice[k].push_back({value, static_cast<std::uint32_t>(p)});
         }
     for (auto& s : per_slice) candidates.insert(candidates.end(), s.begin(), s.end());
+    clock.mark("correlation maxima");
 
     // 4. Distance map, and its local maxima as candidates too. A bead much smaller than its
     //    neighbour has no correlation maximum of its own: the mask centred on it takes in the
@@ -703,6 +731,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     //    still peaks at its centre, above the neck. Maxima shallower than half the mask radius
     //    are surface roughness, not particles.
     distance_transform(map, volume.dims);
+    clock.mark("distance map");
     const auto min_depth2 = static_cast<std::uint16_t>(std::ceil(0.25 * mask_radius * mask_radius));
     // The integer map has plateaus, and another particle's slope passes through the same value
     // within the window, so an index tie rule could leave a plateau without a winner: every
@@ -735,6 +764,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
         }
     }
     for (auto& s : per_slice) candidates.insert(candidates.end(), s.begin(), s.end());
+    clock.mark("distance maxima");
   }
 
   // 5. Marker-based watershed on -distance (priority flood, 6-connected, FIFO within a level,
@@ -802,6 +832,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     }
   }
   std::sort(markers.begin(), markers.end());  // labels in scan order, as before
+  clock.mark("markers");
   // While flooding, a voxel's label word holds what the flood asks of it, so each neighbour
   // costs one random read: kNotForeground on the background, -1 - level on foreground not yet
   // reached, the label once reached. Levels are the squared distances, highest first.
@@ -824,7 +855,9 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   }
   auto is_unreached = [](std::int32_t l) { return l < 0 && l != kNotForeground; };
   if (markers.size() >= std::size_t(sweep::kMaxLabel)) throw std::runtime_error("segment: too many markers");
+  clock.mark("flood levels");
   sweep::flood_markers(labels, grid, markers, 1, level_count);
+  clock.mark("flood");
   std::int32_t next_label = std::int32_t(markers.size());
   {
     // Foreground components no marker reached (hollow shells with a weak correlation, small
@@ -863,7 +896,9 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   // 6. Grey tail: each label grows band_voxels into the background, one layer at a time from
   //    the label surfaces. A voxel reached by two labels in the same layer is contested and
   //    given to neither: any tie rule would shift both centres the same way.
+  clock.mark("unmarked components");
   sweep::grow_band(labels, map, grid, params.band_voxels);
+  clock.mark("grey band");
   for (auto p : hole_voxels) labels[p] = -labels[p];  // negative: a filled hole of |label|
 
   // 7. Grey levels refined on the segmentation: background from voxels beyond every band,
@@ -885,6 +920,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     if (std::isnan(params.foreground) && inner.size() >= 1000) fg = median(inner);
   }
   out.background = bg, out.foreground = fg;
+  clock.mark("refined levels");
   const double contrast = fg - bg;
   // The background near a piston face is not the pores' alone: the face, blurred by the
   // imaging, adds (piston - bg) * erfc(distance / (sqrt 2 sigma)) / 2 to the first voxels of
@@ -996,6 +1032,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     }
   }
 
+  clock.mark("label sums");
   // 9. Particles, size filter (d_eq outside [min, max] x d is an artefact).
   const double voxel_volume = v * v * v;
   const double d_min = params.min_diameter * params.particle_diameter,
@@ -1038,6 +1075,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     }
     out.labels.assign(labels.begin(), labels.end());
   }
+  clock.mark("particles");
   return out;
 }
 

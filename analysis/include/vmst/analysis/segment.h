@@ -79,6 +79,13 @@ struct Segmentation {
   std::size_t markers = 0;                    // watershed seeds (incl. marker-less components)
   std::size_t removed_small = 0, removed_large = 0;
   double removed_volume_fraction = 0.0;  // removed / all segmented volume
+  // CPU time of each stage, all threads together, in pipeline order: where the time goes, for
+  // the benchmarks (the machine is shared, so wall time says little).
+  struct Stage {
+    const char* name;
+    double cpu_seconds;
+  };
+  std::vector<Stage> stages;
 };
 
 // Ideal profile: grey fraction at distance r from the centre of a ball of radius R blurred by
