@@ -448,60 +448,46 @@ Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, co
   return c;
 }
 
-// Lower envelope along one contiguous line, in place: f[q] <- min_p (q - p)^2 + f[p], with
-// background (0) beyond both ends. Only the foreground run holding q matters (a site beyond a
-// background voxel b is farther than b itself), so each run is solved alone between its two
-// background sites (Felzenszwalb-Huttenlocher), and background voxels cost nothing.
-struct EnvelopeScratch {
-  std::vector<double> f, z;
-  std::vector<long> v;
-  explicit EnvelopeScratch(std::size_t n) : f(n + 2), z(n + 3), v(n + 2) {}
-};
-
-void lower_envelope(std::uint16_t* line, std::size_t n, EnvelopeScratch& s) {
-  for (std::size_t a = 0; a < n;) {
-    if (!line[a]) {
-      ++a;
-      continue;
-    }
-    std::size_t b = a;
-    while (b < n && line[b]) ++b;
-    // Sites a - 1 .. b at local positions 0 .. m - 1 (background at both ends).
-    const long m = long(b - a) + 2;
-    s.f[0] = 0, s.f[std::size_t(m - 1)] = 0;
-    for (std::size_t q = a; q < b; ++q) s.f[q - a + 1] = line[q];
-    int k = 0;
-    s.v[0] = 0, s.z[0] = -1e300, s.z[1] = 1e300;
-    for (long q = 1; q < m; ++q) {
-      const double fq = s.f[std::size_t(q)] + double(q) * double(q);
-      double x;
-      for (;;) {
-        const long p = s.v[std::size_t(k)];
-        x = (fq - (s.f[std::size_t(p)] + double(p) * double(p))) / (2.0 * double(q - p));
-        if (x <= s.z[std::size_t(k)] && k > 0) {
-          --k;
-          continue;
-        }
-        break;
+// One pass of the separable squared distance across rows: in is a block of n rows of nx
+// values (the rows one step apart along the pass's axis), row r of out (at r * out_stride)
+// = min over rows r' of
+// in[r'] + (r - r')^2, with background beyond both ends. Only rows with (r - r')^2 below
+// out's upper bound in[r] can win, and the squared distances are capped at kMaxDistance2 <
+// 256^2, so row r needs only its neighbours within R_r = ceil(sqrt(max_i in[r][i])) <= 256
+// (about the largest bead radius): a few whole-row minima, vectorized along the rows. (The
+// lower-envelope transform it replaced is O(n) per line but spent ~15 ns a voxel in branches
+// and divisions.)
+void distance_pass(const std::uint16_t* in, std::uint16_t* out, std::size_t out_stride, std::size_t n,
+                   std::size_t nx, std::uint32_t* acc) {
+  for (std::size_t r = 0; r < n; ++r) {
+    const std::uint16_t* own = in + r * nx;
+    std::uint16_t top = 0;
+    for (std::size_t i = 0; i < nx; ++i) top = std::max(top, own[i]);
+    std::size_t reach = 0;
+    while (reach * reach < top) ++reach;
+    // Beyond the ends: the nearest outside row, at r + 1 and n - r.
+    const std::uint32_t edge = std::uint32_t(std::min((r + 1) * (r + 1), (n - r) * (n - r)));
+    for (std::size_t i = 0; i < nx; ++i) acc[i] = std::min<std::uint32_t>(own[i], edge);
+    for (std::size_t d = 1; d < reach; ++d) {
+      const auto d2 = std::uint32_t(d * d);
+      if (r >= d) {
+        const std::uint16_t* row = in + (r - d) * nx;
+        for (std::size_t i = 0; i < nx; ++i) acc[i] = std::min(acc[i], row[i] + d2);
       }
-      ++k;
-      s.v[std::size_t(k)] = q, s.z[std::size_t(k)] = x, s.z[std::size_t(k) + 1] = 1e300;
+      if (r + d < n) {
+        const std::uint16_t* row = in + (r + d) * nx;
+        for (std::size_t i = 0; i < nx; ++i) acc[i] = std::min(acc[i], row[i] + d2);
+      }
     }
-    k = 0;
-    for (long q = 1; q < m - 1; ++q) {
-      while (s.z[std::size_t(k) + 1] < double(q)) ++k;
-      const long p = s.v[std::size_t(k)];
-      const double d = double(q - p) * double(q - p) + s.f[std::size_t(p)];
-      line[a + std::size_t(q - 1)] = static_cast<std::uint16_t>(std::min<double>(d, kMaxDistance2));
-    }
-    a = b;
+    std::uint16_t* dst = out + r * out_stride;
+    for (std::size_t i = 0; i < nx; ++i) dst[i] = std::uint16_t(std::min<std::uint32_t>(acc[i], kMaxDistance2));
   }
 }
 
 // Squared Euclidean distance to the nearest background voxel, in place on a map where the
 // foreground holds kInside and background 0. Outside the volume counts as background.
-// Separable exact transform: 1D distances along x, then lower envelopes along y and z on
-// tiles of kTile lines gathered into contiguous scratch (strided lines miss the cache).
+// Separable and exact: 1D distances along x, then distance_pass along y (per slice) and z
+// (per xz block of one row index j), each on a contiguous copy.
 void distance_transform(std::span<std::uint16_t> map, std::array<std::size_t, 3> dims) {
   const auto [nx, ny, nz] = dims;
   // x: 1D distance by two scans.
@@ -520,29 +506,24 @@ void distance_transform(std::span<std::uint16_t> map, std::array<std::size_t, 3>
       row[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(m * m, kMaxDistance2));
     }
   }
-  constexpr std::size_t kTile = 16;
-  // Lines along an axis of length n and stride `stride`; `outer` groups of nx lines, group g
-  // starting at g * group_stride; within a group, line i starts at i (x runs fastest).
-  auto pass = [&](std::size_t n, std::size_t stride, std::size_t outer, std::size_t group_stride) {
 #pragma omp parallel
-    {
-      EnvelopeScratch scratch(n);
-      std::vector<std::uint16_t> tile(kTile * n);
+  {
+    std::vector<std::uint16_t> block(std::max(ny, nz) * nx);
+    std::vector<std::uint32_t> acc(nx);
+    // y: each slice's rows are already contiguous.
 #pragma omp for schedule(static)
-      for (std::size_t g = 0; g < outer; ++g)
-        for (std::size_t i0 = 0; i0 < nx; i0 += kTile) {
-          const std::size_t w = std::min(kTile, nx - i0);
-          std::uint16_t* base = map.data() + g * group_stride + i0;
-          for (std::size_t q = 0; q < n; ++q)
-            for (std::size_t t = 0; t < w; ++t) tile[t * n + q] = base[q * stride + t];
-          for (std::size_t t = 0; t < w; ++t) lower_envelope(tile.data() + t * n, n, scratch);
-          for (std::size_t q = 0; q < n; ++q)
-            for (std::size_t t = 0; t < w; ++t) base[q * stride + t] = tile[t * n + q];
-        }
+    for (std::size_t k = 0; k < nz; ++k) {
+      std::uint16_t* slice = map.data() + k * nx * ny;
+      std::copy_n(slice, nx * ny, block.data());
+      distance_pass(block.data(), slice, nx, ny, nx, acc.data());
     }
-  };
-  pass(ny, nx, nz, nx * ny);  // y: one group per slice
-  pass(nz, nx * ny, ny, nx);  // z: one group per row index j
+    // z: the rows of index j of every slice, gathered.
+#pragma omp for schedule(static)
+    for (std::size_t j = 0; j < ny; ++j) {
+      for (std::size_t k = 0; k < nz; ++k) std::copy_n(map.data() + (k * ny + j) * nx, nx, block.data() + k * nx);
+      distance_pass(block.data(), map.data() + j * nx, nx * ny, nz, nx, acc.data());
+    }
+  }
 }
 
 }  // namespace
