@@ -120,7 +120,7 @@ void for_each_border_voxel(const Grid& g, std::uint32_t k, F&& f) {
 
 void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const std::uint32_t> seeds,
                    std::int32_t first_label, std::span<const std::size_t> level_count) {
-  const std::size_t levels = level_count.size();
+  const std::size_t levels = level_count.size(), n = grid.size();
   // Claimed in the current front: kClaimBase + label, below every word of a voxel not yet
   // reached (-1 - level >= -65536), so the smallest label is the smallest word.
   constexpr std::int32_t kClaimBase = kNotForeground + 1;
@@ -129,22 +129,35 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
   auto is_claim = [](std::int32_t w) { return w > kNotForeground && w <= kClaimTop; };
 
   const int threads = thread_count();  // at most; the team may be smaller
-  struct Lists {
-    std::vector<std::vector<std::uint32_t>> bucket;  // per level: voxels reached from a higher one
-    std::vector<std::uint32_t> claimed;              // claimed in this front
-  };
-  std::vector<Lists> own(static_cast<std::size_t>(threads));
-  for (auto& o : own) {
-    // Most voxels wait in the bucket of their own level: reserving those sizes avoids the
-    // doubling copies (reserved pages are only touched, so counted, when filled).
-    o.bucket.resize(levels);
-    for (std::size_t b = 0; b < levels; ++b) o.bucket[b].reserve(level_count[b]);
+  // Every level's voxels in index order (a counting sort of the foreground by level, 4 bytes a
+  // voxel). A level's first front is its voxels already labelled, found by walking its list:
+  // the walk, and so the neighbours' words, go through memory in order, where a front queued
+  // as the floods reached it jumped all over the volume and waited on memory for every voxel.
+  std::vector<std::size_t> start(levels + 1, 0);
+  for (std::size_t b = 0; b < levels; ++b) start[b + 1] = start[b] + level_count[b];
+  std::vector<std::uint32_t> by_level(start[levels]);
+  {
+    std::vector<std::vector<std::size_t>> at(static_cast<std::size_t>(threads));
+#pragma omp parallel num_threads(threads)
+    {
+      const std::size_t t = std::size_t(thread_id()), team = team_now();
+      const std::size_t begin = n * t / team, end = n * (t + 1) / team;
+      std::vector<std::size_t>& mine = at[t];
+      mine.assign(levels, 0);
+      for (std::size_t p = begin; p < end; ++p)
+        if (is_unreached(labels[p])) ++mine[std::size_t(-1 - labels[p])];
+#pragma omp barrier
+      // This block's voxels of each level follow those of the blocks before it.
+      std::vector<std::size_t> next(levels);
+      for (std::size_t b = 0; b < levels; ++b) {
+        next[b] = start[b];
+        for (std::size_t u = 0; u < t; ++u) next[b] += at[u][b];
+      }
+      for (std::size_t p = begin; p < end; ++p)
+        if (is_unreached(labels[p])) by_level[next[std::size_t(-1 - labels[p])]++] = std::uint32_t(p);
+    }
   }
-  for (std::size_t s = 0; s < seeds.size(); ++s) {
-    const std::uint32_t m = seeds[s];
-    own[0].bucket[std::size_t(-1 - labels[m])].push_back(m);
-    labels[m] = first_label + std::int32_t(s);
-  }
+  for (std::size_t s = 0; s < seeds.size(); ++s) labels[seeds[s]] = first_label + std::int32_t(s);
   // The tie rule: of two labels reaching q in the same front, the one whose seed is nearer to q
   // (then the smaller). Nearest seed splits a neck between two beads at its middle; the smaller
   // label alone gave every tie to the bead below (labels follow the scan), and the centres of a
@@ -161,9 +174,12 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
     const std::int64_t da = distance2(a), db = distance2(b);
     return da < db || (da == db && a < b);
   };
-  // Claims p's neighbours for p's label; the voxels claimed go to `next` (this level) or to
-  // the bucket of their own level.
-  auto flood_from = [&](std::uint32_t p, std::size_t level, Lists& mine, std::vector<std::uint32_t>& next) {
+  // Claims p's neighbours for p's label. A claimed voxel of this level or a lower one (higher
+  // distance, not reached in its own) goes to `next`, this level's next front; one of a later
+  // level keeps its label and is found in that level's list.
+  std::vector<std::vector<std::uint32_t>> claimed(static_cast<std::size_t>(threads));
+  auto flood_from = [&](std::uint32_t p, std::size_t level, std::vector<std::uint32_t>& mine,
+                        std::vector<std::uint32_t>& next) {
     const std::int32_t claim = kClaimBase + labels[p];  // p's label is final
     for_each_face_neighbour(p, grid, [&](std::uint32_t q) {
       std::atomic_ref<std::int32_t> word(labels[q]);
@@ -171,9 +187,8 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
       for (;;) {
         if (is_unreached(w)) {
           if (!word.compare_exchange_weak(w, claim, std::memory_order_relaxed)) continue;
-          const std::size_t own_level = std::size_t(-1 - w);
-          (own_level > level ? mine.bucket[own_level] : next).push_back(q);
-          mine.claimed.push_back(q);
+          if (std::size_t(-1 - w) <= level) next.push_back(q);
+          mine.push_back(q);
           return;
         }
         if (is_claim(w) && w != claim && is_nearer(claim - kClaimBase, w - kClaimBase, q)) {
@@ -185,9 +200,9 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
     });
   };
   // The front is done: its claims become labels.
-  auto settle = [&](Lists& mine) {
-    for (auto q : mine.claimed) labels[q] -= kClaimBase;
-    mine.claimed.clear();
+  auto settle = [&](std::vector<std::uint32_t>& mine) {
+    for (auto q : mine) labels[q] -= kClaimBase;
+    mine.clear();
   };
   Front front(threads), next(threads);
   std::optional<std::barrier<>> sync;
@@ -197,14 +212,26 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
     const std::size_t t = std::size_t(thread_id()), team = team_now();
 #pragma omp single
     sync.emplace(static_cast<std::ptrdiff_t>(team));
-    Lists& mine = own[t];
+    std::vector<std::uint32_t>& mine = claimed[t];
     std::vector<std::uint32_t> current, following;  // a level's small fronts, on thread 0 (kept across levels)
     for (std::size_t level = 0; level < levels; ++level) {
       if (level_count[level] == 0) continue;  // (the same for all threads)
       sync->arrive_and_wait();
       // (Every thread has read the last front's size before any front list changes.)
-      front.lists[t].swap(mine.bucket[level]);
-      std::vector<std::uint32_t>().swap(mine.bucket[level]);
+      // First front: the level's labelled voxels, this thread's share of its list. (A voxel
+      // claimed meanwhile holds a claim word, not a label: it is in the next front.)
+      {
+        const std::size_t count = level_count[level];
+        const std::uint32_t* list = by_level.data() + start[level];
+        const std::size_t begin = count * t / team, end = count * (t + 1) / team;
+        for (std::size_t e = begin; e < end; ++e) {
+          if (e + kPrefetchAhead < end) prefetch_around(labels.data(), list[e + kPrefetchAhead], grid);
+          if (labels[list[e]] > 0) flood_from(list[e], level, mine, next.lists[t]);
+        }
+        sync->arrive_and_wait();
+        settle(mine);
+        front.lists[t].swap(next.lists[t]);
+      }
       for (;;) {
         sync->arrive_and_wait();
         const std::size_t size = front.size();
