@@ -354,37 +354,69 @@ void make_planner_thread_safe() {
   });
 }
 
-// The padded, in-place real-to-complex layout of the correlation: padding >= the ball radius,
-// x rows of `row` floats.
+// The correlation is taken on the image binned by `factor` per axis: a ball of the mask's
+// size is smooth on that scale (beads ~14 voxels across; the correlation of a blurred ball
+// with a ball falls off over a radius), and the FFTs and the maxima search cost 1/8 of the full
+// grid's. Masks below kBinnedMinRadius voxels are correlated on the full grid.
+constexpr double kBinnedMinRadius = 4.0;
+
+// The padded, in-place real-to-complex layout of the correlation on the binned grid (bx, by,
+// bz voxels): padding >= the binned ball radius, x rows of `row` floats.
 struct CorrelationLayout {
+  std::size_t factor = 1;
+  std::size_t bx = 0, by = 0, bz = 0;
   std::size_t nxp = 0, nyp = 0, nzp = 0, row = 0;
   std::size_t floats() const { return row * nyp * nzp; }
 };
 
 CorrelationLayout correlation_layout(std::array<std::size_t, 3> dims, double radius) {
-  const std::size_t pad = static_cast<std::size_t>(std::ceil(radius)) + 2;
   CorrelationLayout l;
-  l.nxp = good_fft_size(dims[0] + pad), l.nyp = good_fft_size(dims[1] + pad), l.nzp = good_fft_size(dims[2] + pad);
+  l.factor = radius >= kBinnedMinRadius ? 2 : 1;
+  l.bx = (dims[0] + l.factor - 1) / l.factor, l.by = (dims[1] + l.factor - 1) / l.factor,
+  l.bz = (dims[2] + l.factor - 1) / l.factor;
+  const std::size_t pad = static_cast<std::size_t>(std::ceil(radius / double(l.factor))) + 2;
+  l.nxp = good_fft_size(l.bx + pad), l.nyp = good_fft_size(l.by + pad), l.nzp = good_fft_size(l.bz + pad);
   l.row = 2 * (l.nxp / 2 + 1);
   return l;
 }
 
-// Correlation of `image` with a ball of radius `radius` voxels normalized to unit mean,
-// by real-to-complex FFT in `buf` (layout.floats() of them). The ball's transform is analytic
-// (a band-limited ball), so no kernel array is stored.
+// Correlation of `image` with a ball of radius `radius` voxels normalized to unit mean, on the
+// binned grid, by real-to-complex FFT in `buf` (layout.floats() of them). The ball's transform
+// is analytic (a band-limited ball), so no kernel array is stored.
 struct Correlation {
   const float* data = nullptr;
-  std::size_t row = 0, nyp = 0;
-  float at(std::size_t i, std::size_t j, std::size_t k) const { return data[(k * nyp + j) * row + i]; }
+  std::size_t row = 0, nyp = 0, factor = 1;
+  // On the binned grid (binned voxel I holds full voxels factor I .. factor I + factor - 1).
+  float binned(std::size_t i, std::size_t j, std::size_t k) const { return data[(k * nyp + j) * row + i]; }
+  // At a full-grid voxel: trilinear between the binned voxels' centres.
+  float at(std::size_t i, std::size_t j, std::size_t k) const {
+    if (factor == 1) return binned(i, j, k);
+    const double shift = 0.5 * double(factor - 1), scale = 1.0 / double(factor);
+    std::size_t b[3];
+    double w[3];
+    const std::size_t c[3] = {i, j, k};
+    for (int a = 0; a < 3; ++a) {
+      const double u = std::max(0.0, (double(c[a]) - shift) * scale);
+      b[a] = static_cast<std::size_t>(u), w[a] = u - double(b[a]);
+    }
+    double sum = 0;
+    for (int dk = 0; dk < 2; ++dk)
+      for (int dj = 0; dj < 2; ++dj)
+        for (int di = 0; di < 2; ++di)
+          sum += (di ? w[0] : 1 - w[0]) * (dj ? w[1] : 1 - w[1]) * (dk ? w[2] : 1 - w[2]) *
+                 binned(b[0] + std::size_t(di), b[1] + std::size_t(dj), b[2] + std::size_t(dk));
+    return static_cast<float>(sum);
+  }
 };
 
 Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, const CorrelationLayout& layout,
                                 float* buf, double radius, float pad_value, int threads,
                                 std::span<const std::uint32_t> overwrite = {}, float overwrite_value = 0.0f) {
   const auto [nx, ny, nz] = volume.dims;
-  const std::size_t nxp = layout.nxp, nyp = layout.nyp, nzp = layout.nzp, row = layout.row;
+  const std::size_t nxp = layout.nxp, nyp = layout.nyp, nzp = layout.nzp, row = layout.row, f = layout.factor;
+  radius /= double(f);
   Correlation c;
-  c.data = buf, c.row = row, c.nyp = nyp;
+  c.data = buf, c.row = row, c.nyp = nyp, c.factor = f;
   make_planner_thread_safe();
   fftwf_plan_with_nthreads(threads);
   auto* spectrum = reinterpret_cast<fftwf_complex*>(buf);
@@ -392,24 +424,49 @@ Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, co
   fftwf_plan backward = fftwf_plan_dft_c2r_3d(int(nzp), int(nyp), int(nxp), spectrum, buf, FFTW_ESTIMATE);
   if (!forward || !backward) throw std::runtime_error("segment: FFTW could not plan the correlation");
 
-  // Image at the origin, padding (>= the ball radius) and voxels outside the sample
-  // filled with background, so the circular correlation never mixes opposite faces.
-#pragma omp parallel for schedule(static)
-  for (std::size_t k = 0; k < nzp; ++k)
-    for (std::size_t j = 0; j < nyp; ++j) {
-      float* dst = buf + (k * nyp + j) * row;
-      if (k >= rows.k_begin && k < rows.k_end && j < ny) {
-        std::memcpy(dst, volume.data.data() + volume.index(0, j, k), nx * sizeof(float));
-        std::fill(dst, dst + rows.begin[j], pad_value);
-        std::fill(dst + rows.end[j], dst + row, pad_value);
-        if (const auto* cut = rows.vane_runs(k, j))
-          for (const auto& r : *cut) std::fill(dst + r.first, dst + r.second, pad_value);
-      } else {
-        std::fill(dst, dst + row, pad_value);
+  // The binned image at the origin; padding (>= the ball radius) and voxels outside the sample
+  // filled with background, so the circular correlation never mixes opposite faces, and the
+  // `overwrite` voxels (sorted) with overwrite_value.
+  const float mean = 1.0f / float(f * f * f);
+#pragma omp parallel
+  {
+    std::vector<float> line(layout.bx * f);
+#pragma omp for schedule(static)
+    for (std::size_t kb = 0; kb < nzp; ++kb)
+      for (std::size_t jb = 0; jb < nyp; ++jb) {
+        float* dst = buf + (kb * nyp + jb) * row;
+        if (kb >= layout.bz || jb >= layout.by) {
+          std::fill(dst, dst + row, pad_value);
+          continue;
+        }
+        std::fill(dst, dst + layout.bx, 0.0f);
+        for (std::size_t dk = 0; dk < f; ++dk)
+          for (std::size_t dj = 0; dj < f; ++dj) {
+            const std::size_t k = f * kb + dk, j = f * jb + dj;
+            std::fill(line.begin(), line.end(), pad_value);
+            if (k >= rows.k_begin && k < rows.k_end && j < ny) {
+              const float* src = volume.data.data() + volume.index(0, j, k);
+              std::copy(src + rows.begin[j], src + rows.end[j], line.begin() + std::ptrdiff_t(rows.begin[j]));
+              if (const auto* cut = rows.vane_runs(k, j))
+                for (const auto& r : *cut) std::fill(line.begin() + std::ptrdiff_t(r.first), line.begin() + std::ptrdiff_t(r.second), pad_value);
+            }
+            if (k < nz && j < ny) {
+              const std::uint32_t first = std::uint32_t(volume.index(0, j, k));
+              for (auto it = std::lower_bound(overwrite.begin(), overwrite.end(), first);
+                   it != overwrite.end() && *it < first + nx; ++it)
+                line[*it - first] = overwrite_value;
+            }
+            if (f == 1) {
+              std::copy(line.begin(), line.end(), dst);
+            } else {
+              for (std::size_t i = 0; i < layout.bx; ++i) dst[i] += line[2 * i] + line[2 * i + 1];
+            }
+          }
+        if (f > 1)
+          for (std::size_t i = 0; i < layout.bx; ++i) dst[i] *= mean;
+        std::fill(dst + layout.bx, dst + row, pad_value);
       }
-    }
-  const std::size_t nxv = volume.dims[0], nyv = volume.dims[1];
-  for (auto p : overwrite) buf[((p / (nxv * nyv)) * nyp + (p / nxv) % nyv) * row + p % nxv] = overwrite_value;
+  }
   fftwf_execute(forward);
   const std::size_t nxh = nxp / 2 + 1;
   const double norm = 1.0 / (double(nxp) * nyp * nzp);
@@ -436,9 +493,9 @@ Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, co
         const double u = std::sqrt(kx * kx + ky * ky + kz * kz) * radius / dx;
         const std::size_t t = std::min(kTable - 1, static_cast<std::size_t>(u));
         const float w = static_cast<float>(u - double(t));
-        const float f = ball_table[t] + w * (ball_table[t + 1] - ball_table[t]);
-        line[i][0] *= f;
-        line[i][1] *= f;
+        const float ball = ball_table[t] + w * (ball_table[t + 1] - ball_table[t]);
+        line[i][0] *= ball;
+        line[i][1] *= ball;
       }
     }
   }
@@ -658,6 +715,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   struct Candidate {
     float value;
     std::uint32_t p;
+    sweep::Centre centre;  // sub-voxel, for the watershed's tie rule
   };
   std::vector<Candidate> candidates;
   {
@@ -673,34 +731,59 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     clock.mark("correlation");
     const float mt = static_cast<float>(out.marker_threshold);
     // Relative to the mask, i.e. the smallest particles: two small ones in contact keep a
-    // marker each.
+    // marker each. The search runs on the binned grid.
+    const std::size_t f = layout.factor, bx = layout.bx, by = layout.by, bz = layout.bz;
     const int window = std::max(1, static_cast<int>(std::lround(params.marker_min_distance * 2 * mask_radius)));
-    auto beats = [&](long i, long j, long k, float value, std::size_t p, long di, long dj, long dk) {
+    const int binned_window = std::max(1, static_cast<int>(std::lround(double(window) / double(f))));
+    auto beats = [&](long i, long j, long k, float value, long di, long dj, long dk) {
       const long a = i + di, b = j + dj, q = k + dk;
-      if (a < 0 || b < 0 || q < 0 || a >= long(nx) || b >= long(ny) || q >= long(nz)) return false;
-      const float w = c.at(a, b, q);
-      return w > value || (w == value && volume.index(a, b, q) < p);
+      if (a < 0 || b < 0 || q < 0 || a >= long(bx) || b >= long(by) || q >= long(bz)) return false;
+      const float w = c.binned(std::size_t(a), std::size_t(b), std::size_t(q));
+      return w > value || (w == value && (std::size_t(q) * by + std::size_t(b)) * bx + std::size_t(a) <
+                                             (std::size_t(k) * by + std::size_t(j)) * bx + std::size_t(i));
     };
-    std::vector<std::vector<Candidate>> per_slice(nz);
+    // A binned maximum's full-grid voxel: the vertex of the parabola through it and its two
+    // neighbours along each axis (the correlation is smooth over a bin), rounded.
+    auto refine = [&](std::size_t i, std::size_t j, std::size_t k, sweep::Centre& centre) {
+      const std::size_t b[3] = {i, j, k}, size[3] = {bx, by, bz}, full[3] = {nx, ny, nz};
+      std::size_t at[3];
+      for (int a = 0; a < 3; ++a) {
+        double offset = 0;
+        if (f > 1 && b[a] > 0 && b[a] + 1 < size[a]) {
+          std::size_t lo[3] = {i, j, k}, hi[3] = {i, j, k};
+          --lo[a], ++hi[a];
+          const double m = c.binned(lo[0], lo[1], lo[2]), z = c.binned(i, j, k), p = c.binned(hi[0], hi[1], hi[2]);
+          const double curvature = m - 2 * z + p;
+          if (curvature < 0) offset = std::clamp(0.5 * (m - p) / curvature, -0.5, 0.5);
+        }
+        const double x = std::clamp(double(f) * (double(b[a]) + offset) + 0.5 * double(f - 1), 0.0, double(full[a] - 1));
+        at[a] = static_cast<std::size_t>(std::lround(x));
+        centre[std::size_t(a)] = static_cast<std::int32_t>(std::lround(x * sweep::kSubvoxel));
+      }
+      return volume.index(at[0], at[1], at[2]);
+    };
+    std::vector<std::vector<Candidate>> per_slice(std::max(nz, bz));
 #pragma omp parallel for schedule(dynamic, 1)
-    for (std::size_t k = 0; k < nz; ++k)
-      for (std::size_t j = 0; j < ny; ++j)
-        for (std::size_t i = 0; i < nx; ++i) {
-          const std::size_t p = volume.index(i, j, k);
-          const float value = c.at(i, j, k);
-          if (value <= mt || map[p] == 0) continue;
+    for (std::size_t k = 0; k < bz; ++k)
+      for (std::size_t j = 0; j < by; ++j)
+        for (std::size_t i = 0; i < bx; ++i) {
+          const float value = c.binned(i, j, k);
+          if (value <= mt) continue;
           bool is_max = true;
-          for (int r = 1; r <= window && is_max; ++r)  // growing shells: cheap rejection first
+          for (int r = 1; r <= binned_window && is_max; ++r)  // growing shells: cheap rejection first
             for (long dk = -r; dk <= r && is_max; ++dk)
               for (long dj = -r; dj <= r && is_max; ++dj)
                 for (long di = -r; di <= r; ++di) {
                   if (std::max({std::labs(di), std::labs(dj), std::labs(dk)}) != r) continue;
-                  if (beats(long(i), long(j), long(k), value, p, di, dj, dk)) {
+                  if (beats(long(i), long(j), long(k), value, di, dj, dk)) {
                     is_max = false;
                     break;
                   }
                 }
-          if (is_max) per_slice[k].push_back({value, static_cast<std::uint32_t>(p)});
+          if (!is_max) continue;
+          sweep::Centre centre;
+          const std::size_t p = refine(i, j, k, centre);
+          if (map[p] != 0) per_slice[k].push_back({value, static_cast<std::uint32_t>(p), centre});
         }
     for (auto& s : per_slice) candidates.insert(candidates.end(), s.begin(), s.end());
     clock.mark("correlation maxima");
@@ -722,9 +805,9 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       if (a < 0 || b < 0 || q < 0 || a >= long(nx) || b >= long(ny) || q >= long(nz)) return false;
       return map[volume.index(a, b, q)] > value;
     };
+    for (auto& slice : per_slice) slice.clear();
 #pragma omp parallel for schedule(dynamic, 1)
     for (std::size_t k = 0; k < nz; ++k) {
-      per_slice[k].clear();
       for (std::size_t j = 0; j < ny; ++j)
         for (std::size_t i = 0; i < nx; ++i) {
           const std::size_t p = volume.index(i, j, k);
@@ -741,7 +824,10 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
                     break;
                   }
                 }
-          if (is_max) per_slice[k].push_back({c.at(i, j, k), static_cast<std::uint32_t>(p)});
+          if (is_max)
+            per_slice[k].push_back({c.at(i, j, k), static_cast<std::uint32_t>(p),
+                                    {std::int32_t(i) * sweep::kSubvoxel, std::int32_t(j) * sweep::kSubvoxel,
+                                     std::int32_t(k) * sweep::kSubvoxel}});
         }
     }
     for (auto& s : per_slice) candidates.insert(candidates.end(), s.begin(), s.end());
@@ -759,7 +845,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   // along any chord, while between two particles it falls to the neck between them. (The
   // first rule alone left markers on both sides of the centre of the largest beads, a third
   // of a radius off: split beads were most of the false positives of the widest size range.)
-  std::vector<std::uint32_t> markers;
+  std::vector<Candidate> markers;
   {
     constexpr double kChordSlack = 0.5, kChordMinimum = 2.0;  // [voxels]: the integer map's rounding
     std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
@@ -809,10 +895,14 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
               }
       if (is_inside_another) continue;
       cells[(std::size_t(ck) * cy + std::size_t(cj)) * cx + std::size_t(ci)].push_back(m.p);
-      markers.push_back(m.p);
+      markers.push_back(m);
     }
   }
-  std::sort(markers.begin(), markers.end());  // labels in scan order, as before
+  // Labels in scan order, as before.
+  std::sort(markers.begin(), markers.end(), [](const Candidate& a, const Candidate& b) { return a.p < b.p; });
+  std::vector<std::uint32_t> seeds(markers.size());
+  std::vector<sweep::Centre> seed_centres(markers.size());
+  for (std::size_t m = 0; m < markers.size(); ++m) seeds[m] = markers[m].p, seed_centres[m] = markers[m].centre;
   clock.mark("markers");
   // While flooding, a voxel's label word holds what the flood asks of it, so each neighbour
   // costs one random read: kNotForeground on the background, -1 - level on foreground not yet
@@ -837,7 +927,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   auto is_unreached = [](std::int32_t l) { return l < 0 && l != kNotForeground; };
   if (markers.size() >= std::size_t(sweep::kMaxLabel)) throw std::runtime_error("segment: too many markers");
   clock.mark("flood levels");
-  sweep::flood_markers(labels, grid, markers, 1, level_count);
+  sweep::flood_markers(labels, grid, seeds, seed_centres, 1, level_count);
   clock.mark("flood");
   std::int32_t next_label = std::int32_t(markers.size());
   {

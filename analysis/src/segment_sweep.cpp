@@ -119,7 +119,9 @@ void for_each_border_voxel(const Grid& g, std::uint32_t k, F&& f) {
 }  // namespace
 
 void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const std::uint32_t> seeds,
-                   std::int32_t first_label, std::span<const std::size_t> level_count) {
+                   std::span<const Centre> seed_centres, std::int32_t first_label,
+                   std::span<const std::size_t> level_count) {
+  if (seed_centres.size() != seeds.size()) throw std::invalid_argument("segment: one centre per seed");
   const std::size_t levels = level_count.size(), n = grid.size();
   // Claimed in the current front: kClaimBase + label, below every word of a voxel not yet
   // reached (-1 - level >= -65536), so the smallest label is the smallest word.
@@ -158,17 +160,16 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
     }
   }
   for (std::size_t s = 0; s < seeds.size(); ++s) labels[seeds[s]] = first_label + std::int32_t(s);
-  // The tie rule: of two labels reaching q in the same front, the one whose seed is nearer to q
-  // (then the smaller). Nearest seed splits a neck between two beads at its middle; the smaller
-  // label alone gave every tie to the bead below (labels follow the scan), and the centres of a
-  // packing rose by 0.06 voxel.
-  std::vector<std::array<std::int32_t, 3>> seed_at(seeds.size());
-  for (std::size_t s = 0; s < seeds.size(); ++s) seed_at[s] = coordinates(seeds[s], grid);
+  // The tie rule: of two labels reaching q in the same front, the one whose seed centre is
+  // nearer to q (then the smaller). Nearest seed splits a neck between two beads at its middle;
+  // the smaller label alone gave every tie to the bead below (labels follow the scan), and the
+  // centres of a packing rose by 0.06 voxel. Sub-voxel centres put the split where the beads
+  // are, not where their rounded seeds are.
   auto is_nearer = [&](std::int32_t a, std::int32_t b, std::uint32_t q) {
     const auto c = coordinates(q, grid);
     auto distance2 = [&](std::int32_t l) {
-      const auto& m = seed_at[std::size_t(l - first_label)];
-      const std::int64_t di = m[0] - c[0], dj = m[1] - c[1], dk = m[2] - c[2];
+      const Centre& m = seed_centres[std::size_t(l - first_label)];
+      const std::int64_t di = m[0] - kSubvoxel * c[0], dj = m[1] - kSubvoxel * c[1], dk = m[2] - kSubvoxel * c[2];
       return di * di + dj * dj + dk * dk;
     };
     const std::int64_t da = distance2(a), db = distance2(b);

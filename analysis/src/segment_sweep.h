@@ -6,6 +6,7 @@
 // number of threads (test: segment_details_test, labels for 1 and 2 threads).
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -18,6 +19,10 @@ constexpr std::int32_t kContested = std::numeric_limits<std::int32_t>::min();  /
 constexpr std::int32_t kNotForeground = kContested + 1;
 constexpr std::int32_t kMaxLabel = std::int32_t(1) << 30;  // labels are 1 .. kMaxLabel - 1
 
+// A seed's centre in 1/kSubvoxel voxel units (voxel (i, j, k) is at kSubvoxel * (i, j, k)).
+constexpr std::int32_t kSubvoxel = 64;
+using Centre = std::array<std::int32_t, 3>;
+
 struct Grid {
   std::uint32_t nx = 0, ny = 0, nz = 0;  // below 2^32 voxels in all: 32-bit index arithmetic
   std::size_t size() const { return std::size_t(nx) * ny * nz; }
@@ -28,10 +33,12 @@ struct Grid {
 // touched. Seed s (a foreground voxel) gets label first_label + s and starts at its own level.
 // Levels are flooded in order; within a level, front by front from the voxels already reached:
 // a voxel goes to the first front that reaches it, and among the labels reaching it in that
-// front to the one whose seed is nearest (then the smallest label). A voxel reached from a higher level waits for its own; one of a lower
+// front to the one whose seed centre (seed_centres[s], sub-voxel) is nearest (then the smallest
+// label). A voxel reached from a higher level waits for its own; one of a lower
 // (or the same) level is flooded in the current one.
 void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const std::uint32_t> seeds,
-                   std::int32_t first_label, std::span<const std::size_t> level_count);
+                   std::span<const Centre> seed_centres, std::int32_t first_label,
+                   std::span<const std::size_t> level_count);
 
 // Hole fill's reach: every voxel holding `unvisited` that is connected through such voxels to
 // the grid's border is set to 0; the others keep `unvisited` (they are holes). The queues live
