@@ -1,7 +1,7 @@
 // Segmentation pipeline. Memory plan (bytes per voxel beyond the input): the binary/distance
-// map 2 (uint16) and one scratch block of max(FFT buffer, labels) ~4.6 (the padded FFT volume)
-// that holds in turn the smoothed image, the hole fill's queue, the FFT buffer and the labels;
-// then the watershed's buckets, 4 per foreground voxel at most, filled and freed level by level.
+// map 2 (uint16) and one scratch block of 4 that holds in turn the smoothed image, the binned
+// FFT buffer (~0.6) and the labels; the hole fill's background runs (12 bytes a run, ~0.2 for
+// a packing); the watershed's voxels sorted by level, 4 per foreground voxel.
 #include "vmst/analysis/segment.h"
 
 #include <fftw3.h>
@@ -654,11 +654,11 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   StageClock clock(out.stages);
   // 1. Smooth, estimate grey levels, binarize at the level the blurred ideal ball has on its
   //    true surface (so an isolated particle's iso-surface sits at its radius).
-  // One scratch block serves, in turn, as the smoothed image, the hole fill's queue, the FFT
-  // buffer and the label volume: each is dead before the next begins, and on this machine's
+  // One scratch block serves, in turn, as the smoothed image, the FFT buffer and the label
+  // volume: each is dead before the next begins, and on this machine's
   // VM the first touch of fresh pages cost as much CPU as the work done in them.
   const CorrelationLayout layout = correlation_layout(volume.dims, mask_radius);
-  const std::size_t scratch_bytes = std::max(layout.floats(), sweep::queue_slots(n)) * sizeof(float);
+  const std::size_t scratch_bytes = std::max(layout.floats(), n) * sizeof(float);
   const auto scratch = huge_block(scratch_bytes);
   const auto map_block = huge_block(n * sizeof(std::uint16_t));
   const std::span<std::uint16_t> map(::new (map_block.get()) std::uint16_t[n], n);
@@ -697,14 +697,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   //    particle is one solid label. The hole voxels are remembered: they count as solid.
   std::vector<std::uint32_t> hole_voxels;
   if (params.fill_holes) {
-    constexpr std::uint16_t kUnvisited = 1;
-#pragma omp parallel for schedule(static)
-    for (std::size_t p = 0; p < n; ++p) map[p] = map[p] ? kInside : kUnvisited;
-    // The queue lives in the scratch block (it is dead between the smoothed image and the FFT).
-    const std::size_t slots = sweep::queue_slots(n);
-    sweep::clear_border_connected(map, grid, kUnvisited,
-                                  std::span<std::uint32_t>(::new (scratch.get()) std::uint32_t[slots], slots));
-    hole_voxels = indices_where(n, 1, [&](std::size_t p) { return map[p] == kUnvisited; });
+    hole_voxels = sweep::holes(map, grid);
     for (auto p : hole_voxels) map[p] = kInside;
     clock.mark("hole fill");
   }

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <barrier>
 #include <optional>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
@@ -44,7 +45,6 @@ int thread_id() {
 // The sweeps wait on memory (a front's voxels lie on shells all over the volume): each fetches
 // the words of the out-of-row face neighbours of the voxel kPrefetchAhead entries ahead.
 constexpr std::size_t kPrefetchAhead = 12;
-constexpr std::size_t kQueueChunk = 4096;  // hole fill queue chunk [voxels]
 constexpr std::size_t kSerialFront = 4096;  // flood fronts smaller than this run on one thread
 template <class T>
 inline void prefetch_around(const T* data, std::uint32_t a, const Grid& g) {
@@ -100,21 +100,6 @@ struct Front {
     sync.arrive_and_wait();
   }
 };
-
-// Boundary voxels of the grid, slice k (all of slice 0 and nz - 1, the rim of the others).
-template <class F>
-void for_each_border_voxel(const Grid& g, std::uint32_t k, F&& f) {
-  const std::uint32_t row = g.nx, plane = g.nx * g.ny;
-  for (std::uint32_t j = 0; j < g.ny; ++j) {
-    const std::uint32_t start = k * plane + j * row;
-    if (k == 0 || k + 1 == g.nz || j == 0 || j + 1 == g.ny) {
-      for (std::uint32_t i = 0; i < g.nx; ++i) f(start + i);
-    } else {
-      f(start);
-      if (g.nx > 1) f(start + g.nx - 1);
-    }
-  }
-}
 
 }  // namespace
 
@@ -263,49 +248,97 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
   }
 }
 
-std::size_t queue_slots(std::size_t voxels) {
-  return voxels + std::size_t(thread_count()) * kQueueChunk;
-}
-
-void clear_border_connected(std::span<std::uint16_t> map, Grid grid, std::uint16_t unvisited,
-                            std::span<std::uint32_t> queue_space) {
-  // Reach is a set: no fronts and no barriers are needed. Each thread floods from its share of
-  // the border until its own queue runs dry; the queues are chunks of queue_space, taken as
-  // they fill (each voxel is queued once, so voxels + one part-filled chunk per thread suffice).
-  if (queue_space.size() < queue_slots(grid.size()))
-    throw std::invalid_argument("segment: hole fill queue space too small");
-  std::atomic<std::size_t> chunks_taken{0};
-#pragma omp parallel
-  {
-    std::vector<std::size_t> chunks;  // starts of this thread's chunks, in order
-    std::size_t read_chunk = 0, read_at = 0, write_at = kQueueChunk;
-    auto claim = [&](std::uint32_t q) {
-      std::atomic_ref<std::uint16_t> word(map[q]);
-      std::uint16_t expected = unvisited;
-      if (word.load(std::memory_order_relaxed) != unvisited ||
-          !word.compare_exchange_strong(expected, 0, std::memory_order_relaxed))
-        return;
-      if (write_at == kQueueChunk) {
-        chunks.push_back(chunks_taken.fetch_add(1, std::memory_order_relaxed) * kQueueChunk);
-        write_at = 0;
-      }
-      queue_space[chunks.back() + write_at++] = q;
-    };
-#pragma omp for schedule(static) nowait
-    for (std::uint32_t k = 0; k < grid.nz; ++k) for_each_border_voxel(grid, k, claim);
-    for (;;) {
-      const bool is_last = read_chunk + 1 >= chunks.size();
-      const std::size_t end = is_last ? write_at : kQueueChunk;
-      if (read_chunk >= chunks.size() || (is_last && read_at == end)) break;
-      if (read_at == end) {
-        ++read_chunk, read_at = 0;
+std::vector<std::uint32_t> holes(std::span<const std::uint16_t> map, Grid grid) {
+  // Connectivity on the background's x runs, not voxel by voxel: two runs of neighbouring rows
+  // (j - 1 or k - 1) are joined when they overlap, by union-find; a run on the grid's border
+  // marks its set. Each thread joins the rows of its own slab of slices (their runs are its
+  // own), then the slabs' boundary rows are joined on one thread. Sets do not depend on the
+  // order of the joins, so neither do the holes.
+  const std::uint32_t nx = grid.nx, ny = grid.ny, nz = grid.nz;
+  const std::size_t rows = std::size_t(ny) * nz;
+  struct Run {
+    std::uint32_t first, last;  // voxels [first, last) of the row
+  };
+  std::vector<std::size_t> row_start(rows + 1, 0);
+  auto for_each_run = [&](std::size_t row, auto&& f) {
+    const std::uint16_t* line = map.data() + row * nx;
+    for (std::uint32_t i = 0; i < nx;) {
+      if (line[i]) {
+        ++i;
         continue;
       }
-      const std::uint32_t* chunk = queue_space.data() + chunks[read_chunk];
-      if (read_at + kPrefetchAhead < end) prefetch_around(map.data(), chunk[read_at + kPrefetchAhead], grid);
-      for_each_face_neighbour(chunk[read_at++], grid, claim);
+      const std::uint32_t first = i;
+      while (i < nx && !line[i]) ++i;
+      f(Run{first, i});
     }
+  };
+#pragma omp parallel for schedule(static)
+  for (std::size_t row = 0; row < rows; ++row) {
+    std::size_t count = 0;
+    for_each_run(row, [&](Run) { ++count; });
+    row_start[row + 1] = count;
   }
+  for (std::size_t row = 0; row < rows; ++row) row_start[row + 1] += row_start[row];
+  const std::size_t total = row_start[rows];
+  if (total >= std::numeric_limits<std::uint32_t>::max()) throw std::runtime_error("segment: too many background runs");
+  std::vector<Run> runs(total);
+  std::vector<std::uint32_t> parent(total);
+  std::vector<std::uint8_t> on_border(total);
+#pragma omp parallel for schedule(static)
+  for (std::size_t row = 0; row < rows; ++row) {
+    const std::size_t j = row % ny, k = row / ny;
+    const bool is_border_row = j == 0 || j + 1 == ny || k == 0 || k + 1 == nz;
+    std::size_t r = row_start[row];
+    for_each_run(row, [&](Run run) {
+      runs[r] = run, parent[r] = std::uint32_t(r);
+      on_border[r] = is_border_row || run.first == 0 || run.last == nx;
+      ++r;
+    });
+  }
+  auto find = [&](std::uint32_t r) {
+    while (parent[r] != r) r = parent[r] = parent[parent[r]];  // path halving
+    return r;
+  };
+  auto unite = [&](std::uint32_t a, std::uint32_t b) {
+    a = find(a), b = find(b);
+    if (a == b) return;
+    if (a > b) std::swap(a, b);
+    parent[b] = a;
+    on_border[a] |= on_border[b];
+  };
+  // Joins the overlapping runs of two rows (both lists sorted).
+  auto join_rows = [&](std::size_t row_a, std::size_t row_b) {
+    std::size_t a = row_start[row_a], b = row_start[row_b];
+    const std::size_t a_end = row_start[row_a + 1], b_end = row_start[row_b + 1];
+    while (a < a_end && b < b_end) {
+      if (runs[a].first < runs[b].last && runs[b].first < runs[a].last) unite(std::uint32_t(a), std::uint32_t(b));
+      if (runs[a].last < runs[b].last) ++a;
+      else ++b;
+    }
+  };
+  const int threads = thread_count();
+  std::vector<std::uint32_t> slab_start(static_cast<std::size_t>(threads) + 1, nz);
+#pragma omp parallel num_threads(threads)
+  {
+    const std::size_t t = std::size_t(thread_id()), team = team_now();
+    const std::uint32_t k0 = std::uint32_t(nz * t / team), k1 = std::uint32_t(nz * (t + 1) / team);
+    slab_start[t] = k0;
+    for (std::uint32_t k = k0; k < k1; ++k)
+      for (std::uint32_t j = 0; j < ny; ++j) {
+        const std::size_t row = std::size_t(k) * ny + j;
+        if (j > 0) join_rows(row, row - 1);
+        if (k > k0) join_rows(row, row - ny);
+      }
+  }
+  for (std::uint32_t k : slab_start)
+    if (k > 0 && k < nz)
+      for (std::uint32_t j = 0; j < ny; ++j) join_rows(std::size_t(k) * ny + j, std::size_t(k - 1) * ny + j);
+  std::vector<std::uint32_t> hole_voxels;
+  for (std::size_t row = 0; row < rows; ++row)
+    for (std::size_t r = row_start[row]; r < row_start[row + 1]; ++r)
+      if (!on_border[find(std::uint32_t(r))])
+        for (std::uint32_t i = runs[r].first; i < runs[r].last; ++i) hole_voxels.push_back(std::uint32_t(row * nx + i));
+  return hole_voxels;
 }
 
 void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> map, Grid grid, int layers) {

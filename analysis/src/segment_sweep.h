@@ -1,6 +1,6 @@
-// The segmentation's three queue-driven sweeps over a voxel grid (6-connected), parallel and
-// deterministic: the marker flood of the watershed, the hole fill's reach from the border and
-// the grey band grown around the labels. Each runs front by front; within a front the threads
+// The segmentation's sweeps over a voxel grid (6-connected), parallel and deterministic: the
+// marker flood of the watershed, the hole fill's reach from the border and the grey band grown
+// around the labels. The flood and the band run front by front; within a front the threads
 // claim voxels with atomic compare-exchange, and a voxel claimed twice in one front is decided
 // by a rule that does not depend on the order of the claims, so the result is the same for any
 // number of threads (test: segment_details_test, labels for 1 and 2 threads).
@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <limits>
 #include <span>
+#include <vector>
 
 namespace vmst::analysis::sweep {
 
@@ -40,12 +41,9 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
                    std::span<const Centre> seed_centres, std::int32_t first_label,
                    std::span<const std::size_t> level_count);
 
-// Hole fill's reach: every voxel holding `unvisited` that is connected through such voxels to
-// the grid's border is set to 0; the others keep `unvisited` (they are holes). The queues live
-// in queue_space, at least queue_slots(grid.size()) words (for this many threads).
-std::size_t queue_slots(std::size_t voxels);
-void clear_border_connected(std::span<std::uint16_t> map, Grid grid, std::uint16_t unvisited,
-                            std::span<std::uint32_t> queue_space);
+// The hole fill: the background voxels (map 0) not 6-connected through background to the
+// grid's border, in increasing index order.
+std::vector<std::uint32_t> holes(std::span<const std::uint16_t> map, Grid grid);
 
 // Grey band: each positive label grows `layers` voxels into the background (label 0, where
 // map is 0), one layer at a time from the label surfaces; a voxel reached by two labels in the
