@@ -18,6 +18,7 @@
 #include <mutex>
 #include <new>
 #include <numbers>
+#include <optional>
 #include <span>
 #include <stdexcept>
 #include <vector>
@@ -966,22 +967,45 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   for (auto p : hole_voxels) labels[p] = -labels[p];  // negative: a filled hole of |label|
 
   // 7. Grey levels refined on the segmentation: background from voxels beyond every band,
-  //    foreground from voxels deep inside the binary (3 sigma from its surface). Medians of
-  //    a subsample: robust against hollow interiors and stray structures.
+  //    foreground from voxels deep inside the binary (3 sigma from its surface). Medians:
+  //    robust against hollow interiors and stray structures. Taken from fine histograms (bins
+  //    of 1/8192 of the first estimate's contrast, interpolated within the median's bin) of
+  //    every voxel in one pass, where selecting the middle of a subsample cost more than all
+  //    the counting.
   {
     const double depth = std::ceil(3.0 * sigma_smooth) + 1.0;
     const std::uint16_t deep = static_cast<std::uint16_t>(std::min(65534.0, depth * depth));
-    const std::size_t step = std::max<std::size_t>(1, n / 4000000);
-    std::vector<float> far, inner;
-    for (auto p : indices_where(n, step, [&](std::size_t q) { return !labels[q]; })) far.push_back(volume.data[p]);
-    for (auto p : indices_where(n, step, [&](std::size_t q) { return labels[q] > 0 && map[q] >= deep; }))
-      inner.push_back(volume.data[p]);
-    auto median = [](std::vector<float>& s) {
-      std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
-      return double(s[s.size() / 2]);
+    constexpr int kPerContrast = 8192, kBins = 9 * kPerContrast;  // from bg - 4 (fg - bg) to fg + 4 (fg - bg)
+    const double lo = bg - 4 * (fg - bg), bin = (fg - bg) / kPerContrast;
+    std::vector<std::uint64_t> far(kBins, 0), inner(kBins, 0);
+#pragma omp parallel
+    {
+      std::vector<std::uint32_t> own_far(kBins, 0), own_inner(kBins, 0);
+      auto bin_of = [&](float value) { return std::clamp(static_cast<int>((value - lo) / bin), 0, kBins - 1); };
+#pragma omp for schedule(static) nowait
+      for (std::size_t p = 0; p < n; ++p) {
+        if (!labels[p]) ++own_far[std::size_t(bin_of(volume.data[p]))];
+        else if (labels[p] > 0 && map[p] >= deep) ++own_inner[std::size_t(bin_of(volume.data[p]))];
+      }
+#pragma omp critical
+      for (int b = 0; b < kBins; ++b) far[std::size_t(b)] += own_far[std::size_t(b)], inner[std::size_t(b)] += own_inner[std::size_t(b)];
+    }
+    auto median = [&](const std::vector<std::uint64_t>& hist) -> std::optional<double> {
+      std::uint64_t total = 0;
+      for (auto c : hist) total += c;
+      if (total < 1000) return std::nullopt;
+      const double half = 0.5 * double(total);
+      double below = 0;
+      for (int b = 0; b < kBins; ++b) {
+        const double c = double(hist[std::size_t(b)]);
+        if (below + c >= half) return lo + (b + (half - below) / c) * bin;
+        below += c;
+      }
+      return lo + kBins * bin;
     };
-    if (std::isnan(params.background) && far.size() >= 1000) bg = median(far);
-    if (std::isnan(params.foreground) && inner.size() >= 1000) fg = median(inner);
+    const auto far_median = median(far), inner_median = median(inner);
+    if (std::isnan(params.background) && far_median) bg = *far_median;
+    if (std::isnan(params.foreground) && inner_median) fg = *inner_median;
   }
   out.background = bg, out.foreground = fg;
   clock.mark("refined levels");
