@@ -5,9 +5,6 @@
 #include "vmst/analysis/segment.h"
 
 #include <fftw3.h>
-#ifdef __linux__
-#include <sys/mman.h>
-#endif
 
 #include <algorithm>
 #include <cmath>
@@ -329,23 +326,6 @@ std::size_t good_fft_size(std::size_t n) {
   }
 }
 
-// Volume-sized blocks on 2 MB boundaries, advised as transparent huge pages: on this VM a
-// fresh 4 kB page cost ~15 us at first touch, and the floods' random reads miss the TLB less.
-struct BlockFree {
-  void operator()(void* p) const { std::free(p); }
-};
-
-std::unique_ptr<void, BlockFree> huge_block(std::size_t bytes) {
-  constexpr std::size_t kHuge = std::size_t(2) << 20;
-  bytes = (bytes + kHuge - 1) / kHuge * kHuge;
-  std::unique_ptr<void, BlockFree> block(std::aligned_alloc(kHuge, bytes));
-  if (!block) throw std::bad_alloc();
-#ifdef __linux__
-  madvise(block.get(), bytes, MADV_HUGEPAGE);  // advice only: without it, ordinary pages
-#endif
-  return block;
-}
-
 // FFTW's planner is process-wide state; planning is serialized once per process.
 void make_planner_thread_safe() {
   static std::once_flag once;
@@ -660,8 +640,8 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   // VM the first touch of fresh pages cost as much CPU as the work done in them.
   const CorrelationLayout layout = correlation_layout(volume.dims, mask_radius);
   const std::size_t scratch_bytes = std::max(layout.floats(), n) * sizeof(float);
-  const auto scratch = huge_block(scratch_bytes);
-  const auto map_block = huge_block(n * sizeof(std::uint16_t));
+  const auto scratch = sweep::huge_block(scratch_bytes);
+  const auto map_block = sweep::huge_block(n * sizeof(std::uint16_t));
   const std::span<std::uint16_t> map(::new (map_block.get()) std::uint16_t[n], n);
   double bg = params.background, fg = params.foreground;
   {
@@ -806,7 +786,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
         for (std::size_t i = 0; i < nx; ++i) {
           const std::size_t p = volume.index(i, j, k);
           const std::uint16_t value = map[p];
-          if (value < min_depth2 || c.at(i, j, k) <= mt) continue;
+          if (value < min_depth2) continue;
           bool is_max = true;
           for (int r = 1; r <= window && is_max; ++r)
             for (long dk = -r; dk <= r && is_max; ++dk)
@@ -818,8 +798,10 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
                     break;
                   }
                 }
-          if (is_max)
-            per_slice[k].push_back({c.at(i, j, k), static_cast<std::uint32_t>(p),
+          if (!is_max) continue;
+          const float correlation = c.at(i, j, k);  // (interpolated: only for the few maxima)
+          if (correlation > mt)
+            per_slice[k].push_back({correlation, static_cast<std::uint32_t>(p),
                                     {std::int32_t(i) * sweep::kSubvoxel, std::int32_t(j) * sweep::kSubvoxel,
                                      std::int32_t(k) * sweep::kSubvoxel}});
         }

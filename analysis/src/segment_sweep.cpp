@@ -7,7 +7,12 @@
 #include <optional>
 #include <limits>
 #include <stdexcept>
+#include <new>
 #include <vector>
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -103,6 +108,17 @@ struct Front {
 
 }  // namespace
 
+std::unique_ptr<void, BlockFree> huge_block(std::size_t bytes) {
+  constexpr std::size_t kHuge = std::size_t(2) << 20;
+  bytes = (std::max<std::size_t>(bytes, 1) + kHuge - 1) / kHuge * kHuge;
+  std::unique_ptr<void, BlockFree> block(std::aligned_alloc(kHuge, bytes));
+  if (!block) throw std::bad_alloc();
+#ifdef __linux__
+  madvise(block.get(), bytes, MADV_HUGEPAGE);  // advice only: without it, ordinary pages
+#endif
+  return block;
+}
+
 void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const std::uint32_t> seeds,
                    std::span<const Centre> seed_centres, std::int32_t first_label,
                    std::span<const std::size_t> level_count) {
@@ -122,7 +138,8 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
   // as the floods reached it jumped all over the volume and waited on memory for every voxel.
   std::vector<std::size_t> start(levels + 1, 0);
   for (std::size_t b = 0; b < levels; ++b) start[b + 1] = start[b] + level_count[b];
-  std::vector<std::uint32_t> by_level(start[levels]);
+  const auto by_level_block = huge_block(start[levels] * sizeof(std::uint32_t));
+  const std::span<std::uint32_t> by_level(::new (by_level_block.get()) std::uint32_t[start[levels]], start[levels]);
   {
     std::vector<std::vector<std::size_t>> at(static_cast<std::size_t>(threads));
 #pragma omp parallel num_threads(threads)

@@ -9,7 +9,9 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <limits>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -28,6 +30,13 @@ struct Grid {
   std::uint32_t nx = 0, ny = 0, nz = 0;  // below 2^32 voxels in all: 32-bit index arithmetic
   std::size_t size() const { return std::size_t(nx) * ny * nz; }
 };
+
+// Volume-sized blocks on 2 MB boundaries, advised as transparent huge pages: on this VM a
+// fresh 4 kB page cost ~15 us at first touch, and the floods' random reads miss the TLB less.
+struct BlockFree {
+  void operator()(void* p) const { std::free(p); }
+};
+std::unique_ptr<void, BlockFree> huge_block(std::size_t bytes);
 
 // Marker-based priority flood (the watershed). On entry a foreground voxel not yet reached holds
 // -1 - level (level 0 is flooded first), the background kNotForeground, and nothing else is
