@@ -33,7 +33,6 @@ namespace {
 constexpr std::uint16_t kInside = 65535;  // foreground before the distance transform
 constexpr std::uint16_t kMaxDistance2 = 65534;
 using sweep::kContested;
-using sweep::kNotForeground;
 
 // Marks the end of each stage with the process's CPU time since the last mark.
 class StageClock {
@@ -881,8 +880,8 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   for (std::size_t m = 0; m < markers.size(); ++m) seeds[m] = markers[m].p, seed_centres[m] = markers[m].centre;
   clock.mark("markers");
   // While flooding, a voxel's label word holds what the flood asks of it, so each neighbour
-  // costs one random read: kNotForeground on the background, -1 - level on foreground not yet
-  // reached, the label once reached. Levels are the squared distances, highest first.
+  // costs one random read: 0 on the background, -1 - level on foreground not yet reached, the
+  // label once reached. Levels are the squared distances, highest first.
   const std::span<std::int32_t> labels(::new (scratch.get()) std::int32_t[n], n);
   std::uint16_t max_d2 = 0;
 #pragma omp parallel for schedule(static) reduction(max : max_d2)
@@ -894,13 +893,13 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
 #pragma omp for schedule(static) nowait
     for (std::size_t p = 0; p < n; ++p) {
       const std::int32_t level = std::int32_t(max_d2) - std::int32_t(map[p]);
-      labels[p] = map[p] ? -1 - level : kNotForeground;
+      labels[p] = map[p] ? -1 - level : 0;
       count[std::size_t(level)] += map[p] != 0;
     }
 #pragma omp critical
     for (std::size_t b = 0; b < count.size(); ++b) level_count[b] += count[b];
   }
-  auto is_unreached = [](std::int32_t l) { return l < 0 && l != kNotForeground; };
+  auto is_unreached = [](std::int32_t l) { return l < 0; };
   if (markers.size() >= std::size_t(sweep::kMaxLabel)) throw std::runtime_error("segment: too many markers");
   clock.mark("flood levels");
   sweep::flood_markers(labels, grid, seeds, seed_centres, 1, level_count);
@@ -931,9 +930,6 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     }
   }
   out.markers = static_cast<std::size_t>(next_label);
-#pragma omp parallel for schedule(static)
-  for (std::size_t p = 0; p < n; ++p)
-    if (labels[p] == kNotForeground) labels[p] = 0;
   // Voxels outside the container are set aside like contested ones: no band grows into them
   // and neither the grey centres nor the background level see them.
   for_each_outside_run(rows, volume.dims, [&](std::size_t first, std::size_t count) {

@@ -126,10 +126,10 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
   const std::size_t levels = level_count.size(), n = grid.size();
   // Claimed in the current front: kClaimBase + label, below every word of a voxel not yet
   // reached (-1 - level >= -65536), so the smallest label is the smallest word.
-  constexpr std::int32_t kClaimBase = kNotForeground + 1;
+  constexpr std::int32_t kClaimBase = kContested + 2;
   constexpr std::int32_t kClaimTop = kClaimBase + kMaxLabel;
   auto is_unreached = [](std::int32_t w) { return w < 0 && w > kClaimTop; };
-  auto is_claim = [](std::int32_t w) { return w > kNotForeground && w <= kClaimTop; };
+  auto is_claim = [](std::int32_t w) { return w >= kClaimBase && w <= kClaimTop; };
 
   const int threads = thread_count();  // at most; the team may be smaller
   // Every level's voxels in index order (a counting sort of the foreground by level, 4 bytes a

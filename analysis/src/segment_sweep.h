@@ -19,7 +19,6 @@ namespace vmst::analysis::sweep {
 
 // Label words shared with segment.cpp.
 constexpr std::int32_t kContested = std::numeric_limits<std::int32_t>::min();  // band voxel of two labels
-constexpr std::int32_t kNotForeground = kContested + 1;
 constexpr std::int32_t kMaxLabel = std::int32_t(1) << 30;  // labels are 1 .. kMaxLabel - 1
 
 // A seed's centre in 1/kSubvoxel voxel units (voxel (i, j, k) is at kSubvoxel * (i, j, k)).
@@ -39,8 +38,7 @@ struct BlockFree {
 std::unique_ptr<void, BlockFree> huge_block(std::size_t bytes);
 
 // Marker-based priority flood (the watershed). On entry a foreground voxel not yet reached holds
-// -1 - level (level 0 is flooded first), the background kNotForeground, and nothing else is
-// touched. Seed s (a foreground voxel) gets label first_label + s and starts at its own level.
+// -1 - level (level 0 is flooded first), the background 0, and nothing else is touched. Seed s (a foreground voxel) gets label first_label + s and starts at its own level.
 // Levels are flooded in order; within a level, front by front from the voxels already reached:
 // a voxel goes to the first front that reaches it, and among the labels reaching it in that
 // front to the one whose seed centre (seed_centres[s], sub-voxel) is nearest (then the smallest
