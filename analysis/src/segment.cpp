@@ -902,7 +902,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   auto is_unreached = [](std::int32_t l) { return l < 0; };
   if (markers.size() >= std::size_t(sweep::kMaxLabel)) throw std::runtime_error("segment: too many markers");
   clock.mark("flood levels");
-  sweep::flood_markers(labels, grid, seeds, seed_centres, 1, level_count);
+  sweep::flood_markers(labels, map, grid, seeds, seed_centres, 1, level_count);
   clock.mark("flood");
   std::int32_t next_label = std::int32_t(markers.size());
   {

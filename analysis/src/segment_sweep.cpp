@@ -119,9 +119,9 @@ std::unique_ptr<void, BlockFree> huge_block(std::size_t bytes) {
   return block;
 }
 
-void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const std::uint32_t> seeds,
-                   std::span<const Centre> seed_centres, std::int32_t first_label,
-                   std::span<const std::size_t> level_count) {
+void flood_markers(std::span<std::int32_t> labels, std::span<const std::uint16_t> distance2, Grid grid,
+                   std::span<const std::uint32_t> seeds, std::span<const Centre> seed_centres,
+                   std::int32_t first_label, std::span<const std::size_t> level_count) {
   if (seed_centres.size() != seeds.size()) throw std::invalid_argument("segment: one centre per seed");
   const std::size_t levels = level_count.size(), n = grid.size();
   // Claimed in the current front: kClaimBase + label, below every word of a voxel not yet
@@ -132,35 +132,29 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
   auto is_claim = [](std::int32_t w) { return w >= kClaimBase && w <= kClaimTop; };
 
   const int threads = thread_count();  // at most; the team may be smaller
-  // Every level's voxels in index order (a counting sort of the foreground by level, 4 bytes a
-  // voxel). A level's first front is its voxels already labelled, found by walking its list:
-  // the walk, and so the neighbours' words, go through memory in order, where a front queued
-  // as the floods reached it jumped all over the volume and waited on memory for every voxel.
-  std::vector<std::size_t> start(levels + 1, 0);
-  for (std::size_t b = 0; b < levels; ++b) start[b + 1] = start[b] + level_count[b];
-  const auto by_level_block = huge_block(start[levels] * sizeof(std::uint32_t));
-  const std::span<std::uint32_t> by_level(::new (by_level_block.get()) std::uint32_t[start[levels]], start[levels]);
-  {
-    std::vector<std::vector<std::size_t>> at(static_cast<std::size_t>(threads));
-#pragma omp parallel num_threads(threads)
-    {
-      const std::size_t t = std::size_t(thread_id()), team = team_now();
-      const std::size_t begin = n * t / team, end = n * (t + 1) / team;
-      std::vector<std::size_t>& mine = at[t];
-      mine.assign(levels, 0);
-      for (std::size_t p = begin; p < end; ++p)
-        if (is_unreached(labels[p])) ++mine[std::size_t(-1 - labels[p])];
-#pragma omp barrier
-      // This block's voxels of each level follow those of the blocks before it.
-      std::vector<std::size_t> next(levels);
-      for (std::size_t b = 0; b < levels; ++b) {
-        next[b] = start[b];
-        for (std::size_t u = 0; u < t; ++u) next[b] += at[u][b];
-      }
-      for (std::size_t p = begin; p < end; ++p)
-        if (is_unreached(labels[p])) by_level[next[std::size_t(-1 - labels[p])]++] = std::uint32_t(p);
-    }
+  // Every level's voxels in index order, by a counting sort of the distance map. A level's
+  // first front is its voxels already labelled, found by walking its list: the walk, and so the
+  // neighbours' words, go through memory in order, where a front queued as the floods reached
+  // it jumped all over the volume and waited on memory for every voxel. The lists are sorted
+  // out window by window, consecutive levels holding at most a third of the foreground each,
+  // so they take 4/3 bytes per foreground voxel, not 4 (512^3 stays under 8 bytes a voxel).
+  auto level_of = [&](std::size_t p) { return levels - 1 - std::size_t(distance2[p]); };
+  std::size_t total = 0, largest = 0;
+  for (std::size_t b = 0; b < levels; ++b) total += level_count[b], largest = std::max(largest, level_count[b]);
+  const std::size_t budget = std::max(total / 3 + 1, largest);
+  std::vector<std::size_t> window_first{0}, start(levels + 1, 0);  // start: within the level's window
+  std::size_t window_size = 0, largest_window = 0;
+  for (std::size_t b = 0; b < levels; ++b) {
+    if (window_size > 0 && window_size + level_count[b] > budget) window_first.push_back(b), window_size = 0;
+    start[b] = window_size;
+    window_size += level_count[b];
+    largest_window = std::max(largest_window, window_size);
   }
+  window_first.push_back(levels);
+  const auto by_level_block = huge_block(largest_window * sizeof(std::uint32_t));
+  const std::span<std::uint32_t> by_level(::new (by_level_block.get()) std::uint32_t[largest_window], largest_window);
+  std::vector<std::vector<std::size_t>> block_count(static_cast<std::size_t>(threads));  // per thread, per level
+  if (distance2.size() != n) throw std::invalid_argument("segment: flood needs the distance map");
   for (std::size_t s = 0; s < seeds.size(); ++s) labels[seeds[s]] = first_label + std::int32_t(s);
   // The tie rule: of two labels reaching q in the same front, the one whose seed centre is
   // nearer to q (then the smaller). Nearest seed splits a neck between two beads at its middle;
@@ -169,12 +163,12 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
   // are, not where their rounded seeds are.
   auto is_nearer = [&](std::int32_t a, std::int32_t b, std::uint32_t q) {
     const auto c = coordinates(q, grid);
-    auto distance2 = [&](std::int32_t l) {
+    auto seed_distance2 = [&](std::int32_t l) {
       const Centre& m = seed_centres[std::size_t(l - first_label)];
       const std::int64_t di = m[0] - kSubvoxel * c[0], dj = m[1] - kSubvoxel * c[1], dk = m[2] - kSubvoxel * c[2];
       return di * di + dj * dj + dk * dk;
     };
-    const std::int64_t da = distance2(a), db = distance2(b);
+    const std::int64_t da = seed_distance2(a), db = seed_distance2(b);
     return da < db || (da == db && a < b);
   };
   // Claims p's neighbours for p's label. A claimed voxel of this level or a lower one (higher
@@ -217,49 +211,70 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
     sync.emplace(static_cast<std::ptrdiff_t>(team));
     std::vector<std::uint32_t>& mine = claimed[t];
     std::vector<std::uint32_t> current, following;  // a level's small fronts, on thread 0 (kept across levels)
-    for (std::size_t level = 0; level < levels; ++level) {
-      if (level_count[level] == 0) continue;  // (the same for all threads)
-      sync->arrive_and_wait();
-      // (Every thread has read the last front's size before any front list changes.)
-      // First front: the level's labelled voxels, this thread's share of its list. (A voxel
-      // claimed meanwhile holds a claim word, not a label: it is in the next front.)
-      {
-        const std::size_t count = level_count[level];
-        const std::uint32_t* list = by_level.data() + start[level];
-        const std::size_t begin = count * t / team, end = count * (t + 1) / team;
-        for (std::size_t e = begin; e < end; ++e) {
-          if (e + kPrefetchAhead < end) prefetch_around(labels.data(), list[e + kPrefetchAhead], grid);
-          if (labels[list[e]] > 0) flood_from(list[e], level, mine, next.lists[t]);
-        }
-        sync->arrive_and_wait();
-        settle(mine);
-        front.lists[t].swap(next.lists[t]);
+    // This thread's block of voxels: counted once, sorted out for each window.
+    const std::size_t block_begin = n * t / team, block_end = n * (t + 1) / team;
+    std::vector<std::size_t>& counted = block_count[t];
+    counted.assign(levels, 0);
+    for (std::size_t p = block_begin; p < block_end; ++p)
+      if (distance2[p]) ++counted[level_of(p)];
+    sync->arrive_and_wait();
+    std::vector<std::size_t> next_entry(levels);
+    for (std::size_t w = 0; w + 1 < window_first.size(); ++w) {
+      // (All threads are done with the last window's lists: its last level ended on a barrier.)
+      const std::size_t first_level = window_first[w], end_level = window_first[w + 1];
+      for (std::size_t b = first_level; b < end_level; ++b) {
+        next_entry[b] = start[b];  // this block's voxels of each level follow the blocks before it
+        for (std::size_t u = 0; u < t; ++u) next_entry[b] += block_count[u][b];
       }
-      for (;;) {
+      for (std::size_t p = block_begin; p < block_end; ++p)
+        if (distance2[p]) {
+          const std::size_t b = level_of(p);
+          if (b >= first_level && b < end_level) by_level[next_entry[b]++] = std::uint32_t(p);
+        }
+      for (std::size_t level = first_level; level < end_level; ++level) {
+        if (level_count[level] == 0) continue;  // (the same for all threads)
         sync->arrive_and_wait();
-        const std::size_t size = front.size();
-        if (size == 0) break;
-        if (size < kSerialFront) {
-          // The level's last fronts are small (a plateau's rim): one thread floods them all,
-          // so they cost two barriers, not one each. Same fronts, same rule, same labels.
-          sync->arrive_and_wait();
-          // (All threads have read the size before one thread empties the lists.)
-          if (t == 0) {
-            for (auto& l : front.lists) current.insert(current.end(), l.begin(), l.end()), l.clear();
-            while (!current.empty()) {
-              for (auto p : current) flood_from(p, level, mine, following);
-              settle(mine);
-              current.swap(following);
-              following.clear();
-            }
+        // (Every thread has read the last front's size before any front list changes.)
+        // First front: the level's labelled voxels, this thread's share of its list. (A voxel
+        // claimed meanwhile holds a claim word, not a label: it is in the next front.)
+        {
+          const std::size_t count = level_count[level];
+          const std::uint32_t* list = by_level.data() + start[level];
+          const std::size_t begin = count * t / team, end = count * (t + 1) / team;
+          for (std::size_t e = begin; e < end; ++e) {
+            if (e + kPrefetchAhead < end) prefetch_around(labels.data(), list[e + kPrefetchAhead], grid);
+            if (labels[list[e]] > 0) flood_from(list[e], level, mine, next.lists[t]);
           }
           sync->arrive_and_wait();
-          break;
+          settle(mine);
+          front.lists[t].swap(next.lists[t]);
         }
-        front.sweep(labels.data(), grid, t, team, *sync, [&](std::uint32_t p) { flood_from(p, level, mine, next.lists[t]); });
-        settle(mine);
-        front.lists[t].clear();
-        front.lists[t].swap(next.lists[t]);
+        for (;;) {
+          sync->arrive_and_wait();
+          const std::size_t size = front.size();
+          if (size == 0) break;
+          if (size < kSerialFront) {
+            // The level's last fronts are small (a plateau's rim): one thread floods them all,
+            // so they cost two barriers, not one each. Same fronts, same rule, same labels.
+            sync->arrive_and_wait();
+            // (All threads have read the size before one thread empties the lists.)
+            if (t == 0) {
+              for (auto& l : front.lists) current.insert(current.end(), l.begin(), l.end()), l.clear();
+              while (!current.empty()) {
+                for (auto p : current) flood_from(p, level, mine, following);
+                settle(mine);
+                current.swap(following);
+                following.clear();
+              }
+            }
+            sync->arrive_and_wait();
+            break;
+          }
+          front.sweep(labels.data(), grid, t, team, *sync, [&](std::uint32_t p) { flood_from(p, level, mine, next.lists[t]); });
+          settle(mine);
+          front.lists[t].clear();
+          front.lists[t].swap(next.lists[t]);
+        }
       }
     }
   }
