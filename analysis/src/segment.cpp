@@ -305,6 +305,29 @@ std::pair<double, double> estimate_levels(const float* image, std::array<std::si
   return {mode(0, split), mode(split + 1, kBins - 1)};
 }
 
+// Whether no voxel within Chebyshev distance `window` of (i, j, k) in a grid of `size` beats
+// it (beats(a, b, c) for a voxel inside the grid). Shells of growing radius, so most voxels
+// are rejected by their first neighbours, and only each shell's surface is visited.
+template <typename Beats>
+bool is_window_max(long i, long j, long k, int window, std::array<std::size_t, 3> size, Beats beats) {
+  const long nx = long(size[0]), ny = long(size[1]), nz = long(size[2]);
+  for (long r = 1; r <= window; ++r) {
+    const long i0 = std::max(0L, i - r), i1 = std::min(nx - 1, i + r);
+    const long j0 = std::max(0L, j - r), j1 = std::min(ny - 1, j + r);
+    for (long c = std::max(0L, k - r); c <= std::min(nz - 1, k + r); ++c)
+      for (long b = j0; b <= j1; ++b) {
+        if (std::labs(c - k) == r || std::labs(b - j) == r) {
+          for (long a = i0; a <= i1; ++a)
+            if (beats(a, b, c)) return false;
+        } else {
+          if (i - r >= 0 && beats(i - r, b, c)) return false;
+          if (i + r < nx && beats(i + r, b, c)) return false;
+        }
+      }
+  }
+  return true;
+}
+
 // Mean of the ideal blurred ball over the ball itself: the noiseless correlation peak.
 double ideal_peak(double radius, double sigma) {
   constexpr int kSteps = 400;
@@ -708,13 +731,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     const std::size_t f = layout.factor, bx = layout.bx, by = layout.by, bz = layout.bz;
     const int window = std::max(1, static_cast<int>(std::lround(params.marker_min_distance * 2 * mask_radius)));
     const int binned_window = std::max(1, static_cast<int>(std::lround(double(window) / double(f))));
-    auto beats = [&](long i, long j, long k, float value, long di, long dj, long dk) {
-      const long a = i + di, b = j + dj, q = k + dk;
-      if (a < 0 || b < 0 || q < 0 || a >= long(bx) || b >= long(by) || q >= long(bz)) return false;
-      const float w = c.binned(std::size_t(a), std::size_t(b), std::size_t(q));
-      return w > value || (w == value && (std::size_t(q) * by + std::size_t(b)) * bx + std::size_t(a) <
-                                             (std::size_t(k) * by + std::size_t(j)) * bx + std::size_t(i));
-    };
+
     // A binned maximum's full-grid voxel: the vertex of the parabola through it and its two
     // neighbours along each axis (the correlation is smooth over a bin), rounded.
     auto refine = [&](std::size_t i, std::size_t j, std::size_t k, sweep::Centre& centre) {
@@ -742,18 +759,12 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
         for (std::size_t i = 0; i < bx; ++i) {
           const float value = c.binned(i, j, k);
           if (value <= mt) continue;
-          bool is_max = true;
-          for (int r = 1; r <= binned_window && is_max; ++r)  // growing shells: cheap rejection first
-            for (long dk = -r; dk <= r && is_max; ++dk)
-              for (long dj = -r; dj <= r && is_max; ++dj)
-                for (long di = -r; di <= r; ++di) {
-                  if (std::max({std::labs(di), std::labs(dj), std::labs(dk)}) != r) continue;
-                  if (beats(long(i), long(j), long(k), value, di, dj, dk)) {
-                    is_max = false;
-                    break;
-                  }
-                }
-          if (!is_max) continue;
+          const std::size_t own = (k * by + j) * bx + i;
+          auto beats = [&](long a, long b, long q) {
+            const float w = c.binned(std::size_t(a), std::size_t(b), std::size_t(q));
+            return w > value || (w == value && (std::size_t(q) * by + std::size_t(b)) * bx + std::size_t(a) < own);
+          };
+          if (!is_window_max(long(i), long(j), long(k), binned_window, {bx, by, bz}, beats)) continue;
           sweep::Centre centre;
           const std::size_t p = refine(i, j, k, centre);
           if (map[p] != 0) per_slice[k].push_back({value, static_cast<std::uint32_t>(p), centre});
@@ -773,11 +784,6 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     // The integer map has plateaus, and another particle's slope passes through the same value
     // within the window, so an index tie rule could leave a plateau without a winner: every
     // voxel of a plateau is a candidate, and the rule below keeps one per particle.
-    auto beats_in_map = [&](long i, long j, long k, std::uint16_t value, long di, long dj, long dk) {
-      const long a = i + di, b = j + dj, q = k + dk;
-      if (a < 0 || b < 0 || q < 0 || a >= long(nx) || b >= long(ny) || q >= long(nz)) return false;
-      return map[volume.index(a, b, q)] > value;
-    };
     for (auto& slice : per_slice) slice.clear();
 #pragma omp parallel for schedule(dynamic, 1)
     for (std::size_t k = 0; k < nz; ++k) {
@@ -786,18 +792,10 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
           const std::size_t p = volume.index(i, j, k);
           const std::uint16_t value = map[p];
           if (value < min_depth2) continue;
-          bool is_max = true;
-          for (int r = 1; r <= window && is_max; ++r)
-            for (long dk = -r; dk <= r && is_max; ++dk)
-              for (long dj = -r; dj <= r && is_max; ++dj)
-                for (long di = -r; di <= r; ++di) {
-                  if (std::max({std::labs(di), std::labs(dj), std::labs(dk)}) != r) continue;
-                  if (beats_in_map(long(i), long(j), long(k), value, di, dj, dk)) {
-                    is_max = false;
-                    break;
-                  }
-                }
-          if (!is_max) continue;
+          auto beats = [&](long a, long b, long q) {
+            return map[volume.index(std::size_t(a), std::size_t(b), std::size_t(q))] > value;
+          };
+          if (!is_window_max(long(i), long(j), long(k), window, volume.dims, beats)) continue;
           const float correlation = c.at(i, j, k);  // (interpolated: only for the few maxima)
           if (correlation > mt)
             per_slice[k].push_back({correlation, static_cast<std::uint32_t>(p),
