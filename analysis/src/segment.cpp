@@ -1061,31 +1061,51 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
 #pragma omp parallel
   {
     std::vector<Sums> local(nl);
+    // Row by row, in runs of one label word: the sums of a run are added to its label once.
 #pragma omp for schedule(static) nowait
     for (std::size_t k = 0; k < nz; ++k)
-      for (std::size_t j = 0; j < ny; ++j)
-        for (std::size_t i = 0; i < nx; ++i) {
-          const std::size_t p = volume.index(i, j, k);
-          const std::int32_t raw = labels[p];
-          if (!raw || raw == kContested) continue;
+      for (std::size_t j = 0; j < ny; ++j) {
+        const std::size_t row = volume.index(0, j, k);
+        const std::int32_t* lab = labels.data() + row;
+        const float* grey = volume.data.data() + row;
+        const std::uint16_t* fore = map.data() + row;
+        const double base = bg + face_background[k];
+        for (std::size_t i = 0; i < nx;) {
+          const std::int32_t raw = lab[i];
+          if (!raw || raw == kContested) {
+            ++i;
+            continue;
+          }
           const std::int32_t l = std::abs(raw);
-          Sums& s = local[l];
-          const double w = raw < 0 ? contrast
-                                   : volume.data[p] - bg - face_background[k] -
-                                         (is_near_vanes[k] ? vane_background(double(i), double(j), double(k)) : 0.0);
-          s.w += w, s.wx += w * double(i), s.wy += w * double(j), s.wz += w * double(k);
-          if (!map[p]) continue;  // band voxels: grey only
-          ++s.count;
-          auto exposed = [&](std::size_t q) {
-            return !map[q] || std::abs(labels[q]) != l;
-          };  // fg labels are never kContested
-          s.faces += (i == 0 || exposed(p - 1)) + (i + 1 == nx || exposed(p + 1)) +
-                     (j == 0 || exposed(p - nx)) + (j + 1 == ny || exposed(p + nx)) +
-                     (k == 0 || exposed(p - nx * ny)) + (k + 1 == nz || exposed(p + nx * ny));
-          const std::int32_t c[3] = {std::int32_t(i), std::int32_t(j), std::int32_t(k)};
-          for (int a = 0; a < 3; ++a)
-            s.box[a] = std::min(s.box[a], c[a]), s.box[a + 3] = std::max(s.box[a + 3], c[a]);
+          double w_sum = 0, wi_sum = 0;
+          std::int64_t count = 0, faces = 0;
+          std::size_t first_fore = nx, last_fore = 0;
+          std::size_t e = i;
+          for (; e < nx && lab[e] == raw; ++e) {
+            const double w = raw < 0 ? contrast
+                                     : grey[e] - base -
+                                           (is_near_vanes[k] ? vane_background(double(e), double(j), double(k)) : 0.0);
+            w_sum += w, wi_sum += w * double(e);
+            if (!fore[e]) continue;  // band voxels: grey only
+            ++count;
+            first_fore = std::min(first_fore, e), last_fore = e;
+            const std::size_t p = row + e;
+            auto exposed = [&](std::size_t q) { return !map[q] || std::abs(labels[q]) != l; };  // fg labels are never kContested
+            faces += (e == 0 || exposed(p - 1)) + (e + 1 == nx || exposed(p + 1)) + (j == 0 || exposed(p - nx)) +
+                     (j + 1 == ny || exposed(p + nx)) + (k == 0 || exposed(p - nx * ny)) +
+                     (k + 1 == nz || exposed(p + nx * ny));
+          }
+          Sums& s = local[std::size_t(l)];
+          s.w += w_sum, s.wx += wi_sum, s.wy += w_sum * double(j), s.wz += w_sum * double(k);
+          if (count > 0) {
+            s.count += count, s.faces += faces;
+            const std::int32_t lo[3] = {std::int32_t(first_fore), std::int32_t(j), std::int32_t(k)};
+            const std::int32_t hi[3] = {std::int32_t(last_fore), std::int32_t(j), std::int32_t(k)};
+            for (int a = 0; a < 3; ++a) s.box[a] = std::min(s.box[a], lo[a]), s.box[a + 3] = std::max(s.box[a + 3], hi[a]);
+          }
+          i = e;
         }
+      }
 #pragma omp critical
     for (std::size_t l = 0; l < nl; ++l) {
       Sums& s = sums[l];
