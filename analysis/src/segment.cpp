@@ -706,8 +706,9 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   }
 
   // 3. Markers: local maxima of the correlation with the ideal ball (the mask) above half its
-  //    ideal peak, inside the foreground, at least marker_min_distance apart. Ties on plateaus
-  //    go to the lower linear index, so exactly one voxel of a plateau wins.
+  //    ideal peak, inside the foreground, at least marker_min_distance apart, searched on the
+  //    binned grid. Ties on plateaus go to the lower linear index, so exactly one voxel of a
+  //    plateau wins.
   struct Candidate {
     float value;
     std::uint32_t p;
@@ -807,8 +808,8 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     clock.mark("distance maxima");
   }
 
-  // 5. Marker-based watershed on -distance (priority flood, 6-connected, FIFO within a level,
-  //    so the result depends on nothing but the data).
+  // 5. Marker-based watershed on -distance (priority flood, 6-connected, front by front within
+  //    a level, so the result depends on nothing but the data).
   // One marker per particle whatever its size: a particle much wider than the mask has a flat
   // correlation that peaks wherever the noise puts it. A candidate lies in a stronger marker's
   // particle when it is within the larger of their distances to the background (two particles

@@ -1,9 +1,10 @@
 // The segmentation's sweeps over a voxel grid (6-connected), parallel and deterministic: the
-// marker flood of the watershed, the hole fill's reach from the border and the grey band grown
-// around the labels. The flood and the band run front by front; within a front the threads
-// claim voxels with atomic compare-exchange, and a voxel claimed twice in one front is decided
-// by a rule that does not depend on the order of the claims, so the result is the same for any
-// number of threads (test: segment_details_test, labels for 1 and 2 threads).
+// marker flood of the watershed, the hole fill (background not connected to the border) and
+// the grey band grown around the labels. The flood and the band run front by front; within a
+// front the threads claim voxels with atomic compare-exchange, and a voxel claimed twice in one
+// front is decided by a rule that does not depend on the order of the claims; the hole fill
+// joins sets. So the result is the same for any number of threads (test:
+// segment_details_test, labels for 1, 2 and 3 threads).
 #pragma once
 
 #include <array>
@@ -40,12 +41,12 @@ std::unique_ptr<void, BlockFree> huge_block(std::size_t bytes);
 // Marker-based priority flood (the watershed). On entry a foreground voxel not yet reached holds
 // -1 - level (level 0 is flooded first), the background 0, and nothing else is touched;
 // distance2 is the map the levels come from (level = level_count.size() - 1 - distance2, 0 on
-// the background). Seed s (a foreground voxel) gets label first_label + s and starts at its own level.
-// Levels are flooded in order; within a level, front by front from the voxels already reached:
-// a voxel goes to the first front that reaches it, and among the labels reaching it in that
-// front to the one whose seed centre (seed_centres[s], sub-voxel) is nearest (then the smallest
-// label). A voxel reached from a higher level waits for its own; one of a lower
-// (or the same) level is flooded in the current one.
+// the background). Seed s (a foreground voxel) gets label first_label + s and starts at its
+// own level. Levels are flooded in order; within a level, front by front from the voxels
+// already reached: a voxel goes to the first front that reaches it, and among the labels
+// reaching it in that front to the one whose seed centre (seed_centres[s], sub-voxel) is
+// nearest (then the smallest label). A voxel reached from a higher level waits for its own;
+// one of a lower (or the same) level is flooded in the current one.
 void flood_markers(std::span<std::int32_t> labels, std::span<const std::uint16_t> distance2, Grid grid,
                    std::span<const std::uint32_t> seeds, std::span<const Centre> seed_centres,
                    std::int32_t first_label, std::span<const std::size_t> level_count);
