@@ -373,6 +373,24 @@ std::vector<std::uint32_t> holes(std::span<const std::uint16_t> map, Grid grid) 
   return hole_voxels;
 }
 
+namespace {
+
+// The grey band's words: label l of a voxel reached in a layer of word range 0, 1 or 2, and back.
+std::int32_t band_word(int range, std::int32_t l) {
+  return range == 0 ? -l : range == 1 ? -(l + kMaxLabel) : l + kMaxLabel;
+}
+bool is_in_range(int range, std::int32_t w) {
+  if (range == 0) return w < 0 && w > -kMaxLabel;
+  if (range == 1) return w < -kMaxLabel && w != kContested;
+  return w > kMaxLabel;
+}
+std::int32_t band_label(std::int32_t w) {  // also the identity on 0 and foreground labels
+  const std::int32_t m = w < 0 ? -w : w;
+  return m > kMaxLabel ? m - kMaxLabel : m;
+}
+
+}  // namespace
+
 void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> map, Grid grid, int layers) {
   const int threads = thread_count();  // at most; the team may be smaller
   Front front(threads), next(threads);
@@ -394,22 +412,30 @@ void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> ma
                                (k > 0 && !map[p - plane]) || (k + 1 < grid.nz && !map[p + plane]);
           if (surface) front.lists[t].push_back(p);
         }
-    // Within a layer a newly reached voxel holds -label; a second, different label makes it
-    // contested. Foreground and earlier layers hold positive labels: left alone.
+    // Within a layer a newly reached voxel holds its label in the layer's own word range, and a
+    // second, different label makes it contested. Three ranges in turn, -l, -(l + kMaxLabel)
+    // and l + kMaxLabel, beside the foreground's l: a front voxel's neighbours lie in its own
+    // layer, the one before or the one after (or in the foreground), so a word in the current
+    // layer's range was claimed in this layer, and no layer's words need rewriting before the
+    // next (rewriting them, voxel by voxel, waited on memory for each). One pass at the end
+    // turns them all into labels.
     for (int layer = 0; layer < layers; ++layer) {
       sync->arrive_and_wait();
+      const int range = layer % 3;
       front.sweep(labels.data(), grid, t, team, *sync, [&](std::uint32_t p) {
-        const std::int32_t l = labels[p];
+        const std::int32_t own = labels[p];
+        if (own == kContested) return;  // contested after it was reached
+        const std::int32_t l = band_label(own), claim = band_word(range, l);
         for_each_face_neighbour(p, grid, [&](std::uint32_t q) {
           std::atomic_ref<std::int32_t> word(labels[q]);
           std::int32_t w = word.load(std::memory_order_relaxed);
           for (;;) {
             if (w == 0) {
-              if (!word.compare_exchange_weak(w, -l, std::memory_order_relaxed)) continue;
+              if (!word.compare_exchange_weak(w, claim, std::memory_order_relaxed)) continue;
               next.lists[t].push_back(q);
               return;
             }
-            if (w < 0 && w != kContested && w != -l) {
+            if (w != claim && is_in_range(range, w)) {
               if (!word.compare_exchange_weak(w, kContested, std::memory_order_relaxed)) continue;
             }
             return;
@@ -417,11 +443,12 @@ void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> ma
         });
       });
       front.lists[t].clear();
-      for (auto q : next.lists[t])
-        if (labels[q] != kContested) labels[q] = -labels[q], front.lists[t].push_back(q);
-      next.lists[t].clear();
+      front.lists[t].swap(next.lists[t]);
     }
   }
+#pragma omp parallel for schedule(static)
+  for (std::size_t p = 0; p < labels.size(); ++p)
+    if (labels[p] != kContested) labels[p] = band_label(labels[p]);
 }
 
 }  // namespace vmst::analysis::sweep

@@ -57,8 +57,8 @@ std::vector<std::uint32_t> holes(std::span<const std::uint16_t> map, Grid grid);
 
 // Grey band: each positive label grows `layers` voxels into the background (label 0, where
 // map is 0), one layer at a time from the label surfaces; a voxel reached by two labels in the
-// same layer becomes kContested, given to neither. Negative words other than those of the
-// band's own layer are left alone.
+// same layer becomes kContested, given to neither. On entry the only negative word is
+// kContested (left alone).
 void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> map, Grid grid, int layers);
 
 }  // namespace vmst::analysis::sweep
