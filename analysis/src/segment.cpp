@@ -1,22 +1,21 @@
 // Segmentation pipeline. Memory plan (bytes per voxel beyond the input): the binary/distance
-// map 2 (uint16) and one scratch block of max(FFT buffer, labels) ~4.6 (the padded FFT volume)
-// that holds in turn the smoothed image, the hole fill's queue, the FFT buffer and the labels;
-// then the watershed's buckets, 4 per foreground voxel at most, filled and freed level by level.
+// map 2 (uint16) and one scratch block of 4 that holds in turn the smoothed image, the binned
+// FFT buffer (~0.6) and the labels; the hole fill's background runs (12 bytes a run, ~0.2 for
+// a packing); the watershed's voxels sorted by level, 4 per foreground voxel.
 #include "vmst/analysis/segment.h"
 
 #include <fftw3.h>
-#ifdef __linux__
-#include <sys/mman.h>
-#endif
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <memory>
 #include <mutex>
 #include <new>
 #include <numbers>
+#include <optional>
 #include <span>
 #include <stdexcept>
 #include <vector>
@@ -34,7 +33,26 @@ namespace {
 constexpr std::uint16_t kInside = 65535;  // foreground before the distance transform
 constexpr std::uint16_t kMaxDistance2 = 65534;
 using sweep::kContested;
-using sweep::kNotForeground;
+
+// Marks the end of each stage with the process's CPU time since the last mark.
+class StageClock {
+ public:
+  explicit StageClock(std::vector<Segmentation::Stage>& stages) : stages_(stages), last_(now()) {}
+  void mark(const char* name) {
+    const double t = now();
+    stages_.push_back({name, t - last_});
+    last_ = t;
+  }
+
+ private:
+  static double now() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+  }
+  std::vector<Segmentation::Stage>& stages_;
+  double last_;
+};
 
 std::string join(const std::vector<std::string>& problems) {
   std::string text;
@@ -287,6 +305,29 @@ std::pair<double, double> estimate_levels(const float* image, std::array<std::si
   return {mode(0, split), mode(split + 1, kBins - 1)};
 }
 
+// Whether no voxel within Chebyshev distance `window` of (i, j, k) in a grid of `size` beats
+// it (beats(a, b, c) for a voxel inside the grid). Shells of growing radius, so most voxels
+// are rejected by their first neighbours, and only each shell's surface is visited.
+template <typename Beats>
+bool is_window_max(long i, long j, long k, int window, std::array<std::size_t, 3> size, Beats beats) {
+  const long nx = long(size[0]), ny = long(size[1]), nz = long(size[2]);
+  for (long r = 1; r <= window; ++r) {
+    const long i0 = std::max(0L, i - r), i1 = std::min(nx - 1, i + r);
+    const long j0 = std::max(0L, j - r), j1 = std::min(ny - 1, j + r);
+    for (long c = std::max(0L, k - r); c <= std::min(nz - 1, k + r); ++c)
+      for (long b = j0; b <= j1; ++b) {
+        if (std::labs(c - k) == r || std::labs(b - j) == r) {
+          for (long a = i0; a <= i1; ++a)
+            if (beats(a, b, c)) return false;
+        } else {
+          if (i - r >= 0 && beats(i - r, b, c)) return false;
+          if (i + r < nx && beats(i + r, b, c)) return false;
+        }
+      }
+  }
+  return true;
+}
+
 // Mean of the ideal blurred ball over the ball itself: the noiseless correlation peak.
 double ideal_peak(double radius, double sigma) {
   constexpr int kSteps = 400;
@@ -307,23 +348,6 @@ std::size_t good_fft_size(std::size_t n) {
   }
 }
 
-// Volume-sized blocks on 2 MB boundaries, advised as transparent huge pages: on this VM a
-// fresh 4 kB page cost ~15 us at first touch, and the floods' random reads miss the TLB less.
-struct BlockFree {
-  void operator()(void* p) const { std::free(p); }
-};
-
-std::unique_ptr<void, BlockFree> huge_block(std::size_t bytes) {
-  constexpr std::size_t kHuge = std::size_t(2) << 20;
-  bytes = (bytes + kHuge - 1) / kHuge * kHuge;
-  std::unique_ptr<void, BlockFree> block(std::aligned_alloc(kHuge, bytes));
-  if (!block) throw std::bad_alloc();
-#ifdef __linux__
-  madvise(block.get(), bytes, MADV_HUGEPAGE);  // advice only: without it, ordinary pages
-#endif
-  return block;
-}
-
 // FFTW's planner is process-wide state; planning is serialized once per process.
 void make_planner_thread_safe() {
   static std::once_flag once;
@@ -333,37 +357,69 @@ void make_planner_thread_safe() {
   });
 }
 
-// The padded, in-place real-to-complex layout of the correlation: padding >= the ball radius,
-// x rows of `row` floats.
+// The correlation is taken on the image binned by `factor` per axis: a ball of the mask's
+// size is smooth on that scale (beads ~14 voxels across; the correlation of a blurred ball
+// with a ball falls off over a radius), and the FFTs and the maxima search cost 1/8 of the full
+// grid's. Masks below kBinnedMinRadius voxels are correlated on the full grid.
+constexpr double kBinnedMinRadius = 4.0;
+
+// The padded, in-place real-to-complex layout of the correlation on the binned grid (bx, by,
+// bz voxels): padding >= the binned ball radius, x rows of `row` floats.
 struct CorrelationLayout {
+  std::size_t factor = 1;
+  std::size_t bx = 0, by = 0, bz = 0;
   std::size_t nxp = 0, nyp = 0, nzp = 0, row = 0;
   std::size_t floats() const { return row * nyp * nzp; }
 };
 
 CorrelationLayout correlation_layout(std::array<std::size_t, 3> dims, double radius) {
-  const std::size_t pad = static_cast<std::size_t>(std::ceil(radius)) + 2;
   CorrelationLayout l;
-  l.nxp = good_fft_size(dims[0] + pad), l.nyp = good_fft_size(dims[1] + pad), l.nzp = good_fft_size(dims[2] + pad);
+  l.factor = radius >= kBinnedMinRadius ? 2 : 1;
+  l.bx = (dims[0] + l.factor - 1) / l.factor, l.by = (dims[1] + l.factor - 1) / l.factor,
+  l.bz = (dims[2] + l.factor - 1) / l.factor;
+  const std::size_t pad = static_cast<std::size_t>(std::ceil(radius / double(l.factor))) + 2;
+  l.nxp = good_fft_size(l.bx + pad), l.nyp = good_fft_size(l.by + pad), l.nzp = good_fft_size(l.bz + pad);
   l.row = 2 * (l.nxp / 2 + 1);
   return l;
 }
 
-// Correlation of `image` with a ball of radius `radius` voxels normalized to unit mean,
-// by real-to-complex FFT in `buf` (layout.floats() of them). The ball's transform is analytic
-// (a band-limited ball), so no kernel array is stored.
+// Correlation of `image` with a ball of radius `radius` voxels normalized to unit mean, on the
+// binned grid, by real-to-complex FFT in `buf` (layout.floats() of them). The ball's transform
+// is analytic (a band-limited ball), so no kernel array is stored.
 struct Correlation {
   const float* data = nullptr;
-  std::size_t row = 0, nyp = 0;
-  float at(std::size_t i, std::size_t j, std::size_t k) const { return data[(k * nyp + j) * row + i]; }
+  std::size_t row = 0, nyp = 0, factor = 1;
+  // On the binned grid (binned voxel I holds full voxels factor I .. factor I + factor - 1).
+  float binned(std::size_t i, std::size_t j, std::size_t k) const { return data[(k * nyp + j) * row + i]; }
+  // At a full-grid voxel: trilinear between the binned voxels' centres.
+  float at(std::size_t i, std::size_t j, std::size_t k) const {
+    if (factor == 1) return binned(i, j, k);
+    const double shift = 0.5 * double(factor - 1), scale = 1.0 / double(factor);
+    std::size_t b[3];
+    double w[3];
+    const std::size_t c[3] = {i, j, k};
+    for (int a = 0; a < 3; ++a) {
+      const double u = std::max(0.0, (double(c[a]) - shift) * scale);
+      b[a] = static_cast<std::size_t>(u), w[a] = u - double(b[a]);
+    }
+    double sum = 0;
+    for (int dk = 0; dk < 2; ++dk)
+      for (int dj = 0; dj < 2; ++dj)
+        for (int di = 0; di < 2; ++di)
+          sum += (di ? w[0] : 1 - w[0]) * (dj ? w[1] : 1 - w[1]) * (dk ? w[2] : 1 - w[2]) *
+                 binned(b[0] + std::size_t(di), b[1] + std::size_t(dj), b[2] + std::size_t(dk));
+    return static_cast<float>(sum);
+  }
 };
 
 Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, const CorrelationLayout& layout,
                                 float* buf, double radius, float pad_value, int threads,
                                 std::span<const std::uint32_t> overwrite = {}, float overwrite_value = 0.0f) {
   const auto [nx, ny, nz] = volume.dims;
-  const std::size_t nxp = layout.nxp, nyp = layout.nyp, nzp = layout.nzp, row = layout.row;
+  const std::size_t nxp = layout.nxp, nyp = layout.nyp, nzp = layout.nzp, row = layout.row, f = layout.factor;
+  radius /= double(f);
   Correlation c;
-  c.data = buf, c.row = row, c.nyp = nyp;
+  c.data = buf, c.row = row, c.nyp = nyp, c.factor = f;
   make_planner_thread_safe();
   fftwf_plan_with_nthreads(threads);
   auto* spectrum = reinterpret_cast<fftwf_complex*>(buf);
@@ -371,24 +427,49 @@ Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, co
   fftwf_plan backward = fftwf_plan_dft_c2r_3d(int(nzp), int(nyp), int(nxp), spectrum, buf, FFTW_ESTIMATE);
   if (!forward || !backward) throw std::runtime_error("segment: FFTW could not plan the correlation");
 
-  // Image at the origin, padding (>= the ball radius) and voxels outside the sample
-  // filled with background, so the circular correlation never mixes opposite faces.
-#pragma omp parallel for schedule(static)
-  for (std::size_t k = 0; k < nzp; ++k)
-    for (std::size_t j = 0; j < nyp; ++j) {
-      float* dst = buf + (k * nyp + j) * row;
-      if (k >= rows.k_begin && k < rows.k_end && j < ny) {
-        std::memcpy(dst, volume.data.data() + volume.index(0, j, k), nx * sizeof(float));
-        std::fill(dst, dst + rows.begin[j], pad_value);
-        std::fill(dst + rows.end[j], dst + row, pad_value);
-        if (const auto* cut = rows.vane_runs(k, j))
-          for (const auto& r : *cut) std::fill(dst + r.first, dst + r.second, pad_value);
-      } else {
-        std::fill(dst, dst + row, pad_value);
+  // The binned image at the origin; padding (>= the ball radius) and voxels outside the sample
+  // filled with background, so the circular correlation never mixes opposite faces, and the
+  // `overwrite` voxels (sorted) with overwrite_value.
+  const float mean = 1.0f / float(f * f * f);
+#pragma omp parallel
+  {
+    std::vector<float> line(layout.bx * f);
+#pragma omp for schedule(static)
+    for (std::size_t kb = 0; kb < nzp; ++kb)
+      for (std::size_t jb = 0; jb < nyp; ++jb) {
+        float* dst = buf + (kb * nyp + jb) * row;
+        if (kb >= layout.bz || jb >= layout.by) {
+          std::fill(dst, dst + row, pad_value);
+          continue;
+        }
+        std::fill(dst, dst + layout.bx, 0.0f);
+        for (std::size_t dk = 0; dk < f; ++dk)
+          for (std::size_t dj = 0; dj < f; ++dj) {
+            const std::size_t k = f * kb + dk, j = f * jb + dj;
+            std::fill(line.begin(), line.end(), pad_value);
+            if (k >= rows.k_begin && k < rows.k_end && j < ny) {
+              const float* src = volume.data.data() + volume.index(0, j, k);
+              std::copy(src + rows.begin[j], src + rows.end[j], line.begin() + std::ptrdiff_t(rows.begin[j]));
+              if (const auto* cut = rows.vane_runs(k, j))
+                for (const auto& r : *cut) std::fill(line.begin() + std::ptrdiff_t(r.first), line.begin() + std::ptrdiff_t(r.second), pad_value);
+            }
+            if (k < nz && j < ny) {
+              const std::uint32_t first = std::uint32_t(volume.index(0, j, k));
+              for (auto it = std::lower_bound(overwrite.begin(), overwrite.end(), first);
+                   it != overwrite.end() && *it < first + nx; ++it)
+                line[*it - first] = overwrite_value;
+            }
+            if (f == 1) {
+              std::copy(line.begin(), line.end(), dst);
+            } else {
+              for (std::size_t i = 0; i < layout.bx; ++i) dst[i] += line[2 * i] + line[2 * i + 1];
+            }
+          }
+        if (f > 1)
+          for (std::size_t i = 0; i < layout.bx; ++i) dst[i] *= mean;
+        std::fill(dst + layout.bx, dst + row, pad_value);
       }
-    }
-  const std::size_t nxv = volume.dims[0], nyv = volume.dims[1];
-  for (auto p : overwrite) buf[((p / (nxv * nyv)) * nyp + (p / nxv) % nyv) * row + p % nxv] = overwrite_value;
+  }
   fftwf_execute(forward);
   const std::size_t nxh = nxp / 2 + 1;
   const double norm = 1.0 / (double(nxp) * nyp * nzp);
@@ -415,9 +496,9 @@ Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, co
         const double u = std::sqrt(kx * kx + ky * ky + kz * kz) * radius / dx;
         const std::size_t t = std::min(kTable - 1, static_cast<std::size_t>(u));
         const float w = static_cast<float>(u - double(t));
-        const float f = ball_table[t] + w * (ball_table[t + 1] - ball_table[t]);
-        line[i][0] *= f;
-        line[i][1] *= f;
+        const float ball = ball_table[t] + w * (ball_table[t + 1] - ball_table[t]);
+        line[i][0] *= ball;
+        line[i][1] *= ball;
       }
     }
   }
@@ -427,60 +508,46 @@ Correlation correlate_with_ball(const Volume& volume, const SampleRows& rows, co
   return c;
 }
 
-// Lower envelope along one contiguous line, in place: f[q] <- min_p (q - p)^2 + f[p], with
-// background (0) beyond both ends. Only the foreground run holding q matters (a site beyond a
-// background voxel b is farther than b itself), so each run is solved alone between its two
-// background sites (Felzenszwalb-Huttenlocher), and background voxels cost nothing.
-struct EnvelopeScratch {
-  std::vector<double> f, z;
-  std::vector<long> v;
-  explicit EnvelopeScratch(std::size_t n) : f(n + 2), z(n + 3), v(n + 2) {}
-};
-
-void lower_envelope(std::uint16_t* line, std::size_t n, EnvelopeScratch& s) {
-  for (std::size_t a = 0; a < n;) {
-    if (!line[a]) {
-      ++a;
-      continue;
-    }
-    std::size_t b = a;
-    while (b < n && line[b]) ++b;
-    // Sites a - 1 .. b at local positions 0 .. m - 1 (background at both ends).
-    const long m = long(b - a) + 2;
-    s.f[0] = 0, s.f[std::size_t(m - 1)] = 0;
-    for (std::size_t q = a; q < b; ++q) s.f[q - a + 1] = line[q];
-    int k = 0;
-    s.v[0] = 0, s.z[0] = -1e300, s.z[1] = 1e300;
-    for (long q = 1; q < m; ++q) {
-      const double fq = s.f[std::size_t(q)] + double(q) * double(q);
-      double x;
-      for (;;) {
-        const long p = s.v[std::size_t(k)];
-        x = (fq - (s.f[std::size_t(p)] + double(p) * double(p))) / (2.0 * double(q - p));
-        if (x <= s.z[std::size_t(k)] && k > 0) {
-          --k;
-          continue;
-        }
-        break;
+// One pass of the separable squared distance across rows: in is a block of n rows of nx
+// values (the rows one step apart along the pass's axis), row r of out (at r * out_stride)
+// = min over rows r' of
+// in[r'] + (r - r')^2, with background beyond both ends. Only rows with (r - r')^2 below
+// out's upper bound in[r] can win, and the squared distances are capped at kMaxDistance2 <
+// 256^2, so row r needs only its neighbours within R_r = ceil(sqrt(max_i in[r][i])) <= 256
+// (about the largest bead radius): a few whole-row minima, vectorized along the rows. (The
+// lower-envelope transform it replaced is O(n) per line but spent ~15 ns a voxel in branches
+// and divisions.)
+void distance_pass(const std::uint16_t* in, std::uint16_t* out, std::size_t out_stride, std::size_t n,
+                   std::size_t nx, std::uint32_t* acc) {
+  for (std::size_t r = 0; r < n; ++r) {
+    const std::uint16_t* own = in + r * nx;
+    std::uint16_t top = 0;
+    for (std::size_t i = 0; i < nx; ++i) top = std::max(top, own[i]);
+    std::size_t reach = 0;
+    while (reach * reach < top) ++reach;
+    // Beyond the ends: the nearest outside row, at r + 1 and n - r.
+    const std::uint32_t edge = std::uint32_t(std::min((r + 1) * (r + 1), (n - r) * (n - r)));
+    for (std::size_t i = 0; i < nx; ++i) acc[i] = std::min<std::uint32_t>(own[i], edge);
+    for (std::size_t d = 1; d < reach; ++d) {
+      const auto d2 = std::uint32_t(d * d);
+      if (r >= d) {
+        const std::uint16_t* row = in + (r - d) * nx;
+        for (std::size_t i = 0; i < nx; ++i) acc[i] = std::min(acc[i], row[i] + d2);
       }
-      ++k;
-      s.v[std::size_t(k)] = q, s.z[std::size_t(k)] = x, s.z[std::size_t(k) + 1] = 1e300;
+      if (r + d < n) {
+        const std::uint16_t* row = in + (r + d) * nx;
+        for (std::size_t i = 0; i < nx; ++i) acc[i] = std::min(acc[i], row[i] + d2);
+      }
     }
-    k = 0;
-    for (long q = 1; q < m - 1; ++q) {
-      while (s.z[std::size_t(k) + 1] < double(q)) ++k;
-      const long p = s.v[std::size_t(k)];
-      const double d = double(q - p) * double(q - p) + s.f[std::size_t(p)];
-      line[a + std::size_t(q - 1)] = static_cast<std::uint16_t>(std::min<double>(d, kMaxDistance2));
-    }
-    a = b;
+    std::uint16_t* dst = out + r * out_stride;
+    for (std::size_t i = 0; i < nx; ++i) dst[i] = std::uint16_t(std::min<std::uint32_t>(acc[i], kMaxDistance2));
   }
 }
 
 // Squared Euclidean distance to the nearest background voxel, in place on a map where the
 // foreground holds kInside and background 0. Outside the volume counts as background.
-// Separable exact transform: 1D distances along x, then lower envelopes along y and z on
-// tiles of kTile lines gathered into contiguous scratch (strided lines miss the cache).
+// Separable and exact: 1D distances along x, then distance_pass along y (per slice) and z
+// (per xz block of one row index j), each on a contiguous copy.
 void distance_transform(std::span<std::uint16_t> map, std::array<std::size_t, 3> dims) {
   const auto [nx, ny, nz] = dims;
   // x: 1D distance by two scans.
@@ -499,29 +566,24 @@ void distance_transform(std::span<std::uint16_t> map, std::array<std::size_t, 3>
       row[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(m * m, kMaxDistance2));
     }
   }
-  constexpr std::size_t kTile = 16;
-  // Lines along an axis of length n and stride `stride`; `outer` groups of nx lines, group g
-  // starting at g * group_stride; within a group, line i starts at i (x runs fastest).
-  auto pass = [&](std::size_t n, std::size_t stride, std::size_t outer, std::size_t group_stride) {
 #pragma omp parallel
-    {
-      EnvelopeScratch scratch(n);
-      std::vector<std::uint16_t> tile(kTile * n);
+  {
+    std::vector<std::uint16_t> block(std::max(ny, nz) * nx);
+    std::vector<std::uint32_t> acc(nx);
+    // y: each slice's rows are already contiguous.
 #pragma omp for schedule(static)
-      for (std::size_t g = 0; g < outer; ++g)
-        for (std::size_t i0 = 0; i0 < nx; i0 += kTile) {
-          const std::size_t w = std::min(kTile, nx - i0);
-          std::uint16_t* base = map.data() + g * group_stride + i0;
-          for (std::size_t q = 0; q < n; ++q)
-            for (std::size_t t = 0; t < w; ++t) tile[t * n + q] = base[q * stride + t];
-          for (std::size_t t = 0; t < w; ++t) lower_envelope(tile.data() + t * n, n, scratch);
-          for (std::size_t q = 0; q < n; ++q)
-            for (std::size_t t = 0; t < w; ++t) base[q * stride + t] = tile[t * n + q];
-        }
+    for (std::size_t k = 0; k < nz; ++k) {
+      std::uint16_t* slice = map.data() + k * nx * ny;
+      std::copy_n(slice, nx * ny, block.data());
+      distance_pass(block.data(), slice, nx, ny, nx, acc.data());
     }
-  };
-  pass(ny, nx, nz, nx * ny);  // y: one group per slice
-  pass(nz, nx * ny, ny, nx);  // z: one group per row index j
+    // z: the rows of index j of every slice, gathered.
+#pragma omp for schedule(static)
+    for (std::size_t j = 0; j < ny; ++j) {
+      for (std::size_t k = 0; k < nz; ++k) std::copy_n(map.data() + (k * ny + j) * nx, nx, block.data() + k * nx);
+      distance_pass(block.data(), map.data() + j * nx, nx * ny, nz, nx, acc.data());
+    }
+  }
 }
 
 }  // namespace
@@ -592,15 +654,16 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
 #endif
 
   Segmentation out;
+  StageClock clock(out.stages);
   // 1. Smooth, estimate grey levels, binarize at the level the blurred ideal ball has on its
   //    true surface (so an isolated particle's iso-surface sits at its radius).
-  // One scratch block serves, in turn, as the smoothed image, the hole fill's queue, the FFT
-  // buffer and the label volume: each is dead before the next begins, and on this machine's
+  // One scratch block serves, in turn, as the smoothed image, the FFT buffer and the label
+  // volume: each is dead before the next begins, and on this machine's
   // VM the first touch of fresh pages cost as much CPU as the work done in them.
   const CorrelationLayout layout = correlation_layout(volume.dims, mask_radius);
-  const std::size_t scratch_bytes = std::max(layout.floats(), sweep::queue_slots(n)) * sizeof(float);
-  const auto scratch = huge_block(scratch_bytes);
-  const auto map_block = huge_block(n * sizeof(std::uint16_t));
+  const std::size_t scratch_bytes = std::max(layout.floats(), n) * sizeof(float);
+  const auto scratch = sweep::huge_block(scratch_bytes);
+  const auto map_block = sweep::huge_block(n * sizeof(std::uint16_t));
   const std::span<std::uint16_t> map(::new (map_block.get()) std::uint16_t[n], n);
   double bg = params.background, fg = params.foreground;
   {
@@ -616,10 +679,12 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       });
     }
     gaussian_blur(smooth, volume.dims, params.smoothing_sigma_voxels);
+    clock.mark("smooth");
     if (std::isnan(bg))
       std::tie(bg, fg) = estimate_levels(smooth.data(), volume.dims, rows);
     else if (std::isnan(fg))
       fg = estimate_levels(smooth.data(), volume.dims, rows).second;
+    clock.mark("levels");
     const double threshold = bg + (fg - bg) * blurred_ball_profile(radius, radius, sigma_smooth);
     out.threshold = threshold;
     const float t = static_cast<float>(threshold);
@@ -628,29 +693,26 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     for_each_outside_run(rows, volume.dims, [&](std::size_t first, std::size_t count) {
       std::fill_n(map.begin() + std::ptrdiff_t(first), count, std::uint16_t(0));
     });
+    clock.mark("binarize");
   }
 
   // 2. Holes (background not connected to the volume border) become foreground, so a hollow
   //    particle is one solid label. The hole voxels are remembered: they count as solid.
   std::vector<std::uint32_t> hole_voxels;
   if (params.fill_holes) {
-    constexpr std::uint16_t kUnvisited = 1;
-#pragma omp parallel for schedule(static)
-    for (std::size_t p = 0; p < n; ++p) map[p] = map[p] ? kInside : kUnvisited;
-    // The queue lives in the scratch block (it is dead between the smoothed image and the FFT).
-    const std::size_t slots = sweep::queue_slots(n);
-    sweep::clear_border_connected(map, grid, kUnvisited,
-                                  std::span<std::uint32_t>(::new (scratch.get()) std::uint32_t[slots], slots));
-    hole_voxels = indices_where(n, 1, [&](std::size_t p) { return map[p] == kUnvisited; });
+    hole_voxels = sweep::holes(map, grid);
     for (auto p : hole_voxels) map[p] = kInside;
+    clock.mark("hole fill");
   }
 
   // 3. Markers: local maxima of the correlation with the ideal ball (the mask) above half its
-  //    ideal peak, inside the foreground, at least marker_min_distance apart. Ties on plateaus
-  //    go to the lower linear index, so exactly one voxel of a plateau wins.
+  //    ideal peak, inside the foreground, at least marker_min_distance apart, searched on the
+  //    binned grid. Ties on plateaus go to the lower linear index, so exactly one voxel of a
+  //    plateau wins.
   struct Candidate {
     float value;
     std::uint32_t p;
+    sweep::Centre centre;  // sub-voxel, for the watershed's tie rule
   };
   std::vector<Candidate> candidates;
   {
@@ -663,38 +725,53 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     float* const buffer = ::new (scratch.get()) float[layout.floats()];
     const Correlation c = correlate_with_ball(volume, rows, layout, buffer, mask_radius, static_cast<float>(bg),
                                               threads, hole_voxels, static_cast<float>(fg));
+    clock.mark("correlation");
     const float mt = static_cast<float>(out.marker_threshold);
     // Relative to the mask, i.e. the smallest particles: two small ones in contact keep a
-    // marker each.
+    // marker each. The search runs on the binned grid.
+    const std::size_t f = layout.factor, bx = layout.bx, by = layout.by, bz = layout.bz;
     const int window = std::max(1, static_cast<int>(std::lround(params.marker_min_distance * 2 * mask_radius)));
-    auto beats = [&](long i, long j, long k, float value, std::size_t p, long di, long dj, long dk) {
-      const long a = i + di, b = j + dj, q = k + dk;
-      if (a < 0 || b < 0 || q < 0 || a >= long(nx) || b >= long(ny) || q >= long(nz)) return false;
-      const float w = c.at(a, b, q);
-      return w > value || (w == value && volume.index(a, b, q) < p);
+    const int binned_window = std::max(1, static_cast<int>(std::lround(double(window) / double(f))));
+
+    // A binned maximum's full-grid voxel: the vertex of the parabola through it and its two
+    // neighbours along each axis (the correlation is smooth over a bin), rounded.
+    auto refine = [&](std::size_t i, std::size_t j, std::size_t k, sweep::Centre& centre) {
+      const std::size_t b[3] = {i, j, k}, size[3] = {bx, by, bz}, full[3] = {nx, ny, nz};
+      std::size_t at[3];
+      for (int a = 0; a < 3; ++a) {
+        double offset = 0;
+        if (f > 1 && b[a] > 0 && b[a] + 1 < size[a]) {
+          std::size_t lo[3] = {i, j, k}, hi[3] = {i, j, k};
+          --lo[a], ++hi[a];
+          const double m = c.binned(lo[0], lo[1], lo[2]), z = c.binned(i, j, k), p = c.binned(hi[0], hi[1], hi[2]);
+          const double curvature = m - 2 * z + p;
+          if (curvature < 0) offset = std::clamp(0.5 * (m - p) / curvature, -0.5, 0.5);
+        }
+        const double x = std::clamp(double(f) * (double(b[a]) + offset) + 0.5 * double(f - 1), 0.0, double(full[a] - 1));
+        at[a] = static_cast<std::size_t>(std::lround(x));
+        centre[std::size_t(a)] = static_cast<std::int32_t>(std::lround(x * sweep::kSubvoxel));
+      }
+      return volume.index(at[0], at[1], at[2]);
     };
-    std::vector<std::vector<Candidate>> per_slice(nz);
+    std::vector<std::vector<Candidate>> per_slice(std::max(nz, bz));
 #pragma omp parallel for schedule(dynamic, 1)
-    for (std::size_t k = 0; k < nz; ++k)
-      for (std::size_t j = 0; j < ny; ++j)
-        for (std::size_t i = 0; i < nx; ++i) {
-          const std::size_t p = volume.index(i, j, k);
-          const float value = c.at(i, j, k);
-          if (value <= mt || map[p] == 0) continue;
-          bool is_max = true;
-          for (int r = 1; r <= window && is_max; ++r)  // growing shells: cheap rejection first
-            for (long dk = -r; dk <= r && is_max; ++dk)
-              for (long dj = -r; dj <= r && is_max; ++dj)
-                for (long di = -r; di <= r; ++di) {
-                  if (std::max({std::labs(di), std::labs(dj), std::labs(dk)}) != r) continue;
-                  if (beats(long(i), long(j), long(k), value, p, di, dj, dk)) {
-                    is_max = false;
-                    break;
-                  }
-                }
-          if (is_max) per_slice[k].push_back({value, static_cast<std::uint32_t>(p)});
+    for (std::size_t k = 0; k < bz; ++k)
+      for (std::size_t j = 0; j < by; ++j)
+        for (std::size_t i = 0; i < bx; ++i) {
+          const float value = c.binned(i, j, k);
+          if (value <= mt) continue;
+          const std::size_t own = (k * by + j) * bx + i;
+          auto beats = [&](long a, long b, long q) {
+            const float w = c.binned(std::size_t(a), std::size_t(b), std::size_t(q));
+            return w > value || (w == value && (std::size_t(q) * by + std::size_t(b)) * bx + std::size_t(a) < own);
+          };
+          if (!is_window_max(long(i), long(j), long(k), binned_window, {bx, by, bz}, beats)) continue;
+          sweep::Centre centre;
+          const std::size_t p = refine(i, j, k, centre);
+          if (map[p] != 0) per_slice[k].push_back({value, static_cast<std::uint32_t>(p), centre});
         }
     for (auto& s : per_slice) candidates.insert(candidates.end(), s.begin(), s.end());
+    clock.mark("correlation maxima");
 
     // 4. Distance map, and its local maxima as candidates too. A bead much smaller than its
     //    neighbour has no correlation maximum of its own: the mask centred on it takes in the
@@ -703,42 +780,36 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     //    still peaks at its centre, above the neck. Maxima shallower than half the mask radius
     //    are surface roughness, not particles.
     distance_transform(map, volume.dims);
+    clock.mark("distance map");
     const auto min_depth2 = static_cast<std::uint16_t>(std::ceil(0.25 * mask_radius * mask_radius));
     // The integer map has plateaus, and another particle's slope passes through the same value
     // within the window, so an index tie rule could leave a plateau without a winner: every
     // voxel of a plateau is a candidate, and the rule below keeps one per particle.
-    auto beats_in_map = [&](long i, long j, long k, std::uint16_t value, long di, long dj, long dk) {
-      const long a = i + di, b = j + dj, q = k + dk;
-      if (a < 0 || b < 0 || q < 0 || a >= long(nx) || b >= long(ny) || q >= long(nz)) return false;
-      return map[volume.index(a, b, q)] > value;
-    };
+    for (auto& slice : per_slice) slice.clear();
 #pragma omp parallel for schedule(dynamic, 1)
     for (std::size_t k = 0; k < nz; ++k) {
-      per_slice[k].clear();
       for (std::size_t j = 0; j < ny; ++j)
         for (std::size_t i = 0; i < nx; ++i) {
           const std::size_t p = volume.index(i, j, k);
           const std::uint16_t value = map[p];
-          if (value < min_depth2 || c.at(i, j, k) <= mt) continue;
-          bool is_max = true;
-          for (int r = 1; r <= window && is_max; ++r)
-            for (long dk = -r; dk <= r && is_max; ++dk)
-              for (long dj = -r; dj <= r && is_max; ++dj)
-                for (long di = -r; di <= r; ++di) {
-                  if (std::max({std::labs(di), std::labs(dj), std::labs(dk)}) != r) continue;
-                  if (beats_in_map(long(i), long(j), long(k), value, di, dj, dk)) {
-                    is_max = false;
-                    break;
-                  }
-                }
-          if (is_max) per_slice[k].push_back({c.at(i, j, k), static_cast<std::uint32_t>(p)});
+          if (value < min_depth2) continue;
+          auto beats = [&](long a, long b, long q) {
+            return map[volume.index(std::size_t(a), std::size_t(b), std::size_t(q))] > value;
+          };
+          if (!is_window_max(long(i), long(j), long(k), window, volume.dims, beats)) continue;
+          const float correlation = c.at(i, j, k);  // (interpolated: only for the few maxima)
+          if (correlation > mt)
+            per_slice[k].push_back({correlation, static_cast<std::uint32_t>(p),
+                                    {std::int32_t(i) * sweep::kSubvoxel, std::int32_t(j) * sweep::kSubvoxel,
+                                     std::int32_t(k) * sweep::kSubvoxel}});
         }
     }
     for (auto& s : per_slice) candidates.insert(candidates.end(), s.begin(), s.end());
+    clock.mark("distance maxima");
   }
 
-  // 5. Marker-based watershed on -distance (priority flood, 6-connected, FIFO within a level,
-  //    so the result depends on nothing but the data).
+  // 5. Marker-based watershed on -distance (priority flood, 6-connected, front by front within
+  //    a level, so the result depends on nothing but the data).
   // One marker per particle whatever its size: a particle much wider than the mask has a flat
   // correlation that peaks wherever the noise puts it. A candidate lies in a stronger marker's
   // particle when it is within the larger of their distances to the background (two particles
@@ -748,7 +819,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   // along any chord, while between two particles it falls to the neck between them. (The
   // first rule alone left markers on both sides of the centre of the largest beads, a third
   // of a radius off: split beads were most of the false positives of the widest size range.)
-  std::vector<std::uint32_t> markers;
+  std::vector<Candidate> markers;
   {
     constexpr double kChordSlack = 0.5, kChordMinimum = 2.0;  // [voxels]: the integer map's rounding
     std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
@@ -798,13 +869,18 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
               }
       if (is_inside_another) continue;
       cells[(std::size_t(ck) * cy + std::size_t(cj)) * cx + std::size_t(ci)].push_back(m.p);
-      markers.push_back(m.p);
+      markers.push_back(m);
     }
   }
-  std::sort(markers.begin(), markers.end());  // labels in scan order, as before
+  // Labels in scan order, as before.
+  std::sort(markers.begin(), markers.end(), [](const Candidate& a, const Candidate& b) { return a.p < b.p; });
+  std::vector<std::uint32_t> seeds(markers.size());
+  std::vector<sweep::Centre> seed_centres(markers.size());
+  for (std::size_t m = 0; m < markers.size(); ++m) seeds[m] = markers[m].p, seed_centres[m] = markers[m].centre;
+  clock.mark("markers");
   // While flooding, a voxel's label word holds what the flood asks of it, so each neighbour
-  // costs one random read: kNotForeground on the background, -1 - level on foreground not yet
-  // reached, the label once reached. Levels are the squared distances, highest first.
+  // costs one random read: 0 on the background, -1 - level on foreground not yet reached, the
+  // label once reached. Levels are the squared distances, highest first.
   const std::span<std::int32_t> labels(::new (scratch.get()) std::int32_t[n], n);
   std::uint16_t max_d2 = 0;
 #pragma omp parallel for schedule(static) reduction(max : max_d2)
@@ -816,15 +892,17 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
 #pragma omp for schedule(static) nowait
     for (std::size_t p = 0; p < n; ++p) {
       const std::int32_t level = std::int32_t(max_d2) - std::int32_t(map[p]);
-      labels[p] = map[p] ? -1 - level : kNotForeground;
+      labels[p] = map[p] ? -1 - level : 0;
       count[std::size_t(level)] += map[p] != 0;
     }
 #pragma omp critical
     for (std::size_t b = 0; b < count.size(); ++b) level_count[b] += count[b];
   }
-  auto is_unreached = [](std::int32_t l) { return l < 0 && l != kNotForeground; };
+  auto is_unreached = [](std::int32_t l) { return l < 0; };
   if (markers.size() >= std::size_t(sweep::kMaxLabel)) throw std::runtime_error("segment: too many markers");
-  sweep::flood_markers(labels, grid, markers, 1, level_count);
+  clock.mark("flood levels");
+  sweep::flood_markers(labels, map, grid, seeds, seed_centres, 1, level_count);
+  clock.mark("flood");
   std::int32_t next_label = std::int32_t(markers.size());
   {
     // Foreground components no marker reached (hollow shells with a weak correlation, small
@@ -851,9 +929,6 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     }
   }
   out.markers = static_cast<std::size_t>(next_label);
-#pragma omp parallel for schedule(static)
-  for (std::size_t p = 0; p < n; ++p)
-    if (labels[p] == kNotForeground) labels[p] = 0;
   // Voxels outside the container are set aside like contested ones: no band grows into them
   // and neither the grey centres nor the background level see them.
   for_each_outside_run(rows, volume.dims, [&](std::size_t first, std::size_t count) {
@@ -863,28 +938,54 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   // 6. Grey tail: each label grows band_voxels into the background, one layer at a time from
   //    the label surfaces. A voxel reached by two labels in the same layer is contested and
   //    given to neither: any tie rule would shift both centres the same way.
+  clock.mark("unmarked components");
   sweep::grow_band(labels, map, grid, params.band_voxels);
+  clock.mark("grey band");
   for (auto p : hole_voxels) labels[p] = -labels[p];  // negative: a filled hole of |label|
 
   // 7. Grey levels refined on the segmentation: background from voxels beyond every band,
-  //    foreground from voxels deep inside the binary (3 sigma from its surface). Medians of
-  //    a subsample: robust against hollow interiors and stray structures.
+  //    foreground from voxels deep inside the binary (3 sigma from its surface). Medians:
+  //    robust against hollow interiors and stray structures. Taken from fine histograms (bins
+  //    of 1/8192 of the first estimate's contrast, interpolated within the median's bin) of
+  //    every voxel in one pass, where selecting the middle of a subsample cost more than all
+  //    the counting.
   {
     const double depth = std::ceil(3.0 * sigma_smooth) + 1.0;
     const std::uint16_t deep = static_cast<std::uint16_t>(std::min(65534.0, depth * depth));
-    const std::size_t step = std::max<std::size_t>(1, n / 4000000);
-    std::vector<float> far, inner;
-    for (auto p : indices_where(n, step, [&](std::size_t q) { return !labels[q]; })) far.push_back(volume.data[p]);
-    for (auto p : indices_where(n, step, [&](std::size_t q) { return labels[q] > 0 && map[q] >= deep; }))
-      inner.push_back(volume.data[p]);
-    auto median = [](std::vector<float>& s) {
-      std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
-      return double(s[s.size() / 2]);
+    constexpr int kPerContrast = 8192, kBins = 9 * kPerContrast;  // from bg - 4 (fg - bg) to fg + 4 (fg - bg)
+    const double lo = bg - 4 * (fg - bg), bin = (fg - bg) / kPerContrast;
+    std::vector<std::uint64_t> far(kBins, 0), inner(kBins, 0);
+#pragma omp parallel
+    {
+      std::vector<std::uint32_t> own_far(kBins, 0), own_inner(kBins, 0);
+      auto bin_of = [&](float value) { return std::clamp(static_cast<int>((value - lo) / bin), 0, kBins - 1); };
+#pragma omp for schedule(static) nowait
+      for (std::size_t p = 0; p < n; ++p) {
+        if (!labels[p]) ++own_far[std::size_t(bin_of(volume.data[p]))];
+        else if (labels[p] > 0 && map[p] >= deep) ++own_inner[std::size_t(bin_of(volume.data[p]))];
+      }
+#pragma omp critical
+      for (int b = 0; b < kBins; ++b) far[std::size_t(b)] += own_far[std::size_t(b)], inner[std::size_t(b)] += own_inner[std::size_t(b)];
+    }
+    auto median = [&](const std::vector<std::uint64_t>& hist) -> std::optional<double> {
+      std::uint64_t total = 0;
+      for (auto c : hist) total += c;
+      if (total < 1000) return std::nullopt;
+      const double half = 0.5 * double(total);
+      double below = 0;
+      for (int b = 0; b < kBins; ++b) {
+        const double c = double(hist[std::size_t(b)]);
+        if (below + c >= half) return lo + (b + (half - below) / c) * bin;
+        below += c;
+      }
+      return lo + kBins * bin;
     };
-    if (std::isnan(params.background) && far.size() >= 1000) bg = median(far);
-    if (std::isnan(params.foreground) && inner.size() >= 1000) fg = median(inner);
+    const auto far_median = median(far), inner_median = median(inner);
+    if (std::isnan(params.background) && far_median) bg = *far_median;
+    if (std::isnan(params.foreground) && inner_median) fg = *inner_median;
   }
   out.background = bg, out.foreground = fg;
+  clock.mark("refined levels");
   const double contrast = fg - bg;
   // The background near a piston face is not the pores' alone: the face, blurred by the
   // imaging, adds (piston - bg) * erfc(distance / (sqrt 2 sigma)) / 2 to the first voxels of
@@ -961,31 +1062,51 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
 #pragma omp parallel
   {
     std::vector<Sums> local(nl);
+    // Row by row, in runs of one label word: the sums of a run are added to its label once.
 #pragma omp for schedule(static) nowait
     for (std::size_t k = 0; k < nz; ++k)
-      for (std::size_t j = 0; j < ny; ++j)
-        for (std::size_t i = 0; i < nx; ++i) {
-          const std::size_t p = volume.index(i, j, k);
-          const std::int32_t raw = labels[p];
-          if (!raw || raw == kContested) continue;
+      for (std::size_t j = 0; j < ny; ++j) {
+        const std::size_t row = volume.index(0, j, k);
+        const std::int32_t* lab = labels.data() + row;
+        const float* grey = volume.data.data() + row;
+        const std::uint16_t* fore = map.data() + row;
+        const double base = bg + face_background[k];
+        for (std::size_t i = 0; i < nx;) {
+          const std::int32_t raw = lab[i];
+          if (!raw || raw == kContested) {
+            ++i;
+            continue;
+          }
           const std::int32_t l = std::abs(raw);
-          Sums& s = local[l];
-          const double w = raw < 0 ? contrast
-                                   : volume.data[p] - bg - face_background[k] -
-                                         (is_near_vanes[k] ? vane_background(double(i), double(j), double(k)) : 0.0);
-          s.w += w, s.wx += w * double(i), s.wy += w * double(j), s.wz += w * double(k);
-          if (!map[p]) continue;  // band voxels: grey only
-          ++s.count;
-          auto exposed = [&](std::size_t q) {
-            return !map[q] || std::abs(labels[q]) != l;
-          };  // fg labels are never kContested
-          s.faces += (i == 0 || exposed(p - 1)) + (i + 1 == nx || exposed(p + 1)) +
-                     (j == 0 || exposed(p - nx)) + (j + 1 == ny || exposed(p + nx)) +
-                     (k == 0 || exposed(p - nx * ny)) + (k + 1 == nz || exposed(p + nx * ny));
-          const std::int32_t c[3] = {std::int32_t(i), std::int32_t(j), std::int32_t(k)};
-          for (int a = 0; a < 3; ++a)
-            s.box[a] = std::min(s.box[a], c[a]), s.box[a + 3] = std::max(s.box[a + 3], c[a]);
+          double w_sum = 0, wi_sum = 0;
+          std::int64_t count = 0, faces = 0;
+          std::size_t first_fore = nx, last_fore = 0;
+          std::size_t e = i;
+          for (; e < nx && lab[e] == raw; ++e) {
+            const double w = raw < 0 ? contrast
+                                     : grey[e] - base -
+                                           (is_near_vanes[k] ? vane_background(double(e), double(j), double(k)) : 0.0);
+            w_sum += w, wi_sum += w * double(e);
+            if (!fore[e]) continue;  // band voxels: grey only
+            ++count;
+            first_fore = std::min(first_fore, e), last_fore = e;
+            const std::size_t p = row + e;
+            auto exposed = [&](std::size_t q) { return !map[q] || std::abs(labels[q]) != l; };  // fg labels are never kContested
+            faces += (e == 0 || exposed(p - 1)) + (e + 1 == nx || exposed(p + 1)) + (j == 0 || exposed(p - nx)) +
+                     (j + 1 == ny || exposed(p + nx)) + (k == 0 || exposed(p - nx * ny)) +
+                     (k + 1 == nz || exposed(p + nx * ny));
+          }
+          Sums& s = local[std::size_t(l)];
+          s.w += w_sum, s.wx += wi_sum, s.wy += w_sum * double(j), s.wz += w_sum * double(k);
+          if (count > 0) {
+            s.count += count, s.faces += faces;
+            const std::int32_t lo[3] = {std::int32_t(first_fore), std::int32_t(j), std::int32_t(k)};
+            const std::int32_t hi[3] = {std::int32_t(last_fore), std::int32_t(j), std::int32_t(k)};
+            for (int a = 0; a < 3; ++a) s.box[a] = std::min(s.box[a], lo[a]), s.box[a + 3] = std::max(s.box[a + 3], hi[a]);
+          }
+          i = e;
         }
+      }
 #pragma omp critical
     for (std::size_t l = 0; l < nl; ++l) {
       Sums& s = sums[l];
@@ -996,6 +1117,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     }
   }
 
+  clock.mark("label sums");
   // 9. Particles, size filter (d_eq outside [min, max] x d is an artefact).
   const double voxel_volume = v * v * v;
   const double d_min = params.min_diameter * params.particle_diameter,
@@ -1038,6 +1160,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     }
     out.labels.assign(labels.begin(), labels.end());
   }
+  clock.mark("particles");
   return out;
 }
 

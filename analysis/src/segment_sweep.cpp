@@ -5,8 +5,14 @@
 #include <atomic>
 #include <barrier>
 #include <optional>
+#include <limits>
 #include <stdexcept>
+#include <new>
 #include <vector>
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -44,7 +50,6 @@ int thread_id() {
 // The sweeps wait on memory (a front's voxels lie on shells all over the volume): each fetches
 // the words of the out-of-row face neighbours of the voxel kPrefetchAhead entries ahead.
 constexpr std::size_t kPrefetchAhead = 12;
-constexpr std::size_t kQueueChunk = 4096;  // hole fill queue chunk [voxels]
 constexpr std::size_t kSerialFront = 4096;  // flood fronts smaller than this run on one thread
 template <class T>
 inline void prefetch_around(const T* data, std::uint32_t a, const Grid& g) {
@@ -101,69 +106,77 @@ struct Front {
   }
 };
 
-// Boundary voxels of the grid, slice k (all of slice 0 and nz - 1, the rim of the others).
-template <class F>
-void for_each_border_voxel(const Grid& g, std::uint32_t k, F&& f) {
-  const std::uint32_t row = g.nx, plane = g.nx * g.ny;
-  for (std::uint32_t j = 0; j < g.ny; ++j) {
-    const std::uint32_t start = k * plane + j * row;
-    if (k == 0 || k + 1 == g.nz || j == 0 || j + 1 == g.ny) {
-      for (std::uint32_t i = 0; i < g.nx; ++i) f(start + i);
-    } else {
-      f(start);
-      if (g.nx > 1) f(start + g.nx - 1);
-    }
-  }
-}
-
 }  // namespace
 
-void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const std::uint32_t> seeds,
+std::unique_ptr<void, BlockFree> huge_block(std::size_t bytes) {
+  constexpr std::size_t kHuge = std::size_t(2) << 20;
+  bytes = (std::max<std::size_t>(bytes, 1) + kHuge - 1) / kHuge * kHuge;
+  std::unique_ptr<void, BlockFree> block(std::aligned_alloc(kHuge, bytes));
+  if (!block) throw std::bad_alloc();
+#ifdef __linux__
+  madvise(block.get(), bytes, MADV_HUGEPAGE);  // advice only: without it, ordinary pages
+#endif
+  return block;
+}
+
+void flood_markers(std::span<std::int32_t> labels, std::span<const std::uint16_t> distance2, Grid grid,
+                   std::span<const std::uint32_t> seeds, std::span<const Centre> seed_centres,
                    std::int32_t first_label, std::span<const std::size_t> level_count) {
-  const std::size_t levels = level_count.size();
+  if (seed_centres.size() != seeds.size()) throw std::invalid_argument("segment: one centre per seed");
+  const std::size_t levels = level_count.size(), n = grid.size();
   // Claimed in the current front: kClaimBase + label, below every word of a voxel not yet
   // reached (-1 - level >= -65536), so the smallest label is the smallest word.
-  constexpr std::int32_t kClaimBase = kNotForeground + 1;
+  constexpr std::int32_t kClaimBase = kContested + 2;
   constexpr std::int32_t kClaimTop = kClaimBase + kMaxLabel;
   auto is_unreached = [](std::int32_t w) { return w < 0 && w > kClaimTop; };
-  auto is_claim = [](std::int32_t w) { return w > kNotForeground && w <= kClaimTop; };
+  auto is_claim = [](std::int32_t w) { return w >= kClaimBase && w <= kClaimTop; };
 
   const int threads = thread_count();  // at most; the team may be smaller
-  struct Lists {
-    std::vector<std::vector<std::uint32_t>> bucket;  // per level: voxels reached from a higher one
-    std::vector<std::uint32_t> claimed;              // claimed in this front
-  };
-  std::vector<Lists> own(static_cast<std::size_t>(threads));
-  for (auto& o : own) {
-    // Most voxels wait in the bucket of their own level: reserving those sizes avoids the
-    // doubling copies (reserved pages are only touched, so counted, when filled).
-    o.bucket.resize(levels);
-    for (std::size_t b = 0; b < levels; ++b) o.bucket[b].reserve(level_count[b]);
+  // Every level's voxels in index order, by a counting sort of the distance map. A level's
+  // first front is its voxels already labelled, found by walking its list: the walk, and so the
+  // neighbours' words, go through memory in order, where a front queued as the floods reached
+  // it jumped all over the volume and waited on memory for every voxel. The lists are sorted
+  // out window by window, consecutive levels holding at most a third of the foreground each,
+  // so they take 4/3 bytes per foreground voxel, not 4 (512^3 stays under 8 bytes a voxel).
+  auto level_of = [&](std::size_t p) { return levels - 1 - std::size_t(distance2[p]); };
+  std::size_t total = 0, largest = 0;
+  for (std::size_t b = 0; b < levels; ++b) total += level_count[b], largest = std::max(largest, level_count[b]);
+  const std::size_t budget = std::max(total / 3 + 1, largest);
+  std::vector<std::size_t> window_first{0}, start(levels + 1, 0);  // start: within the level's window
+  std::size_t window_size = 0, largest_window = 0;
+  for (std::size_t b = 0; b < levels; ++b) {
+    if (window_size > 0 && window_size + level_count[b] > budget) window_first.push_back(b), window_size = 0;
+    start[b] = window_size;
+    window_size += level_count[b];
+    largest_window = std::max(largest_window, window_size);
   }
-  for (std::size_t s = 0; s < seeds.size(); ++s) {
-    const std::uint32_t m = seeds[s];
-    own[0].bucket[std::size_t(-1 - labels[m])].push_back(m);
-    labels[m] = first_label + std::int32_t(s);
-  }
-  // The tie rule: of two labels reaching q in the same front, the one whose seed is nearer to q
-  // (then the smaller). Nearest seed splits a neck between two beads at its middle; the smaller
-  // label alone gave every tie to the bead below (labels follow the scan), and the centres of a
-  // packing rose by 0.06 voxel.
-  std::vector<std::array<std::int32_t, 3>> seed_at(seeds.size());
-  for (std::size_t s = 0; s < seeds.size(); ++s) seed_at[s] = coordinates(seeds[s], grid);
+  window_first.push_back(levels);
+  const auto by_level_block = huge_block(largest_window * sizeof(std::uint32_t));
+  const std::span<std::uint32_t> by_level(::new (by_level_block.get()) std::uint32_t[largest_window], largest_window);
+  std::vector<std::vector<std::size_t>> block_count(static_cast<std::size_t>(threads));  // per thread, per level
+  if (distance2.size() != n) throw std::invalid_argument("segment: flood needs the distance map");
+  for (std::size_t s = 0; s < seeds.size(); ++s) labels[seeds[s]] = first_label + std::int32_t(s);
+  // The tie rule: of two labels reaching q in the same front, the one whose seed centre is
+  // nearer to q (then the smaller). Nearest seed splits a neck between two beads at its middle;
+  // the smaller label alone gave every tie to the bead below (labels follow the scan), and the
+  // centres of a packing rose by 0.06 voxel. Sub-voxel centres put the split where the beads
+  // are, not where their rounded seeds are.
   auto is_nearer = [&](std::int32_t a, std::int32_t b, std::uint32_t q) {
     const auto c = coordinates(q, grid);
-    auto distance2 = [&](std::int32_t l) {
-      const auto& m = seed_at[std::size_t(l - first_label)];
-      const std::int64_t di = m[0] - c[0], dj = m[1] - c[1], dk = m[2] - c[2];
+    auto seed_distance2 = [&](std::int32_t l) {
+      const Centre& m = seed_centres[std::size_t(l - first_label)];
+      const std::int64_t di = m[0] - kSubvoxel * c[0], dj = m[1] - kSubvoxel * c[1], dk = m[2] - kSubvoxel * c[2];
       return di * di + dj * dj + dk * dk;
     };
-    const std::int64_t da = distance2(a), db = distance2(b);
+    const std::int64_t da = seed_distance2(a), db = seed_distance2(b);
     return da < db || (da == db && a < b);
   };
-  // Claims p's neighbours for p's label; the voxels claimed go to `next` (this level) or to
-  // the bucket of their own level.
-  auto flood_from = [&](std::uint32_t p, std::size_t level, Lists& mine, std::vector<std::uint32_t>& next) {
+  // Claims p's neighbours for p's label. A claimed voxel of this level or a lower one (higher
+  // distance, not reached in its own) goes to `next`, this level's next front; one of a later
+  // level keeps its label and is found in that level's list.
+  std::vector<std::vector<std::uint32_t>> claimed(static_cast<std::size_t>(threads));
+  auto flood_from = [&](std::uint32_t p, std::size_t level, std::vector<std::uint32_t>& mine,
+                        std::vector<std::uint32_t>& next) {
     const std::int32_t claim = kClaimBase + labels[p];  // p's label is final
     for_each_face_neighbour(p, grid, [&](std::uint32_t q) {
       std::atomic_ref<std::int32_t> word(labels[q]);
@@ -171,9 +184,8 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
       for (;;) {
         if (is_unreached(w)) {
           if (!word.compare_exchange_weak(w, claim, std::memory_order_relaxed)) continue;
-          const std::size_t own_level = std::size_t(-1 - w);
-          (own_level > level ? mine.bucket[own_level] : next).push_back(q);
-          mine.claimed.push_back(q);
+          if (std::size_t(-1 - w) <= level) next.push_back(q);
+          mine.push_back(q);
           return;
         }
         if (is_claim(w) && w != claim && is_nearer(claim - kClaimBase, w - kClaimBase, q)) {
@@ -185,9 +197,9 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
     });
   };
   // The front is done: its claims become labels.
-  auto settle = [&](Lists& mine) {
-    for (auto q : mine.claimed) labels[q] -= kClaimBase;
-    mine.claimed.clear();
+  auto settle = [&](std::vector<std::uint32_t>& mine) {
+    for (auto q : mine) labels[q] -= kClaimBase;
+    mine.clear();
   };
   Front front(threads), next(threads);
   std::optional<std::barrier<>> sync;
@@ -197,88 +209,187 @@ void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const st
     const std::size_t t = std::size_t(thread_id()), team = team_now();
 #pragma omp single
     sync.emplace(static_cast<std::ptrdiff_t>(team));
-    Lists& mine = own[t];
+    std::vector<std::uint32_t>& mine = claimed[t];
     std::vector<std::uint32_t> current, following;  // a level's small fronts, on thread 0 (kept across levels)
-    for (std::size_t level = 0; level < levels; ++level) {
-      if (level_count[level] == 0) continue;  // (the same for all threads)
-      sync->arrive_and_wait();
-      // (Every thread has read the last front's size before any front list changes.)
-      front.lists[t].swap(mine.bucket[level]);
-      std::vector<std::uint32_t>().swap(mine.bucket[level]);
-      for (;;) {
+    // This thread's block of voxels: counted once, sorted out for each window.
+    const std::size_t block_begin = n * t / team, block_end = n * (t + 1) / team;
+    std::vector<std::size_t>& counted = block_count[t];
+    counted.assign(levels, 0);
+    for (std::size_t p = block_begin; p < block_end; ++p)
+      if (distance2[p]) ++counted[level_of(p)];
+    sync->arrive_and_wait();
+    std::vector<std::size_t> next_entry(levels);
+    for (std::size_t w = 0; w + 1 < window_first.size(); ++w) {
+      // (All threads are done with the last window's lists: its last level ended on a barrier.)
+      const std::size_t first_level = window_first[w], end_level = window_first[w + 1];
+      for (std::size_t b = first_level; b < end_level; ++b) {
+        next_entry[b] = start[b];  // this block's voxels of each level follow the blocks before it
+        for (std::size_t u = 0; u < t; ++u) next_entry[b] += block_count[u][b];
+      }
+      for (std::size_t p = block_begin; p < block_end; ++p)
+        if (distance2[p]) {
+          const std::size_t b = level_of(p);
+          if (b >= first_level && b < end_level) by_level[next_entry[b]++] = std::uint32_t(p);
+        }
+      for (std::size_t level = first_level; level < end_level; ++level) {
+        if (level_count[level] == 0) continue;  // (the same for all threads)
         sync->arrive_and_wait();
-        const std::size_t size = front.size();
-        if (size == 0) break;
-        if (size < kSerialFront) {
-          // The level's last fronts are small (a plateau's rim): one thread floods them all,
-          // so they cost two barriers, not one each. Same fronts, same rule, same labels.
-          sync->arrive_and_wait();
-          // (All threads have read the size before one thread empties the lists.)
-          if (t == 0) {
-            for (auto& l : front.lists) current.insert(current.end(), l.begin(), l.end()), l.clear();
-            while (!current.empty()) {
-              for (auto p : current) flood_from(p, level, mine, following);
-              settle(mine);
-              current.swap(following);
-              following.clear();
-            }
+        // (Every thread has read the last front's size before any front list changes.)
+        // First front: the level's labelled voxels, this thread's share of its list. (A voxel
+        // claimed meanwhile holds a claim word, not a label: it is in the next front.)
+        {
+          const std::size_t count = level_count[level];
+          const std::uint32_t* list = by_level.data() + start[level];
+          const std::size_t begin = count * t / team, end = count * (t + 1) / team;
+          for (std::size_t e = begin; e < end; ++e) {
+            if (e + kPrefetchAhead < end) prefetch_around(labels.data(), list[e + kPrefetchAhead], grid);
+            if (labels[list[e]] > 0) flood_from(list[e], level, mine, next.lists[t]);
           }
           sync->arrive_and_wait();
-          break;
+          settle(mine);
+          front.lists[t].swap(next.lists[t]);
         }
-        front.sweep(labels.data(), grid, t, team, *sync, [&](std::uint32_t p) { flood_from(p, level, mine, next.lists[t]); });
-        settle(mine);
-        front.lists[t].clear();
-        front.lists[t].swap(next.lists[t]);
+        for (;;) {
+          sync->arrive_and_wait();
+          const std::size_t size = front.size();
+          if (size == 0) break;
+          if (size < kSerialFront) {
+            // The level's last fronts are small (a plateau's rim): one thread floods them all,
+            // so they cost two barriers, not one each. Same fronts, same rule, same labels.
+            sync->arrive_and_wait();
+            // (All threads have read the size before one thread empties the lists.)
+            if (t == 0) {
+              for (auto& l : front.lists) current.insert(current.end(), l.begin(), l.end()), l.clear();
+              while (!current.empty()) {
+                for (auto p : current) flood_from(p, level, mine, following);
+                settle(mine);
+                current.swap(following);
+                following.clear();
+              }
+            }
+            sync->arrive_and_wait();
+            break;
+          }
+          front.sweep(labels.data(), grid, t, team, *sync, [&](std::uint32_t p) { flood_from(p, level, mine, next.lists[t]); });
+          settle(mine);
+          front.lists[t].clear();
+          front.lists[t].swap(next.lists[t]);
+        }
       }
     }
   }
 }
 
-std::size_t queue_slots(std::size_t voxels) {
-  return voxels + std::size_t(thread_count()) * kQueueChunk;
-}
-
-void clear_border_connected(std::span<std::uint16_t> map, Grid grid, std::uint16_t unvisited,
-                            std::span<std::uint32_t> queue_space) {
-  // Reach is a set: no fronts and no barriers are needed. Each thread floods from its share of
-  // the border until its own queue runs dry; the queues are chunks of queue_space, taken as
-  // they fill (each voxel is queued once, so voxels + one part-filled chunk per thread suffice).
-  if (queue_space.size() < queue_slots(grid.size()))
-    throw std::invalid_argument("segment: hole fill queue space too small");
-  std::atomic<std::size_t> chunks_taken{0};
-#pragma omp parallel
-  {
-    std::vector<std::size_t> chunks;  // starts of this thread's chunks, in order
-    std::size_t read_chunk = 0, read_at = 0, write_at = kQueueChunk;
-    auto claim = [&](std::uint32_t q) {
-      std::atomic_ref<std::uint16_t> word(map[q]);
-      std::uint16_t expected = unvisited;
-      if (word.load(std::memory_order_relaxed) != unvisited ||
-          !word.compare_exchange_strong(expected, 0, std::memory_order_relaxed))
-        return;
-      if (write_at == kQueueChunk) {
-        chunks.push_back(chunks_taken.fetch_add(1, std::memory_order_relaxed) * kQueueChunk);
-        write_at = 0;
-      }
-      queue_space[chunks.back() + write_at++] = q;
-    };
-#pragma omp for schedule(static) nowait
-    for (std::uint32_t k = 0; k < grid.nz; ++k) for_each_border_voxel(grid, k, claim);
-    for (;;) {
-      const bool is_last = read_chunk + 1 >= chunks.size();
-      const std::size_t end = is_last ? write_at : kQueueChunk;
-      if (read_chunk >= chunks.size() || (is_last && read_at == end)) break;
-      if (read_at == end) {
-        ++read_chunk, read_at = 0;
+std::vector<std::uint32_t> holes(std::span<const std::uint16_t> map, Grid grid) {
+  // Connectivity on the background's x runs, not voxel by voxel: two runs of neighbouring rows
+  // (j - 1 or k - 1) are joined when they overlap, by union-find; a run on the grid's border
+  // marks its set. Each thread joins the rows of its own slab of slices (their runs are its
+  // own), then the slabs' boundary rows are joined on one thread. Sets do not depend on the
+  // order of the joins, so neither do the holes.
+  const std::uint32_t nx = grid.nx, ny = grid.ny, nz = grid.nz;
+  const std::size_t rows = std::size_t(ny) * nz;
+  struct Run {
+    std::uint32_t first, last;  // voxels [first, last) of the row
+  };
+  std::vector<std::size_t> row_start(rows + 1, 0);
+  auto for_each_run = [&](std::size_t row, auto&& f) {
+    const std::uint16_t* line = map.data() + row * nx;
+    for (std::uint32_t i = 0; i < nx;) {
+      if (line[i]) {
+        ++i;
         continue;
       }
-      const std::uint32_t* chunk = queue_space.data() + chunks[read_chunk];
-      if (read_at + kPrefetchAhead < end) prefetch_around(map.data(), chunk[read_at + kPrefetchAhead], grid);
-      for_each_face_neighbour(chunk[read_at++], grid, claim);
+      const std::uint32_t first = i;
+      while (i < nx && !line[i]) ++i;
+      f(Run{first, i});
     }
+  };
+#pragma omp parallel for schedule(static)
+  for (std::size_t row = 0; row < rows; ++row) {
+    std::size_t count = 0;
+    for_each_run(row, [&](Run) { ++count; });
+    row_start[row + 1] = count;
   }
+  for (std::size_t row = 0; row < rows; ++row) row_start[row + 1] += row_start[row];
+  const std::size_t total = row_start[rows];
+  if (total >= std::numeric_limits<std::uint32_t>::max()) throw std::runtime_error("segment: too many background runs");
+  std::vector<Run> runs(total);
+  std::vector<std::uint32_t> parent(total);
+  std::vector<std::uint8_t> on_border(total);
+#pragma omp parallel for schedule(static)
+  for (std::size_t row = 0; row < rows; ++row) {
+    const std::size_t j = row % ny, k = row / ny;
+    const bool is_border_row = j == 0 || j + 1 == ny || k == 0 || k + 1 == nz;
+    std::size_t r = row_start[row];
+    for_each_run(row, [&](Run run) {
+      runs[r] = run, parent[r] = std::uint32_t(r);
+      on_border[r] = is_border_row || run.first == 0 || run.last == nx;
+      ++r;
+    });
+  }
+  auto find = [&](std::uint32_t r) {
+    while (parent[r] != r) r = parent[r] = parent[parent[r]];  // path halving
+    return r;
+  };
+  auto unite = [&](std::uint32_t a, std::uint32_t b) {
+    a = find(a), b = find(b);
+    if (a == b) return;
+    if (a > b) std::swap(a, b);
+    parent[b] = a;
+    on_border[a] |= on_border[b];
+  };
+  // Joins the overlapping runs of two rows (both lists sorted).
+  auto join_rows = [&](std::size_t row_a, std::size_t row_b) {
+    std::size_t a = row_start[row_a], b = row_start[row_b];
+    const std::size_t a_end = row_start[row_a + 1], b_end = row_start[row_b + 1];
+    while (a < a_end && b < b_end) {
+      if (runs[a].first < runs[b].last && runs[b].first < runs[a].last) unite(std::uint32_t(a), std::uint32_t(b));
+      if (runs[a].last < runs[b].last) ++a;
+      else ++b;
+    }
+  };
+  const int threads = thread_count();
+  std::vector<std::uint32_t> slab_start(static_cast<std::size_t>(threads) + 1, nz);
+#pragma omp parallel num_threads(threads)
+  {
+    const std::size_t t = std::size_t(thread_id()), team = team_now();
+    const std::uint32_t k0 = std::uint32_t(nz * t / team), k1 = std::uint32_t(nz * (t + 1) / team);
+    slab_start[t] = k0;
+    for (std::uint32_t k = k0; k < k1; ++k)
+      for (std::uint32_t j = 0; j < ny; ++j) {
+        const std::size_t row = std::size_t(k) * ny + j;
+        if (j > 0) join_rows(row, row - 1);
+        if (k > k0) join_rows(row, row - ny);
+      }
+  }
+  for (std::uint32_t k : slab_start)
+    if (k > 0 && k < nz)
+      for (std::uint32_t j = 0; j < ny; ++j) join_rows(std::size_t(k) * ny + j, std::size_t(k - 1) * ny + j);
+  std::vector<std::uint32_t> hole_voxels;
+  for (std::size_t row = 0; row < rows; ++row)
+    for (std::size_t r = row_start[row]; r < row_start[row + 1]; ++r)
+      if (!on_border[find(std::uint32_t(r))])
+        for (std::uint32_t i = runs[r].first; i < runs[r].last; ++i) hole_voxels.push_back(std::uint32_t(row * nx + i));
+  return hole_voxels;
 }
+
+namespace {
+
+// The grey band's words: label l of a voxel reached in a layer of word range 0, 1 or 2, and back.
+std::int32_t band_word(int range, std::int32_t l) {
+  return range == 0 ? -l : range == 1 ? -(l + kMaxLabel) : l + kMaxLabel;
+}
+bool is_in_range(int range, std::int32_t w) {
+  if (range == 0) return w < 0 && w > -kMaxLabel;
+  if (range == 1) return w < -kMaxLabel && w != kContested;
+  return w > kMaxLabel;
+}
+std::int32_t band_label(std::int32_t w) {  // also the identity on 0 and foreground labels
+  const std::int32_t m = w < 0 ? -w : w;
+  return m > kMaxLabel ? m - kMaxLabel : m;
+}
+
+}  // namespace
 
 void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> map, Grid grid, int layers) {
   const int threads = thread_count();  // at most; the team may be smaller
@@ -301,22 +412,30 @@ void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> ma
                                (k > 0 && !map[p - plane]) || (k + 1 < grid.nz && !map[p + plane]);
           if (surface) front.lists[t].push_back(p);
         }
-    // Within a layer a newly reached voxel holds -label; a second, different label makes it
-    // contested. Foreground and earlier layers hold positive labels: left alone.
+    // Within a layer a newly reached voxel holds its label in the layer's own word range, and a
+    // second, different label makes it contested. Three ranges in turn, -l, -(l + kMaxLabel)
+    // and l + kMaxLabel, beside the foreground's l: a front voxel's neighbours lie in its own
+    // layer, the one before or the one after (or in the foreground), so a word in the current
+    // layer's range was claimed in this layer, and no layer's words need rewriting before the
+    // next (rewriting them, voxel by voxel, waited on memory for each). One pass at the end
+    // turns them all into labels.
     for (int layer = 0; layer < layers; ++layer) {
       sync->arrive_and_wait();
+      const int range = layer % 3;
       front.sweep(labels.data(), grid, t, team, *sync, [&](std::uint32_t p) {
-        const std::int32_t l = labels[p];
+        const std::int32_t own = labels[p];
+        if (own == kContested) return;  // contested after it was reached
+        const std::int32_t l = band_label(own), claim = band_word(range, l);
         for_each_face_neighbour(p, grid, [&](std::uint32_t q) {
           std::atomic_ref<std::int32_t> word(labels[q]);
           std::int32_t w = word.load(std::memory_order_relaxed);
           for (;;) {
             if (w == 0) {
-              if (!word.compare_exchange_weak(w, -l, std::memory_order_relaxed)) continue;
+              if (!word.compare_exchange_weak(w, claim, std::memory_order_relaxed)) continue;
               next.lists[t].push_back(q);
               return;
             }
-            if (w < 0 && w != kContested && w != -l) {
+            if (w != claim && is_in_range(range, w)) {
               if (!word.compare_exchange_weak(w, kContested, std::memory_order_relaxed)) continue;
             }
             return;
@@ -324,11 +443,12 @@ void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> ma
         });
       });
       front.lists[t].clear();
-      for (auto q : next.lists[t])
-        if (labels[q] != kContested) labels[q] = -labels[q], front.lists[t].push_back(q);
-      next.lists[t].clear();
+      front.lists[t].swap(next.lists[t]);
     }
   }
+#pragma omp parallel for schedule(static)
+  for (std::size_t p = 0; p < labels.size(); ++p)
+    if (labels[p] != kContested) labels[p] = band_label(labels[p]);
 }
 
 }  // namespace vmst::analysis::sweep

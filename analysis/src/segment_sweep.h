@@ -1,49 +1,64 @@
-// The segmentation's three queue-driven sweeps over a voxel grid (6-connected), parallel and
-// deterministic: the marker flood of the watershed, the hole fill's reach from the border and
-// the grey band grown around the labels. Each runs front by front; within a front the threads
-// claim voxels with atomic compare-exchange, and a voxel claimed twice in one front is decided
-// by a rule that does not depend on the order of the claims, so the result is the same for any
-// number of threads (test: segment_details_test, labels for 1 and 2 threads).
+// The segmentation's sweeps over a voxel grid (6-connected), parallel and deterministic: the
+// marker flood of the watershed, the hole fill (background not connected to the border) and
+// the grey band grown around the labels. The flood and the band run front by front; within a
+// front the threads claim voxels with atomic compare-exchange, and a voxel claimed twice in one
+// front is decided by a rule that does not depend on the order of the claims; the hole fill
+// joins sets. So the result is the same for any number of threads (test:
+// segment_details_test, labels for 1, 2 and 3 threads).
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <limits>
+#include <memory>
 #include <span>
+#include <vector>
 
 namespace vmst::analysis::sweep {
 
 // Label words shared with segment.cpp.
 constexpr std::int32_t kContested = std::numeric_limits<std::int32_t>::min();  // band voxel of two labels
-constexpr std::int32_t kNotForeground = kContested + 1;
 constexpr std::int32_t kMaxLabel = std::int32_t(1) << 30;  // labels are 1 .. kMaxLabel - 1
+
+// A seed's centre in 1/kSubvoxel voxel units (voxel (i, j, k) is at kSubvoxel * (i, j, k)).
+constexpr std::int32_t kSubvoxel = 64;
+using Centre = std::array<std::int32_t, 3>;
 
 struct Grid {
   std::uint32_t nx = 0, ny = 0, nz = 0;  // below 2^32 voxels in all: 32-bit index arithmetic
   std::size_t size() const { return std::size_t(nx) * ny * nz; }
 };
 
+// Volume-sized blocks on 2 MB boundaries, advised as transparent huge pages: on this VM a
+// fresh 4 kB page cost ~15 us at first touch, and the floods' random reads miss the TLB less.
+struct BlockFree {
+  void operator()(void* p) const { std::free(p); }
+};
+std::unique_ptr<void, BlockFree> huge_block(std::size_t bytes);
+
 // Marker-based priority flood (the watershed). On entry a foreground voxel not yet reached holds
-// -1 - level (level 0 is flooded first), the background kNotForeground, and nothing else is
-// touched. Seed s (a foreground voxel) gets label first_label + s and starts at its own level.
-// Levels are flooded in order; within a level, front by front from the voxels already reached:
-// a voxel goes to the first front that reaches it, and among the labels reaching it in that
-// front to the one whose seed is nearest (then the smallest label). A voxel reached from a higher level waits for its own; one of a lower
-// (or the same) level is flooded in the current one.
-void flood_markers(std::span<std::int32_t> labels, Grid grid, std::span<const std::uint32_t> seeds,
+// -1 - level (level 0 is flooded first), the background 0, and nothing else is touched;
+// distance2 is the map the levels come from (level = level_count.size() - 1 - distance2, 0 on
+// the background). Seed s (a foreground voxel) gets label first_label + s and starts at its
+// own level. Levels are flooded in order; within a level, front by front from the voxels
+// already reached: a voxel goes to the first front that reaches it, and among the labels
+// reaching it in that front to the one whose seed centre (seed_centres[s], sub-voxel) is
+// nearest (then the smallest label). A voxel reached from a higher level waits for its own;
+// one of a lower (or the same) level is flooded in the current one.
+void flood_markers(std::span<std::int32_t> labels, std::span<const std::uint16_t> distance2, Grid grid,
+                   std::span<const std::uint32_t> seeds, std::span<const Centre> seed_centres,
                    std::int32_t first_label, std::span<const std::size_t> level_count);
 
-// Hole fill's reach: every voxel holding `unvisited` that is connected through such voxels to
-// the grid's border is set to 0; the others keep `unvisited` (they are holes). The queues live
-// in queue_space, at least queue_slots(grid.size()) words (for this many threads).
-std::size_t queue_slots(std::size_t voxels);
-void clear_border_connected(std::span<std::uint16_t> map, Grid grid, std::uint16_t unvisited,
-                            std::span<std::uint32_t> queue_space);
+// The hole fill: the background voxels (map 0) not 6-connected through background to the
+// grid's border, in increasing index order.
+std::vector<std::uint32_t> holes(std::span<const std::uint16_t> map, Grid grid);
 
 // Grey band: each positive label grows `layers` voxels into the background (label 0, where
 // map is 0), one layer at a time from the label surfaces; a voxel reached by two labels in the
-// same layer becomes kContested, given to neither. Negative words other than those of the
-// band's own layer are left alone.
+// same layer becomes kContested, given to neither. On entry the only negative word is
+// kContested (left alone).
 void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> map, Grid grid, int layers);
 
 }  // namespace vmst::analysis::sweep
