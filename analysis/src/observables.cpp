@@ -93,6 +93,9 @@ std::vector<std::string> ObservableParams::validate() const {
   if (density_r < 1 || density_z < 1) problems.push_back("density_r and density_z must be at least 1");
   if (grey_bins < 1) problems.push_back("grey_bins must be at least 1");
   if (!(grey_extent > 0)) problems.push_back("grey_extent must be positive");
+  if (wall_bins < 1) problems.push_back("wall_bins must be at least 1");
+  if (!(wall_to > wall_from && wall_from >= 0)) problems.push_back("wall_to must lie above wall_from >= 0");
+  if (!(noise_to > noise_from && noise_from >= 0)) problems.push_back("noise_to must lie above noise_from >= 0");
   return problems;
 }
 
@@ -215,6 +218,50 @@ Observables compute_observables(const SessionView& view, const ObservableParams&
         }
     out.add("axis_harmonic", scan.step, 4, w > 0 ? wx / w : 0.0);
     out.add("axis_harmonic", scan.step, 5, w > 0 ? wy / w : 0.0);
+
+    // The capillary wall's profile at a quarter of a voxel and better (the rings average many
+    // voxel centres at every distance from the axis): the wall, thinner than the imaging's point
+    // spread, shows its line spread. A blur widens it as a Gaussian does; a centre-of-rotation
+    // offset of a 360 deg scan splits it into two edges at +- the offset (the transfer function
+    // cos(2 pi k offset)). To leading order in either both widen it alike, so the profile alone
+    // barely tells them apart (at the tiny preset, a 5 um blur's and a 3 um offset's signatures
+    // on it overlap 0.91).
+    const double wall_from = p.wall_from * p.cell_radius, wall_to = p.wall_to * p.cell_radius;
+    std::vector<double> wall_sum(static_cast<std::size_t>(p.wall_bins), 0.0);
+    std::vector<std::size_t> wall_count(wall_sum.size(), 0);
+    for (std::size_t k = k0; k <= k1 && t.size() > 0; ++k)
+      for (std::size_t j = 0; j < t.dims[1]; ++j)
+        for (std::size_t i = 0; i < t.dims[0]; ++i) {
+          const double r = std::hypot(t.position(0, double(i)), t.position(1, double(j)));
+          if (r < wall_from || r >= wall_to) continue;
+          const auto b = std::min(wall_sum.size() - 1,
+                                  static_cast<std::size_t>((r - wall_from) / (wall_to - wall_from) * p.wall_bins));
+          wall_sum[b] += t.at(i, j, k);
+          ++wall_count[b];
+        }
+    for (int b = 0; b < p.wall_bins; ++b) {
+      const auto k = static_cast<std::size_t>(b);
+      out.add("wall_profile", scan.step, wall_from + (b + 0.5) / p.wall_bins * (wall_to - wall_from),
+              wall_count[k] ? wall_sum[k] / double(wall_count[k]) : 0.0);
+    }
+
+    // The tomogram's noise where nothing varies along the axis (the air ring outside the
+    // capillary): sqrt(<(v(k+1) - v(k))^2> / 2) between vertical neighbours, which the wall and
+    // the ring's radial profile leave out. A detector blur acts after the quanta are counted and
+    // smooths their noise too; a centre-of-rotation offset moves the projections and leaves their
+    // noise as it was: this separates the two, which the profiles alone barely do.
+    const double noise_from = p.noise_from * p.cell_radius, noise_to = p.noise_to * p.cell_radius;
+    double square = 0;
+    std::size_t pairs = 0;
+    for (std::size_t k = 0; k + 1 < t.dims[2] && t.size() > 0; ++k)
+      for (std::size_t j = 0; j < t.dims[1]; ++j)
+        for (std::size_t i = 0; i < t.dims[0]; ++i) {
+          const double r = std::hypot(t.position(0, double(i)), t.position(1, double(j)));
+          if (r < noise_from || r >= noise_to) continue;
+          const double step = double(t.at(i, j, k + 1)) - double(t.at(i, j, k));
+          square += step * step, ++pairs;
+        }
+    out.add("grey_noise", scan.step, 0, pairs ? std::sqrt(0.5 * square / double(pairs)) : 0.0);
   }
   return out;
 }

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "vmst/analysis/synthetic.h"
 
@@ -134,6 +135,71 @@ TEST(Observables, TheWallsCentreShowsWhereTheCapillaryIsInTheTomogram) {
     ++found;
   }
   EXPECT_EQ(found, 4);  // x and y of both tomograms
+}
+
+// The wall's fine profile: a ring of grey value 1 from 1.0 to 1.05 of the cell radius (the bed's
+// beads lie inside 1.0, air outside): the thin rings wholly inside the wall read 1 exactly (a ring
+// averages the voxels whose centres it holds), those wholly outside it nearly 0.
+TEST(Observables, TheWallProfileResolvesTheCapillaryWall) {
+  SessionView view = twisted_session(syn::Torsion{}, 1 * kDeg, 11);
+  const ObservableParams p = params_for_bed();
+  for (ScanView& scan : view.scans) {
+    Volume& t = scan.tomogram;
+    for (std::size_t k = 0; k < t.dims[2]; ++k)
+      for (std::size_t j = 0; j < t.dims[1]; ++j)
+        for (std::size_t i = 0; i < t.dims[0]; ++i) {
+          const double r = std::hypot(t.position(0, double(i)), t.position(1, double(j)));
+          if (r >= p.cell_radius && r < 1.05 * p.cell_radius) t.data[t.index(i, j, k)] = 1;
+        }
+  }
+  const Observables o = compute_observables(view, p);
+  const double width = (p.wall_to - p.wall_from) * p.cell_radius / p.wall_bins;
+  int inside = 0, outside = 0;
+  for (std::size_t i = 0; i < o.size(); ++i) {
+    if (o.keys[i].group != "wall_profile") continue;
+    const double r0 = o.keys[i].position - 0.5 * width, r1 = o.keys[i].position + 0.5 * width;
+    if (r0 >= p.cell_radius && r1 <= 1.05 * p.cell_radius) {
+      EXPECT_EQ(o.values[i], 1.0) << r0;
+      ++inside;
+    }
+    if (r0 >= 1.05 * p.cell_radius) {
+      EXPECT_LT(o.values[i], 1e-3) << r0;  // the rendered beads' soft edges only
+      ++outside;
+    }
+  }
+  EXPECT_EQ(inside, 2 * 5);  // 5 rings of 0.01 R wholly inside the wall, in both tomograms
+  EXPECT_EQ(outside, 2 * 7);
+}
+
+// The noise outside the capillary: white Gaussian noise of sd 0.3 on every voxel, over a
+// structure that does not vary along the axis (the wall, a radial ramp in the air) is read as
+// 0.3; the same noise averaged over pairs of vertical neighbours (as a blur correlates it) as
+// 0.3 / 2 (the difference of two such means is half a difference of two samples).
+TEST(Observables, TheNoiseOutsideTheCapillaryIsTheVoxelsNoiseWhateverDoesNotVaryAlongTheAxis) {
+  const ObservableParams p = params_for_bed();
+  constexpr double kSigma = 0.3;
+  for (const bool smoothed : {false, true}) {
+    SessionView view = twisted_session(syn::Torsion{}, 1 * kDeg, 11);
+    std::mt19937_64 random(5);
+    std::normal_distribution<double> noise(0, kSigma);
+    for (ScanView& scan : view.scans) {
+      Volume& t = scan.tomogram;
+      std::vector<double> white(t.data.size());
+      for (double& v : white) v = noise(random);
+      for (std::size_t k = 0; k < t.dims[2]; ++k)
+        for (std::size_t j = 0; j < t.dims[1]; ++j)
+          for (std::size_t i = 0; i < t.dims[0]; ++i) {
+            const double r = std::hypot(t.position(0, double(i)), t.position(1, double(j))) / p.cell_radius;
+            const std::size_t at = t.index(i, j, k), above = t.index(i, j, std::min(k + 1, t.dims[2] - 1));
+            const double structure = r < 1 ? t.data[at] : r < 1.05 ? 2.0 : 3.0 - r;
+            t.data[at] = float(structure + (smoothed ? 0.5 * (white[at] + white[above]) : white[at]));
+          }
+    }
+    const auto sigma = values_of(compute_observables(view, p), "grey_noise");
+    ASSERT_EQ(sigma.size(), 2u);
+    // ~80 000 pairs per tomogram: the estimate's relative error is about 0.3 %.
+    for (const double s : sigma) EXPECT_NEAR(s, smoothed ? 0.5 * kSigma : kSigma, 0.02 * kSigma) << smoothed;
+  }
 }
 
 TEST(Observables, PistonRotationsFromTheImagesAndTheSensors) {

@@ -299,22 +299,19 @@ TEST(Diagnose, DISABLED_AHiddenWallFrictionIsNamedFittedAndClosesTheGap) {
 
 // Imaging effects: the same DEM states scanned with a blurrier detector, or reconstructed about a
 // centre of rotation the reconstruction does not know. Their candidates are rescans of the base's
-// states. Axis offset, centre-of-rotation offset and blur all soften the capillary wall in the
-// grey profile, and score within a few per cent of each other (at a hidden 5 um blur the axis
-// offset scored 145, the centre of rotation 130, the blur 128): the signatures are an ambiguous
-// pair, so each is fitted by its simulation and AIC decides. (The capillary wall's centre does not
-// separate them: the tomogram is reconstructed about the offset axis, and a 10 um axis offset
-// moves the wall's centre by under 1 um.)
-// Disabled, measured 2026-12-14 with the rescan path, the wall-centre observable and the ambiguous
-// candidates fitted: the blur is fitted to 4.63 um [4.03, 5.23] (covers 5) but the centre-of-
-// rotation offset fits the same data slightly better (chi2/dof after 1.01 vs 1.28, AIC lower) and
-// is named, with the blur flagged as ambiguous with it; held-out 3.47 -> 1.97 (needs 1.73): the
-// grey profile's held-out step keeps 4.4 and the axis harmonic rises 3.3 -> 5.9. At 5 um on 4.4 um
-// voxels (3.5 um nominal PSF) a fifth of the beads are still segmented (32 of ~150 by
-// `vmst analyze`), and the data at hand do not tell a blur from a centre-of-rotation error. A
-// hidden 3.5 um (one fit, before the ambiguous were fitted too) was named with 4.07 um [3.03,
-// 5.12], but the held-out misfit fell only 1.70 -> 1.39: most held-out groups are ones a blur does
-// not move, already at the noise.
+// states. Both soften the capillary wall alike to leading order (a 360 deg scan turns an offset
+// into the transfer function cos(2 pi k offset), a doubled edge, isotropic: no radial or
+// tangential sign of it), so the grey and wall profiles alone barely tell them apart (signatures
+// overlapping 0.91-0.99). The tomogram's noise outside the capillary does: the detector blurs the
+// counted quanta, their noise too (a 5 um blur lowers it by 65 ensemble spreads per tomogram),
+// while an offset moves the projections and leaves their noise (3 um: 0.3 spreads).
+// Disabled, measured 2026-12-21 with grey_noise and wall_profile: named first (score 4498, the
+// centre of rotation 260, not ambiguous), held-out 83.6 -> 2.96, but fitted to 4.67 um [4.56,
+// 4.79] for a hidden 5: the fit stops at its start (the linearised alpha_hat), its one trial
+// step (4.90 um, three damped tries within 0.003 um of it) raised chi^2. Presumably the
+// segmentation's groups (axis harmonic 18.4 -> 9.8 per observable after) answer the blur
+// unevenly and outweigh the grey noise's pull (4.4 per observable left); the interval is the
+// noise's curvature's, too narrow for that.
 TEST(Diagnose, DISABLED_AHiddenDetectorBlurIsNamedFittedAndClosesTheGap) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
   const double hidden = 5e-6;
@@ -323,11 +320,12 @@ TEST(Diagnose, DISABLED_AHiddenDetectorBlurIsNamedFittedAndClosesTheGap) {
   expect_found(r, "detector_blur", hidden);
 }
 
-// Disabled, measured 2026-12-14: named by AIC among the three ambiguous (chi2/dof after 0.59, the
-// axis offset 0.86, the blur 1.14) and fitted to 3.71 um [2.90, 4.51] for a hidden 3 um, but the
-// held-out misfit falls 1.98 -> 1.58, not by half: the held-out tomogram's grey profile keeps
-// 4.6 (from 7.4) and its band height rises 0.45 -> 1.8.
-TEST(Diagnose, DISABLED_AHiddenCentreOfRotationOffsetIsNamedFittedAndClosesTheGap) {
+// Measured 2026-12-21: named (score 218, the axis offset 213, the blur 75), fitted to 3.32 um
+// [2.94, 3.71] for a hidden 3, held-out 6.91 -> 3.06 (the held-out wall profile 17.3 -> 5.9, grey
+// profile 7.4 -> 3.4). Before the wall profile the held-out misfit fell 1.98 -> 1.58 only: the
+// coarse grey profile's ten rings were all that saw the offset among ~45 held-out observables
+// at the noise.
+TEST(Diagnose, AHiddenCentreOfRotationOffsetIsNamedFittedAndClosesTheGap) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
   const double hidden = 3e-6;
   const DiagnoseReport r = diagnose(

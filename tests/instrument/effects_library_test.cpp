@@ -29,7 +29,8 @@ TEST(EffectLibrary, EveryEffectDeclaresItsStageAndObservablesAndTheLibraryHoldsI
   std::set<std::string> names;
   for (int i = 0; i < kObservableCount; ++i) names.insert(std::string(observable_name(static_cast<Observable>(i))));
   EXPECT_EQ(names, (std::set<std::string>{"torque", "axial_position", "band_height", "band_width", "axis_harmonic",
-                                          "density", "piston_rotation", "grey_profile"}));
+                                          "density", "piston_rotation", "grey_profile", "wall_profile",
+                                          "grey_noise"}));
   std::set<std::string> candidates;
   for (const EffectType& type : effect_types()) {
     EXPECT_FALSE(type.moves.empty()) << type.name;

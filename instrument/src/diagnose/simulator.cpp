@@ -171,14 +171,16 @@ struct Simulator::Prepared {
 Simulator::Simulator(const Protocol& model, const Preset& preset, const analysis::ObservableParams& observables,
                      SimulatorParams params)
     : model_(model), preset_(preset), observable_params_(observables), params_(std::move(params)) {
-  char grid[256];
-  std::snprintf(grid, sizeof grid, "|%s|%.17g %.17g %.17g %.17g %d %d %d %d %d %.17g", std::string(preset.name).c_str(),
-                observables.cell_radius, observables.particle_diameter, observables.z_low, observables.z_high,
-                observables.angle_bins, observables.band_bins, observables.density_r, observables.density_z,
-                observables.grey_bins, observables.grey_extent);
+  char grid[384];
+  std::snprintf(grid, sizeof grid, "|%s|%.17g %.17g %.17g %.17g %d %d %d %d %d %.17g %d %.17g %.17g %.17g %.17g",
+                std::string(preset.name).c_str(), observables.cell_radius, observables.particle_diameter,
+                observables.z_low, observables.z_high, observables.angle_bins, observables.band_bins,
+                observables.density_r, observables.density_z, observables.grey_bins, observables.grey_extent,
+                observables.wall_bins, observables.wall_from, observables.wall_to, observables.noise_from,
+                observables.noise_to);
   // kObservables: bumped whenever compute_observables changes what it returns, so that a cache
   // of an earlier definition is never read as this one.
-  constexpr std::string_view kObservables = "observables-7";
+  constexpr std::string_view kObservables = "observables-8";
   model_fingerprint_ = hex(fnv1a(model.text + grid + kVersion + std::string(kObservables)));
   fs::create_directories(fs::path(params_.work_directory) / "cache");
 }

@@ -19,7 +19,7 @@ constexpr EffectParameter kParameters[] = {
     {"tube_voltage", Dimension::voltage, 0.0, 150e3, 0.0,
      "voltage of the tungsten tube (from 10 kV; 50 kV on the chapter's CT)"},
 };
-constexpr Observable kMoves[] = {Observable::grey_profile};
+constexpr Observable kMoves[] = {Observable::grey_profile, Observable::wall_profile};
 
 }  // namespace
 

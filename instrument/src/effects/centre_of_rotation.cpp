@@ -1,6 +1,7 @@
 // A centre-of-rotation offset: the stage's axis is not where the reconstruction puts it (the
-// detector centre), so every point is smeared into an arc of the offset's size: doubled edges,
-// blurred beads, the more the farther from the axis.
+// detector centre). Over 360 deg, opposite views shift the object the opposite ways: every point
+// is smeared alike wherever it lies (transfer function cos(2 pi k offset)), edges doubled at
+// +- the offset, beads blurred; the projections' noise is only moved (unlike a detector blur's).
 #include "effects/registry.h"
 
 namespace vmst::instrument::effects {
@@ -18,7 +19,7 @@ class CentreOfRotation final : public Effect {
 constexpr EffectParameter kParameters[] = {
     {"offset", Dimension::length, -50e-6, 50e-6, 0.0, "axis offset along the detector rows, at the sample"},
 };
-constexpr Observable kMoves[] = {Observable::grey_profile};
+constexpr Observable kMoves[] = {Observable::grey_profile, Observable::wall_profile};
 
 }  // namespace
 

@@ -19,7 +19,7 @@ class DetectorBlur final : public Effect {
 constexpr EffectParameter kParameters[] = {
     {"sigma", Dimension::length, 0.0, 20e-6, 0.0, "extra PSF standard deviation, at the sample"},
 };
-constexpr Observable kMoves[] = {Observable::grey_profile};
+constexpr Observable kMoves[] = {Observable::grey_profile, Observable::wall_profile, Observable::grey_noise};
 
 }  // namespace
 

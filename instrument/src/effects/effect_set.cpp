@@ -75,6 +75,8 @@ std::string_view observable_name(Observable observable) {
     case Observable::density: return "density";
     case Observable::piston_rotation: return "piston_rotation";
     case Observable::grey_profile: return "grey_profile";
+    case Observable::wall_profile: return "wall_profile";
+    case Observable::grey_noise: return "grey_noise";
   }
   return "?";
 }

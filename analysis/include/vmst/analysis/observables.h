@@ -23,6 +23,11 @@
 //                           upper one over the moves [rad]; position 0..3
 //   grey_profile            per tomogram, the mean grey value in radial rings over the middle of
 //                           the bed, out to beyond the capillary wall [1/m]; position: r [m]
+//   wall_profile            per tomogram, the mean grey value in wall_bins thin rings across the
+//                           capillary wall over the middle of the bed [1/m]; position: r [m]
+//   grey_noise              per tomogram, the noise of the grey values in an air ring outside the
+//                           capillary, from differences between vertical neighbours [1/m];
+//                           position 0
 // The layout (keys) depends only on the session's protocol and these parameters, never on the
 // data, so that measured and simulated vectors line up: a fit that does not converge gives
 // the nearest admissible value, not a missing entry.
@@ -74,6 +79,9 @@ struct ObservableParams {
   int density_r = 3, density_z = 4;
   int grey_bins = 10;            // rings out to grey_extent x cell_radius
   double grey_extent = 1.2;
+  int wall_bins = 20;             // rings across the capillary wall, from wall_from to
+  double wall_from = 0.92, wall_to = 1.12;  // wall_to x cell_radius (the tiny preset's wall: 1 to 1.05)
+  double noise_from = 1.08, noise_to = 1.16;  // the air ring of grey_noise, x cell_radius
   std::vector<std::string> validate() const;
 };
 

@@ -85,8 +85,10 @@ enum class Observable : std::uint8_t {
   density,          // number density n(r, z)
   piston_rotation,  // piston rotations measured from the images
   grey_profile,     // tomogram grey values across the cell
+  wall_profile,     // tomogram grey values across the capillary wall, finely
+  grey_noise,       // the tomogram's noise in the air outside the capillary
 };
-inline constexpr int kObservableCount = 8;
+inline constexpr int kObservableCount = 10;
 std::string_view observable_name(Observable observable);  // as in the comments above: "band_height"
 
 // Where an effect acts, which says what a simulation must redo to show it.
