@@ -285,7 +285,11 @@ TEST(Diagnose, AHiddenRotationAxisOffsetIsNamedFittedAndClosesTheGap) {
 // the smoother walls did to the pour (axis harmonic 25.6 sigma^2 per observable, torque 10.1)
 // is not what the law does to a base bed from the load on; poured with the candidate's law
 // instead, the probe measured another bed (null inflation 64) and a hidden 0.5 went undetected.
-// Not measured again in session 5. The probe lies at +0.15 (5 % of the range, towards rougher
+// Measured again 2026-12-21 (with the probe of session 5 and the wall and noise groups): not
+// even detected, chi2/dof 2.30 and |z| 4.06 under the nulls' 3.06 and 4.94 ("consistent"), though
+// torque (10.1 per observable) and axis harmonic (14.2) carry a misfit; wall friction's own
+// score is 0.14 (p 0.71): its signature at the base's beds does not predict the poured effect.
+// The probe lies at +0.15 (5 % of the range, towards rougher
 // walls) and the hidden value 0.75 below the off value: whether the walls' contacts slide depends
 // on the side of 1 the ratio is on, so a forward difference towards rougher walls need not
 // predict smoother ones (`vmst diagnose --probe wall_friction:ratio=0.5` probes towards them).
@@ -307,11 +311,14 @@ TEST(Diagnose, DISABLED_AHiddenWallFrictionIsNamedFittedAndClosesTheGap) {
 // while an offset moves the projections and leaves their noise (3 um: 0.3 spreads).
 // Disabled, measured 2026-12-21 with grey_noise and wall_profile: named first (score 4498, the
 // centre of rotation 260, not ambiguous), held-out 83.6 -> 2.96, but fitted to 4.67 um [4.56,
-// 4.79] for a hidden 5: the fit stops at its start (the linearised alpha_hat), its one trial
-// step (4.90 um, three damped tries within 0.003 um of it) raised chi^2. Presumably the
-// segmentation's groups (axis harmonic 18.4 -> 9.8 per observable after) answer the blur
-// unevenly and outweigh the grey noise's pull (4.4 per observable left); the interval is the
-// noise's curvature's, too narrow for that.
+// 4.79] for a hidden 5. The fitted chi^2 against the blur (vmst diagnose on the test's session):
+// 179 at 4.67, 193 at 4.90, 537 at 5.00, 563 at 5.47; the grey noise (8.8, 0.2, 0.5, 24) and the
+// profiles fall towards 5 as they should, the axis harmonic jumps (78, 117, 465, 479 over 12
+// observables). At a blur of 4 um and more the beads segmented and tracked are few, and the
+// axis fitted to their displacements scatters by ~1e-4 m from seed to seed, 30 times the base
+// ensemble's spread that whitens it: a fixed covariance of the base model does not hold where an
+// imaging effect degrades the tracking. The fit stops at its start (no step lowers chi^2), and
+// its interval, the noise's curvature's, is too narrow for that.
 TEST(Diagnose, DISABLED_AHiddenDetectorBlurIsNamedFittedAndClosesTheGap) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
   const double hidden = 5e-6;
