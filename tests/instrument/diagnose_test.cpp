@@ -309,6 +309,18 @@ TEST(Diagnose, DISABLED_AHiddenWallFrictionIsNamedFittedAndClosesTheGap) {
 // overlapping 0.91-0.99). The tomogram's noise outside the capillary does: the detector blurs the
 // counted quanta, their noise too (a 5 um blur lowers it by 65 ensemble spreads per tomogram),
 // while an offset moves the projections and leaves their noise (3 um: 0.3 spreads).
+// A blur about the nominal PSF (3.5 um), at which most beads are still segmented and tracked.
+// Measured 2026-12-21: named (score 2674, the axis offset 268, the centre of rotation 144, not
+// ambiguous), fitted to 3.60 um [3.38, 3.82], held-out 48.7 -> 1.89.
+TEST(Diagnose, AHiddenDetectorBlurIsNamedFittedAndClosesTheGap) {
+  Simulator simulator(world().model, *world().preset, world().params, simulator_params());
+  const double hidden = 3.5e-6;
+  const DiagnoseReport r = diagnose(
+      simulator, measured("blur", {setting("detector_blur", {hidden})}, kMeasuredSeed), world().options);
+  expect_found(r, "detector_blur", hidden);
+}
+
+// A heavier blur, where the tracking fails (a fifth of the beads segmented at 5 um).
 // Disabled, measured 2026-12-21 with grey_noise and wall_profile: named first (score 4498, the
 // centre of rotation 260, not ambiguous), held-out 83.6 -> 2.96, but fitted to 4.67 um [4.56,
 // 4.79] for a hidden 5. The fitted chi^2 against the blur (vmst diagnose on the test's session):
@@ -319,11 +331,11 @@ TEST(Diagnose, DISABLED_AHiddenWallFrictionIsNamedFittedAndClosesTheGap) {
 // ensemble's spread that whitens it: a fixed covariance of the base model does not hold where an
 // imaging effect degrades the tracking. The fit stops at its start (no step lowers chi^2), and
 // its interval, the noise's curvature's, is too narrow for that.
-TEST(Diagnose, DISABLED_AHiddenDetectorBlurIsNamedFittedAndClosesTheGap) {
+TEST(Diagnose, DISABLED_AHeavyDetectorBlurThatBreaksTheTrackingIsNamedFittedAndClosesTheGap) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
   const double hidden = 5e-6;
   const DiagnoseReport r = diagnose(
-      simulator, measured("blur", {setting("detector_blur", {hidden})}, kMeasuredSeed), world().options);
+      simulator, measured("heavy_blur", {setting("detector_blur", {hidden})}, kMeasuredSeed), world().options);
   expect_found(r, "detector_blur", hidden);
 }
 
