@@ -220,8 +220,8 @@ Observables compute_observables(const SessionView& view, const ObservableParams&
     out.add("axis_harmonic", scan.step, 5, w > 0 ? wy / w : 0.0);
 
     // The capillary wall's profile at a quarter of a voxel and better (the rings average many
-    // voxel centres at every distance from the axis): the wall, thinner than the imaging's point
-    // spread, shows its line spread. A blur widens it as a Gaussian does; a centre-of-rotation
+    // voxel centres at every distance from the axis): a wall thinner than the imaging's point
+    // spread (the scaled presets': 5.6 um at the tiny one) shows its line spread. A blur widens it as a Gaussian does; a centre-of-rotation
     // offset of a 360 deg scan splits it into two edges at +- the offset (the transfer function
     // cos(2 pi k offset)). To leading order in either both widen it alike, so the profile alone
     // barely tells them apart (at the tiny preset, a 5 um blur's and a 3 um offset's signatures
