@@ -285,7 +285,11 @@ TEST(Diagnose, AHiddenRotationAxisOffsetIsNamedFittedAndClosesTheGap) {
 // the smoother walls did to the pour (axis harmonic 25.6 sigma^2 per observable, torque 10.1)
 // is not what the law does to a base bed from the load on; poured with the candidate's law
 // instead, the probe measured another bed (null inflation 64) and a hidden 0.5 went undetected.
-// Not measured again in session 5. The probe lies at +0.15 (5 % of the range, towards rougher
+// Measured again 2026-12-21 (with the probe of session 5 and the wall and noise groups): not
+// even detected, chi2/dof 2.30 and |z| 4.06 under the nulls' 3.06 and 4.94 ("consistent"), though
+// torque (10.1 per observable) and axis harmonic (14.2) carry a misfit; wall friction's own
+// score is 0.14 (p 0.71): its signature at the base's beds does not predict the poured effect.
+// The probe lies at +0.15 (5 % of the range, towards rougher
 // walls) and the hidden value 0.75 below the off value: whether the walls' contacts slide depends
 // on the side of 1 the ratio is on, so a forward difference towards rougher walls need not
 // predict smoother ones (`vmst diagnose --probe wall_friction:ratio=0.5` probes towards them).
@@ -299,35 +303,48 @@ TEST(Diagnose, DISABLED_AHiddenWallFrictionIsNamedFittedAndClosesTheGap) {
 
 // Imaging effects: the same DEM states scanned with a blurrier detector, or reconstructed about a
 // centre of rotation the reconstruction does not know. Their candidates are rescans of the base's
-// states. Axis offset, centre-of-rotation offset and blur all soften the capillary wall in the
-// grey profile, and score within a few per cent of each other (at a hidden 5 um blur the axis
-// offset scored 145, the centre of rotation 130, the blur 128): the signatures are an ambiguous
-// pair, so each is fitted by its simulation and AIC decides. (The capillary wall's centre does not
-// separate them: the tomogram is reconstructed about the offset axis, and a 10 um axis offset
-// moves the wall's centre by under 1 um.)
-// Disabled, measured 2026-12-14 with the rescan path, the wall-centre observable and the ambiguous
-// candidates fitted: the blur is fitted to 4.63 um [4.03, 5.23] (covers 5) but the centre-of-
-// rotation offset fits the same data slightly better (chi2/dof after 1.01 vs 1.28, AIC lower) and
-// is named, with the blur flagged as ambiguous with it; held-out 3.47 -> 1.97 (needs 1.73): the
-// grey profile's held-out step keeps 4.4 and the axis harmonic rises 3.3 -> 5.9. At 5 um on 4.4 um
-// voxels (3.5 um nominal PSF) a fifth of the beads are still segmented (32 of ~150 by
-// `vmst analyze`), and the data at hand do not tell a blur from a centre-of-rotation error. A
-// hidden 3.5 um (one fit, before the ambiguous were fitted too) was named with 4.07 um [3.03,
-// 5.12], but the held-out misfit fell only 1.70 -> 1.39: most held-out groups are ones a blur does
-// not move, already at the noise.
-TEST(Diagnose, DISABLED_AHiddenDetectorBlurIsNamedFittedAndClosesTheGap) {
+// states. Both soften the capillary wall alike to leading order (a 360 deg scan turns an offset
+// into the transfer function cos(2 pi k offset), a doubled edge, isotropic: no radial or
+// tangential sign of it), so the grey and wall profiles alone barely tell them apart (signatures
+// overlapping 0.91-0.99). The tomogram's noise outside the capillary does: the detector blurs the
+// counted quanta, their noise too (a 5 um blur lowers it by 65 ensemble spreads per tomogram),
+// while an offset moves the projections and leaves their noise (3 um: 0.3 spreads).
+// A blur about the nominal PSF (3.5 um), at which most beads are still segmented and tracked.
+// Measured 2026-12-21: named (score 2674, the axis offset 268, the centre of rotation 144, not
+// ambiguous), fitted to 3.60 um [3.38, 3.82], held-out 48.7 -> 1.89.
+TEST(Diagnose, AHiddenDetectorBlurIsNamedFittedAndClosesTheGap) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
-  const double hidden = 5e-6;
+  const double hidden = 3.5e-6;
   const DiagnoseReport r = diagnose(
       simulator, measured("blur", {setting("detector_blur", {hidden})}, kMeasuredSeed), world().options);
   expect_found(r, "detector_blur", hidden);
 }
 
-// Disabled, measured 2026-12-14: named by AIC among the three ambiguous (chi2/dof after 0.59, the
-// axis offset 0.86, the blur 1.14) and fitted to 3.71 um [2.90, 4.51] for a hidden 3 um, but the
-// held-out misfit falls 1.98 -> 1.58, not by half: the held-out tomogram's grey profile keeps
-// 4.6 (from 7.4) and its band height rises 0.45 -> 1.8.
-TEST(Diagnose, DISABLED_AHiddenCentreOfRotationOffsetIsNamedFittedAndClosesTheGap) {
+// A heavier blur, where the tracking fails (a fifth of the beads segmented at 5 um).
+// Disabled, measured 2026-12-21 with grey_noise and wall_profile: named first (score 4498, the
+// centre of rotation 260, not ambiguous), held-out 83.6 -> 2.96, but fitted to 4.67 um [4.56,
+// 4.79] for a hidden 5. The fitted chi^2 against the blur (vmst diagnose on the test's session):
+// 179 at 4.67, 193 at 4.90, 537 at 5.00, 563 at 5.47; the grey noise (8.8, 0.2, 0.5, 24) and the
+// profiles fall towards 5 as they should, the axis harmonic jumps (78, 117, 465, 479 over 12
+// observables). At a blur of 4 um and more the beads segmented and tracked are few, and the
+// axis fitted to their displacements scatters by ~1e-4 m from seed to seed, 30 times the base
+// ensemble's spread that whitens it: a fixed covariance of the base model does not hold where an
+// imaging effect degrades the tracking. The fit stops at its start (no step lowers chi^2), and
+// its interval, the noise's curvature's, is too narrow for that.
+TEST(Diagnose, DISABLED_AHeavyDetectorBlurThatBreaksTheTrackingIsNamedFittedAndClosesTheGap) {
+  Simulator simulator(world().model, *world().preset, world().params, simulator_params());
+  const double hidden = 5e-6;
+  const DiagnoseReport r = diagnose(
+      simulator, measured("heavy_blur", {setting("detector_blur", {hidden})}, kMeasuredSeed), world().options);
+  expect_found(r, "detector_blur", hidden);
+}
+
+// Measured 2026-12-21: named (score 218, the axis offset 213, the blur 75), fitted to 3.32 um
+// [2.94, 3.71] for a hidden 3, held-out 6.91 -> 3.06 (the held-out wall profile 17.3 -> 5.9, grey
+// profile 7.4 -> 3.4). Before the wall profile the held-out misfit fell 1.98 -> 1.58 only: the
+// coarse grey profile's ten rings were all that saw the offset among ~45 held-out observables
+// at the noise.
+TEST(Diagnose, AHiddenCentreOfRotationOffsetIsNamedFittedAndClosesTheGap) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
   const double hidden = 3e-6;
   const DiagnoseReport r = diagnose(
