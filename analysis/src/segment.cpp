@@ -75,13 +75,15 @@ struct SampleRows {
   }
 };
 
-// Voxel centres x (row y, in the band of slices of one face) on the vanes: plates from the axis
-// (cx, cy) out to `length`, of the given thickness, the first at `angle` from +x.
+// Voxel centres x (row y, in the band of slices of one face) on the vanes (SegmentParams: the
+// outline about the axis (cx, cy), clipped to the container), the first at `angle` from +x.
 std::vector<std::vector<SampleRows::Run>> vane_runs(const Volume& volume, const SegmentParams& params,
                                                     const SampleRows& rows, double angle) {
   const std::size_t ny = volume.dims[1];
   const double v = volume.voxel_size;
-  const double length = params.container_radius > 0 ? params.container_radius : std::numeric_limits<double>::infinity();
+  const double tip = params.container_radius > 0 ? std::min(params.vane_tip_radius, params.container_radius)
+                                                 : params.vane_tip_radius;
+  const double half = 0.5 * params.vane_thickness, point = params.vane_point_length;
   // {x : lo <= a x + b <= hi}, an interval (maybe empty or unbounded).
   auto solve = [](double a, double b, double lo, double hi) -> std::pair<double, double> {
     constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -96,10 +98,17 @@ std::vector<std::vector<SampleRows::Run>> vane_runs(const Volume& volume, const 
     for (int k = 0; k < params.vane_count; ++k) {
       const double phi = angle + 2 * std::numbers::pi * k / params.vane_count;
       const double c = std::cos(phi), s = std::sin(phi);
-      // Across the plate -s u + c w in [-t/2, t/2], along it c u + s w in [0, length], u = x - cx.
-      const auto across = solve(-s, c * w, -0.5 * params.vane_thickness, 0.5 * params.vane_thickness);
-      const auto along = solve(c, s * w, 0.0, length);
-      const double u0 = std::max(across.first, along.first), u1 = std::min(across.second, along.second);
+      // Across the vane t = -s u + c w in [-h, h], along it r = c u + s w in [inner, tip],
+      // u = x - cx; a pointed tip adds h r +- L t <= h tip (half thickness h, point length L).
+      const auto across = solve(-s, c * w, -half, half);
+      const auto along = solve(c, s * w, params.vane_inner_radius, tip);
+      double u0 = std::max(across.first, along.first), u1 = std::min(across.second, along.second);
+      if (point > 0)
+        for (const double side : {-1.0, 1.0}) {
+          const auto edge = solve(half * c - side * point * s, (half * s + side * point * c) * w,
+                                  -std::numeric_limits<double>::infinity(), half * tip);
+          u0 = std::max(u0, edge.first), u1 = std::min(u1, edge.second);
+        }
       if (!(u0 <= u1)) continue;
       const double x0 = params.container_x + u0 - volume.origin[0], x1 = params.container_x + u1 - volume.origin[0];
       const double first = std::clamp(std::ceil(x0 / v), double(rows.begin[j]), double(rows.end[j]));
@@ -538,6 +547,10 @@ std::vector<std::string> SegmentParams::validate() const {
   if (vane_count < 0 || vane_count > 64) p.push_back("segment: vane_count must be in [0, 64]");
   if (vane_count > 0 && !(vane_height > 0 && vane_thickness > 0))
     p.push_back("segment: vanes need vane_height > 0 and vane_thickness > 0 [m]");
+  if (vane_count > 0 && !(vane_inner_radius >= 0 && vane_tip_radius > vane_inner_radius && vane_point_length >= 0 &&
+                          vane_point_length <= vane_tip_radius - vane_inner_radius))
+    p.push_back("segment: vanes need 0 <= vane_inner_radius < vane_tip_radius and a vane_point_length in "
+                "[0, vane_tip_radius - vane_inner_radius] [m]");
   if (!(std::isfinite(lower_vane_angle) && std::isfinite(upper_vane_angle)))
     p.push_back("segment: the vane angles must be finite [rad]");
   if (!(psf_sigma >= 0)) p.push_back("segment: psf_sigma must be >= 0 [m]");
@@ -930,19 +943,28 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     for (std::size_t k = 0; k < nz; ++k) is_near_vanes[k] |= double(k) > f.z_lo - reach && double(k) < f.z_hi + reach;
   const double axis_i = (params.container_x - volume.origin[0]) / v, axis_j = (params.container_y - volume.origin[1]) / v;
   const double half_thickness = 0.5 * params.vane_thickness / v, spread = std::sqrt(2.0) * sigma_raw;
+  const double vane_inner = params.vane_inner_radius / v, vane_point = params.vane_point_length / v;
+  const double vane_tip = (params.container_radius > 0 ? std::min(params.vane_tip_radius, params.container_radius)
+                                                       : params.vane_tip_radius) / v;
   auto vane_background = [&](double i, double j, double k) {
     double sum = 0;
     for (const VaneFace& f : vane_faces) {
       const double in_height = 0.5 * (std::erf((f.z_hi - k) / spread) - std::erf((f.z_lo - k) / spread));
       if (in_height < 1e-6) continue;
-      double on_plate = 0;  // the plates meet at the axis: the nearest one counts
+      double on_plate = 0;  // the vanes may meet at the axis: the nearest one counts
       for (int q = 0; q < params.vane_count; ++q) {
         const double phi = f.angle + 2 * std::numbers::pi * q / params.vane_count;
         const double c = std::cos(phi), s = std::sin(phi), u = i - axis_i, w = j - axis_j;
         const double along = c * u + s * w, across = -s * u + c * w;
-        if (std::abs(across) > half_thickness + reach || along < -reach) continue;
-        const double a = 0.5 * (std::erf((half_thickness - across) / spread) + std::erf((half_thickness + across) / spread));
-        on_plate = std::max(on_plate, a * 0.5 * std::erfc(-along / spread));
+        if (std::abs(across) > half_thickness + reach || along < vane_inner - reach || along > vane_tip + reach)
+          continue;
+        // Blurred across the local half width (narrowing over a pointed tip: a separable
+        // approximation of the blurred wedge, exact away from the point) and along the vane.
+        const double width = vane_point > 0 ? half_thickness * std::clamp((vane_tip - along) / vane_point, 0.0, 1.0)
+                                            : half_thickness;
+        const double a = 0.5 * (std::erf((width - across) / spread) + std::erf((width + across) / spread));
+        const double b = 0.5 * (std::erf((along - vane_inner) / spread) + std::erf((vane_tip - along) / spread));
+        on_plate = std::max(on_plate, a * b);
       }
       sum += f.excess * in_height * on_plate;
     }

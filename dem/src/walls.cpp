@@ -79,17 +79,27 @@ std::vector<std::string> TorsionCellGeometry::validate() const {
   return problems;
 }
 
+VaneOutline vane_outline(const TorsionCellGeometry& geometry) {
+  // Vanes start at r = thickness so that they do not overlap near the axis; a pointed tip is
+  // the far half of a square turned 45 degrees whose diagonal is the thickness.
+  return {.inner_radius = geometry.vane_thickness,
+          .tip_radius = geometry.cylinder_radius - geometry.gap,
+          .point_length = geometry.pointed_vane_tips ? 0.5 * geometry.vane_thickness : 0.0,
+          .thickness = geometry.vane_thickness,
+          .height = geometry.vane_height};
+}
+
 namespace {
 
-// A radial vane of a piston as a box in the piston frame: from r = thickness (so that vanes
-// do not overlap near the axis) out to `tip`, standing `height` out of the face in direction `side`.
-WallFeature radial_vane(std::uint32_t body, double angle, double tip, double thickness,
+// A radial vane of a piston as a box in the piston frame: from r = `inner` out to `tip`,
+// standing `height` out of the face in direction `side`.
+WallFeature radial_vane(std::uint32_t body, double angle, double inner, double tip, double thickness,
                         double height, double side) {
   WallFeature vane;
   vane.kind = WallFeature::Kind::box;
   vane.body = body;
   const Eigen::Vector3d radial(std::cos(angle), std::sin(angle), 0), tangential(-std::sin(angle), std::cos(angle), 0);
-  const double inner = thickness, mid = 0.5 * (inner + tip);
+  const double mid = 0.5 * (inner + tip);
   vane.point = mid * radial + Eigen::Vector3d(0, 0, side * 0.5 * height);
   vane.axes.col(0) = radial;
   vane.axes.col(1) = tangential;
@@ -150,16 +160,15 @@ TorsionCellBodies add_torsion_walls(const TorsionCellGeometry& geometry, double 
     }
     bodies.push_back(piston);
     features.push_back(plane(body, side));
-    const double half_t = 0.5 * geometry.vane_thickness;
+    const VaneOutline vane = vane_outline(geometry);
     for (int k = 0; k < geometry.vane_count; ++k) {
       const double angle = 2 * M_PI * k / geometry.vane_count;
-      if (!geometry.pointed_vane_tips) {
-        features.push_back(radial_vane(body, angle, tip, geometry.vane_thickness, geometry.vane_height, side));
-        continue;
-      }
-      // The body stops half a thickness short; the turned square centred there reaches the tip.
-      features.push_back(radial_vane(body, angle, tip - half_t, geometry.vane_thickness, geometry.vane_height, side));
-      features.push_back(vane_edge(body, angle, tip - half_t, half_t, geometry.vane_height, side));
+      // The body stops where the point begins; the turned square centred there reaches the tip
+      // (a 90-degree edge: its half-diagonal is both the point's length and half the thickness).
+      const double body_end = vane.tip_radius - vane.point_length;
+      features.push_back(radial_vane(body, angle, vane.inner_radius, body_end, vane.thickness, vane.height, side));
+      if (vane.point_length > 0)
+        features.push_back(vane_edge(body, angle, body_end, vane.point_length, vane.height, side));
     }
     WallState state;
     state.position = state.position_ref = Eigen::Vector3d(0, 0, z);

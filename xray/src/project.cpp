@@ -59,7 +59,9 @@ double tube_chord(const Tube& tube, const Vec3& a, const Vec3& d) {
 }
 
 // Path parameter length through a piston: its body, plus the union of its vanes (radial
-// plates on the face towards the sample, clipped to the piston radius; they meet at the axis).
+// prisms on the face towards the sample, clipped to the piston radius; from the axis they may
+// meet). Each vane is convex: the intersection of its height, radial, across and (pointed tip)
+// two tip slabs, h r + L |t| <= h tip for half thickness h and point length L.
 double piston_chord(const Piston& piston, const Vec3& a, const Vec3& d) {
   const Interval radial = in_cylinder(a, d, piston.x, piston.y, piston.radius);
   if (radial.is_empty()) return 0.0;
@@ -73,13 +75,18 @@ double piston_chord(const Piston& piston, const Vec3& a, const Vec3& d) {
   const Vec3 a_local = a - centre;
   std::array<Interval, 64> vanes;
   const int count = std::min(piston.vane_count, 64);
+  const double tip = std::min(piston.vane_tip_radius, piston.radius), half = 0.5 * piston.vane_thickness;
+  const double point = piston.vane_point_length;
   for (int k = 0; k < count; ++k) {
     const double phi = piston.angle + 2 * M_PI * k / piston.vane_count;
     const Vec3 radial_dir(std::cos(phi), std::sin(phi), 0), tangent(-std::sin(phi), std::cos(phi), 0);
-    vanes[k] = intersect(vane_height,
-                         intersect(in_slab(a_local, d, radial_dir, 0, piston.radius),
-                                   in_slab(a_local, d, tangent, -0.5 * piston.vane_thickness,
-                                           0.5 * piston.vane_thickness)));
+    Interval vane = intersect(vane_height,
+                              intersect(in_slab(a_local, d, radial_dir, piston.vane_inner_radius, tip),
+                                        in_slab(a_local, d, tangent, -half, half)));
+    if (point > 0)
+      for (const double side : {-1.0, 1.0})
+        vane = intersect(vane, in_slab(a_local, d, half * radial_dir + side * point * tangent, -kInfinity, half * tip));
+    vanes[k] = vane;
   }
   // Union of the vane intervals: sort by start, merge overlaps.
   std::sort(vanes.begin(), vanes.begin() + count, [](const Interval& x, const Interval& y) { return x.lo < y.lo; });

@@ -135,9 +135,10 @@ void write_pistons(const std::string& file, const std::vector<std::int64_t>& ste
   char line[512];
   for (std::size_t k = 0; k < steps.size(); ++k)
     for (const xray::Piston& q : pistons[k]) {
-      std::snprintf(line, sizeof line, "%" PRId64 " %.17g %.17g %.17g %.17g %.17g %d %d %.17g %.17g %.17g %d\n", steps[k],
+      std::snprintf(line, sizeof line,
+                    "%" PRId64 " %.17g %.17g %.17g %.17g %.17g %d %d %.17g %.17g %.17g %.17g %.17g %.17g %d\n", steps[k],
                     q.x, q.y, q.radius, q.z_min, q.z_max, q.faces_up ? 1 : 0, q.vane_count, q.vane_height,
-                    q.vane_thickness, q.angle, q.material);
+                    q.vane_thickness, q.vane_inner_radius, q.vane_tip_radius, q.vane_point_length, q.angle, q.material);
       out << line;
     }
   if (!out) throw std::runtime_error("diagnose: cannot write " + file);
@@ -386,7 +387,7 @@ Simulator::Source& Simulator::source(const std::vector<EffectSetting>& effects, 
   xray::Piston q;
   int faces_up = 0;
   while (in >> step >> q.x >> q.y >> q.radius >> q.z_min >> q.z_max >> faces_up >> q.vane_count >> q.vane_height >>
-         q.vane_thickness >> q.angle >> q.material) {
+         q.vane_thickness >> q.vane_inner_radius >> q.vane_tip_radius >> q.vane_point_length >> q.angle >> q.material) {
     q.faces_up = faces_up != 0;
     if (s->steps.empty() || s->steps.back() != step) s->steps.push_back(step), s->pistons.emplace_back();
     s->pistons.back().push_back(q);

@@ -53,7 +53,11 @@ xray::Scene CtScanner::scene(const analysis::ParticleTable& particles) const {
   lower.radius = g.cylinder_radius;
   lower.z_min = bottom, lower.z_max = cell_.lower_face();
   lower.faces_up = true;
-  lower.vane_count = g.vane_count, lower.vane_height = g.vane_height, lower.vane_thickness = g.vane_thickness;
+  // The vanes as the DEM builds them: stopping the gap short of the wall, pointed or flat.
+  const dem::VaneOutline vane = dem::vane_outline(g);
+  lower.vane_count = g.vane_count, lower.vane_height = vane.height, lower.vane_thickness = vane.thickness;
+  lower.vane_inner_radius = vane.inner_radius, lower.vane_tip_radius = vane.tip_radius;
+  lower.vane_point_length = vane.point_length;
   lower.angle = cell_.lower_angle();
   lower.material = kPiston;
   xray::Piston upper = lower;

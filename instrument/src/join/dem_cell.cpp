@@ -124,6 +124,7 @@ dem::TorsionCellGeometry cell_geometry(const Protocol& protocol, const ScaledExp
   g.vane_height = std::max(60e-6 * scaled.cell_scale, x50);
   g.vane_thickness = std::max(40e-6 * scaled.cell_scale, x50);
   g.upper_z = scaled.fill_height;
+  g.pointed_vane_tips = true;  // a flat tip face can lock a bead column against the wall (vane_nip_test)
   return g;
 }
 
@@ -198,7 +199,7 @@ void DemCell::prepare(const Protocol& protocol, const ScaledExperiment& scaled, 
   figures_.fill_height = 2 * moment / volume;
   figures_.lower_face = lower_face();
   figures_.vane_count = geometry_.vane_count;
-  figures_.vane_height = geometry_.vane_height, figures_.vane_thickness = geometry_.vane_thickness;
+  figures_.vane = dem::vane_outline(geometry_);
   std::fprintf(stderr, "vmst run: %s bed %.3f mm high after %lld DEM steps\n", has_packing ? "relaxed" : "sieved",
                figures_.fill_height * 1e3, static_cast<long long>(figures_.fill_steps));
   // The upper piston is put just above the bed (vane tips clear of it) and lowered until

@@ -51,16 +51,17 @@ class PairGrid {
   std::unordered_map<std::int64_t, std::vector<std::size_t>> cells_;
 };
 
-// A bead crossing vane k of the lower piston (at angle 0, as in a new cell; dem/walls.cpp: a
-// box from r = thickness to the tip, thickness wide, vane_height high; a pointed vane lies within
-// that box, so a bead out of the box is out of the vane) is moved out of it along
+// A bead crossing vane k of the lower piston (at angle 0, as in a new cell) is moved out of the
+// vane's bounding box (dem::vane_outline: a pointed vane lies within it, so a bead out of the
+// box is out of the vane) along
 // the line from the box's nearest point, or, with its centre inside, out of the nearest face.
 // Returns the overlap it had [m].
 double out_of_vane(const dem::TorsionCellGeometry& g, int k, double& x, double& y, double& z, double radius) {
   const double angle = 2 * M_PI * k / g.vane_count, c = std::cos(angle), s = std::sin(angle);
-  const double tip = g.cylinder_radius - g.gap;
+  const dem::VaneOutline vane = dem::vane_outline(g);
   const double u = c * x + s * y, v = -s * x + c * y, w = z - g.lower_z;  // radial, tangential, height
-  const double lo[3] = {g.vane_thickness, -0.5 * g.vane_thickness, 0}, hi[3] = {tip, 0.5 * g.vane_thickness, g.vane_height};
+  const double lo[3] = {vane.inner_radius, -0.5 * vane.thickness, 0};
+  const double hi[3] = {vane.tip_radius, 0.5 * vane.thickness, vane.height};
   double q[3] = {u, v, w}, nearest[3];
   for (int a = 0; a < 3; ++a) nearest[a] = std::clamp(q[a], lo[a], hi[a]);
   const double d[3] = {q[0] - nearest[0], q[1] - nearest[1], q[2] - nearest[2]};

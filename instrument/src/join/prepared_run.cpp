@@ -19,8 +19,11 @@ void add_cell_parameters(SessionMetadata& metadata, const Protocol& protocol, co
   add("dem.fill_height", fig.fill_height, "m");
   add("cell.lower_face", fig.lower_face, "m");
   add("cell.vane_count", static_cast<double>(fig.vane_count), "");
-  add("cell.vane_height", fig.vane_height, "m");
-  add("cell.vane_thickness", fig.vane_thickness, "m");
+  add("cell.vane_height", fig.vane.height, "m");
+  add("cell.vane_thickness", fig.vane.thickness, "m");
+  add("cell.vane_inner_radius", fig.vane.inner_radius, "m");
+  add("cell.vane_tip_radius", fig.vane.tip_radius, "m");
+  add("cell.vane_point_length", fig.vane.point_length, "m");
   add("tomogram.nx", static_cast<double>(grid.nx), "");
   add("tomogram.nz", static_cast<double>(grid.nz), "");
   add("tomogram.voxel_size", grid.voxel_size, "m");

@@ -66,13 +66,18 @@ SessionImaging session_imaging(const SessionInfo& info, const std::string& path)
   // The lower piston's face bounds the sample (the instrument knows where it is; older sessions
   // did not record it): beads resting on the piston keep their grey-weighted centres up.
   if (const auto face = info.metadata.parameter("cell.lower_face")) seg.sample_z_min = *face;
-  // The vanes (sessions before session 5 did not record them: flat faces).
+  // The vanes (sessions before session 5 did not record them: flat faces). Their outline came
+  // in session 6; before, the scene drew plates from the axis to the wall, the mask's defaults.
   const auto vanes = info.metadata.parameter("cell.vane_count");
   const auto height = info.metadata.parameter("cell.vane_height");
   const auto thickness = info.metadata.parameter("cell.vane_thickness");
   if (vanes && height && thickness && *vanes > 0) {
     seg.vane_count = static_cast<int>(std::lround(*vanes));
     seg.vane_height = *height, seg.vane_thickness = *thickness;
+    const auto inner = info.metadata.parameter("cell.vane_inner_radius");
+    const auto tip = info.metadata.parameter("cell.vane_tip_radius");
+    const auto point = info.metadata.parameter("cell.vane_point_length");
+    if (inner && tip && point) seg.vane_inner_radius = *inner, seg.vane_tip_radius = *tip, seg.vane_point_length = *point;
   }
   return imaging;
 }

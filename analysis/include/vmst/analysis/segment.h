@@ -34,14 +34,21 @@ struct SegmentParams {
   // -0.3 voxel). Infinite: no piston in view.
   double sample_z_min = -std::numeric_limits<double>::infinity();
   double sample_z_max = std::numeric_limits<double>::infinity();
-  // Radial vanes on each finite piston face (the DEM cell's TorsionCellGeometry): vane_count
-  // plates from the container's axis (container_x, container_y) out to its wall (unbounded
-  // without a container), vane_thickness across, standing vane_height into the sample; the
-  // first at lower_vane_angle (upper_vane_angle) from +x about the axis, the others evenly
-  // spaced. Voxels whose centres lie on a vane are set aside as the pistons are, so a vane is
-  // never a particle and its grey never weighs in a bead's centre. 0: flat pistons.
+  // Radial vanes on each finite piston face (the DEM cell's vane outline): vane_count prisms
+  // about the container's axis (container_x, container_y), standing vane_height into the sample;
+  // in a vane's frame (r along it from the axis, t across) vane_inner_radius <= r <=
+  // vane_tip_radius (clipped to the container's wall; unbounded without a container),
+  // |t| <= vane_thickness / 2, the half width narrowing linearly to zero over the last
+  // vane_point_length before the tip (0: a flat tip face). The first vane at lower_vane_angle
+  // (upper_vane_angle) from +x about the axis, the others evenly spaced. Voxels whose centres lie
+  // on a vane are set aside as the pistons are, so a vane is never a particle and its grey never
+  // weighs in a bead's centre. vane_count 0: flat pistons. The defaults of the radii are plates
+  // from the axis to the wall.
   int vane_count = 0;
   double vane_height = 0, vane_thickness = 0;         // [m]
+  double vane_inner_radius = 0;                       // [m]
+  double vane_tip_radius = std::numeric_limits<double>::infinity();  // [m]
+  double vane_point_length = 0;                       // [m]
   double lower_vane_angle = 0, upper_vane_angle = 0;  // [rad]
   double psf_sigma = 2.2e-6;            // Gaussian blur of the imaging system [m]
   double smoothing_sigma_voxels = 1.0;  // extra denoising blur before binarizing [voxels]

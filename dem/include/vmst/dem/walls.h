@@ -88,6 +88,19 @@ struct TorsionCellGeometry {
   std::vector<std::string> validate() const;
 };
 
+// A vane's outline in the plane of its piston face, in the vane's own frame (r along it from the
+// axis, t across it), as add_torsion_walls builds it: inner_radius <= r <= tip_radius,
+// |t| <= thickness / 2, and over the last point_length before the tip the half width narrows
+// linearly to zero (r / point_length + |t| / (thickness / 2) <= tip_radius / point_length);
+// point_length 0 is a flat tip face. It stands `height` out of the face. The imaging of the
+// cell (the X-ray scene, the segmentation's vane mask) draws the vanes from this, so they show
+// the material the DEM has.
+struct VaneOutline {
+  double inner_radius = 0, tip_radius = 0, point_length = 0;  // [m]
+  double thickness = 0, height = 0;                            // [m]
+};
+VaneOutline vane_outline(const TorsionCellGeometry& geometry);
+
 // Indices of the three bodies in Model::bodies and State::walls, as built by add_torsion_walls.
 struct TorsionCellBodies {
   std::uint32_t cylinder = 0, lower_piston = 1, upper_piston = 2;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -25,7 +26,11 @@ struct Tube {
 };
 
 // A solid cylinder about the z axis through (x, y) with radial vanes on its face towards the
-// sample (vanes extend from z_face by vane_height, towards +z if faces_up).
+// sample (vanes extend from z_face by vane_height, towards +z if faces_up). A vane, in its own
+// frame (r from the axis along it, t across it): vane_inner_radius <= r <= vane_tip_radius
+// (clipped to the piston's radius), |t| <= vane_thickness / 2, and over the last
+// vane_point_length before the tip its half width narrows linearly to zero (0: a flat tip face).
+// The defaults are plates from the axis to the piston's rim.
 struct Piston {
   double x = 0, y = 0;
   double radius = 0;
@@ -33,6 +38,9 @@ struct Piston {
   bool faces_up = true;
   int vane_count = 0;
   double vane_height = 0, vane_thickness = 0;
+  double vane_inner_radius = 0;
+  double vane_tip_radius = std::numeric_limits<double>::infinity();
+  double vane_point_length = 0;
   double angle = 0;  // rotation of the vane pattern about z [rad]
   std::int32_t material = 0;
 };

@@ -46,7 +46,7 @@ struct DemCellFigures {
   double fill_height = 0;       // settled bed height [m]
   double lower_face = 0;        // the lower piston's face, which does not move [m]
   int vane_count = 0;           // radial vanes per piston face (the segmentation sets them aside)
-  double vane_height = 0, vane_thickness = 0;  // [m]
+  dem::VaneOutline vane;        // their shape, as the DEM builds them (the scene draws it)
   std::int64_t fill_steps = 0;  // pour + settle + piston approach
 };
 
