@@ -11,6 +11,7 @@
 
 #include "vmst/instrument/join/ct_scanner.h"
 #include "vmst/instrument/join/dem_cell.h"
+#include "vmst/instrument/join/prepared_run.h"
 #include "vmst/instrument/plan_summary.h"
 
 namespace vmst::instrument {
@@ -66,13 +67,9 @@ TEST(RoundTrip, TomogramsReproduceTheTruthWithinTheIssueThresholds) {
   config.controller.cycle = kDemStepsPerCycle * cell.time_step();
   config.controller.servo.max_speed = 0.02;
   SessionMetadata metadata = session_metadata(protocol, timeline, plan, config, "test");
-  char line[512];
-  std::snprintf(line, sizeof line,
-                "tomogram.nx = %lld\ntomogram.nz = %lld\ntomogram.voxel_size = %.9g m\ntomogram.centre_z = %.9g m\n"
-                "tomogram.particle_diameter = %.9g m\n",
-                static_cast<long long>(grid.nx), static_cast<long long>(grid.nz), grid.voxel_size, grid.centre_z,
-                protocol.sample.size.median());
-  metadata.parameters += line;
+  // The cell's parameters as vmst run records them (the piston face and the vanes' outline,
+  // which the segmentation sets aside, and the tomogram grid).
+  join::add_cell_parameters(metadata, protocol, cell.figures(), grid);
   const fs::path dir = fs::temp_directory_path() / ("vmst_round_trip_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   SessionWriter session = SessionWriter::create(dir.string(), metadata);

@@ -154,5 +154,47 @@ TEST(PistonChord, VanesAddTheirPlateThickness) {
   }
 }
 
+TEST(PistonChord, APointedVaneIsDrawnToItsOutline) {
+  ScanParams params = small_scan(Beam::parallel);
+  const ScanGeometry g = make_geometry(params);
+  Scene scene;
+  scene.materials.push_back({"PEEK", "C19H12O3", 1320, 41});
+  // One vane from r = 20 um to its tip at 90 um (the piston reaches 100 um), 20 um thick, its
+  // point 10 um long (a 90-degree edge). At view 0 rays run along +y through x: along x the
+  // chord is the vane's local width, 2 h min(1, (tip - x) / L) on [inner, tip]; turned to +y
+  // it is the vane's length at |t| = |x|, tip - L |x| / h - inner for |x| <= h.
+  Piston piston;
+  piston.radius = 100e-6;
+  piston.z_min = -100e-6;
+  piston.z_max = -20e-6;
+  piston.vane_count = 1;
+  piston.vane_height = 30e-6;
+  piston.vane_thickness = 20e-6;
+  piston.vane_inner_radius = 20e-6, piston.vane_tip_radius = 90e-6, piston.vane_point_length = 10e-6;
+  const double h = 0.5 * piston.vane_thickness, tip = piston.vane_tip_radius, point = piston.vane_point_length;
+  const double inner = piston.vane_inner_radius;
+  const double pixel = params.pixel_size();
+  for (const bool is_along_x : {true, false}) {
+    piston.angle = is_along_x ? 0 : M_PI / 2;
+    scene.pistons = {piston};
+    std::vector<float> paths(g.rows * g.columns);
+    Projector(scene, g, {.supersampling = 1}).path_lengths(0, paths);
+    int on_vane = 0;
+    for (int j = 0; j < g.rows; ++j) {
+      const double z = -(j - 0.5 * (g.rows - 1)) * pixel;
+      if (!(z > piston.z_max && z < piston.z_max + piston.vane_height)) continue;
+      for (int i = 0; i < g.columns; ++i) {
+        const double x = (i - 0.5 * (g.columns - 1)) * pixel;
+        double expected = 0;
+        if (is_along_x && x >= inner && x <= tip) expected = 2 * h * std::min(1.0, (tip - x) / point);
+        if (!is_along_x && std::abs(x) <= h) expected = tip - point * std::abs(x) / h - inner;
+        on_vane += expected > 0;
+        ASSERT_NEAR(paths[j * g.columns + i], expected, 2e-7 * expected + 1e-12) << is_along_x << " " << i << "," << j;
+      }
+    }
+    EXPECT_GT(on_vane, 20);  // the vane is in view
+  }
+}
+
 }  // namespace
 }  // namespace vmst::xray
