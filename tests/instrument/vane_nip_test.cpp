@@ -84,9 +84,8 @@ QuickCell quick_cell() {
 // With flat tips most columns lock, whichever rolling arm: measured over 21 starts, 11 faults
 // with vmst's arm sqrt(2 r_eff xi) on the softened overlap and 8 with it scaled to real glass's
 // (E_el/E)^(1/3) (so the arm is not what locks them). With pointed tips none of the 21 faulted
-// with either arm (largest overlap 0.6 % and 2.6 % of a diameter). vmst's cell keeps flat tips
-// for now: with pointed ones the round trip's band from tomograms left the true one (z_sb -25 vs
-// 36 um, w_sb 235 vs 72 um), not yet understood.
+// with either arm (largest overlap 0.6 % and 2.6 % of a diameter). vmst's cell has pointed tips
+// since session 6 (join::cell_geometry); the test sets the tip shape itself for both cases.
 TEST(VaneNip, ColumnsLockAtAFlatVaneTipAndPassAPointedOne) {
   const QuickCell q = quick_cell();
   for (const bool pointed : {false, true}) {

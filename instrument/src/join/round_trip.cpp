@@ -36,11 +36,19 @@ analysis::Links links_by_id(const analysis::ParticleTable& a, const analysis::Pa
   return links;
 }
 
+// The points of eq. 13's fit, pooled over the steps: the beads at least `min_radius` from the
+// axis. Nearer, a bead's angular displacement is not its layer's: a centre that moves a fraction
+// of a micron turns by a large angle (the tomogram's centre error alone, 0.07 voxel, is a
+// normalized displacement of order 1 at r = d/2 on a 0.5 deg step, and the true trajectories
+// reach |v| = 12 there), and the few such points pulled the least-squares fit: the round trip
+// with pointed vanes fitted 27.9 / 92.3 um from the tomograms against 35.8 / 71.5 um from the
+// truth, where the beads from one d out give 30.4 / 82.7 against 27.7 / 83.8 um.
 struct Pooled {
+  double min_radius = 0;
   std::vector<double> z, v;
   void add(const analysis::AngularDisplacement& d) {
-    z.insert(z.end(), d.z.begin(), d.z.end());
-    v.insert(v.end(), d.v.begin(), d.v.end());
+    for (std::size_t i = 0; i < d.z.size(); ++i)
+      if (d.r[i] >= min_radius) z.push_back(d.z[i]), v.push_back(d.v[i]);
   }
 };
 
@@ -122,7 +130,7 @@ RoundTrip analyze_session(const std::string& path, bool with_truth) {
   std::vector<analysis::Links> links, true_links;
   std::vector<double> step_angles;
   analysis::Volume previous;
-  Pooled pooled, pooled_true;
+  Pooled pooled{.min_radius = d, .z = {}, .v = {}}, pooled_true{.min_radius = d, .z = {}, .v = {}};
   std::vector<std::int64_t> previous_truth_id;
   double previous_angle = 0;
   for (const StepSummary& s : info.steps) {

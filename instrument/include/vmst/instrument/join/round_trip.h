@@ -60,7 +60,7 @@ struct RoundTrip {
   std::vector<analysis::ParticleTable> frames;
   std::vector<analysis::Links> links;
   analysis::Tracks tracks;
-  analysis::ErfFit band;         // eq. 13 over all linked steps, from the tomograms
+  analysis::ErfFit band;         // eq. 13 over all linked steps, from the tomograms (beads >= d off the axis)
   analysis::ErfFit true_band;    // the same from the true trajectories (with truth)
 };
 
