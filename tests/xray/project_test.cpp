@@ -122,23 +122,35 @@ TEST(TubeChord, ParallelBeamMatchesTheShellChord) {
   }
 }
 
-TEST(PistonChord, VanesAddTheirPlateThickness) {
-  ScanParams params = small_scan(Beam::parallel);
-  const ScanGeometry g = make_geometry(params);
-  Scene scene;
-  scene.materials.push_back({"PEEK", "C19H12O3", 1320, 41});
-  // Two vanes (a plate through the axis) along x at view 0: a ray along +y through a pixel
-  // above the face crosses the plate's thickness if it is within the radius.
+// A PEEK piston of 100 um radius, its face at z = -20 um, vanes 30 um high.
+Piston vane_piston(int vane_count, double vane_thickness) {
   Piston piston;
   piston.radius = 100e-6;
   piston.z_min = -100e-6;
   piston.z_max = -20e-6;
-  piston.vane_count = 2;
+  piston.vane_count = vane_count;
   piston.vane_height = 30e-6;
-  piston.vane_thickness = 10e-6;
+  piston.vane_thickness = vane_thickness;
+  return piston;
+}
+
+// Path lengths of view 0 through the scene of one piston.
+std::vector<float> piston_paths(const ScanGeometry& g, const Piston& piston) {
+  Scene scene;
+  scene.materials.push_back({"PEEK", "C19H12O3", 1320, 41});
   scene.pistons.push_back(piston);
   std::vector<float> paths(g.rows * g.columns);
   Projector(scene, g, {.supersampling = 1}).path_lengths(0, paths);
+  return paths;
+}
+
+TEST(PistonChord, VanesAddTheirPlateThickness) {
+  ScanParams params = small_scan(Beam::parallel);
+  const ScanGeometry g = make_geometry(params);
+  // Two vanes (a plate through the axis) along x at view 0: a ray along +y through a pixel
+  // above the face crosses the plate's thickness if it is within the radius.
+  const Piston piston = vane_piston(2, 10e-6);
+  const std::vector<float> paths = piston_paths(g, piston);
   const double pixel = params.pixel_size();
   for (int j = 0; j < g.rows; ++j) {
     const double z = -(j - 0.5 * (g.rows - 1)) * pixel;
@@ -157,28 +169,18 @@ TEST(PistonChord, VanesAddTheirPlateThickness) {
 TEST(PistonChord, APointedVaneIsDrawnToItsOutline) {
   ScanParams params = small_scan(Beam::parallel);
   const ScanGeometry g = make_geometry(params);
-  Scene scene;
-  scene.materials.push_back({"PEEK", "C19H12O3", 1320, 41});
   // One vane from r = 20 um to its tip at 90 um (the piston reaches 100 um), 20 um thick, its
   // point 10 um long (a 90-degree edge). At view 0 rays run along +y through x: along x the
   // chord is the vane's local width, 2 h min(1, (tip - x) / L) on [inner, tip]; turned to +y
   // it is the vane's length at |t| = |x|, tip - L |x| / h - inner for |x| <= h.
-  Piston piston;
-  piston.radius = 100e-6;
-  piston.z_min = -100e-6;
-  piston.z_max = -20e-6;
-  piston.vane_count = 1;
-  piston.vane_height = 30e-6;
-  piston.vane_thickness = 20e-6;
+  Piston piston = vane_piston(1, 20e-6);
   piston.vane_inner_radius = 20e-6, piston.vane_tip_radius = 90e-6, piston.vane_point_length = 10e-6;
   const double h = 0.5 * piston.vane_thickness, tip = piston.vane_tip_radius, point = piston.vane_point_length;
   const double inner = piston.vane_inner_radius;
   const double pixel = params.pixel_size();
   for (const bool is_along_x : {true, false}) {
     piston.angle = is_along_x ? 0 : M_PI / 2;
-    scene.pistons = {piston};
-    std::vector<float> paths(g.rows * g.columns);
-    Projector(scene, g, {.supersampling = 1}).path_lengths(0, paths);
+    const std::vector<float> paths = piston_paths(g, piston);
     int on_vane = 0;
     for (int j = 0; j < g.rows; ++j) {
       const double z = -(j - 0.5 * (g.rows - 1)) * pixel;
