@@ -179,7 +179,7 @@ Simulator::Simulator(const Protocol& model, const Preset& preset, const analysis
                 observables.grey_bins, observables.grey_extent);
   // kObservables: bumped whenever compute_observables changes what it returns, so that a cache
   // of an earlier definition is never read as this one.
-  constexpr std::string_view kObservables = "observables-7";
+  constexpr std::string_view kObservables = "observables-8";  // 8: pointed vanes, pistons.txt with their outline
   model_fingerprint_ = hex(fnv1a(model.text + grid + kVersion + std::string(kObservables)));
   fs::create_directories(fs::path(params_.work_directory) / "cache");
 }
