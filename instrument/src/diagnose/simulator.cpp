@@ -135,9 +135,10 @@ void write_pistons(const std::string& file, const std::vector<std::int64_t>& ste
   char line[512];
   for (std::size_t k = 0; k < steps.size(); ++k)
     for (const xray::Piston& q : pistons[k]) {
-      std::snprintf(line, sizeof line, "%" PRId64 " %.17g %.17g %.17g %.17g %.17g %d %d %.17g %.17g %.17g %d\n", steps[k],
+      std::snprintf(line, sizeof line,
+                    "%" PRId64 " %.17g %.17g %.17g %.17g %.17g %d %d %.17g %.17g %.17g %.17g %.17g %.17g %d\n", steps[k],
                     q.x, q.y, q.radius, q.z_min, q.z_max, q.faces_up ? 1 : 0, q.vane_count, q.vane_height,
-                    q.vane_thickness, q.angle, q.material);
+                    q.vane_thickness, q.vane_inner_radius, q.vane_tip_radius, q.vane_point_length, q.angle, q.material);
       out << line;
     }
   if (!out) throw std::runtime_error("diagnose: cannot write " + file);
@@ -180,7 +181,7 @@ Simulator::Simulator(const Protocol& model, const Preset& preset, const analysis
                 observables.noise_to);
   // kObservables: bumped whenever compute_observables changes what it returns, so that a cache
   // of an earlier definition is never read as this one.
-  constexpr std::string_view kObservables = "observables-8";
+  constexpr std::string_view kObservables = "observables-9";  // 9: pointed vanes with their outline, wall profile and grey noise
   model_fingerprint_ = hex(fnv1a(model.text + grid + kVersion + std::string(kObservables)));
   fs::create_directories(fs::path(params_.work_directory) / "cache");
 }
@@ -388,7 +389,7 @@ Simulator::Source& Simulator::source(const std::vector<EffectSetting>& effects, 
   xray::Piston q;
   int faces_up = 0;
   while (in >> step >> q.x >> q.y >> q.radius >> q.z_min >> q.z_max >> faces_up >> q.vane_count >> q.vane_height >>
-         q.vane_thickness >> q.angle >> q.material) {
+         q.vane_thickness >> q.vane_inner_radius >> q.vane_tip_radius >> q.vane_point_length >> q.angle >> q.material) {
     q.faces_up = faces_up != 0;
     if (s->steps.empty() || s->steps.back() != step) s->steps.push_back(step), s->pistons.emplace_back();
     s->pistons.back().push_back(q);
