@@ -124,7 +124,13 @@ dem::TorsionCellGeometry cell_geometry(const Protocol& protocol, const ScaledExp
   g.vane_height = std::max(60e-6 * scaled.cell_scale, x50);
   g.vane_thickness = std::max(40e-6 * scaled.cell_scale, x50);
   g.upper_z = scaled.fill_height;
-  g.pointed_vane_tips = true;  // a flat tip face can lock a bead column against the wall (vane_nip_test)
+  // Flat tips, though a flat tip face can lock a bead column against the turning wall
+  // (vane_nip_test; the quick reference run's fault at 12.8 deg). Pointed tips free those columns
+  // and carry that run to 20.3 deg, but in session 6 they made the 4 g pour of the effects test
+  // fault (two beads at 5 % overlap), the tiny preset's load hold in the PyVISA test miss its
+  // tolerance (408 of 500 Pa) and a hidden axis offset end unexplained in the diagnose test: not
+  // understood yet, so not the instrument's default.
+  g.pointed_vane_tips = false;
   return g;
 }
 
