@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string_view>
 
 #include "vmst/analysis/density.h"
 #include "vmst/analysis/kinematics.h"
@@ -54,6 +55,25 @@ std::pair<std::size_t, std::size_t> slab(const Volume& volume, double z0, double
     return static_cast<std::size_t>(std::clamp(std::round((z - volume.origin[2]) / volume.voxel_size), 0.0, last));
   };
   return {k(z0), k(z1)};
+}
+
+// Mean grey value of the voxels of slices k0..k1 in `bins` rings of equal width over radii
+// [from, to) about the axis, added as observable `name` at each ring's mid radius.
+void add_ring_means(Observables& out, std::string_view name, int step, const Volume& t, std::size_t k0, std::size_t k1,
+                    double from, double to, int bins) {
+  std::vector<double> sum(static_cast<std::size_t>(bins), 0.0);
+  std::vector<std::size_t> count(sum.size(), 0);
+  for (std::size_t k = k0; k <= k1 && t.size() > 0; ++k)
+    for (std::size_t j = 0; j < t.dims[1]; ++j)
+      for (std::size_t i = 0; i < t.dims[0]; ++i) {
+        const double r = std::hypot(t.position(0, double(i)), t.position(1, double(j)));
+        if (r < from || r >= to) continue;
+        const auto b = std::min(sum.size() - 1, static_cast<std::size_t>((r - from) / (to - from) * bins));
+        sum[b] += t.at(i, j, k);
+        ++count[b];
+      }
+  for (std::size_t b = 0; b < sum.size(); ++b)
+    out.add(name, step, from + (double(b) + 0.5) / bins * (to - from), count[b] ? sum[b] / double(count[b]) : 0.0);
 }
 
 // Rotation about the nominal axis of the lowest (top = false) or highest tenth of the linked
@@ -182,24 +202,9 @@ Observables compute_observables(const SessionView& view, const ObservableParams&
 
     // Grey values in rings over the middle half of the bed, out past the capillary wall.
     const Volume& t = scan.tomogram;
-    std::vector<double> sum(static_cast<std::size_t>(p.grey_bins), 0.0);
-    std::vector<std::size_t> count(sum.size(), 0);
     const double extent = p.grey_extent * p.cell_radius;
     const auto [k0, k1] = slab(t, p.z_low + 0.25 * height, p.z_high - 0.25 * height);
-    for (std::size_t k = k0; k <= k1 && t.size() > 0; ++k)
-      for (std::size_t j = 0; j < t.dims[1]; ++j)
-        for (std::size_t i = 0; i < t.dims[0]; ++i) {
-          const double x = t.position(0, double(i)), y = t.position(1, double(j));
-          const double r = std::hypot(x, y);
-          if (r >= extent) continue;
-          const auto b = static_cast<std::size_t>(r / extent * p.grey_bins);
-          sum[b] += t.at(i, j, k);
-          ++count[b];
-        }
-    for (int b = 0; b < p.grey_bins; ++b) {
-      const auto k = static_cast<std::size_t>(b);
-      out.add("grey_profile", scan.step, (b + 0.5) / p.grey_bins * extent, count[k] ? sum[k] / double(count[k]) : 0.0);
-    }
+    add_ring_means(out, "grey_profile", scan.step, t, k0, k1, 0, extent, p.grey_bins);
 
     // Where the capillary is in the tomogram: the grey-weighted centre of the ring from its inner
     // radius out to the profile's extent (its wall). A blur or a misplaced centre of rotation
@@ -226,24 +231,8 @@ Observables compute_observables(const SessionView& view, const ObservableParams&
     // cos(2 pi k offset)). To leading order in either both widen it alike, so the profile alone
     // barely tells them apart (at the tiny preset, a 5 um blur's and a 3 um offset's signatures
     // on it overlap 0.91).
-    const double wall_from = p.wall_from * p.cell_radius, wall_to = p.wall_to * p.cell_radius;
-    std::vector<double> wall_sum(static_cast<std::size_t>(p.wall_bins), 0.0);
-    std::vector<std::size_t> wall_count(wall_sum.size(), 0);
-    for (std::size_t k = k0; k <= k1 && t.size() > 0; ++k)
-      for (std::size_t j = 0; j < t.dims[1]; ++j)
-        for (std::size_t i = 0; i < t.dims[0]; ++i) {
-          const double r = std::hypot(t.position(0, double(i)), t.position(1, double(j)));
-          if (r < wall_from || r >= wall_to) continue;
-          const auto b = std::min(wall_sum.size() - 1,
-                                  static_cast<std::size_t>((r - wall_from) / (wall_to - wall_from) * p.wall_bins));
-          wall_sum[b] += t.at(i, j, k);
-          ++wall_count[b];
-        }
-    for (int b = 0; b < p.wall_bins; ++b) {
-      const auto k = static_cast<std::size_t>(b);
-      out.add("wall_profile", scan.step, wall_from + (b + 0.5) / p.wall_bins * (wall_to - wall_from),
-              wall_count[k] ? wall_sum[k] / double(wall_count[k]) : 0.0);
-    }
+    add_ring_means(out, "wall_profile", scan.step, t, k0, k1, p.wall_from * p.cell_radius, p.wall_to * p.cell_radius,
+                   p.wall_bins);
 
     // The tomogram's noise where nothing varies along the axis (the air ring outside the
     // capillary): sqrt(<(v(k+1) - v(k))^2> / 2) between vertical neighbours, which the wall and
