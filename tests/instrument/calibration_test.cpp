@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 
 #include "vmst/instrument/calibration.h"
 
@@ -126,18 +127,18 @@ class PlaneShear : public ::testing::Test {
     delete bench_;
     bench_ = nullptr;
   }
+  // One run per friction, kept for the whole program. A map: a test holds references to several
+  // runs at once, which a vector's growth would leave dangling (ASan caught exactly that).
   static const PlaneShearResult& at(double mu) {
-    for (auto& [m, r] : runs())
-      if (m == mu) return r;
-    runs().emplace_back(mu, bench_->shear(mu));
-    const PlaneShearResult& r = runs().back().second;
+    if (const auto it = runs().find(mu); it != runs().end()) return it->second;
+    const PlaneShearResult& r = runs().emplace(mu, bench_->shear(mu)).first->second;
     std::printf("mu = %.3f: mu_macro = %.4f +- %.4f (warm-up %zu of %zu), sigma = %.0f Pa, I = %.3g, phi = %.3f, %.1f s\n",
                 mu, r.mu_macro, r.mu_uncertainty, r.warmup_blocks, r.block_mu.size(), r.sigma, r.inertial_number,
                 r.solid_fraction, r.seconds);
     return r;
   }
-  static std::vector<std::pair<double, PlaneShearResult>>& runs() {
-    static std::vector<std::pair<double, PlaneShearResult>> cache;
+  static std::map<double, PlaneShearResult>& runs() {
+    static std::map<double, PlaneShearResult> cache;
     return cache;
   }
   static PlaneShearBench* bench_;
