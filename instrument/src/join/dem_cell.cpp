@@ -62,12 +62,17 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
   // The sample's model from the protocol, then as its model effects change it (the one hook).
   const SampleModel model =
       EffectSet(protocol.effects).sample_model(nominal_sample_model(sample.material, x50, protocol.limits.min_stress));
+  // The fill's raised gravity in proportion to the sample's (the ratio is exactly 1 when nominal).
+  const double fill_gravity = params.fill_gravity * (model.gravity / kEarthGravity);
   MaterialLawsInput input;
   input.x50 = x50;
   input.highest_stress = stress;
   input.overlap_fraction = params.overlap_fraction;
-  // The pour's impacts: leaving the sieve, then falling twice the fill height under the fill gravity.
-  input.impact_speed = params.pour_speed + std::sqrt(4 * params.fill_gravity * scaled.fill_height);
+  // The pour's impacts: leaving the sieve (a graded pour's lowest beads faster), then falling
+  // twice the fill height under the fill's gravity as it is. The pour as the effects make it, not
+  // the nominal one, bounds the overlap: with the nominal fill's impacts a 4 g pour reached 5 % of
+  // a diameter.
+  input.impact_speed = params.pour_speed + model.pour_gradient + std::sqrt(4 * fill_gravity * scaled.fill_height);
   input.time_compression = params.time_compression;
   const MaterialLaws laws = material_laws(sample.material, model, input);
   figures.contact_law = laws.contact_law;
@@ -91,9 +96,8 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
   cell.seed = protocol.seed;
   geometry = cell.geometry;
   dem::TorsionCell made = dem::make_torsion_cell(cell, dem::contact::make_contact_model(laws.params));
-  // The fill's raised gravity in proportion to the sample's (the ratio is exactly 1 when nominal).
   figures.gravity = model.gravity;
-  made.model.integration.gravity = Eigen::Vector3d(0, 0, -params.fill_gravity * (model.gravity / kEarthGravity));
+  made.model.integration.gravity = Eigen::Vector3d(0, 0, -fill_gravity);
   if (packing) {
     // The measured beads replace the pour column (make_torsion_cell sized the domain for as many).
     dem::ParticleState placed;
