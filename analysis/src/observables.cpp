@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <string_view>
+#include <utility>
 
 #include "vmst/analysis/density.h"
 #include "vmst/analysis/kinematics.h"
@@ -74,6 +76,50 @@ void add_ring_means(Observables& out, std::string_view name, int step, const Vol
       }
   for (std::size_t b = 0; b < sum.size(); ++b)
     out.add(name, step, from + (double(b) + 0.5) / bins * (to - from), count[b] ? sum[b] / double(count[b]) : 0.0);
+}
+
+// The centre (x, y) of the outer edge of the capillary wall in slices k0..k1: in each of 32
+// azimuth sectors, the grey values in rings a quarter voxel wide over radii [from, to), and the
+// radius of a step from their peak to the air's 0 with the same area beyond the peak; the first
+// azimuthal harmonic of those radii. (0, 0) where a sector holds no wall.
+std::pair<double, double> wall_edge_centre(const Volume& t, std::size_t k0, std::size_t k1, double from, double to) {
+  constexpr int kSectors = 32;
+  const double ring = 0.25 * t.voxel_size;
+  const int rings = std::max(2, static_cast<int>(std::ceil((to - from) / ring)));
+  std::vector<double> sum(static_cast<std::size_t>(kSectors * rings), 0.0);
+  std::vector<std::size_t> count(sum.size(), 0);
+  for (std::size_t k = k0; k <= k1 && t.size() > 0; ++k)
+    for (std::size_t j = 0; j < t.dims[1]; ++j)
+      for (std::size_t i = 0; i < t.dims[0]; ++i) {
+        const double px = t.position(0, double(i)), py = t.position(1, double(j));
+        const double r = std::hypot(px, py);
+        if (r < from || r >= to) continue;
+        const double turn = std::atan2(py, px) / (2 * std::numbers::pi) + 0.5;  // [0, 1]
+        const int a = std::min(kSectors - 1, static_cast<int>(turn * kSectors));
+        const int b = std::min(rings - 1, static_cast<int>((r - from) / ring));
+        sum[static_cast<std::size_t>(a * rings + b)] += t.at(i, j, k);
+        ++count[static_cast<std::size_t>(a * rings + b)];
+      }
+  double x = 0, y = 0;
+  for (int a = 0; a < kSectors; ++a) {
+    std::vector<double> profile(static_cast<std::size_t>(rings), 0.0);
+    for (int b = 0; b < rings; ++b) {
+      const auto q = static_cast<std::size_t>(a * rings + b);
+      profile[static_cast<std::size_t>(b)] = count[q] ? sum[q] / double(count[q]) : 0.0;
+    }
+    // The edge of a step from the peak's value to the air's (0) lies as far beyond the peak as the
+    // profile's area beyond it over the peak: the partial rings of a sampled edge count in
+    // proportion, so the radius is not quantised to the rings.
+    const auto peak = std::max_element(profile.begin(), profile.end());
+    if (!(*peak > 0)) return {0.0, 0.0};
+    double beyond = 0;
+    for (auto q = peak + 1; q != profile.end(); ++q) beyond += *q / *peak;
+    const double edge = from + (double(peak - profile.begin()) + 0.5 + beyond) * ring;
+    const double phi = ((a + 0.5) / kSectors - 0.5) * 2 * std::numbers::pi;
+    x += 2.0 / kSectors * edge * std::cos(phi);
+    y += 2.0 / kSectors * edge * std::sin(phi);
+  }
+  return {x, y};
 }
 
 // Rotation about the nominal axis of the lowest (top = false) or highest tenth of the linked
@@ -206,23 +252,15 @@ Observables compute_observables(const SessionView& view, const ObservableParams&
     const auto [k0, k1] = slab(t, p.z_low + 0.25 * height, p.z_high - 0.25 * height);
     add_ring_means(out, "grey_profile", scan.step, t, k0, k1, 0, extent, p.grey_bins);
 
-    // Where the capillary is in the tomogram: the grey-weighted centre of the ring from its inner
-    // radius out to the profile's extent (its wall). A blur or a misplaced centre of rotation
-    // spreads the wall alike on all sides and leaves this centre where it is; a capillary off the
-    // reconstruction's axis moves it. (vmst's virtual CT reconstructs a rotation-axis offset
-    // about the capillary: 10 um of it moved this centre by under 1 um.)
-    double wx = 0, wy = 0, w = 0;
-    for (std::size_t k = k0; k <= k1 && t.size() > 0; ++k)
-      for (std::size_t j = 0; j < t.dims[1]; ++j)
-        for (std::size_t i = 0; i < t.dims[0]; ++i) {
-          const double x = t.position(0, double(i)), y = t.position(1, double(j));
-          const double r = std::hypot(x, y);
-          if (r < p.cell_radius || r >= extent) continue;
-          const double value = t.at(i, j, k);
-          wx += value * x, wy += value * y, w += value;
-        }
-    out.add("axis_harmonic", scan.step, 4, w > 0 ? wx / w : 0.0);
-    out.add("axis_harmonic", scan.step, 5, w > 0 ? wy / w : 0.0);
+    // Where the capillary is in the tomogram: the centre of its wall's outer edge (air beyond it,
+    // no bead), from the edge's radius r(phi) in azimuth sectors, r = r0 + x cos phi + y sin phi.
+    // A blur or a misplaced centre of rotation moves the edge alike at every azimuth and leaves
+    // the centre; a capillary off the reconstruction's axis moves it, linearly (a weighted centre
+    // of a ring starting at the wall's inner radius amplified a shift five times and unevenly:
+    // the wall crossing the ring's inner boundary on one side lost weight there).
+    const auto [x, y] = wall_edge_centre(t, k0, k1, p.cell_radius, extent);
+    out.add("capillary_centre", scan.step, 0, x);
+    out.add("capillary_centre", scan.step, 1, y);
 
     // The capillary wall's profile at a quarter of a voxel and better (the rings average many
     // voxel centres at every distance from the axis): a wall thinner than the imaging's point

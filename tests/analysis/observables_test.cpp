@@ -102,9 +102,9 @@ TEST(Observables, AnOffsetAxisShowsInTheFirstHarmonic) {
   torsion.dtheta = 3 * kDeg, torsion.z_sb = 20, torsion.w_sb = 8;
   torsion.x0 = 4, torsion.y0 = -3;  // voxels
   const Observables o = compute_observables(twisted_session(torsion, 3 * kDeg, 5), params_for_bed());
-  std::vector<double> h;  // the linked tomogram's harmonic (positions 0-3; 4 and 5: the wall's centre)
+  std::vector<double> h;  // the linked tomogram's harmonic
   for (std::size_t i = 0; i < o.size(); ++i)
-    if (o.keys[i].group == "axis_harmonic" && o.keys[i].step == 1 && o.keys[i].position < 4) h.push_back(o.values[i]);
+    if (o.keys[i].group == "axis_harmonic" && o.keys[i].step == 1) h.push_back(o.values[i]);
   EXPECT_NEAR(h[0], 4 * kVoxel, 0.2 * kVoxel);
   EXPECT_NEAR(h[1], -3 * kVoxel, 0.2 * kVoxel);
   EXPECT_NEAR(h[2], 0, 0.2 * kVoxel);
@@ -130,8 +130,8 @@ TEST(Observables, TheWallsCentreShowsWhereTheCapillaryIsInTheTomogram) {
   const Observables o = compute_observables(view, p);
   int found = 0;
   for (std::size_t i = 0; i < o.size(); ++i) {
-    if (o.keys[i].group != "axis_harmonic" || o.keys[i].position < 4) continue;
-    EXPECT_NEAR(o.values[i], o.keys[i].position == 4 ? dx : dy, 0.05 * kVoxel) << o.keys[i].step;
+    if (o.keys[i].group != "capillary_centre") continue;
+    EXPECT_NEAR(o.values[i], o.keys[i].position == 0 ? dx : dy, 0.05 * kVoxel) << o.keys[i].step;
     ++found;
   }
   EXPECT_EQ(found, 4);  // x and y of both tomograms

@@ -28,7 +28,7 @@ bool same(const SampleModel& a, const SampleModel& b) {
 TEST(EffectLibrary, EveryEffectDeclaresItsStageAndObservablesAndTheLibraryHoldsIssueNinesEffects) {
   std::set<std::string> names;
   for (int i = 0; i < kObservableCount; ++i) names.insert(std::string(observable_name(static_cast<Observable>(i))));
-  EXPECT_EQ(names, (std::set<std::string>{"torque", "axial_position", "band_height", "band_width", "axis_harmonic",
+  EXPECT_EQ(names, (std::set<std::string>{"torque", "axial_position", "band_height", "band_width", "axis_harmonic", "capillary_centre",
                                           "density", "piston_rotation", "grey_profile", "wall_profile",
                                           "grey_noise"}));
   std::set<std::string> candidates;

@@ -72,6 +72,7 @@ std::string_view observable_name(Observable observable) {
     case Observable::band_height: return "band_height";
     case Observable::band_width: return "band_width";
     case Observable::axis_harmonic: return "axis_harmonic";
+    case Observable::capillary_centre: return "capillary_centre";
     case Observable::density: return "density";
     case Observable::piston_rotation: return "piston_rotation";
     case Observable::grey_profile: return "grey_profile";

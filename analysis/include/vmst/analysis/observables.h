@@ -11,9 +11,10 @@
 //                           position: the bin's centre radius [m]
 //   axis_harmonic           per linked tomogram, the first azimuthal harmonic of the
 //                           displacements as the axis it implies (fit_axis): offset x, y at the
-//                           mid-height and the tilts times the bed height [m]; position 0..3;
-//                           and per tomogram, the grey-weighted centre x, y of the capillary's
-//                           wall ring (inner radius to grey_extent) [m]; position 4, 5
+//                           mid-height and the tilts times the bed height [m]; position 0..3
+//   capillary_centre        per tomogram, the centre x, y of the capillary wall's outer edge (the
+//                           first harmonic of its radius over azimuth) [m]; position 0, 1 (a group
+//                           of its own: an effect that moves only the capillary shows in its chi^2)
 //   density                 per tomogram, the packing fraction n(r, z) coarse-grained (w = 14.9 um)
 //                           on a coarse grid [-]; position: z [m] (r runs fastest)
 //   piston_rotation         per linked tomogram, the rotation of the lowest and the highest layer

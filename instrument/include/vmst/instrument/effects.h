@@ -82,13 +82,14 @@ enum class Observable : std::uint8_t {
   band_height,      // shear band centre z_sb(r)
   band_width,       // shear band width w_sb(r)
   axis_harmonic,    // azimuthal first harmonic of the displacements (axis offset and tilt)
+  capillary_centre, // where the capillary is in the tomogram
   density,          // number density n(r, z)
   piston_rotation,  // piston rotations measured from the images
   grey_profile,     // tomogram grey values across the cell
   wall_profile,     // tomogram grey values across the capillary wall, finely
   grey_noise,       // the tomogram's noise in the air outside the capillary
 };
-inline constexpr int kObservableCount = 10;
+inline constexpr int kObservableCount = 11;
 std::string_view observable_name(Observable observable);  // as in the comments above: "band_height"
 
 // Where an effect acts, which says what a simulation must redo to show it.
