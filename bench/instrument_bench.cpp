@@ -36,7 +36,7 @@ class Spring : public Plant {
   double upper_angle() const override { return upper; }
   double lower_angle() const override { return 0; }
   void set_piston_velocity(double v) override { velocity = v; }
-  void set_angular_velocities(double u, double) override { rate = u; }
+  void set_angular_velocities(double u, double, const RotationAxis&) override { rate = u; }
   void advance(double dt) override { gap += velocity * dt, upper += rate * dt; }
   void rest(double) override {}
   double gap = 1.998e-3, upper = 0, velocity = 0, rate = 0;

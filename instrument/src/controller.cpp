@@ -138,7 +138,7 @@ void Controller::reset() {
   m_.fault.clear();
   m_.setpoint = 0;
   plant_.set_piston_velocity(0);
-  plant_.set_angular_velocities(0, 0);
+  plant_.set_angular_velocities(0, 0, RotationAxis{});
 }
 
 void Controller::stop() {
@@ -151,13 +151,13 @@ void Controller::enter_fault(std::string reason) {
   m_.state = ControllerState::fault;
   m_.fault = std::move(reason);
   plant_.set_piston_velocity(0);
-  plant_.set_angular_velocities(0, 0);
+  plant_.set_angular_velocities(0, 0, RotationAxis{});
 }
 
 void Controller::rest(double duration) {
   // Nothing is integrated: the clock jumps, the contacts age, the sensors log the held state.
   plant_.set_piston_velocity(0);
-  plant_.set_angular_velocities(0, 0);
+  plant_.set_angular_velocities(0, 0, RotationAxis{});
   plant_.rest(clock_.rest(duration));
   observe();
 }
@@ -185,7 +185,7 @@ void Controller::cycle() {
   const double dt = params_.cycle;
   if (m_.state == ControllerState::idle || m_.state == ControllerState::fault) {
     plant_.set_piston_velocity(0);
-    plant_.set_angular_velocities(0, 0);
+    plant_.set_angular_velocities(0, 0, RotationAxis{});
     plant_.advance(dt);
     clock_.advance_simulated(dt);
     observe();
@@ -227,7 +227,7 @@ void Controller::cycle() {
       m_.state = ControllerState::holding;
     }
   }
-  plant_.set_angular_velocities(upper_rate, lower_rate);
+  plant_.set_angular_velocities(upper_rate, lower_rate, effects_.rotation_axis());
   plant_.advance(dt);
   clock_.advance_simulated(dt);
   observe();

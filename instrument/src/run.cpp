@@ -284,8 +284,7 @@ std::string ProtocolRun::execute_action(const PlannedAction& planned, SessionWri
     bool is_aborted = scan->is_aborted();  // a protocol's aborted scan takes no radiographs
     if (!is_aborted) {
       const std::int64_t projections = config_.projections > 0 ? config_.projections : scan->settings.projections;
-      step.tomogram = scanner_.scan(truth.particles, scan->settings, projections, effects_.rotation_axis(),
-                                    effects_.imaging_errors());
+      step.tomogram = scanner_.scan(truth.particles, scan->settings, projections, effects_.imaging_errors());
       step.projections = scanner_.radiographs();
       if (const std::optional<double> ran = exposure ? exposure(rest) : std::nullopt) {
         is_aborted = true;

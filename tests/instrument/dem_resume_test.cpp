@@ -46,8 +46,7 @@ steps:
 class FingerprintScanner : public Scanner {
  public:
   int fail_at = -1, scans = 0;
-  Volume scan(const analysis::ParticleTable& p, const ScanSettings& settings, std::int64_t,
-              const RotationAxis&, const ImagingErrors&) override {
+  Volume scan(const analysis::ParticleTable& p, const ScanSettings& settings, std::int64_t, const ImagingErrors&) override {
     if (scans++ == fail_at) throw std::runtime_error("the scanner crashed");
     Volume v;
     v.dims = {1, 1, 3};

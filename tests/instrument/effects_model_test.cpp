@@ -2,8 +2,12 @@
 // moves what it claims, in the direction physics says, and leaves alone what it claims not to.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
+#include <utility>
+#include <vector>
 
 #include "vmst/instrument/join/ct_scanner.h"
 #include "vmst/instrument/join/dem_cell.h"
@@ -106,7 +110,7 @@ TEST(ImagingEffects, EachChangesTheTomogramAndBlurAndAnOffCentreAxisSoftenIt) {
   join::CtScanner scanner(cell, grid, 50e-6 * tiny_cell(protocol).cell_scale, protocol.seed);
   const analysis::ParticleTable particles = cell.particles();
   const auto scan = [&](const ImagingErrors& errors) {
-    return scanner.scan(particles, protocol.scan_defaults, 60, RotationAxis{}, errors);
+    return scanner.scan(particles, protocol.scan_defaults, 60, errors);
   };
   const Volume nominal = scan({});
   EXPECT_EQ(scan({}).data, nominal.data);  // the same scan twice: the noise is seeded by the sample
@@ -118,6 +122,56 @@ TEST(ImagingEffects, EachChangesTheTomogramAndBlurAndAnOffCentreAxisSoftenIt) {
   EXPECT_NE(hardened.data, nominal.data);
   // The scan is of the sample as it is: the cell (and so every sensor reading) is untouched.
   EXPECT_EQ(cell.particles().z, particles.z);
+}
+
+
+// An instrument effect in the DEM: the upper piston and the capillary turn about an axis 30 um
+// off the cell's. Each body's centre then moves on the circle about that axis (the exact chord
+// of the turn), and the beads the upper piston's vanes carry turn about it rather than about the
+// cell axis: the rigid turn that fits their displacements is centred near the offset axis.
+TEST(InstrumentEffects, AnOffsetRotationAxisTurnsThePistonTheCapillaryAndTheBedAboutIt) {
+  const Protocol protocol = short_protocol();
+  join::DemCell cell(protocol, tiny_cell(protocol), {});
+  RotationAxis axis;
+  axis.offset_x = 30e-6;
+  const double turn = 2 * std::numbers::pi / 180, rate = 50.0;  // [rad], [rad/s simulated]
+  const int cycles = 100;
+  const analysis::ParticleTable before = cell.particles();
+  for (int k = 0; k < cycles; ++k) {
+    cell.set_angular_velocities(rate, 0, axis);
+    cell.advance(turn / rate / cycles);
+  }
+  cell.set_angular_velocities(0, 0, RotationAxis{});
+  const double angle = cell.upper_angle();
+  EXPECT_NEAR(angle, turn, 1e-3 * turn);
+  // A centre at the origin turned by `angle` about (a, 0): (a (1 - cos), -a sin).
+  const double a = axis.offset_x, x = a * (1 - std::cos(angle)), y = -a * std::sin(angle);
+  for (const auto& [name, centre] : {std::pair{"capillary", cell.cylinder_centre()}, {"upper piston", cell.upper_centre()}}) {
+    EXPECT_NEAR(centre[0], x, 1e-3 * a * turn) << name;
+    EXPECT_NEAR(centre[1], y, 1e-3 * a * turn) << name;
+  }
+  // The upper half of the bed (above the band): p' = c + R (p - c), so c = (I - R)^-1 (p' - R p) for each bead;
+  // the median over them (a rattler or two take their own paths).
+  const analysis::ParticleTable after = cell.particles();
+  const double c = std::cos(angle), s = std::sin(angle);
+  const double top = cell.lower_face() + 0.5 * cell.piston_gap();
+  std::vector<double> cx, cy;
+  for (std::size_t i = 0; i < before.size(); ++i) {
+    if (before.z[i] < top) continue;
+    const double bx = after.x[i] - (c * before.x[i] - s * before.y[i]);
+    const double by = after.y[i] - (s * before.x[i] + c * before.y[i]);
+    // I - R = [[1 - c, s], [-s, 1 - c]], its inverse [[1 - c, -s], [s, 1 - c]] / (2 (1 - c)).
+    cx.push_back(((1 - c) * bx - s * by) / (2 * (1 - c)));
+    cy.push_back((s * bx + (1 - c) * by) / (2 * (1 - c)));
+  }
+  ASSERT_GE(cx.size(), 20u);
+  const auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  std::fprintf(stderr, "rigid turn of %zu top beads about (%.3g, %.3g) um\n", cx.size(), median(cx) * 1e6, median(cy) * 1e6);
+  EXPECT_NEAR(median(cx), a, 0.2 * a);
+  EXPECT_NEAR(median(cy), 0, 0.2 * a);
 }
 
 }  // namespace

@@ -33,7 +33,7 @@ class SpringModel : public Interface {
   double upper_angle() const override { return upper; }
   double lower_angle() const override { return lower; }
   void set_piston_velocity(double v) override { velocity_ = v; }
-  void set_angular_velocities(double u, double l) override { upper_rate_ = u, lower_rate_ = l; }
+  void set_angular_velocities(double u, double l, const RotationAxis&) override { upper_rate_ = u, lower_rate_ = l; }
   void advance(double dt) override {
     gap += velocity_ * dt;
     upper += upper_rate_ * dt;

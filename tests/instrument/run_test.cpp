@@ -78,14 +78,13 @@ class ModelScanner : public Scanner {
  public:
   int fail_at_scan = -1;  // throws on this scan (0-based), as a crash would interrupt a run
   int scans = 0;
-  Volume scan(const analysis::ParticleTable& p, const ScanSettings& settings, std::int64_t projections,
-              const RotationAxis& axis, const ImagingErrors&) override {
+  Volume scan(const analysis::ParticleTable& p, const ScanSettings& settings, std::int64_t projections, const ImagingErrors&) override {
     if (scans++ == fail_at_scan) throw std::runtime_error("the scanner crashed");
     Volume volume;
     volume.dims = {2, 2, 4};
     volume.voxel_size = settings.voxel_size;
     for (std::size_t i = 0; i < 16; ++i) {
-      double v = static_cast<double>(projections) + axis.offset_x;
+      double v = static_cast<double>(projections);
       for (std::size_t k = 0; k < p.size(); ++k) v += (i % 2 ? p.x[k] : p.y[k]) * static_cast<double>(k + i);
       volume.data.push_back(static_cast<float>(v * 1e3));
     }

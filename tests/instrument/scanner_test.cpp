@@ -50,14 +50,14 @@ TEST(CtScanner, TheStreamedScanIsTheScanInMemory) {
   const ImagingErrors errors{.tube_voltage = 0, .axis_offset = 1.5 * grid.voxel_size, .blur = 0};
   constexpr std::int64_t kViews = 24;
   ScanSettings settings = protocol.scan_defaults;
-  const join::ScanRecipe recipe = scanner.recipe(particles, settings, kViews, RotationAxis{}, errors);
+  const join::ScanRecipe recipe = scanner.recipe(particles, settings, kViews, errors);
   const xray::Radiographs frames = xray::acquire(recipe.scene, recipe.acquisition);
   const std::vector<float> expected =
       xray::reconstruct_volume(recipe.geometry, recipe.reconstruction, xray::corrected_line_integrals(frames));
   for (const bool keep : {false, true}) {
     SCOPED_TRACE(keep);
     settings.keep_projections = keep;
-    const Volume streamed = scanner.scan(particles, settings, kViews, RotationAxis{}, errors);
+    const Volume streamed = scanner.scan(particles, settings, kViews, errors);
     const ProjectionStack kept = scanner.radiographs().value();
     ASSERT_EQ(streamed.data.size(), expected.size());
     EXPECT_EQ(streamed.dims, (std::array<std::uint64_t, 3>{static_cast<std::uint64_t>(grid.nz),

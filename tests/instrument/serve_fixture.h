@@ -47,8 +47,7 @@ class ServeModelCell : public SpringModel<Cell> {
 // A "tomogram" that fingerprints the particles and the scan settings.
 class ServeModelScanner : public Scanner {
  public:
-  Volume scan(const analysis::ParticleTable& p, const ScanSettings& settings, std::int64_t projections,
-              const RotationAxis&, const ImagingErrors&) override {
+  Volume scan(const analysis::ParticleTable& p, const ScanSettings& settings, std::int64_t projections, const ImagingErrors&) override {
     Volume volume;
     volume.dims = {1, 2, 2};
     volume.voxel_size = settings.voxel_size;

@@ -29,7 +29,9 @@ class ProgressCell final : public Cell {
   double upper_angle() const override { return cell_.upper_angle(); }
   double lower_angle() const override { return cell_.lower_angle(); }
   void set_piston_velocity(double v) override { cell_.set_piston_velocity(v); }
-  void set_angular_velocities(double upper, double lower) override { cell_.set_angular_velocities(upper, lower); }
+  void set_angular_velocities(double upper, double lower, const RotationAxis& axis) override {
+    cell_.set_angular_velocities(upper, lower, axis);
+  }
   void advance(double dt) override {
     cell_.advance(dt);
     progress_.advance(std::llround(dt / time_step_));

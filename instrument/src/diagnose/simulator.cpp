@@ -111,47 +111,53 @@ std::vector<EffectSetting> without_imaging(const Split& s) {
   return out;
 }
 
-// The run's scanner, and a note of the cell's pistons at every scan: what a scan sees besides
-// the particles (which the session's truth keeps), so that the same states can be scanned again.
-class PistonRecorder final : public Scanner {
+// The run's scanner, and a note of the cell at every scan (capillary and pistons, where they
+// are): what a scan sees besides the particles (which the session's truth keeps), so that the
+// same states can be scanned again.
+class CellRecorder final : public Scanner {
  public:
-  PistonRecorder(join::CtScanner& inner, std::vector<std::vector<xray::Piston>>& pistons)
-      : inner_(inner), pistons_(pistons) {}
+  CellRecorder(join::CtScanner& inner, std::vector<xray::Scene>& cells) : inner_(inner), cells_(cells) {}
   Volume scan(const analysis::ParticleTable& particles, const ScanSettings& settings, std::int64_t projections,
-              const RotationAxis& axis, const ImagingErrors& errors) override {
-    pistons_.push_back(inner_.scene(analysis::ParticleTable{}).pistons);
-    return inner_.scan(particles, settings, projections, axis, errors);
+              const ImagingErrors& errors) override {
+    cells_.push_back(inner_.scene(analysis::ParticleTable{}));
+    return inner_.scan(particles, settings, projections, errors);
   }
   std::optional<ProjectionStack> radiographs() const override { return inner_.radiographs(); }
 
  private:
   join::CtScanner& inner_;
-  std::vector<std::vector<xray::Piston>>& pistons_;
+  std::vector<xray::Scene>& cells_;
 };
 
-void write_pistons(const std::string& file, const std::vector<std::int64_t>& steps,
-                   const std::vector<std::vector<xray::Piston>>& pistons) {
+// One line a tube or piston: "tube STEP ..." or "piston STEP ...", every number to round trip.
+void write_cells(const std::string& file, const std::vector<std::int64_t>& steps, const std::vector<xray::Scene>& cells) {
   std::ofstream out(file);
   char line[512];
-  for (std::size_t k = 0; k < steps.size(); ++k)
-    for (const xray::Piston& q : pistons[k]) {
+  for (std::size_t k = 0; k < steps.size(); ++k) {
+    for (const xray::Tube& t : cells[k].tubes) {
+      std::snprintf(line, sizeof line, "tube %" PRId64 " %.17g %.17g %.17g %.17g %.17g %.17g %d\n", steps[k], t.x, t.y,
+                    t.inner_radius, t.outer_radius, t.z_min, t.z_max, t.material);
+      out << line;
+    }
+    for (const xray::Piston& q : cells[k].pistons) {
       std::snprintf(line, sizeof line,
-                    "%" PRId64 " %.17g %.17g %.17g %.17g %.17g %d %d %.17g %.17g %.17g %.17g %.17g %.17g %d\n", steps[k],
-                    q.x, q.y, q.radius, q.z_min, q.z_max, q.faces_up ? 1 : 0, q.vane_count, q.vane_height,
+                    "piston %" PRId64 " %.17g %.17g %.17g %.17g %.17g %d %d %.17g %.17g %.17g %.17g %.17g %.17g %d\n",
+                    steps[k], q.x, q.y, q.radius, q.z_min, q.z_max, q.faces_up ? 1 : 0, q.vane_count, q.vane_height,
                     q.vane_thickness, q.vane_inner_radius, q.vane_tip_radius, q.vane_point_length, q.angle, q.material);
       out << line;
     }
+  }
   if (!out) throw std::runtime_error("diagnose: cannot write " + file);
 }
 
 }  // namespace
 
-// A model run kept on disk with the cell's pistons at each scan: its DEM states scanned again
+// A model run kept on disk with the cell at each scan: its DEM states scanned again
 // with an imaging candidate's errors, with no new DEM run (exact common random numbers).
 struct Simulator::Source {
   std::string session;
   std::vector<std::int64_t> steps;                     // its scans after the restart
-  std::vector<std::vector<xray::Piston>> pistons;      // at each of them
+  std::vector<xray::Scene> cells;                      // capillary and pistons at each of them
 };
 
 // A seed's poured and loaded bed: the cell (kept in memory, restored for every run) and a
@@ -181,7 +187,7 @@ Simulator::Simulator(const Protocol& model, const Preset& preset, const analysis
                 observables.noise_to);
   // kObservables: bumped whenever compute_observables changes what it returns, so that a cache
   // of an earlier definition is never read as this one.
-  constexpr std::string_view kObservables = "observables-9";  // 9: pointed vanes with their outline, wall profile and grey noise
+  constexpr std::string_view kObservables = "observables-10";  // 10: the rotation axis turns the capillary and upper piston (a DEM effect)
   model_fingerprint_ = hex(fnv1a(model.text + grid + kVersion + std::string(kObservables)));
   fs::create_directories(fs::path(params_.work_directory) / "cache");
 }
@@ -324,7 +330,7 @@ Simulator::Prepared& Simulator::prepared(const std::vector<EffectSetting>& prepa
 }
 
 void Simulator::run_into(const std::vector<EffectSetting>& effects, std::uint64_t seed, const std::string& directory,
-                         std::vector<std::vector<xray::Piston>>* pistons) {
+                         std::vector<xray::Scene>* cells) {
   // Preparation effects act on the pour and the bed's weight: the bed is prepared with them (the
   // same seed, so the same pour column as the base's). A model effect's contact law acts from
   // the pour too, but a pour with another law parts from the base's within a few collisions: its
@@ -344,8 +350,8 @@ void Simulator::run_into(const std::vector<EffectSetting>& effects, std::uint64_
   fs::remove_all(directory);
   fs::create_directories(fs::path(directory).parent_path());
   fs::copy(p.session, directory, fs::copy_options::recursive);
-  std::optional<PistonRecorder> recorder;
-  if (pistons != nullptr) recorder.emplace(*p.scanner, *pistons);
+  std::optional<CellRecorder> recorder;
+  if (cells != nullptr) recorder.emplace(*p.scanner, *cells);
   Scanner& scanner = recorder ? static_cast<Scanner&>(*recorder) : *p.scanner;
   ProtocolRun run(p.protocol, timeline, p.config, *p.cell, scanner);
   const std::int64_t keep = run.restore_from(directory);
@@ -368,32 +374,42 @@ Simulator::Source& Simulator::source(const std::vector<EffectSetting>& effects, 
     // Made under a name of this process and renamed into place, as a prepared bed is.
     const fs::path scratch = directory.string() + ".tmp" + std::to_string(getpid());
     fs::remove_all(scratch);
-    std::vector<std::vector<xray::Piston>> pistons;
-    run_into(effects, seed, (scratch / "session").string(), &pistons);
+    std::vector<xray::Scene> cells;
+    run_into(effects, seed, (scratch / "session").string(), &cells);
     // The scans after the restart, in order: those the recorder saw.
     const Prepared& p = prepared(split(effects, params_.model_effects_from_pour).preparation,
                                  split(effects, params_.model_effects_from_pour).law, seed);
     std::vector<std::int64_t> steps;
     for (const StepSummary& step : read_session_info((scratch / "session").string()).steps)
       if (!step.tomogram_dims.empty() && step.index > static_cast<std::int64_t>(p.checkpoint)) steps.push_back(step.index);
-    if (steps.size() != pistons.size())
+    if (steps.size() != cells.size())
       throw std::runtime_error("diagnose: a run's scans and the scanner's record disagree");
-    write_pistons((scratch / "pistons.txt").string(), steps, pistons);
+    write_cells((scratch / "cells.txt").string(), steps, cells);
     std::ofstream(scratch / "complete") << "source\n";
     std::error_code taken;
     fs::rename(scratch, directory, taken);  // fails when another process was first: theirs is the same run
     if (taken) fs::remove_all(scratch);
   }
-  std::ifstream in(directory / "pistons.txt");
+  std::ifstream in(directory / "cells.txt");
+  std::string kind;
   std::int64_t step = 0;
-  xray::Piston q;
-  int faces_up = 0;
-  while (in >> step >> q.x >> q.y >> q.radius >> q.z_min >> q.z_max >> faces_up >> q.vane_count >> q.vane_height >>
-         q.vane_thickness >> q.vane_inner_radius >> q.vane_tip_radius >> q.vane_point_length >> q.angle >> q.material) {
-    q.faces_up = faces_up != 0;
-    if (s->steps.empty() || s->steps.back() != step) s->steps.push_back(step), s->pistons.emplace_back();
-    s->pistons.back().push_back(q);
+  while (in >> kind >> step) {
+    if (s->steps.empty() || s->steps.back() != step) s->steps.push_back(step), s->cells.emplace_back();
+    xray::Scene& cell = s->cells.back();
+    if (kind == "tube") {
+      xray::Tube t;
+      in >> t.x >> t.y >> t.inner_radius >> t.outer_radius >> t.z_min >> t.z_max >> t.material;
+      cell.tubes.push_back(t);
+    } else {
+      xray::Piston q;
+      int faces_up = 0;
+      in >> q.x >> q.y >> q.radius >> q.z_min >> q.z_max >> faces_up >> q.vane_count >> q.vane_height >>
+          q.vane_thickness >> q.vane_inner_radius >> q.vane_tip_radius >> q.vane_point_length >> q.angle >> q.material;
+      q.faces_up = faces_up != 0;
+      cell.pistons.push_back(q);
+    }
   }
+  if (in.bad() || (!in.eof() && in.fail())) throw std::runtime_error("diagnose: cannot read " + (directory / "cells.txt").string());
   return *sources_.emplace(key, std::move(s)).first->second;
 }
 
@@ -404,7 +420,6 @@ analysis::Observables Simulator::rescanned(const std::vector<EffectSetting>& eff
   const Split parts = split(effects, params_.model_effects_from_pour);
   const Source& s = source(without_imaging(parts), seed);
   Prepared& p = prepared(parts.preparation, parts.law, seed);
-  const RotationAxis axis = EffectSet(parts.after_load).rotation_axis();
   const ImagingErrors errors = EffectSet(parts.imaging).imaging_errors();
   const std::clock_t cpu_start = std::clock();
   std::map<std::int64_t, Volume> tomograms;
@@ -412,8 +427,9 @@ analysis::Observables Simulator::rescanned(const std::vector<EffectSetting>& eff
     const std::int64_t step = s.steps[k];
     const ScanSettings& settings = std::get<Scan>(p.timeline.actions[static_cast<std::size_t>(step)].action).settings;
     const std::int64_t projections = p.config.projections > 0 ? p.config.projections : settings.projections;
-    join::ScanRecipe recipe = p.scanner->recipe(read_truth(s.session, step).particles, settings, projections, axis, errors);
-    recipe.scene.pistons = s.pistons[k];
+    join::ScanRecipe recipe = p.scanner->recipe(read_truth(s.session, step).particles, settings, projections, errors);
+    recipe.scene.tubes = s.cells[k].tubes;
+    recipe.scene.pistons = s.cells[k].pistons;
     Volume& volume = tomograms[step];
     volume.dims = {static_cast<std::uint64_t>(p.grid.nz), static_cast<std::uint64_t>(p.grid.nx),
                    static_cast<std::uint64_t>(p.grid.nx)};

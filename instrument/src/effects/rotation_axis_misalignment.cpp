@@ -1,4 +1,7 @@
-// The rotation axis is off the capillary axis and tilted (DESIGN.md section 4).
+// The rotation axis is off the capillary axis and tilted (DESIGN.md section 4): the upper piston
+// and the capillary turn about it in the DEM (DemCell::set_angular_velocities), so the bed above
+// the band turns about it too and the capillary moves by the offset times the angle. The CT's
+// own axis stays on the cell axis.
 #include <numbers>
 
 #include "effects/registry.h"
@@ -28,7 +31,7 @@ constexpr EffectParameter kParameters[] = {
     {"tilt", Dimension::angle, 0.0, 5 * kDeg, 0.0, "tilt of the axis against the capillary axis"},
     {"tilt_azimuth", Dimension::angle, -360 * kDeg, 360 * kDeg, 0.0, "direction the axis leans towards"},
 };
-constexpr Observable kMoves[] = {Observable::axis_harmonic};
+constexpr Observable kMoves[] = {Observable::axis_harmonic, Observable::capillary_centre};
 
 }  // namespace
 

@@ -48,7 +48,10 @@ xray::Scene CtScanner::scene(const analysis::ParticleTable& particles) const {
   const dem::TorsionCellGeometry& g = cell_.geometry();
   const double length = grid_.voxel_size * static_cast<double>(grid_.nz);
   const double bottom = grid_.centre_z - length, top = grid_.centre_z + length;
-  scene.tubes.push_back({0, 0, g.cylinder_radius, g.cylinder_radius + wall_thickness_, bottom, top, kWall});
+  // Capillary and upper piston where they are: off the cell axis once they have turned about
+  // an axis that is off it (the CT's own axis stays on the cell axis).
+  const auto [cx, cy] = cell_.cylinder_centre();
+  scene.tubes.push_back({cx, cy, g.cylinder_radius, g.cylinder_radius + wall_thickness_, bottom, top, kWall});
   xray::Piston lower;
   lower.radius = g.cylinder_radius;
   lower.z_min = bottom, lower.z_max = cell_.lower_face();
@@ -64,6 +67,8 @@ xray::Scene CtScanner::scene(const analysis::ParticleTable& particles) const {
   upper.z_min = cell_.upper_face(), upper.z_max = top;
   upper.faces_up = false;
   upper.angle = cell_.upper_angle();
+  const auto [ux, uy] = cell_.upper_centre();
+  upper.x = ux, upper.y = uy;
   scene.pistons = {lower, upper};
   return scene;
 }
@@ -102,7 +107,7 @@ void CtScanner::keep_radiographs(const h5::Object& entry, const xray::CtParams& 
 }
 
 ScanRecipe CtScanner::recipe(const analysis::ParticleTable& particles, const ScanSettings& settings,
-                             std::int64_t projections, const RotationAxis& axis, const ImagingErrors& errors) const {
+                             std::int64_t projections, const ImagingErrors& errors) const {
   xray::CtParams ct;
   xray::ScanParams& s = ct.scan;
   s.beam = settings.is_cone_beam ? xray::Beam::cone : xray::Beam::parallel;
@@ -117,8 +122,6 @@ ScanRecipe CtScanner::recipe(const analysis::ParticleTable& particles, const Sca
   s.detector_pixel_pitch = grid_.voxel_size * s.magnification();
   s.view_count = static_cast<int>(projections);
   s.angle_range = settings.arc;
-  s.axis_offset = axis.offset_x;
-  s.axis_tilt = axis.tilt;
   // The detector's row 0 is the top; its centre row looks at the grid's centre height.
   s.detector_shift_v = -grid_.centre_z * s.magnification();
   ct.detector.photons = settings.photons;
@@ -136,8 +139,8 @@ ScanRecipe CtScanner::recipe(const analysis::ParticleTable& particles, const Sca
 }
 
 Volume CtScanner::scan(const analysis::ParticleTable& particles, const ScanSettings& settings,
-                       std::int64_t projections, const RotationAxis& axis, const ImagingErrors& errors) {
-  const ScanRecipe r = recipe(particles, settings, projections, axis, errors);
+                       std::int64_t projections, const ImagingErrors& errors) {
+  const ScanRecipe r = recipe(particles, settings, projections, errors);
   const std::filesystem::path directory =
       scratch_directory_.empty() ? std::filesystem::temp_directory_path() : std::filesystem::path(scratch_directory_);
   const std::filesystem::path path =

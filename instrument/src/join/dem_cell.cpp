@@ -241,11 +241,34 @@ void DemCell::set_piston_velocity(double velocity) {
   cell_.state.walls[cell_.bodies.upper_piston].velocity.z() = velocity;
 }
 
-void DemCell::set_angular_velocities(double upper, double lower) {
-  // The capillary turns with the upper piston (DESIGN.md section 3).
-  cell_.state.walls[cell_.bodies.upper_piston].angular_velocity = upper;
-  cell_.state.walls[cell_.bodies.cylinder].angular_velocity = upper;
+void DemCell::set_angular_velocities(double upper, double lower, const RotationAxis& axis) {
+  // The capillary turns with the upper piston (DESIGN.md section 3), both about `axis`: a body
+  // turning at rate w about a vertical line through a, rather than about its own centre c, also
+  // moves at w z x (c - a). The DEM's bodies turn about z only, so a tilted axis acts through
+  // where it passes at each body's height (the capillary's at the bed's mid-height); the
+  // capillary's own tilting, w sin(tilt) about a horizontal line, is left out.
+  const double lean_x = std::tan(axis.tilt) * std::cos(axis.tilt_azimuth);
+  const double lean_y = std::tan(axis.tilt) * std::sin(axis.tilt_azimuth);
+  const auto turn_about_axis = [&](dem::WallState& body, double height) {
+    const double ax = axis.offset_x + lean_x * (height - lower_face());
+    const double ay = axis.offset_y + lean_y * (height - lower_face());
+    body.angular_velocity = upper;
+    body.velocity.x() = -upper * (body.position.y() - ay);
+    body.velocity.y() = upper * (body.position.x() - ax);
+  };
+  turn_about_axis(cell_.state.walls[cell_.bodies.upper_piston], upper_face());
+  turn_about_axis(cell_.state.walls[cell_.bodies.cylinder], 0.5 * (lower_face() + upper_face()));
   cell_.state.walls[cell_.bodies.lower_piston].angular_velocity = lower;
+}
+
+std::array<double, 2> DemCell::cylinder_centre() const {
+  const dem::WallState& w = cell_.state.walls[cell_.bodies.cylinder];
+  return {w.position.x(), w.position.y()};
+}
+
+std::array<double, 2> DemCell::upper_centre() const {
+  const dem::WallState& w = cell_.state.walls[cell_.bodies.upper_piston];
+  return {w.position.x(), w.position.y()};
 }
 
 void DemCell::run_steps(std::int64_t steps) {

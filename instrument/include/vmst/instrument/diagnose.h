@@ -92,9 +92,9 @@ class Simulator {
   Prepared& prepared(const std::vector<EffectSetting>& preparation, std::uint64_t seed);
   Prepared& prepared(const std::vector<EffectSetting>& preparation, const std::vector<EffectSetting>& law,
                      std::uint64_t seed);
-  // `pistons`, when given, receives the cell's pistons at every scan of the run.
+  // `cells`, when given, receives the cell (capillary and pistons, no beads) at every scan of the run.
   void run_into(const std::vector<EffectSetting>& effects, std::uint64_t seed, const std::string& directory,
-                std::vector<std::vector<xray::Piston>>* pistons = nullptr);
+                std::vector<xray::Scene>* cells = nullptr);
   // The run of `effects` (no imaging effect) kept on disk with what its scans saw.
   Source& source(const std::vector<EffectSetting>& effects, std::uint64_t seed);
   analysis::Observables rescanned(const std::vector<EffectSetting>& effects, std::uint64_t seed);

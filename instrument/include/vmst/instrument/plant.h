@@ -4,6 +4,8 @@
 
 namespace vmst::instrument {
 
+struct RotationAxis;
+
 class Plant {
  public:
   virtual ~Plant() = default;
@@ -15,7 +17,8 @@ class Plant {
   virtual double lower_angle() const = 0;   // [rad]
   // Set points for the next advance.
   virtual void set_piston_velocity(double velocity) = 0;                // upper piston, up > 0 [m/s]
-  virtual void set_angular_velocities(double upper, double lower) = 0;  // [rad/s]
+  // [rad/s]; the upper piston and the capillary turn about `axis` (nominal: the capillary's own).
+  virtual void set_angular_velocities(double upper, double lower, const RotationAxis& axis) = 0;
   // Integrates the cell by dt [s, simulated].
   virtual void advance(double dt) = 0;
   // A rest: nothing moves, every contact ages by dt [s, simulated] (caking, DESIGN.md section 3).

@@ -29,13 +29,13 @@ class Cell : public Plant {
   virtual void restore(std::span<const std::uint8_t> bytes) = 0;
 };
 
-// The virtual CT: a tomogram of the particles as they are now, rotating about `axis`, acquired
+// The virtual CT: a tomogram of the particles as they are now (the cell as it is now), acquired
 // with the imaging `errors` the reconstruction does not know.
 class Scanner {
  public:
   virtual ~Scanner() = default;
   virtual Volume scan(const analysis::ParticleTable& particles, const ScanSettings& settings,
-                      std::int64_t projections, const RotationAxis& axis, const ImagingErrors& errors) = 0;
+                      std::int64_t projections, const ImagingErrors& errors) = 0;
   // The radiographs of the last scan the session keeps: every frame when its settings keep the
   // projections, else the first projection with a flat and a dark (the report's radiograph);
   // none from a scanner that takes no radiographs.

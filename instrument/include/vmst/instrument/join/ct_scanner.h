@@ -53,15 +53,13 @@ class CtScanner final : public Scanner {
       : cell_(cell), grid_(grid), wall_thickness_(wall_thickness), seed_(seed),
         scratch_directory_(std::move(scratch_directory)) {}
 
-  Volume scan(const analysis::ParticleTable& particles, const ScanSettings& settings, std::int64_t projections,
-              const RotationAxis& axis, const ImagingErrors& errors) override;
+  Volume scan(const analysis::ParticleTable& particles, const ScanSettings& settings, std::int64_t projections, const ImagingErrors& errors) override;
   std::optional<ProjectionStack> radiographs() const override { return radiographs_; }
 
   // The scene the scan sees (also for tests).
   xray::Scene scene(const analysis::ParticleTable& particles) const;
   // Everything scan() computes with (also for tests: the in-memory path from the same recipe).
-  ScanRecipe recipe(const analysis::ParticleTable& particles, const ScanSettings& settings, std::int64_t projections,
-                    const RotationAxis& axis, const ImagingErrors& errors) const;
+  ScanRecipe recipe(const analysis::ParticleTable& particles, const ScanSettings& settings, std::int64_t projections, const ImagingErrors& errors) const;
 
  private:
   void keep_radiographs(const h5::Object& entry, const xray::CtParams& acquisition, bool keep_all);

@@ -7,6 +7,7 @@
 // (k_n/(P x50) is reported), never stiffer than the material.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -75,7 +76,7 @@ class DemCell final : public Cell {
   double upper_angle() const override;
   double lower_angle() const override;
   void set_piston_velocity(double velocity) override;
-  void set_angular_velocities(double upper, double lower) override;
+  void set_angular_velocities(double upper, double lower, const RotationAxis& axis) override;
   void advance(double dt) override;
   void rest(double dt) override;
   analysis::ParticleTable particles() const override;
@@ -88,6 +89,10 @@ class DemCell final : public Cell {
   // Heights of the piston faces now [m] (the scanner draws the pistons).
   double lower_face() const;
   double upper_face() const;
+  // Where the capillary's and the upper piston's axes are now (x, y) [m]: off the cell axis once
+  // they have turned about an axis that is off it (the rotation-axis effect).
+  std::array<double, 2> cylinder_centre() const;
+  std::array<double, 2> upper_centre() const;
 
  private:
   // Settles what make_cell built (a pour, or a packing when `has_packing`), then lowers the piston.
