@@ -4,6 +4,7 @@
 // fits of the best few, AIC/BIC, and the misfit before and after on fitted and held-out data.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <numeric>
 #include <stdexcept>
@@ -249,8 +250,15 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
       fit_options.step_tolerance = 0.1;
       fit_options.max_attempts = 3;
       const double start = std::clamp(parameter.off + score.alpha_hat, parameter.min, parameter.max);
-      const analysis::ModelFit fit =
-          analysis::fit_model(model, select(y, fitted), whitener, VectorXd::Constant(1, start), fit_options);
+      // A candidate whose model refuses a trial value (beam hardening below the spectrum model's
+      // lowest tube voltage) is left unfitted, not the whole diagnosis aborted.
+      analysis::ModelFit fit;
+      try {
+        fit = analysis::fit_model(model, select(y, fitted), whitener, VectorXd::Constant(1, start), fit_options);
+      } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "diagnose: %s not fitted: %s\n", score.name.c_str(), e.what());
+        continue;
+      }
       FittedEffect f;
       f.name = score.name;
       f.parameter = std::string(parameter.name);
