@@ -69,9 +69,8 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
   input.highest_stress = stress;
   input.overlap_fraction = params.overlap_fraction;
   // The pour's impacts: leaving the sieve (a graded pour's lowest beads faster), then falling
-  // twice the fill height under the fill's gravity as it is. The pour as the effects make it, not
-  // the nominal one, bounds the overlap: with the nominal fill's impacts a 4 g pour reached 5 % of
-  // a diameter.
+  // twice the fill height under the fill's gravity as it is (KCl's stiffness is bounded by them;
+  // glass beads' modulus by the highest stress alone).
   input.impact_speed = params.pour_speed + model.pour_gradient + std::sqrt(4 * fill_gravity * scaled.fill_height);
   input.time_compression = params.time_compression;
   const MaterialLaws laws = material_laws(sample.material, model, input);
