@@ -170,8 +170,8 @@ TEST(InstrumentEffects, AnOffsetRotationAxisTurnsThePistonTheCapillaryAndTheBedA
     return v[v.size() / 2];
   };
   std::fprintf(stderr, "rigid turn of %zu top beads about (%.3g, %.3g) um\n", cx.size(), median(cx) * 1e6, median(cy) * 1e6);
-  EXPECT_NEAR(median(cx), a, 0.2 * a);
-  EXPECT_NEAR(median(cy), 0, 0.2 * a);
+  EXPECT_NEAR(median(cx), a, 0.05 * a);  // measured 29.7 and 0.6 um
+  EXPECT_NEAR(median(cy), 0, 0.05 * a);
 }
 
 }  // namespace

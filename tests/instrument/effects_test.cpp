@@ -54,36 +54,18 @@ TEST(Effects, LowerPistonDragFollowsAFractionOfEachStep) {
   EXPECT_EQ(set.shear_increment(0.5 * kDeg).lower, 0.0);
 }
 
-TEST(Effects, RotationAxisOffsetAndTiltMovePointsAsByHand) {
-  RotationAxis nominal;
-  // Nominal axis: a quarter turn takes (1, 0, 0) to (0, 1, 0).
-  Point3 p = rotate_about_axis(nominal, {1e-3, 0, 0}, 90 * kDeg);
-  EXPECT_NEAR(p.x, 0, 1e-15);
-  EXPECT_NEAR(p.y, 1e-3, 1e-15);
-
+// What the axis does to the cell is DemCell's (effects_model_test's InstrumentEffects); here the
+// effect sets the axis and off clears it.
+TEST(Effects, RotationAxisEffectSetsTheAxisAndOffClearsIt) {
   EffectSet set;
-  set.set({"rotation_axis_misalignment", {0.5e-3, 0, 0, 0}});
-  const RotationAxis offset = set.rotation_axis();
-  EXPECT_DOUBLE_EQ(offset.offset_x, 0.5e-3);
-  // About (0.5 mm, 0): (1 mm, 0) goes to (0.5 mm, 0.5 mm); the axis point stays.
-  p = rotate_about_axis(offset, {1e-3, 0, 0.2e-3}, 90 * kDeg);
-  EXPECT_NEAR(p.x, 0.5e-3, 1e-15);
-  EXPECT_NEAR(p.y, 0.5e-3, 1e-15);
-  EXPECT_NEAR(p.z, 0.2e-3, 1e-15);
-
-  // Tilt beta towards +x: half a turn takes (0, 0, h) to (h sin 2 beta, 0, h cos 2 beta).
-  const double beta = 2 * kDeg, h = 2e-3;
-  set.set({"rotation_axis_misalignment", {0, 0, beta, 0}});
-  p = rotate_about_axis(set.rotation_axis(), {0, 0, h}, 180 * kDeg);
-  EXPECT_NEAR(p.x, h * std::sin(2 * beta), 1e-15);
-  EXPECT_NEAR(p.y, 0, 1e-15);
-  EXPECT_NEAR(p.z, h * std::cos(2 * beta), 1e-15);
-  // Leaning towards +y instead (azimuth 90 deg).
-  set.set({"rotation_axis_misalignment", {0, 0, beta, 90 * kDeg}});
-  p = rotate_about_axis(set.rotation_axis(), {0, 0, h}, 180 * kDeg);
-  EXPECT_NEAR(p.x, 0, 1e-15);
-  EXPECT_NEAR(p.y, h * std::sin(2 * beta), 1e-15);
+  set.set({"rotation_axis_misalignment", {0.5e-3, -0.2e-3, 2 * kDeg, 90 * kDeg}});
+  const RotationAxis axis = set.rotation_axis();
+  EXPECT_DOUBLE_EQ(axis.offset_x, 0.5e-3);
+  EXPECT_DOUBLE_EQ(axis.offset_y, -0.2e-3);
+  EXPECT_DOUBLE_EQ(axis.tilt, 2 * kDeg);
+  EXPECT_DOUBLE_EQ(axis.tilt_azimuth, 90 * kDeg);
   set.set(off("rotation_axis_misalignment"));
+  EXPECT_EQ(set.rotation_axis().offset_x, 0.0);
   EXPECT_EQ(set.rotation_axis().tilt, 0.0);
 }
 

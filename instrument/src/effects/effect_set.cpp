@@ -1,4 +1,3 @@
-#include <cmath>
 
 #include "vmst/instrument/effects.h"
 
@@ -90,20 +89,6 @@ std::string_view stage_name(EffectStage stage) {
     case EffectStage::imaging: return "imaging";
   }
   return "?";
-}
-
-Point3 rotate_about_axis(const RotationAxis& axis, Point3 p, double angle) {
-  // Unit axis direction, tilted by `tilt` towards azimuth `tilt_azimuth`.
-  const double ux = std::sin(axis.tilt) * std::cos(axis.tilt_azimuth);
-  const double uy = std::sin(axis.tilt) * std::sin(axis.tilt_azimuth);
-  const double uz = std::cos(axis.tilt);
-  // Rodrigues' formula about the line through (offset_x, offset_y, 0).
-  const double rx = p.x - axis.offset_x, ry = p.y - axis.offset_y, rz = p.z;
-  const double c = std::cos(angle), s = std::sin(angle);
-  const double dot = ux * rx + uy * ry + uz * rz;
-  const double cx = uy * rz - uz * ry, cy = uz * rx - ux * rz, cz = ux * ry - uy * rx;
-  return {axis.offset_x + rx * c + cx * s + ux * dot * (1 - c),
-          axis.offset_y + ry * c + cy * s + uy * dot * (1 - c), rz * c + cz * s + uz * dot * (1 - c)};
 }
 
 }  // namespace vmst::instrument

@@ -159,13 +159,6 @@ class EffectSet {
   std::vector<std::shared_ptr<const Effect>> active_;
 };
 
-// Rotates point p = (x, y, z) by angle about the given axis (z measured from the lower
-// piston face). The nominal axis is the z axis; used by a cell to move walls, and by tests.
-struct Point3 {
-  double x = 0, y = 0, z = 0;
-};
-Point3 rotate_about_axis(const RotationAxis& axis, Point3 p, double angle);
-
 // The acquisition as the imaging errors make it, from the scan the reconstruction assumes: the
 // scanner acquires with the result and reconstructs with `nominal`.
 xray::CtParams with_imaging_errors(const xray::CtParams& nominal, const ImagingErrors& errors);
