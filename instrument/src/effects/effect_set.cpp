@@ -1,4 +1,3 @@
-
 #include "vmst/instrument/effects.h"
 
 namespace vmst::instrument {
