@@ -385,22 +385,18 @@ TEST(Diagnose, AHiddenCentreOfRotationOffsetIsNamedFittedAndClosesTheGapInFourOf
 }
 
 // The lab tube's polychromatic beam, which the reconstruction takes for monochromatic: grey
-// values cup across the cell and shift with the spectrum. Disabled, measured 2026-12-21: 60 kV
-// hidden is named first (score 111) but fitted to the off value, 0 [0, 18.7 kV], held-out 14.3
-// unchanged; 40 kV the same (score 518, alpha_hat -281 kV). The parameter is the tube voltage
-// and its off value the monochromatic model: the grey levels of a polychromatic beam lie on
-// both sides of the monochromatic ones as the voltage varies, so the probe's secant (off to
-// 50 kV) points away from a 40 or 60 kV residual and the fit cannot leave the off value. (Its
-// trial values below the spectrum model's 1 kV aborted the diagnosis; such a candidate is now
-// left unfitted.) A parameter continuous at its off value is the remedy, not yet built.
-TEST(Diagnose, DISABLED_AHiddenBeamHardeningIsNamedFittedAndClosesTheGap) {
+// values cup across the cell. Hidden at two strengths in two sessions, on either side of the
+// probe (0.5 of the tube's spectral variance).
+TEST(Diagnose, AHiddenBeamHardeningIsNamedFittedAndClosesTheGap) {
   Simulator simulator(world().model, *world().preset, world().params, simulator_params());
-  const double hidden = 60e3;
   DiagnoseOptions options = world().options;
   options.candidates.push_back("beam_hardening");
-  const DiagnoseReport r = diagnose(
-      simulator, measured("hardening", {setting("beam_hardening", {hidden})}, kMeasuredSeed), options);
-  expect_found(r, "beam_hardening", hidden);
+  for (const auto& [hidden, seed] : {std::pair{0.7, kMeasuredSeed}, {0.3, kMeasuredSeed + 1}}) {
+    SCOPED_TRACE(hidden);
+    const DiagnoseReport r = diagnose(
+        simulator, measured("hardening", {setting("beam_hardening", {hidden})}, seed), options);
+    expect_found(r, "beam_hardening", hidden);
+  }
 }
 
 // 2e-8 N m per hour: measured 2026-12-21, chi^2/dof 13.9 against the nulls' 5.13 (1e-8 gave

@@ -60,7 +60,7 @@ TEST(EffectLibrary, EachEffectMadeAtItsOffValuesIsTheIdentityOnTheModelAndImagin
     EXPECT_TRUE(same(model, some_model())) << type.name;
     ImagingErrors errors;
     effect->imaging(errors);
-    EXPECT_EQ(errors.tube_voltage, 0.0) << type.name;
+    EXPECT_EQ(errors.spectral_variance, 0.0) << type.name;
     EXPECT_EQ(errors.axis_offset, 0.0) << type.name;
     EXPECT_EQ(errors.blur, 0.0) << type.name;
   }
@@ -107,12 +107,13 @@ TEST(EffectLibrary, ImagingErrorsChangeTheAcquisitionAndNotTheScanTheReconstruct
   nominal.scan.detector_pixel_pitch = 2e-6;
   nominal.scan.axis_offset = 3e-6;  // a known offset (the rotation-axis effect): kept
   const std::vector<EffectSetting> settings = {
-      {"beam_hardening", {50e3}}, {"centre_of_rotation", {5e-6}}, {"detector_blur", {3e-6}}};
+      {"beam_hardening", {0.5}}, {"centre_of_rotation", {5e-6}}, {"detector_blur", {3e-6}}};
   const EffectSet set(settings);
   const ImagingErrors errors = set.imaging_errors();
   const xray::CtParams acquired = with_imaging_errors(nominal, errors);
   EXPECT_EQ(acquired.beam.spectral, xray::Spectral::polychromatic);
-  EXPECT_DOUBLE_EQ(acquired.beam.spectrum.tube_voltage_kV, 50);
+  EXPECT_DOUBLE_EQ(acquired.beam.spectrum.variance_fraction, 0.5);
+  EXPECT_DOUBLE_EQ(acquired.beam.spectrum.centre_keV, nominal.beam.effective_energy_keV);
   EXPECT_DOUBLE_EQ(acquired.scan.axis_offset, 8e-6);
   // 3 um at 2 um pixels is 1.5 pixels, in quadrature with the nominal 0.8.
   EXPECT_TRUE(acquired.detector.blur.enabled);

@@ -114,9 +114,9 @@ TEST(ImagingEffects, EachChangesTheTomogramAndBlurAndAnOffCentreAxisSoftenIt) {
   };
   const Volume nominal = scan({});
   EXPECT_EQ(scan({}).data, nominal.data);  // the same scan twice: the noise is seeded by the sample
-  const Volume blurred = scan({.tube_voltage = 0, .axis_offset = 0, .blur = 2 * grid.voxel_size});
-  const Volume off_centre = scan({.tube_voltage = 0, .axis_offset = 2 * grid.voxel_size, .blur = 0});
-  const Volume hardened = scan({.tube_voltage = 50e3, .axis_offset = 0, .blur = 0});
+  const Volume blurred = scan({.spectral_variance = 0, .axis_offset = 0, .blur = 2 * grid.voxel_size});
+  const Volume off_centre = scan({.spectral_variance = 0, .axis_offset = 2 * grid.voxel_size, .blur = 0});
+  const Volume hardened = scan({.spectral_variance = 1, .axis_offset = 0, .blur = 0});
   EXPECT_LT(sharpness(blurred), 0.9 * sharpness(nominal));
   EXPECT_LT(sharpness(off_centre), 0.9 * sharpness(nominal));
   EXPECT_NE(hardened.data, nominal.data);

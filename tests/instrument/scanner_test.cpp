@@ -47,7 +47,7 @@ TEST(CtScanner, TheStreamedScanIsTheScanInMemory) {
   std::filesystem::create_directories(scratch);
   join::CtScanner scanner(cell, grid, 50e-6 * tiny.cell_scale, protocol.seed, scratch.string());
   const analysis::ParticleTable particles = cell.particles();
-  const ImagingErrors errors{.tube_voltage = 0, .axis_offset = 1.5 * grid.voxel_size, .blur = 0};
+  const ImagingErrors errors{.spectral_variance = 0, .axis_offset = 1.5 * grid.voxel_size, .blur = 0};
   constexpr std::int64_t kViews = 24;
   ScanSettings settings = protocol.scan_defaults;
   const join::ScanRecipe recipe = scanner.recipe(particles, settings, kViews, errors);

@@ -90,6 +90,46 @@ TEST(Materials, FilteredTubeSpectrumHasTheExpectedMeanEnergy) {
   EXPECT_LT(tube_spectrum(soft).mean_energy_keV(), s.mean_energy_keV() - 5);
 }
 
+// A narrowed spectrum has its mean at the centre and the stated fraction of the tube's variance;
+// narrowed to nothing it is the monochromatic beam at the centre, so a beam-hardening strength
+// is continuous at its off value.
+TEST(Materials, ANarrowedSpectrumKeepsItsCentreAndScalesItsVariance) {
+  const auto variance = [](const Spectrum& s) {
+    double v = 0;
+    for (std::size_t k = 0; k < s.weight.size(); ++k) v += s.weight[k] * std::pow(s.energy_keV[k] - s.mean_energy_keV(), 2);
+    return v;
+  };
+  const Spectrum tube = tube_spectrum({});
+  for (double fraction : {0.0, 0.25, 1.0}) {
+    SpectrumParams narrowed;
+    narrowed.variance_fraction = fraction;
+    narrowed.centre_keV = 27.5;
+    const Spectrum s = tube_spectrum(narrowed);
+    EXPECT_NEAR(s.mean_energy_keV(), 27.5, 1e-9) << fraction;
+    EXPECT_NEAR(variance(s), fraction * variance(tube), 1e-9 * variance(tube)) << fraction;
+  }
+  const Material glass = soda_lime_glass();
+  BeamParams mono, poly;
+  poly.spectral = Spectral::polychromatic;
+  poly.spectrum.variance_fraction = 0;
+  poly.spectrum.centre_keV = mono.effective_energy_keV;
+  const float path = 1e-3f;
+  const double t_mono = make_attenuation_table({glass}, mono).transmission(&path, 1);
+  EXPECT_NEAR(make_attenuation_table({glass}, poly).transmission(&path, 1), t_mono, 1e-12);
+  // Hardening: the attenuation per length falls along the path, and more for a wider spectrum.
+  const auto drop = [&](double fraction) {
+    poly.spectrum.variance_fraction = fraction;
+    const AttenuationTable table = make_attenuation_table({glass}, poly);
+    const float thin = 0.1e-3f, thick = 2e-3f;
+    return -std::log(table.transmission(&thin, 1)) / thin + std::log(table.transmission(&thick, 1)) / thick;
+  };
+  EXPECT_GT(drop(0.25), 0);
+  EXPECT_GT(drop(1.0), 2 * drop(0.25));
+  SpectrumParams bad;
+  bad.variance_fraction = 1.5;
+  EXPECT_FALSE(bad.validate().empty());
+}
+
 TEST(Detector, NoiselessChainReturnsTheLineIntegralAndSeedsReproduce) {
   CtParams ct = parallel_ct(32, 4, 4, M_PI);
   ct.detector.readout = {.gain = 7, .dark_offset = 120, .read_noise = 0};

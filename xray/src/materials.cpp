@@ -3,6 +3,7 @@
 #include <xraylib.h>
 
 #include <cmath>
+#include <numeric>
 #include <stdexcept>
 
 namespace vmst::xray {
@@ -62,6 +63,10 @@ std::vector<std::string> SpectrumParams::validate() const {
   if (beryllium_window < 0 || aluminium_filter < 0 || air_path < 0)
     problems.push_back("spectrum: filter thicknesses must be >= 0");
   if (!(scintillator_thickness > 0)) problems.push_back("spectrum: scintillator_thickness must be > 0");
+  if (!(variance_fraction >= 0 && variance_fraction <= 1))
+    problems.push_back("spectrum: variance_fraction must lie in [0, 1]");
+  if (!(centre_keV == 0 || (centre_keV > 1 && centre_keV < 500)))
+    problems.push_back("spectrum: centre_keV must be 0 (the tube's mean) or lie in (1, 500)");
   return problems;
 }
 
@@ -85,20 +90,34 @@ Spectrum tube_spectrum(const SpectrumParams& p) {
   const Material aluminium{"aluminium filter", "Al", 2699, 0};
   const Material air{"air", "Air, Dry (near sea level)", 1.205, 0};
   const Material csi{"CsI scintillator", "CsI", 4510, 0};
-  Spectrum s;
-  double total = 0;
+  std::vector<double> energy, signal;
   for (double e = p.min_energy_keV + 0.5 * p.bin_width_keV; e < p.tube_voltage_kV; e += p.bin_width_keV) {
     const double photons = (p.tube_voltage_kV - e) / e;
     const double filtered = photons * std::exp(-attenuation(beryllium, e) * p.beryllium_window -
                                                attenuation(aluminium, e) * p.aluminium_filter -
                                                attenuation(air, e) * p.air_path);
     const double absorbed = 1 - std::exp(-attenuation(csi, e) * p.scintillator_thickness);
-    const double signal = filtered * absorbed * e;  // energy-integrating detector
-    s.energy_keV.push_back(e);
-    s.weight.push_back(signal);
-    total += signal;
+    energy.push_back(e);
+    signal.push_back(filtered * absorbed * e);  // energy-integrating detector
   }
+  // Bins the filter all but removes carry nothing a detector sees; dropped, they neither cost
+  // time nor fall below the attenuation tables' 1 keV once the spectrum is narrowed.
+  const double all = std::accumulate(signal.begin(), signal.end(), 0.0);
+  Spectrum s;
+  double total = 0;
+  for (std::size_t k = 0; k < signal.size(); ++k)
+    if (signal[k] > 1e-9 * all) {
+      s.energy_keV.push_back(energy[k]);
+      s.weight.push_back(signal[k]);
+      total += signal[k];
+    }
   for (double& w : s.weight) w /= total;
+  const double mean = s.mean_energy_keV(), centre = p.centre_keV > 0 ? p.centre_keV : mean;
+  const double spread = std::sqrt(p.variance_fraction);
+  for (double& e : s.energy_keV) e = centre + spread * (e - mean);
+  if (s.energy_keV.empty() || s.energy_keV.front() <= 1)
+    throw std::invalid_argument("spectrum: narrowed about " + std::to_string(centre) +
+                                " keV, its lowest bin falls below 1 keV (the attenuation tables' limit)");
   return s;
 }
 

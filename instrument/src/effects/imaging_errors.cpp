@@ -9,9 +9,10 @@ namespace vmst::instrument {
 
 xray::CtParams with_imaging_errors(const xray::CtParams& nominal, const ImagingErrors& errors) {
   xray::CtParams acquired = nominal;
-  if (errors.tube_voltage > 0) {
+  if (errors.spectral_variance > 0) {
     acquired.beam.spectral = xray::Spectral::polychromatic;
-    acquired.beam.spectrum.tube_voltage_kV = errors.tube_voltage * 1e-3;
+    acquired.beam.spectrum.variance_fraction = errors.spectral_variance;
+    acquired.beam.spectrum.centre_keV = nominal.beam.effective_energy_keV;
   }
   // A centre of rotation the reconstruction does not know: the acquisition's axis moves alone.
   acquired.scan.axis_offset += errors.axis_offset;

@@ -128,8 +128,8 @@ struct DiagnoseOptions {
   // Per effect, the probe value itself [SI] (overrides the fraction). Imaging blurs at about a
   // voxel (4.4 um on the tiny and short presets): a blur adds in quadrature to the nominal PSF,
   // so well below it the signature is second order and a small probe sees noise. Beam hardening
-  // at the chapter's 50 kV: its off value is the monochromatic model, not a low voltage.
-  std::map<std::string, double> probe = {{"detector_blur", 4e-6}, {"centre_of_rotation", 4e-6}, {"beam_hardening", 50e3}};
+  // at half the tube's spectral variance: its grey-value errors are small against the noise.
+  std::map<std::string, double> probe = {{"detector_blur", 4e-6}, {"centre_of_rotation", 4e-6}, {"beam_hardening", 0.5}};
   int fit_top = 2;                     // candidates fitted fully by LM, and any ambiguous with one of them
   // Base-model parameters (effects that are not candidates, from their off values) refitted
   // together with an added effect (step 6), each with a difference step of this fraction of its

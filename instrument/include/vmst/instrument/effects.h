@@ -68,8 +68,9 @@ struct SampleModel {
 
 // What the virtual CT really does that its reconstruction does not know (nominal: nothing).
 struct ImagingErrors {
-  double tube_voltage = 0;  // > 0: polychromatic beam from a tungsten tube at this voltage [V]
-                            // (beam hardening); 0: the monochromatic model at the effective energy
+  double spectral_variance = 0;  // > 0: the tube's polychromatic spectrum narrowed to this fraction
+                                 // of its energy variance about the model's effective energy (beam
+                                 // hardening); 0: the monochromatic model at the effective energy
   double axis_offset = 0;   // centre of rotation displaced along detector u, at the axis [m]
   double blur = 0;          // PSF sigma at the sample, added in quadrature to the detector's [m]
 };

@@ -23,7 +23,9 @@ Material peek();               // C19H12O3, 1320 kg/m^3
 
 // Tube spectrum: Kramers' law for a tungsten anode, photon number per keV ~ (E0 - E) / E,
 // through a beryllium window, an aluminium filter and air, detected by an energy-integrating
-// CsI scintillator (signal weight ~ E * absorbed fraction).
+// CsI scintillator (signal weight ~ E * absorbed fraction). The spread may be narrowed about a
+// centre energy (each bin moved to centre + sqrt(variance_fraction) (E - mean), weights kept): a
+// beam between the monochromatic model (0) and the tube's own spectrum (1), continuous in between.
 struct SpectrumParams {
   double tube_voltage_kV = 50;
   double bin_width_keV = 1;
@@ -32,6 +34,8 @@ struct SpectrumParams {
   double aluminium_filter = 2e-3;     // [m]
   double air_path = 50e-3;            // [m]
   double scintillator_thickness = 20e-6;  // CsI [m]
+  double variance_fraction = 1;   // of the tube spectrum's energy variance, in [0, 1]
+  double centre_keV = 0;          // mean energy of the narrowed spectrum (0: the tube's own)
   std::vector<std::string> validate() const;
 };
 
