@@ -53,28 +53,83 @@ void text(cv::Mat& img, const std::string& s, cv::Point p, double scale = kScale
   cv::putText(img, s, p, kFont, scale, kBlack, 1, cv::LINE_AA);
 }
 
-// Axes box, ticks, tick labels, axis labels (y label rotated) and title.
-void draw_axes(cv::Mat& img, const Frame& f, const Axes& axes) {
+using Ticks = std::vector<std::pair<double, std::string>>;  // position (axis units), label
+
+Ticks numbered(std::span<const double> at) {
+  Ticks t;
+  for (double v : at) t.emplace_back(v, number(v));
+  return t;
+}
+
+Ticks named(std::span<const std::string> names) {
+  Ticks t;
+  for (std::size_t i = 0; i < names.size(); ++i) t.emplace_back(double(i), names[i]);
+  return t;
+}
+
+// Text turned a quarter counter-clockwise, its left end (now its bottom) at `bottom_left`.
+void vertical_text(cv::Mat& img, const std::string& s, cv::Point bottom_left, double scale) {
+  int base = 0;
+  const cv::Size size = cv::getTextSize(s, kFont, scale, 1, &base);
+  cv::Mat label(size.height + base + 4, size.width + 4, CV_8UC3, kWhite);
+  cv::putText(label, s, {2, size.height + 2}, kFont, scale, kBlack, 1, cv::LINE_AA);
+  cv::rotate(label, label, cv::ROTATE_90_COUNTERCLOCKWISE);
+  const cv::Rect where(bottom_left.x, bottom_left.y - label.rows, label.cols, label.rows);
+  if ((where & cv::Rect(0, 0, img.cols, img.rows)) == where) label.copyTo(img(where));
+}
+
+// The title broken at spaces into lines that fit the image's width.
+std::vector<std::string> title_lines(const std::string& s, int image_width) {
+  std::vector<std::string> lines(1);
+  int base = 0;
+  std::size_t from = 0;
+  while (from < s.size()) {
+    std::size_t to = s.find(' ', from);
+    if (to == std::string::npos) to = s.size();
+    const std::string word = s.substr(from, to - from);
+    const std::string longer = lines.back().empty() ? word : lines.back() + " " + word;
+    if (!lines.back().empty() && cv::getTextSize(longer, kFont, 0.7, 1, &base).width > image_width - 40)
+      lines.push_back(word);
+    else
+      lines.back() = longer;
+    from = to + 1;
+  }
+  return lines;
+}
+
+// Space the title's lines take above the plot area (one line: the 50 pixels every figure had).
+int title_height(const Axes& axes) { return 50 + 24 * (int(title_lines(axes.title, axes.width).size()) - 1); }
+
+// Axes box, ticks, tick labels, axis labels (y label rotated) and title. Ticks: the given ones,
+// else numbers at round positions.
+void draw_axes(cv::Mat& img, const Frame& f, const Axes& axes, Ticks x_ticks = {}, Ticks y_ticks = {}) {
   cv::rectangle(img, f.area, kBlack, 1);
-  for (double t : ticks(f.x0, f.x1)) {
+  if (x_ticks.empty()) x_ticks = axes.x_categories.empty() ? numbered(ticks(f.x0, f.x1)) : named(axes.x_categories);
+  if (y_ticks.empty()) y_ticks = axes.y_categories.empty() ? numbered(ticks(f.y0, f.y1)) : named(axes.y_categories);
+  for (const auto& [t, name] : x_ticks) {
     const cv::Point p = f.at(t, f.y0);
     cv::line(img, p, p - cv::Point(0, 6), kBlack);
-    text(img, number(t), p + cv::Point(0, 20), kScale, 1);
+    text(img, name, p + cv::Point(0, 20), kScale, 1);
   }
-  for (double t : ticks(f.y0, f.y1)) {
+  for (const auto& [t, name] : y_ticks) {
     const cv::Point p = f.at(f.x0, t);
     cv::line(img, p, p + cv::Point(6, 0), kBlack);
-    text(img, number(t), p + cv::Point(-8, 5), kScale, 2);
+    text(img, name, p + cv::Point(-8, 5), kScale, 2);
   }
   text(img, axes.x_label, {f.area.x + f.area.width / 2, f.area.y + f.area.height + 45}, 0.6, 1);
-  text(img, axes.title, {f.area.x + f.area.width / 2, f.area.y - 15}, 0.7, 1);
+  const std::vector<std::string> lines = title_lines(axes.title, img.cols);
+  for (std::size_t i = 0; i < lines.size(); ++i)
+    text(img, lines[i], {f.area.x + f.area.width / 2, f.area.y - 15 - 24 * int(lines.size() - 1 - i)}, 0.7, 1);
   int base = 0;
   const cv::Size size = cv::getTextSize(axes.y_label, kFont, 0.6, 1, &base);
-  cv::Mat label(size.height + base + 4, size.width + 4, CV_8UC3, kWhite);
-  cv::putText(label, axes.y_label, {2, size.height + 2}, kFont, 0.6, kBlack, 1, cv::LINE_AA);
-  cv::rotate(label, label, cv::ROTATE_90_COUNTERCLOCKWISE);
-  const int x = 8, y = std::max(0, f.area.y + f.area.height / 2 - label.rows / 2);
-  if (y + label.rows <= img.rows) label.copyTo(img(cv::Rect(x, y, label.cols, label.rows)));
+  vertical_text(img, axes.y_label, {8, std::min(img.rows, f.area.y + f.area.height / 2 + size.width / 2)}, 0.6);
+}
+
+// Left margin wide enough for the widest y tick label (90 pixels for numbers).
+int left_margin(const Axes& axes) {
+  int widest = 0, base = 0;
+  for (const std::string& s : axes.y_categories) widest = std::max(widest, cv::getTextSize(s, kFont, kScale, 1, &base).width);
+  return std::max(90, widest + 45);
 }
 
 // Viridis for t in [0, 1]. OpenCV builds its colour map object on every applyColorMap call
@@ -102,7 +157,9 @@ void colour_bar(cv::Mat& img, cv::Rect bar, double lo, double hi, const std::str
     cv::line(img, {bar.x + bar.width, y}, {bar.x + bar.width + 5, y}, kBlack);
     text(img, number(t), {bar.x + bar.width + 8, y + 5});
   }
-  text(img, label, {bar.x + bar.width / 2, bar.y - 10}, kScale, 1);
+  int base = 0;
+  const int half = cv::getTextSize(label, kFont, kScale, 1, &base).width / 2;
+  text(img, label, {std::min(bar.x + bar.width / 2, img.cols - 4 - half), bar.y - 10}, kScale, 1);
 }
 
 void save(const std::string& path, const cv::Mat& img) {
@@ -139,8 +196,18 @@ void draw_series(cv::Mat& img, const Frame& f, std::span<const Series> series) {
 }  // namespace
 
 void plot_lines(const std::string& path, const Axes& axes, std::span<const Series> series) {
+  // A symmetric log axis: the data drawn transformed, the ticks at 0, +-1, +-10, ... named in y.
+  const auto drawn = [&](double y) { return axes.y_symmetric_log ? std::copysign(std::log10(1 + std::abs(y)), y) : y; };
+  std::vector<Series> shown(series.begin(), series.end());
+  for (Series& s : shown) {
+    for (std::size_t i = 0; i < s.y.size(); ++i) {
+      if (i < s.y_error.size() && axes.y_symmetric_log)  // the error bar's ends, transformed
+        s.y_error[i] = 0.5 * (drawn(s.y[i] + s.y_error[i]) - drawn(s.y[i] - s.y_error[i]));
+      s.y[i] = drawn(s.y[i]);
+    }
+  }
   double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-  for (const auto& s : series)
+  for (const auto& s : shown)
     for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
       if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
       x0 = std::min(x0, s.x[i]), x1 = std::max(x1, s.x[i]), y0 = std::min(y0, s.y[i]),
@@ -149,41 +216,58 @@ void plot_lines(const std::string& path, const Axes& axes, std::span<const Serie
   if (x0 > x1) x0 = 0, x1 = 1, y0 = 0, y1 = 1;
   const double py = 0.05 * std::max(1e-300, y1 - y0);
   cv::Mat img(axes.height, axes.width, CV_8UC3, kWhite);
-  const Frame f{cv::Rect(90, 50, axes.width - 130, axes.height - 120), x0, x1 > x0 ? x1 : x0 + 1, y0 - py,
+  const int top = title_height(axes);
+  const Frame f{cv::Rect(90, top, axes.width - 130, axes.height - 70 - top), x0, x1 > x0 ? x1 : x0 + 1, y0 - py,
                 y1 + py};
-  draw_axes(img, f, axes);
-  draw_series(img, f, series);
+  Ticks y_ticks;
+  if (axes.y_symmetric_log)
+    for (double decade = 1; decade < 1e15; decade *= 10)
+      for (double v : {-decade, decade})
+        if (drawn(v) >= f.y0 && drawn(v) <= f.y1) y_ticks.emplace_back(drawn(v), number(v));
+  if (axes.y_symmetric_log && f.y0 <= 0 && f.y1 >= 0) y_ticks.emplace_back(0.0, "0");
+  for (const auto& [x, name] : axes.x_marks) {
+    cv::line(img, f.at(x, f.y0), f.at(x, f.y1), kGrey, 1);
+    vertical_text(img, name, f.at(x, f.y0) + cv::Point(2, -4), 0.45);  // at the bottom: the legend is top left
+  }
+  draw_axes(img, f, axes, {}, y_ticks);
+  draw_series(img, f, shown);
   save(path, img);
 }
 
 void plot_map(const std::string& path, const Axes& axes, std::span<const double> x, std::span<const double> y,
               std::span<const double> values, const std::string& colour_label,
               std::span<const Series> curves) {
-  if (x.size() < 2 || y.size() < 2 || values.size() != x.size() * y.size())
-    throw std::invalid_argument("plot_map: need a grid of at least 2 x 2 and one value per cell");
+  const std::size_t least_x = axes.x_categories.empty() ? 2 : 1, least_y = axes.y_categories.empty() ? 2 : 1;
+  if (x.size() < least_x || y.size() < least_y || values.size() != x.size() * y.size())
+    throw std::invalid_argument("plot_map: need a grid of at least 2 x 2 (1 along a categorical axis) and one value per cell");
   double lo = 1e300, hi = -1e300;
   for (double v : values)
     if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
   if (!(hi > lo)) hi = lo + 1;
   cv::Mat img(axes.height, axes.width, CV_8UC3, kWhite);
-  const Frame f{cv::Rect(90, 50, axes.width - 230, axes.height - 120), x.front(), x.back(), y.front(),
-                y.back()};
+  // A categorical axis shows its first and last cells whole.
+  const auto half_cell = [](std::span<const double> g) { return g.size() > 1 ? 0.5 * (g[1] - g[0]) : 0.5; };
+  const double px = axes.x_categories.empty() ? 0 : half_cell(x);
+  const double py = axes.y_categories.empty() ? 0 : half_cell(y);
+  const int left = left_margin(axes), top = title_height(axes);
+  const Frame f{cv::Rect(left, top, axes.width - 140 - left, axes.height - 70 - top), x.front() - px,
+                x.back() + px, y.front() - py, y.back() + py};
   // Each cell painted as the rectangle between the midpoints to its neighbours.
-  auto edge = [](std::span<const double> g, std::size_t i, bool upper) {
-    if (upper) return i + 1 < g.size() ? 0.5 * (g[i] + g[i + 1]) : g[i];
-    return i > 0 ? 0.5 * (g[i - 1] + g[i]) : g[i];
+  auto edge = [](std::span<const double> g, std::size_t i, bool upper, double pad) {
+    if (upper) return i + 1 < g.size() ? 0.5 * (g[i] + g[i + 1]) : g[i] + pad;
+    return i > 0 ? 0.5 * (g[i - 1] + g[i]) : g[i] - pad;
   };
   for (std::size_t iy = 0; iy < y.size(); ++iy)
     for (std::size_t ix = 0; ix < x.size(); ++ix) {
       const double v = values[iy * x.size() + ix];
       if (!std::isfinite(v)) continue;
-      const cv::Point a = f.at(edge(x, ix, false), edge(y, iy, true)),
-                      b = f.at(edge(x, ix, true), edge(y, iy, false));
+      const cv::Point a = f.at(edge(x, ix, false, px), edge(y, iy, true, py)),
+                      b = f.at(edge(x, ix, true, px), edge(y, iy, false, py));
       cv::rectangle(img, a, b, colour((v - lo) / (hi - lo)), cv::FILLED);
     }
   draw_axes(img, f, axes);
   draw_series(img, f, curves);
-  colour_bar(img, cv::Rect(axes.width - 100, 80, 22, axes.height - 170), lo, hi, colour_label);
+  colour_bar(img, cv::Rect(axes.width - 100, top + 30, 22, axes.height - 120 - top), lo, hi, colour_label);
   save(path, img);
 }
 

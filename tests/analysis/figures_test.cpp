@@ -4,6 +4,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <cmath>
 #include <filesystem>
 
 #include "vmst/analysis/figures.h"
@@ -47,6 +48,56 @@ TEST(Figures, LinePlotDrawsTheSeries) {
     for (int c = 100; c < 760; ++c) dark += img.at<unsigned char>(r, c) < 200;
   EXPECT_GT(dark, 1000);  // the zig-zag line, not an empty frame
   std::filesystem::remove(path);
+}
+
+// A categorical axis of one column draws its cells whole: the plot area (left margin widened
+// for the row names) is painted from edge to edge.
+TEST(Figures, ACategoricalMapOfOneColumnFillsThePlotArea) {
+  Axes axes{"map", "step", "", 900, 620};
+  axes.x_categories = {"step 0"};
+  axes.y_categories = {"a long group name", "b", "c"};
+  const std::vector<double> x{0}, y{0, 1, 2}, v{0, 1, 2};
+  const std::string path = temp("categorical.png");
+  plot_map(path, axes, x, y, v, "chi^2");
+  const cv::Mat img = cv::imread(path);
+  ASSERT_FALSE(img.empty());
+  // Plot area x from the margin (> 90: the names) to 760; a cell's colour just inside both ends.
+  const auto painted = [&](int column) {
+    const cv::Vec3b c = img.at<cv::Vec3b>(300, column);
+    return c[0] < 250 || c[1] < 250 || c[2] < 250;
+  };
+  EXPECT_FALSE(painted(120));  // inside the widened margin: the names' room
+  EXPECT_TRUE(painted(755));
+  std::filesystem::remove(path);
+  axes.x_categories.clear();
+  EXPECT_THROW(plot_map(path, axes, x, y, v, "chi^2"), std::invalid_argument);  // 1 column, not categorical
+}
+
+// A symmetric log axis shows 1 sigma and 300 sigma both: the small values are not flattened.
+TEST(Figures, ASymmetricLogAxisKeepsSmallValuesApartFromZero) {
+  const auto rows_spanned = [](bool log_axis) {
+    Axes axes{"residuals", "index", "r [-]"};
+    axes.y_symmetric_log = log_axis;
+    const Series s{"", {0, 1, 2, 3}, {0, 1, -1, 300}, true, {}};
+    const std::string path = temp(log_axis ? "symlog.png" : "linear.png");
+    const Series all[] = {s};
+    plot_lines(path, axes, all);
+    const cv::Mat img = cv::imread(path, cv::IMREAD_GRAYSCALE);
+    std::filesystem::remove(path);
+    // The markers of x = 1 and x = 2 (+-1): their vertical distance in pixels.
+    const auto marker_row = [&](int column) {
+      for (int r = 55; r < 545; ++r)
+        if (img.at<unsigned char>(r, column) < 200) return r;
+      return -1;
+    };
+    const int column_1 = 90 + (770 - 1) / 3, column_2 = 90 + 2 * (770 - 1) / 3;
+    return marker_row(column_2) - marker_row(column_1);
+  };
+  // The plot area is 500 pixels high and spans the data's range plus 5 % each side: +-1 lie
+  // 2 / (1.1 * 301) of it apart on a linear axis, 2 log10 2 / (1.1 (log10 301 + log10 2)) on the
+  // symmetric log one.
+  EXPECT_NEAR(rows_spanned(false), 500 * 2 / (1.1 * 301), 1.5);
+  EXPECT_NEAR(rows_spanned(true), 500 * 2 * std::log10(2.0) / (1.1 * (std::log10(301.0) + std::log10(2.0))), 1.5);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "vmst/analysis/volume.h"
@@ -25,11 +26,18 @@ struct Series {
 struct Axes {
   std::string title, x_label, y_label;  // labels carry their units, e.g. "z [mm]"
   int width = 900, height = 620;        // [pixels]
+  // Categorical axes (plot_map): ticks at 0, 1, ... named by these instead of numbers.
+  std::vector<std::string> x_categories = {}, y_categories = {};
+  // plot_lines: y drawn as sign(y) log10(1 + |y|), ticks labelled in y: residuals spanning decades.
+  bool y_symmetric_log = false;
+  // plot_lines: grey vertical lines at x, each named along it (where a block of the data starts).
+  std::vector<std::pair<double, std::string>> x_marks = {};
 };
 
 void plot_lines(const std::string& path, const Axes& axes, std::span<const Series> series);
 
 // values[iy * x.size() + ix] on the grid (x, y); NaN cells are left white. Curves are drawn on top.
+// At least 2 x 2 points; a categorical axis may have one (its cells are drawn whole).
 void plot_map(const std::string& path, const Axes& axes, std::span<const double> x, std::span<const double> y,
               std::span<const double> values, const std::string& colour_label,
               std::span<const Series> curves = {});
