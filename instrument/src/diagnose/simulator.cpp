@@ -217,7 +217,7 @@ Simulator::Prepared& Simulator::prepared(const std::vector<EffectSetting>& prepa
   join::DemCellParams cell_params;
   cell_params.threads = params_.threads;
   cell_params.time_compression = p->plan.compression.factor;
-  cell_params.max_fill_steps = 1;
+  cell_params.pour = false;
   p->cell = std::make_unique<join::DemCell>(p->protocol, p->plan.scaled, cell_params);
   p->config = bed.config;
   p->grid = bed.grid;
@@ -262,7 +262,7 @@ Simulator::Prepared& Simulator::prepared(const std::vector<EffectSetting>& prepa
   join::DemCellParams cell_params;
   cell_params.threads = params_.threads;
   cell_params.time_compression = p->plan.compression.factor;
-  if (on_disk) cell_params.max_fill_steps = 1;
+  cell_params.pour = !on_disk;
   const std::clock_t cpu_start = std::clock();
   if (!params_.initial_packing.empty() && !packing_) {
     const join::InitialPacking k = join::place_packing(join::first_tomogram_particles(params_.initial_packing),

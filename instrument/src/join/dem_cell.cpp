@@ -180,6 +180,7 @@ void DemCell::prepare(const Protocol& protocol, const ScaledExperiment& scaled, 
                       bool has_packing) {
   figures_.time_step = workspace_.time_step;
   dem::refresh(cell_.model, cell_.state, workspace_);
+  const std::int64_t max_fill_steps = params.pour ? params.max_fill_steps : 1;
   // Sieving: the beads rain into the cell and settle under raised gravity (the fill is not
   // part of the protocol's time), then real gravity. A measured packing relaxes under real
   // gravity for the time a bead takes to fall packing_relax_fall x50 (what is left of its
@@ -187,10 +188,10 @@ void DemCell::prepare(const Protocol& protocol, const ScaledExperiment& scaled, 
   // servo applies as after a pour.
   if (has_packing) {
     const double fall = std::sqrt(2 * params.packing_relax_fall * protocol.sample.size.median() / figures_.gravity);
-    figures_.fill_steps = std::min<std::int64_t>(params.max_fill_steps, std::llround(fall / workspace_.time_step));
+    figures_.fill_steps = std::min<std::int64_t>(max_fill_steps, std::llround(fall / workspace_.time_step));
     run_steps(figures_.fill_steps);
   } else {
-    const dem::RunReport fill = dem::settle(cell_.model, cell_.state, workspace_, params.max_fill_steps,
+    const dem::RunReport fill = dem::settle(cell_.model, cell_.state, workspace_, max_fill_steps,
                                             params.settled_kinetic_energy, 200);
     if (fill.failure.has_failed()) throw std::runtime_error("DEM fill failed: " + fill.failure.message());
     figures_.fill_steps = fill.steps_done;
@@ -210,8 +211,9 @@ void DemCell::prepare(const Protocol& protocol, const ScaledExperiment& scaled, 
   figures_.lower_face = lower_face();
   figures_.vane_count = geometry_.vane_count;
   figures_.vane = dem::vane_outline(geometry_);
-  std::fprintf(stderr, "vmst run: %s bed %.3f mm high after %lld DEM steps\n", has_packing ? "relaxed" : "sieved",
-               figures_.fill_height * 1e3, static_cast<long long>(figures_.fill_steps));
+  if (params.pour)
+    std::fprintf(stderr, "vmst run: %s bed %.3f mm high after %lld DEM steps\n", has_packing ? "relaxed" : "sieved",
+                 figures_.fill_height * 1e3, static_cast<long long>(figures_.fill_steps));
   // The upper piston is put just above the bed (vane tips clear of it) and lowered until
   // it touches: the controller's load servo then starts from contact, not from far above.
   dem::WallState& upper = cell_.state.walls[cell_.bodies.upper_piston];
@@ -221,7 +223,7 @@ void DemCell::prepare(const Protocol& protocol, const ScaledExperiment& scaled, 
   const auto chunk = std::max<std::int64_t>(1, std::llround(2e-6 / workspace_.time_step));
   upper.velocity.z() = -params.approach_speed;
   while (normal_force() < contact_force && piston_gap() > 0.2 * figures_.fill_height &&
-         figures_.fill_steps < 4 * params.max_fill_steps) {
+         figures_.fill_steps < 4 * max_fill_steps) {
     run_steps(chunk);
     figures_.fill_steps += chunk;
   }

@@ -23,6 +23,8 @@ struct DemCellParams {
   double fill_gravity = 3000;          // gravity while the poured bed settles [m/s^2] (then 9.81)
   double settled_kinetic_energy = 1e-17;  // per particle, ends the settling [J] (~1 mm/s for x50)
   std::int64_t max_fill_steps = 250000;
+  bool pour = true;                    // false: a checkpoint will restore the cell's state (one
+                                       // fill step, no report of a bed that is not the sample)
   double pour_speed = 1;               // the beads leave the sieve with this speed [m/s]
   double packing_relax_fall = 0.5;     // a measured packing relaxes under gravity as long as a bead
                                        // takes to fall this fraction of x50 [-]
