@@ -88,8 +88,12 @@ std::string Controller::set_load(const SetLoad& load) {
   m_.load = load;
   m_.state = ControllerState::loading;
   m_.settled_since = -1;
+  // The deadline allows the ramp, the settling, and the servo closing the whole gap at its speed
+  // limit: a loose bed compacts before it carries the load, and that limit is in simulated time,
+  // so under time compression the travel takes `factor` times longer on the instrument's clock.
+  const double travel = clock_.factor() * std::max(0.0, plant_.piston_gap() - params_.min_gap) / params_.servo.max_speed;
   m_.load_deadline = clock_.instrument_time() + std::fabs(load.target - m_.setpoint) / load.rate +
-                     load.settle_time + params_.load_timeout;
+                     load.settle_time + travel + params_.load_timeout;
   return "";
 }
 

@@ -124,17 +124,32 @@ TEST(Controller, ImpossibleTargetsFault) {
     EXPECT_NE(controller.fault_reason().find("travel limit"), std::string::npos) << controller.fault_reason();
     EXPECT_NEAR(rig.plant.gap, rig.params.min_gap, 1e-8);
   }
-  {  // A sample that yields below the target: the load is not reached in time.
+  {  // A sample that yields below the target: the servo compacts it at its speed limit into the
+     // travel limit, within the deadline (which allows that travel).
     Rig rig;
     rig.plant.max_force = 0.5 * 500 * kArea;
     rig.params.load_timeout = 60;
     Controller controller(rig.params, rig.plant, rig.clock, rig.sensors, rig.effects);
     controller.set_load(load_of(500));
     EXPECT_EQ(controller.run_until_done(10000000), ControllerState::fault);
-    EXPECT_NE(controller.fault_reason().find("not reached in time"), std::string::npos)
+    EXPECT_NE(controller.fault_reason().find("travel limit"), std::string::npos) << controller.fault_reason();
+  }
+  {  // A jammed drive: the piston does not move and the stress stays at half the target, so the
+     // load is not reached in time: the ramp from the 250 Pa measured (5 s), the settle time (30 s),
+     // the travel of the whole gap at the speed limit on the instrument's clock, the timeout (60 s).
+    struct JammedPlant : testing::SpringPlant {
+      void advance(double) override {}
+    } plant;
+    plant.contact_gap = plant.gap + 0.5 * 500 * kArea / plant.stiffness;
+    Rig rig;
+    rig.params.load_timeout = 60;
+    Controller controller(rig.params, plant, rig.clock, rig.sensors, rig.effects);
+    controller.set_load(load_of(500));
+    EXPECT_EQ(controller.run_until_done(10000000), ControllerState::fault);
+    EXPECT_NE(controller.fault_reason().find("not reached in time (at 250 Pa)"), std::string::npos)
         << controller.fault_reason();
-    // Instrument time at the fault: ramp 10 s + settle 30 s + timeout 60 s.
-    EXPECT_NEAR(rig.clock.instrument_time(), 100, 0.1);
+    const double travel = kFactor * (plant.gap - rig.params.min_gap) / rig.params.servo.max_speed;
+    EXPECT_NEAR(rig.clock.instrument_time(), 5 + 30 + travel + 60, 0.1);
     EXPECT_NE(controller.shear(1 * kDeg, 0.1 * kDeg), "");
     controller.reset();
     EXPECT_EQ(controller.state(), ControllerState::idle);

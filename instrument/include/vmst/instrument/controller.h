@@ -43,7 +43,7 @@ struct ControllerParams {
   double min_gap = 0.1e-3;    // piston travel limits [m]
   double max_gap = 12e-3;
   double max_force = 1.0;     // force sensor range [N]
-  double load_timeout = 600;  // allowed beyond ramp and settle time [s, instrument]
+  double load_timeout = 600;  // allowed beyond ramp, settle time and the servo's travel [s, instrument]
   std::vector<std::string> validate() const;
 };
 
