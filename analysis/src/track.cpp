@@ -1,11 +1,15 @@
 #include "vmst/analysis/track.h"
 
+#include <Eigen/Core>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
 #include <queue>
 #include <stdexcept>
+#include <string>
+#include <unordered_map>
 
 namespace vmst::analysis {
 namespace {
@@ -285,6 +289,84 @@ Tracks build_tracks(std::span<const ParticleTable> frames, std::span<const Links
     }
   }
   return t;
+}
+
+std::vector<ParticleTable> follow_first_frame(std::span<const ParticleTable> frames, std::span<const Links> links) {
+  if (frames.empty()) return {};
+  if (links.size() + 1 != frames.size())
+    throw std::invalid_argument("follow_first_frame: need one Links per pair of consecutive frames");
+  const double lost = std::numeric_limits<double>::quiet_NaN();
+  std::vector<ParticleTable> out(frames.size());
+  std::vector<std::int64_t> row(frames[0].size());  // each first-frame particle's row in frame f, -1: lost
+  for (std::size_t i = 0; i < row.size(); ++i) row[i] = static_cast<std::int64_t>(i);
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    if (f > 0)
+      for (std::int64_t& r : row) {
+        if (r < 0) continue;
+        if (static_cast<std::size_t>(r) >= links[f - 1].target.size())
+          throw std::invalid_argument("follow_first_frame: links do not match the frames' sizes");
+        r = links[f - 1].target[static_cast<std::size_t>(r)];
+      }
+    const ParticleTable& in = frames[f];
+    ParticleTable& t = out[f];
+    t.id = frames[0].id;
+    for (std::int64_t r : row) {
+      const bool found = r >= 0;
+      const auto k = static_cast<std::size_t>(found ? r : 0);
+      t.x.push_back(found ? in.x[k] : lost);
+      t.y.push_back(found ? in.y[k] : lost);
+      t.z.push_back(found ? in.z[k] : lost);
+      t.radius.push_back(found ? in.radius[k] : lost);
+      t.material.push_back(found && k < in.material.size() ? in.material[k] : -1);
+    }
+  }
+  return out;
+}
+
+std::vector<FrameComparison> compare_by_id(std::span<const ParticleTable> a, std::span<const ParticleTable> b) {
+  if (a.size() != b.size()) throw std::invalid_argument("compare_by_id: the two sets hold different numbers of frames");
+  // Row of each id in a table, finite positions only.
+  const auto rows = [](const ParticleTable& t) {
+    std::unordered_map<std::int64_t, std::size_t> r;
+    for (std::size_t i = 0; i < t.size(); ++i)
+      if (std::isfinite(t.x[i]) && std::isfinite(t.y[i]) && std::isfinite(t.z[i]) && !r.emplace(t.id[i], i).second)
+        throw std::invalid_argument("compare_by_id: id " + std::to_string(t.id[i]) + " twice in a frame");
+    return r;
+  };
+  const auto at = [](const ParticleTable& t, std::size_t i) { return Eigen::Vector3d(t.x[i], t.y[i], t.z[i]); };
+  std::vector<FrameComparison> out;
+  if (a.empty()) return out;
+  const auto a0 = rows(a[0]), b0 = rows(b[0]);
+  for (std::size_t f = 0; f < a.size(); ++f) {
+    const auto ra = rows(a[f]), rb = rows(b[f]);
+    FrameComparison c;
+    std::vector<double> distance;
+    double difference = 0, own = 0;
+    for (const auto& [id, i] : ra) {
+      const auto j = rb.find(id);
+      if (j == rb.end()) continue;
+      distance.push_back((at(a[f], i) - at(b[f], j->second)).norm());
+      const auto i0 = a0.find(id), j0 = b0.find(id);
+      if (i0 == a0.end() || j0 == b0.end()) continue;
+      const Eigen::Vector3d da = at(a[f], i) - at(a[0], i0->second), db = at(b[f], j->second) - at(b[0], j0->second);
+      difference += (da - db).squaredNorm();
+      own += da.squaredNorm();
+      ++c.displaced;
+    }
+    c.compared = distance.size();
+    if (!distance.empty()) {
+      std::sort(distance.begin(), distance.end());
+      const auto quantile = [&](double q) { return distance[static_cast<std::size_t>(q * double(distance.size() - 1) + 0.5)]; };
+      c.median_distance = quantile(0.5);
+      c.p90_distance = quantile(0.9);
+    }
+    if (c.displaced > 0) {
+      c.displacement_difference_rms = std::sqrt(difference / double(c.displaced));
+      c.displacement_rms = std::sqrt(own / double(c.displaced));
+    }
+    out.push_back(c);
+  }
+  return out;
 }
 
 }  // namespace vmst::analysis

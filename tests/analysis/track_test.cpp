@@ -3,7 +3,9 @@
 // the local-shear-deformation prior).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <functional>
+#include <limits>
 #include <numeric>
 #include <random>
 
@@ -202,6 +204,57 @@ TEST_F(Torsion, TracksKeepStableIds) {
     std::sort(sorted.begin(), sorted.end());
     EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end());
   }
+}
+
+ParticleTable table(std::vector<std::int64_t> id, std::vector<double> x) {
+  ParticleTable t;
+  t.id = std::move(id);
+  t.x = std::move(x);
+  t.y.assign(t.id.size(), 0.0);
+  t.z.assign(t.id.size(), 0.0);
+  t.radius.assign(t.id.size(), 1.0);
+  t.material.assign(t.id.size(), -1);
+  return t;
+}
+
+// The first frame's rows followed through the links, lost from the frame their link breaks.
+TEST(Follow, TheFirstFramesParticlesAreFollowedThroughTheLinksUntilALinkIsLost) {
+  const std::vector<ParticleTable> frames = {table({10, 11, 12}, {0, 1, 2}), table({5, 6, 7}, {1.1, 0.1, 2.1}),
+                                             table({8, 9}, {0.2, 1.2})};
+  std::vector<Links> links(2);
+  links[0].target = {1, 0, 2};
+  links[1].target = {1, 0, -1};
+  const std::vector<ParticleTable> followed = follow_first_frame(frames, links);
+  ASSERT_EQ(followed.size(), 3u);
+  for (const ParticleTable& t : followed) EXPECT_EQ(t.id, (std::vector<std::int64_t>{10, 11, 12}));
+  EXPECT_EQ(followed[1].x, (std::vector<double>{0.1, 1.1, 2.1}));
+  EXPECT_EQ(followed[2].x[0], 0.2);
+  EXPECT_EQ(followed[2].x[1], 1.2);
+  EXPECT_TRUE(std::isnan(followed[2].x[2]));  // its link into frame 2 was lost
+  links[1].target = {1, 0};
+  EXPECT_THROW(follow_first_frame(frames, links), std::invalid_argument);  // frame 1 has 3 rows
+}
+
+// Matched by id, not by row: b is a in another row order, moved 1 um more along x in frame 1.
+TEST(Follow, TwoSetsOfFramesAreComparedBeadByBeadById) {
+  const double um = 1e-6;
+  const std::vector<ParticleTable> a = {table({1, 2, 3, 4}, {0, 10 * um, 20 * um, 30 * um}),
+                                        table({1, 2, 3, 4}, {2 * um, 12 * um, 22 * um, 32 * um})};
+  std::vector<ParticleTable> b = {table({4, 3, 2, 1}, {30 * um, 20 * um, 10 * um, 0}),
+                                  table({4, 3, 2, 1}, {33 * um, 23 * um, 13 * um, 3 * um})};
+  b[1].x[0] = std::numeric_limits<double>::quiet_NaN();  // bead 4 lost in b's frame 1
+  const std::vector<FrameComparison> c = compare_by_id(a, b);
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(c[0].compared, 4u);
+  EXPECT_EQ(c[0].median_distance, 0.0);
+  EXPECT_EQ(c[1].compared, 3u);
+  EXPECT_NEAR(c[1].median_distance, um, 1e-15);
+  EXPECT_NEAR(c[1].p90_distance, um, 1e-15);
+  EXPECT_EQ(c[1].displaced, 3u);
+  EXPECT_NEAR(c[1].displacement_difference_rms, um, 1e-15);
+  EXPECT_NEAR(c[1].displacement_rms, 2 * um, 1e-15);
+  b.pop_back();
+  EXPECT_THROW(compare_by_id(a, b), std::invalid_argument);
 }
 
 }  // namespace

@@ -236,6 +236,29 @@ TEST(Diagnose, AModelStartedFromTheMeasuredFirstTomogramRunsThePackingAtEverySee
   const double d = world().params.particle_diameter;
   EXPECT_LT(moved[moved.size() / 2], 0.05 * d);
   EXPECT_LT(moved[moved.size() * 9 / 10], 0.1 * d);
+  // Bead by bead against the measurement: every placed bead has its measured self in each
+  // tomogram while its track lasts. On this preset the placed bed holds half the beads and
+  // collapses under the load by about a diameter (measured: median 29 um apart in every
+  // tomogram, 90th percentile 104-122 um), so the pairing is judged against the same beads paired
+  // wrongly (each with the next one's measured track: 67-72 um).
+  const std::string compared = world().work + "/compared_" + std::to_string(getpid());
+  const ParticleComparison c = compare_particles(simulator, measured_session, world().options.first_seed, compared);
+  fs::remove_all(compared);
+  ASSERT_EQ(c.tomograms.size(), 3u);
+  EXPECT_EQ(c.tomograms[0].compared, in_a.size());
+  EXPECT_EQ(c.measured[0].id, found.id);  // the measured side: the found beads, in their order
+  std::vector<analysis::ParticleTable> shifted = c.model;
+  for (analysis::ParticleTable& t : shifted) std::rotate(t.id.begin(), t.id.begin() + 1, t.id.end());
+  const std::vector<analysis::FrameComparison> wrong = analysis::compare_by_id(c.measured, shifted);
+  for (std::size_t k = 0; k < c.tomograms.size(); ++k) {
+    const analysis::FrameComparison& f = c.tomograms[k];
+    std::fprintf(stderr, "  tomogram %zu: %zu beads, distance median %.3g um, p90 %.3g um (paired wrongly %.3g um); "
+                 "displacement difference RMS %.3g um of %.3g um\n", k, f.compared, f.median_distance * 1e6,
+                 f.p90_distance * 1e6, wrong[k].median_distance * 1e6, f.displacement_difference_rms * 1e6,
+                 f.displacement_rms * 1e6);
+    EXPECT_GT(f.compared, in_a.size() / 3) << k;  // tracks end where the tiny preset's tracking loses beads
+    EXPECT_LT(f.median_distance, 0.6 * wrong[k].median_distance) << k;
+  }
   // Preparation effects act on a pour: not candidates of such a model.
   EXPECT_THROW(simulator.observables({setting("density_gradient", {1})}, world().options.first_seed),
                std::invalid_argument);

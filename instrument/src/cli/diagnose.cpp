@@ -2,12 +2,16 @@
 // the discrepancy workflow of issue 9 on a measured session against the model (the session's
 // own protocol unless --model names another): detect, localise, rank the library's candidate
 // effects, fit the best, decide, and show the misfit before and after. Writes DIR/report.json,
-// DIR/observables.csv, DIR/observables.png,
-// DIR/discrepancy_map.png; DIR/cache keeps every model run's observables.
+// DIR/observables.csv, DIR/observables.png, DIR/discrepancy_map.png, and with --initial-packing
+// DIR/particles.csv (the model's beads against their measured selves); DIR/cache keeps every
+// model run's observables.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <optional>
 #include <sstream>
 
 #include "json.h"
@@ -29,7 +33,8 @@ void statistics_value(JsonWriter& json, const analysis::MisfitStatistics& s) {
   json.field("dof", s.dof).end_object();
 }
 
-std::string report_json(const diagnose::DiagnoseReport& r, const std::string& session, double wall) {
+std::string report_json(const diagnose::DiagnoseReport& r, const std::string& session, double wall,
+                        const diagnose::ParticleComparison* particles) {
   JsonWriter json;
   json.begin_object().field("session", session);
   json.key("decision").begin_object();
@@ -111,6 +116,16 @@ std::string report_json(const diagnose::DiagnoseReport& r, const std::string& se
   json.end_object().end_object();
   json.field("model_runs", r.simulations).field("rescans", r.rescans).field("cache_hits", r.cache_hits);
   json.field("wall_time_s", wall);
+  if (particles) {  // --initial-packing: the model's beads against their measured selves, per tomogram
+    json.key("particle_comparison").begin_array();
+    for (const analysis::FrameComparison& f : particles->tomograms)
+      json.begin_object().field("beads", static_cast<std::int64_t>(f.compared))
+          .field("median_distance_m", f.median_distance).field("p90_distance_m", f.p90_distance)
+          .field("displaced", static_cast<std::int64_t>(f.displaced))
+          .field("displacement_difference_rms_m", f.displacement_difference_rms)
+          .field("measured_displacement_rms_m", f.displacement_rms).end_object();
+    json.end_array();
+  }
   json.end_object();
   return json.str();
 }
@@ -138,7 +153,7 @@ int run_diagnose(std::span<const std::string> args) {
   const auto candidates = options.value("candidates", "comma-separated effects to try; default: every library candidate");
   const auto probe = options.value("probe", "NAME:PARAM=VALUE: one candidate's probe (its first parameter) at this value");
   const bool from_packing = options.flag(
-      "initial-packing", "start every model run from the particles of the measured session's first tomogram (no pour)");
+      "initial-packing", "start every model run from the particles of the measured session's first tomogram (no pour), and compare the model with the measurement bead by bead");
   const bool as_json = options.flag("json", "print the report as JSON");
   const auto files = options.positionals("MEASURED_SESSION", 1, 1);
   if (!options.finish()) return 0;
@@ -190,8 +205,27 @@ int run_diagnose(std::span<const std::string> args) {
   }
   const diagnose::DiagnoseReport r = diagnose::diagnose(simulator, measured, o);
   diagnose::write_figures(r, dir);
+  std::optional<diagnose::ParticleComparison> particles;
+  if (from_packing) {
+    // Bead by bead: the base model's run at the first seed, kept in DIR/model_session.
+    particles = diagnose::compare_particles(simulator, session, o.first_seed, dir + "/model_session");
+    std::ofstream table(dir + "/particles.csv");
+    table << "tomogram,id,measured_x,measured_y,measured_z,model_x,model_y,model_z\n";
+    char line[256];
+    for (std::size_t k = 0; k < particles->model.size(); ++k) {
+      const analysis::ParticleTable &m = particles->measured[k], &s = particles->model[k];
+      std::map<std::int64_t, std::size_t> row;  // measured row of each id
+      for (std::size_t i = 0; i < m.size(); ++i) row.emplace(m.id[i], i);
+      for (std::size_t j = 0; j < s.size(); ++j) {
+        const std::size_t i = row.at(s.id[j]);
+        std::snprintf(line, sizeof line, "%zu,%lld,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", k, static_cast<long long>(s.id[j]),
+                      m.x[i], m.y[i], m.z[i], s.x[j], s.y[j], s.z[j]);
+        table << line;
+      }
+    }
+  }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  const std::string json = report_json(r, session, wall);
+  const std::string json = report_json(r, session, wall, particles ? &*particles : nullptr);
   std::ofstream(dir + "/report.json") << json << '\n';
   {
     // Every observable: measured, the model before and after, sigma; held-out ones marked.
@@ -242,6 +276,15 @@ int run_diagnose(std::span<const std::string> args) {
     std::printf("%-18s %14.3g %14.3g %14.3g\n", g.group.c_str(), g.before, g.after, g.after_refit);
   std::printf("%-18s %14.3g %14.3g %14.3g\n", "held out", r.held_out_before, r.held_out_after,
               r.refit ? r.refit->held_out_after : r.held_out_after);
+  if (particles) {
+    std::printf("\n%-10s %8s %14s %14s %22s   (the model's beads against their measured selves)\n", "tomogram",
+                "beads", "median/um", "p90/um", "displacement diff/um");
+    for (std::size_t k = 0; k < particles->tomograms.size(); ++k) {
+      const analysis::FrameComparison& f = particles->tomograms[k];
+      std::printf("%-10zu %8zu %14.3g %14.3g %11.3g of %6.3g\n", k, f.compared, f.median_distance * 1e6,
+                  f.p90_distance * 1e6, f.displacement_difference_rms * 1e6, f.displacement_rms * 1e6);
+    }
+  }
   std::printf("\nmodel runs %d, rescans %d (%d from the cache), wall time %.0f s; report %s/report.json\n",
               r.simulations, r.rescans, r.cache_hits, wall, dir.c_str());
   return 0;

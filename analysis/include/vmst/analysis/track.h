@@ -47,4 +47,24 @@ struct Tracks {
 // Chains the per-step links (links[f] joins frame f to f+1) into tracks with stable ids.
 Tracks build_tracks(std::span<const ParticleTable> frames, std::span<const Links> links);
 
+// The first frame's particles followed through the links: one table per frame, rows and ids as
+// in frames[0], each row where its chain of links reaches in that frame (x, y, z NaN from the
+// first frame its link is lost on; radius and material of the particle found there).
+std::vector<ParticleTable> follow_first_frame(std::span<const ParticleTable> frames, std::span<const Links> links);
+
+// Two sets of frames of the same beads, matched by id (a model started from a measured packing
+// against the measurement): per frame, over the beads known in both.
+struct FrameComparison {
+  std::size_t compared = 0;          // beads with finite positions in both
+  double median_distance = 0;        // |a - b| [m]
+  double p90_distance = 0;           // its 90th percentile [m]
+  // Over the beads known in both also in frame 0: the displacement since frame 0, the RMS of its
+  // difference between a and b, and of a's own (the scale the difference is read against) [m].
+  std::size_t displaced = 0;
+  double displacement_difference_rms = 0;
+  double displacement_rms = 0;
+};
+// a and b hold the same number of frames; ids unique within a frame. Throws std::invalid_argument.
+std::vector<FrameComparison> compare_by_id(std::span<const ParticleTable> a, std::span<const ParticleTable> b);
+
 }  // namespace vmst::analysis

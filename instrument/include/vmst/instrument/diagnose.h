@@ -22,6 +22,7 @@
 
 #include "vmst/analysis/discrepancy.h"
 #include "vmst/analysis/observables.h"
+#include "vmst/analysis/track.h"
 #include "vmst/instrument/effects.h"
 #include "vmst/instrument/preset.h"
 #include "vmst/instrument/protocol.h"
@@ -85,6 +86,9 @@ class Simulator {
   int cache_hits() const { return cache_hits_; }
   int preparations() const { return preparations_; }
   bool starts_from_measured_packing() const { return !params_.initial_packing.empty(); }
+  // The measured packing as placed in the cell (row i: the DEM's bead i; id: the label found in
+  // the measured first tomogram), once a bed was prepared; null otherwise.
+  const analysis::ParticleTable* measured_packing() const { return packing_ ? &*packing_ : nullptr; }
 
  private:
   struct Prepared;
@@ -193,5 +197,18 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
 
 // The figures: measured vs model before/after in units of sigma, and the discrepancy map.
 void write_figures(const DiagnoseReport& report, const std::string& directory);
+
+// A model started from the measured first tomogram against the measurement, bead by bead: each
+// bead found in the measured first tomogram and placed in the model, followed through the
+// measurement's links (as vmst analyze tracks them) and through the model's base run at `seed`
+// (its true positions; the run is written to `model_session`). One table per tomogram on each
+// side, ids the measured first tomogram's labels. Throws std::invalid_argument when the
+// simulator does not start from a measured packing.
+struct ParticleComparison {
+  std::vector<analysis::ParticleTable> measured, model;
+  std::vector<analysis::FrameComparison> tomograms;
+};
+ParticleComparison compare_particles(Simulator& simulator, const std::string& measured_session, std::uint64_t seed,
+                                     const std::string& model_session);
 
 }  // namespace vmst::instrument::diagnose
