@@ -201,7 +201,7 @@ void plot_lines(const std::string& path, const Axes& axes, std::span<const Serie
   std::vector<Series> shown(series.begin(), series.end());
   for (Series& s : shown) {
     for (std::size_t i = 0; i < s.y.size(); ++i) {
-      if (i < s.y_error.size() && axes.y_symmetric_log)  // the error bar's ends, transformed
+      if (i < s.y_error.size() && axes.y_symmetric_log)  // half the transformed bar, drawn about the point
         s.y_error[i] = 0.5 * (drawn(s.y[i] + s.y_error[i]) - drawn(s.y[i] - s.y_error[i]));
       s.y[i] = drawn(s.y[i]);
     }
