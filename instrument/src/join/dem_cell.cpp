@@ -69,8 +69,8 @@ dem::TorsionCell make_cell(const Protocol& protocol, const ScaledExperiment& sca
   input.highest_stress = stress;
   input.overlap_fraction = params.overlap_fraction;
   // The pour's impacts: leaving the sieve (a graded pour's lowest beads faster), then falling
-  // twice the fill height under the fill's gravity as it is (KCl's stiffness is bounded by them;
-  // glass beads' modulus by the highest stress alone).
+  // twice the fill height under the fill's gravity as it is (the contacts' stiffness is bounded
+  // by them, material_laws.h).
   input.impact_speed = params.pour_speed + model.pour_gradient + std::sqrt(4 * fill_gravity * scaled.fill_height);
   input.time_compression = params.time_compression;
   const MaterialLaws laws = material_laws(sample.material, model, input);
@@ -194,7 +194,11 @@ void DemCell::prepare(const Protocol& protocol, const ScaledExperiment& scaled, 
     const dem::RunReport fill = dem::settle(cell_.model, cell_.state, workspace_, max_fill_steps,
                                             params.settled_kinetic_energy, 200);
     if (fill.failure.has_failed()) throw std::runtime_error("DEM fill failed: " + fill.failure.message());
+    if (fill.steps_done >= max_fill_steps)
+      throw std::runtime_error("DEM fill failed: the poured bed still moved after " + std::to_string(max_fill_steps) +
+                               " DEM steps (max_fill_steps)");
     figures_.fill_steps = fill.steps_done;
+    figures_.fill_overlap = fill.max_overlap_fraction;
   }
   cell_.model.integration.gravity = Eigen::Vector3d(0, 0, -figures_.gravity);
   const dem::ParticleState& p = cell_.state.particles;
@@ -211,9 +215,12 @@ void DemCell::prepare(const Protocol& protocol, const ScaledExperiment& scaled, 
   figures_.lower_face = lower_face();
   figures_.vane_count = geometry_.vane_count;
   figures_.vane = dem::vane_outline(geometry_);
-  if (params.pour)
-    std::fprintf(stderr, "vmst run: %s bed %.3f mm high after %lld DEM steps\n", has_packing ? "relaxed" : "sieved",
-                 figures_.fill_height * 1e3, static_cast<long long>(figures_.fill_steps));
+  if (params.pour && has_packing)
+    std::fprintf(stderr, "vmst run: relaxed bed %.3f mm high after %lld DEM steps\n", figures_.fill_height * 1e3,
+                 static_cast<long long>(figures_.fill_steps));
+  else if (params.pour)
+    std::fprintf(stderr, "vmst run: sieved bed %.3f mm high after %lld DEM steps (deepest overlap %.2g %% of a diameter)\n",
+                 figures_.fill_height * 1e3, static_cast<long long>(figures_.fill_steps), 100 * figures_.fill_overlap);
   // The upper piston is put just above the bed (vane tips clear of it) and lowered until
   // it touches: the controller's load servo then starts from contact, not from far above.
   dem::WallState& upper = cell_.state.walls[cell_.bodies.upper_piston];

@@ -14,6 +14,28 @@ double soft_modulus(double stress, double x50, double fraction) {
   return force / (4.0 / 3.0 * std::sqrt(0.25 * x50) * std::pow(xi, 1.5));
 }
 
+// For one impact speed, a pair of unequal beads overlaps by more of the smaller one's diameter
+// than a pair of equal beads: (xi/d_s)^(5/2) is 2q^3/(1+q^3) sqrt((1+q)/(2q)) times an equal
+// pair's for d_b = q d_s, at most 1.5757 (q = 2.79), whatever the size distribution.
+constexpr double kUnequalPairFactor = 1.5757;
+
+// Hertz modulus at which no pair of beads meeting head-on at `speed` overlaps by more than
+// `fraction` of the smaller diameter: for two x50 beads xi_max^(5/2) = 15/16 m_eff v^2 / (E
+// sqrt(r_eff)), m_eff = m(x50)/2, r_eff = x50/4; the unequal pair's factor on top.
+double impact_modulus(double speed, double density, double x50, double fraction) {
+  const double m_eff = 0.5 * density * M_PI / 6 * x50 * x50 * x50, xi = fraction * x50;
+  return kUnequalPairFactor * 15.0 / 16.0 * m_eff * speed * speed / (std::sqrt(0.25 * x50) * std::pow(xi, 2.5));
+}
+
+// The pour's hardest impacts may overlap glass beads by this much of a diameter: below the DEM's
+// overlap fault (5 %) with room for beads meeting faster than the fall (one rebounding, one
+// pressed by the column; the fault of a 4 g pour came at its estimate, 5.05 %). A nominal tiny
+// pour (3.4 %) needs no stiffening, a quick one (4.1 %) 9 % in modulus.
+constexpr double kGlassImpactOverlap = 0.04;
+// KCl's linear plastic loading does not stiffen in a hard impact as Hertz's does: bounded for
+// two x50 beads (its own rule, kept as it was).
+constexpr double kKclImpactOverlap = 0.02;
+
 }  // namespace
 
 SampleModel nominal_sample_model(const Material& material, double x50, double lowest_stress) {
@@ -30,7 +52,9 @@ MaterialLaws material_laws(const Material& material, const SampleModel& model, c
   const double f_adh = model.adhesion;
   const double soft = soft_modulus(stress, x50, in.overlap_fraction);
   if (material.kind == MaterialKind::glass_beads) {
-    out.e_el = std::min(material.youngs_modulus, soft);
+    // Softened for the stress, stiff enough for the pour's impacts, never stiffer than glass.
+    out.e_el = std::min(material.youngs_modulus,
+                        std::max(soft, impact_modulus(in.impact_speed, material.density, x50, kGlassImpactOverlap)));
     out.stiffness = 4.0 / 3.0 * out.e_el * 0.5 * x50;
     dem::contact::ContactLawParams<dem::contact::HertzAdhesiveParams> glass_laws;
     dem::contact::MaterialParams<dem::contact::HertzAdhesiveParams> glass;
@@ -51,7 +75,7 @@ MaterialLaws material_laws(const Material& material, const SampleModel& model, c
   const double r_eff = 0.25 * x50, xi = in.overlap_fraction * x50;
   const double m_eff = 0.5 * material.density * M_PI / 6 * x50 * x50 * x50;
   const double k1 = std::min(material.contact_stiffness,
-                             std::max(stress * x50 * x50 / xi, m_eff * std::pow(in.impact_speed / (0.02 * x50), 2)));
+                             std::max(stress * x50 * x50 / xi, m_eff * std::pow(in.impact_speed / (kKclImpactOverlap * x50), 2)));
   dem::contact::MaterialParams<dem::contact::ElastoplasticCementParams> kcl;
   kcl.normal.sigma_pl = k1 / (kcl.normal.c_pl * r_eff);
   kcl.normal.e_el = 3 * k1 / (kcl.normal.c_el * std::sqrt(r_eff * xi));

@@ -28,8 +28,8 @@ struct Throughput {
   double backprojection_updates_per_second = 2.2e9;
   // vmst bench xray: forward projection 24 ms per view of 100 000 beads on 1 thread, ~2x on 2.
   double bead_views_per_second = 8e6;
-  // The DEM cell's pour and settle before the protocol starts, in DEM steps (PouredBed test:
-  // 2.1-2.3e5; join::DemCellParams::max_fill_steps bounds it at 2.5e5).
+  // The DEM cell's pour and settle before the protocol starts, in DEM steps (tiny and quick
+  // cells: 1.3-2.3e5).
   double preparation_steps = 2.3e5;
 };
 

@@ -22,7 +22,7 @@ struct DemCellParams {
   double overlap_fraction = 5e-4;      // typical overlap / x50 at the highest stress [-] (<= 1e-3)
   double fill_gravity = 3000;          // gravity while the poured bed settles [m/s^2] (then 9.81)
   double settled_kinetic_energy = 1e-17;  // per particle, ends the settling [J] (~1 mm/s for x50)
-  std::int64_t max_fill_steps = 250000;
+  std::int64_t max_fill_steps = 2000000;  // a guard: a bed still moving after it is an error
   bool pour = true;                    // false: a checkpoint will restore the cell's state (one
                                        // fill step, no report of a bed that is not the sample)
   double pour_speed = 1;               // the beads leave the sieve with this speed [m/s]
@@ -51,6 +51,7 @@ struct DemCellFigures {
   int vane_count = 0;           // radial vanes per piston face (the segmentation sets them aside)
   dem::VaneOutline vane;        // their shape, as the DEM builds them (the scene draws it)
   std::int64_t fill_steps = 0;  // pour + settle + piston approach
+  double fill_overlap = 0;      // deepest overlap in the pour and settling, of the smaller diameter
 };
 
 // The protocol's size distribution as the DEM draws the diameters from it.

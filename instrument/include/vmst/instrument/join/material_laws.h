@@ -1,8 +1,8 @@
 // The contact laws of a protocol material (glass beads: model 1, Hertz with adhesion; KCl:
 // model 3, elastoplastic with adhesion turning into cement), softened within DESIGN.md section
-// 3's rule: the typical overlap at the highest stress is `overlap_fraction` x50, never stiffer
-// than the material. Shared by the torsion cell of a run (dem_cell.h) and the plane-shear
-// calibration (calibration.h), so both see the same powder.
+// 3's rule: the typical overlap at the highest stress is `overlap_fraction` x50, yet stiff enough
+// for the pour's impacts and never stiffer than the material. Shared by the torsion cell of a run
+// (dem_cell.h) and the plane-shear calibration (calibration.h), so both see the same powder.
 #pragma once
 
 #include <string>
@@ -17,8 +17,9 @@ struct MaterialLawsInput {
   double x50 = 30e-6;             // median diameter [m]
   double highest_stress = 500;    // the stiffness is softened for this stress [Pa]
   double overlap_fraction = 5e-4; // typical overlap / x50 at the highest stress
-  // KCl's linear loading does not stiffen in a hard impact: it is kept stiff enough that two
-  // x50 beads meeting at this speed overlap by at most 2 % of x50 [m/s] (0: no impacts).
+  // The pour's hardest impact: the contacts are kept stiff enough that two x50 beads meeting at
+  // this speed overlap by at most 4 % of x50 (glass) or 2 % (KCl, whose linear loading does not
+  // stiffen in a hard impact) [m/s] (0: no impacts).
   double impact_speed = 0;
   double time_compression = 1;    // material times (t_c) divided by it
 };
