@@ -76,8 +76,18 @@ inst.write("LOAD:RATE 0.5 kPa/s;TOL 0.05 kPa;SETT 4 s")
 inst.write("LOAD:STR 0.5 kPa")
 check(inst.query("*OPC?") == "1", "loaded")
 check(inst.query("INST:STAT?") == "HOLDING", "holding")
-stress = float(inst.query("MEAS:STR?"))
-check(abs(stress - 500) < 50, "normal stress %.1f Pa within the tolerance of 500 Pa" % stress)
+# The servo holds the load cell's noise-free force within the tolerance; a reading adds the
+# cell's noise (2 uN sd, 51 Pa on the tiny cell's face: one reading misses 50 Pa one time in
+# three) and its 1 uN resolution. So the true force (control channel) is held to the tolerance,
+# the reading to the true force within five sd.
+force, stress = float(inst.query("MEAS:FORC?")), float(inst.query("MEAS:STR?"))
+with socket.create_connection(("127.0.0.1", control_port)) as control:
+    control.sendall(b"TRUT:FORC?\n")
+    true_force = float(control.makefile().readline())
+true_stress = true_force * stress / force
+check(abs(true_stress - 500) < 50, "normal stress %.1f Pa (true) within the tolerance of 500 Pa" % true_stress)
+check(abs(force - true_force) < 5 * 2e-6 + 1e-6,
+      "load cell reads %.3g N (%.1f Pa), true %.3g N" % (force, stress, true_force))
 inst.write("SHE:VEL 0.5;STEP 1")
 check(inst.query("*OPC?") == "1", "sheared")
 angle = float(inst.query("MEAS:ANGL?"))
