@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 
 #include "vmst/instrument/join/dem_cell.h"
 #include "vmst/instrument/plan_summary.h"
@@ -32,6 +34,24 @@ TEST(PouredBed, SettledFillHeightMatchesTheProtocolWithinTenPercent) {
                 solid / (area * cell.figures().fill_height));
     EXPECT_NEAR(static_cast<double>(table.size()), tiny.particles, 0.02 * tiny.particles);
     EXPECT_NEAR(cell.figures().fill_height / scaled.fill_height, 1.0, 0.1);
+  }
+}
+
+// A bed still falling when the fill's step guard runs out is an error, not a sample: it names the
+// guard. (Before, the fill ended there silently, and a stiffened pour was shorn of its settling.)
+TEST(PouredBed, ABedStillMovingAtTheFillsGuardIsAnError) {
+  ProtocolResult loaded = load_protocol(kProtocols + "short.yaml");
+  ASSERT_TRUE(loaded.is_valid());
+  const Protocol& protocol = loaded.protocol;
+  const ScaledExperiment scaled = scale_experiment(protocol, protocol.scan_defaults, *find_preset("tiny"));
+  join::DemCellParams params;
+  params.max_fill_steps = 2000;  // the beads are still in the air
+  try {
+    join::DemCell cell(protocol, scaled, params);
+    FAIL() << "a falling bed was taken as the sample";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("still moved after 2000 DEM steps (max_fill_steps)"), std::string::npos)
+        << e.what();
   }
 }
 

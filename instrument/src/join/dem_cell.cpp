@@ -194,7 +194,7 @@ void DemCell::prepare(const Protocol& protocol, const ScaledExperiment& scaled, 
     const dem::RunReport fill = dem::settle(cell_.model, cell_.state, workspace_, max_fill_steps,
                                             params.settled_kinetic_energy, 200);
     if (fill.failure.has_failed()) throw std::runtime_error("DEM fill failed: " + fill.failure.message());
-    if (fill.steps_done >= max_fill_steps)
+    if (params.pour && fill.steps_done >= max_fill_steps)
       throw std::runtime_error("DEM fill failed: the poured bed still moved after " + std::to_string(max_fill_steps) +
                                " DEM steps (max_fill_steps)");
     figures_.fill_steps = fill.steps_done;
