@@ -192,8 +192,13 @@ TEST(InstrumentEffects, AnOffsetRotationAxisTurnsThePistonTheCapillaryAndTheBedA
     return v[v.size() / 2];
   };
   std::fprintf(stderr, "rigid turn of %zu top beads about (%.3g, %.3g) um\n", cx.size(), median(cx) * 1e6, median(cy) * 1e6);
-  EXPECT_NEAR(median(cx), a, 0.05 * a);  // measured 29.7 and 0.6 um
-  EXPECT_NEAR(median(cy), 0, 0.05 * a);
+  // A 2 deg turn divides a bead's lag behind the rigid turn by 2 sin(1 deg) = 0.035, so 0.1 um
+  // of compliance moves its centre by ~3 um: from pour to pour the median moved that much
+  // (seed 7 (29.7, 0.6) um, seed 8 (28.2, 1.2), seed 9 (30.5, 1.1); seed 7 in the sanitizer
+  // build (33.7, 4.3), with pointed tips (31.5, 2.6)). Within a fifth of the offset: about the
+  // axis, five tolerances away from a turn about the origin.
+  EXPECT_NEAR(median(cx), a, 0.2 * a);
+  EXPECT_NEAR(median(cy), 0, 0.2 * a);
 }
 
 }  // namespace

@@ -130,8 +130,8 @@ dem::TorsionCellGeometry cell_geometry(const Protocol& protocol, const ScaledExp
   // Flat tips, though a flat tip face can lock a bead column against the turning wall
   // (vane_nip_test; the quick reference run's fault at 12.8 deg). Pointed tips free those columns
   // and carry that run to 20.3 deg, but with them the 4 g pour of the effects test still faults
-  // (5.01 % overlap, flat tips 4.2 %, with the contacts stiffened for the pour's impacts) and the
-  // axis-offset test's top beads turn 2.6 um off the offset's line: not yet the default.
+  // (5.01 % overlap, flat tips 4.2 %, with the contacts stiffened for the pour's impacts): not yet
+  // the default.
   g.pointed_vane_tips = false;
   return g;
 }
