@@ -1,5 +1,6 @@
 #include "vmst/instrument/run.h"
 
+#include <cstddef>
 #include <cstdio>
 #include <cstring>
 #include <type_traits>
@@ -8,12 +9,18 @@ namespace vmst::instrument {
 namespace {
 
 // Checkpoint bytes: plain values appended in a fixed order (same machine, same build: a
-// checkpoint is for resuming a run, not an exchange format).
+// checkpoint is for resuming a run, not an exchange format). Scalars only: a struct's padding
+// bytes are indeterminate, and a checkpoint must be the same bytes for the same run (a served
+// session and its replay are compared bit for bit); structs are written field by field, with
+// their padding as zeros so that the layout is the one earlier checkpoints have.
+template <typename T>
+constexpr bool kIsScalar = std::is_arithmetic_v<T> || std::is_enum_v<T>;
+
 class Bytes {
  public:
   template <typename T>
   void put(const T& value) {
-    static_assert(std::is_trivially_copyable_v<T>);
+    static_assert(kIsScalar<T>);
     const auto* p = reinterpret_cast<const std::uint8_t*>(&value);
     data.insert(data.end(), p, p + sizeof(T));
   }
@@ -29,7 +36,7 @@ class Reader {
   explicit Reader(std::span<const std::uint8_t> bytes) : bytes_(bytes) {}
   template <typename T>
   T get() {
-    static_assert(std::is_trivially_copyable_v<T>);
+    static_assert(kIsScalar<T>);
     T value;
     need(sizeof(T));
     std::memcpy(&value, bytes_.data() + at_, sizeof(T));
@@ -43,6 +50,10 @@ class Reader {
     at_ += size;
     return text;
   }
+  void skip(std::size_t size) {
+    need(size);
+    at_ += size;
+  }
   std::span<const std::uint8_t> rest() const { return bytes_.subspan(at_); }
 
  private:
@@ -54,6 +65,62 @@ class Reader {
 };
 
 constexpr std::uint64_t kCheckpointMagic = 0x766d73742d636b31ull;  // "vmst-ck1"
+
+// The padding after `field` in a struct laid out as {field, next...} with next aligned to `align`.
+template <typename T>
+constexpr std::size_t padding_after(std::size_t align) {
+  return (align - sizeof(T) % align) % align;
+}
+
+// The field-by-field layouts are the structs' own (the checkpoints written before them).
+static_assert(offsetof(SetLoad, target) == sizeof(LoadMode) + padding_after<LoadMode>(alignof(double)) &&
+              sizeof(SetLoad) == offsetof(SetLoad, target) + 4 * sizeof(double));
+static_assert(offsetof(NormalStream::Memory, has_spare) == 2 * sizeof(double));
+static_assert(sizeof(SensorMemory) ==
+              kSensorCount * (sizeof(NormalStream::Memory) + sizeof(std::int64_t) + sizeof(double)));
+
+void put_zeros(Bytes& out, std::size_t count) { out.data.insert(out.data.end(), count, 0); }
+
+void put_load(Bytes& out, const SetLoad& load) {
+  out.put(load.mode);
+  put_zeros(out, padding_after<LoadMode>(alignof(double)));
+  for (double v : {load.target, load.rate, load.tolerance, load.settle_time}) out.put(v);
+}
+
+SetLoad get_load(Reader& in) {
+  SetLoad load;
+  load.mode = in.get<LoadMode>();
+  in.skip(padding_after<LoadMode>(alignof(double)));
+  for (double* v : {&load.target, &load.rate, &load.tolerance, &load.settle_time}) *v = in.get<double>();
+  return load;
+}
+
+// NormalStream::Memory {uint64 state, double spare, bool has_spare} padded to 8 bytes.
+constexpr std::size_t kStreamMemoryTail = sizeof(NormalStream::Memory) - 2 * sizeof(double) - sizeof(bool);
+
+void put_sensors(Bytes& out, const SensorMemory& m) {
+  for (const NormalStream::Memory& noise : m.noise) {
+    out.put(noise.state);
+    out.put(noise.spare);
+    out.put(noise.has_spare);
+    put_zeros(out, kStreamMemoryTail);
+  }
+  for (std::int64_t n : m.samples_taken) out.put(n);
+  for (double v : m.latest) out.put(v);
+}
+
+SensorMemory get_sensors(Reader& in) {
+  SensorMemory m;
+  for (NormalStream::Memory& noise : m.noise) {
+    noise.state = in.get<std::uint64_t>();
+    noise.spare = in.get<double>();
+    noise.has_spare = in.get<bool>();
+    in.skip(kStreamMemoryTail);
+  }
+  for (std::int64_t& n : m.samples_taken) n = in.get<std::int64_t>();
+  for (double& v : m.latest) v = in.get<double>();
+  return m;
+}
 
 }  // namespace
 
@@ -168,11 +235,11 @@ std::vector<std::uint8_t> ProtocolRun::save() const {
   out.put(m.state);
   out.put(m.fault);
   out.put(m.mode);
-  out.put(m.load);
+  put_load(out, m.load);
   for (double v : {m.setpoint, m.load_deadline, m.settled_since, m.held_gap, m.angle, m.target_angle,
                    m.angular_velocity, m.scan_duration})
     out.put(v);
-  out.put(sensors_.memory());
+  put_sensors(out, sensors_.memory());
   out.put<std::uint64_t>(effects_.settings().size());
   for (const EffectSetting& setting : effects_.settings()) {
     out.put(setting.name);
@@ -193,12 +260,12 @@ void ProtocolRun::restore(std::span<const std::uint8_t> bytes) {
   m.state = in.get<ControllerState>();
   m.fault = in.get_string();
   m.mode = in.get<LoadMode>();
-  m.load = in.get<SetLoad>();
+  m.load = get_load(in);
   for (double* v : {&m.setpoint, &m.load_deadline, &m.settled_since, &m.held_gap, &m.angle, &m.target_angle,
                     &m.angular_velocity, &m.scan_duration})
     *v = in.get<double>();
   controller_.restore(m);
-  sensors_.restore(in.get<SensorMemory>());
+  sensors_.restore(get_sensors(in));
   effects_ = EffectSet();
   const auto count = in.get<std::uint64_t>();
   for (std::uint64_t i = 0; i < count; ++i) {
