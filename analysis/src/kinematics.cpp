@@ -72,15 +72,19 @@ AngularDisplacement normalized_angular_displacement(const ParticleTable& a, cons
     d.r.push_back(0.5 * (std::hypot(x1, y1) + std::hypot(x2, y2)));
     d.z.push_back(zm);
     d.v.push_back((dphi - lower) / (upper - lower));
+    d.weight.push_back(std::pow(d.r.back() * (upper - lower), 2));
     d.row.push_back(std::int64_t(i));
   }
   return d;
 }
 
-ErfFit fit_erf(std::span<const double> z, std::span<const double> v) {
+ErfFit fit_erf(std::span<const double> z, std::span<const double> v, std::span<const double> weight) {
   ErfFit fit;
   fit.n = z.size();
   if (z.size() < 3 || z.size() != v.size()) return fit;
+  if (!weight.empty() && weight.size() != z.size())
+    throw std::invalid_argument("fit_erf: one weight per point, or none");
+  const auto w = [&](std::size_t i) { return weight.empty() ? 1.0 : weight[i]; };
   // Start: centre and spread of the points in the transition (0.16 < v < 0.84 is z_sb -+ w_sb).
   double lo = z[0], hi = z[0], sum = 0, sum2 = 0;
   std::size_t count = 0;
@@ -100,12 +104,12 @@ ErfFit fit_erf(std::span<const double> z, std::span<const double> v) {
     for (std::size_t i = 0; i < z.size(); ++i) {
       const double u = (z[i] - q[0]) / q[1];
       const double r = v[i] - (0.5 + 0.5 * std::erf(u));
-      ssr += r * r;
+      ssr += w(i) * r * r;
       if (jtj) {
         const double g = std::exp(-u * u) / std::sqrt(std::numbers::pi) / q[1];
         const Eigen::Vector2d j(-g, -g * u);  // d f / d z_sb, d f / d w_sb
-        *jtj += j * j.transpose();
-        *jtr += j * r;
+        *jtj += w(i) * j * j.transpose();
+        *jtr += w(i) * j * r;
       }
     }
     return ssr;
@@ -139,7 +143,11 @@ ErfFit fit_erf(std::span<const double> z, std::span<const double> v) {
   }
   fit.z_sb = p[0], fit.w_sb = p[1];
   const double dof = std::max<double>(1.0, double(z.size()) - 2.0);
-  fit.rms = std::sqrt(ssr / double(z.size()));
+  // Weights are relative inverse variances: the residual scatter sets their scale, and the RMS
+  // is of the weight-normalized residuals, as unweighted.
+  double weight_sum = 0;
+  for (std::size_t i = 0; i < z.size(); ++i) weight_sum += w(i);
+  fit.rms = std::sqrt(ssr / weight_sum);
   const Eigen::Matrix2d cov = jtj.inverse() * (ssr / dof);
   fit.sigma_z_sb = std::sqrt(std::max(0.0, cov(0, 0)));
   fit.sigma_w_sb = std::sqrt(std::max(0.0, cov(1, 1)));

@@ -2,7 +2,13 @@
 // against synthetic torsion with known axis, z_sb and w_sb.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+#include <numbers>
 #include <random>
+#include <stdexcept>
+#include <utility>
+#include <vector>
 
 #include "vmst/analysis/kinematics.h"
 #include "vmst/analysis/shear.h"
@@ -32,6 +38,41 @@ TEST(ErfFit, RecoversCentreAndWidthFromNoisyProfile) {
   EXPECT_LT(std::abs(f.w_sb - w_sb), 4 * f.sigma_w_sb);
   EXPECT_LT(f.sigma_w_sb, 0.01 * w_sb);
   EXPECT_NEAR(f.rms, 0.05, 0.005);
+}
+
+// Pooled steps as the round trip pools them: a band near the lower face (z_sb = 0.6 d above
+// it, the bed 10 d high), 0.5 deg steps whose v scatters by 0.4 and a 5 deg step ten times more
+// precise, each bead weighted by (r step)^2 as normalized_angular_displacement gives it. The
+// weighted fit recovers the band (measured: 8.38 / 35.11 against 8.40 / 35.00 voxels); the
+// unweighted one is pulled by the noisy points (7.43 / 36.50), and on a real pour it slid down
+// the valley where a band below the bed and a wide ramp fit them alike (the sanitizer build's
+// round trip: -68 / 327 um from the tomograms against the truth's 26 / 74).
+TEST(ErfFit, WeightsPoolStepsOfDifferentPrecisionAndKeepABandAtTheBoundary) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> height(0, 10 * kD), radius(kD, 8 * kD);
+  std::normal_distribution<double> unit(0, 1);
+  const double z_sb = 0.6 * kD, w_sb = 2.5 * kD;
+  std::vector<double> z, v, weight;
+  for (const auto& [step, count] : {std::pair{0.5, 1800}, std::pair{5.0, 600}}) {
+    for (int i = 0; i < count; ++i) {
+      const double r = radius(rng);
+      z.push_back(height(rng));
+      // A bead's position error of 0.1 voxel moves v by 0.1 / (r step).
+      const double sd = 0.1 / (r * step * std::numbers::pi / 180);
+      v.push_back(0.5 + 0.5 * std::erf((z.back() - z_sb) / w_sb) + sd * unit(rng));
+      weight.push_back(std::pow(r * step * std::numbers::pi / 180, 2));
+    }
+  }
+  const ErfFit weighted = fit_erf(z, v, weight), plain = fit_erf(z, v);
+  EXPECT_NEAR(weighted.z_sb, z_sb, 0.15 * kD);
+  EXPECT_NEAR(weighted.w_sb, w_sb, 0.1 * w_sb);
+  EXPECT_LT(std::abs(weighted.z_sb - z_sb), 4 * weighted.sigma_z_sb);
+  EXPECT_GT(std::abs(plain.z_sb - z_sb) + std::abs(plain.w_sb - w_sb), 2 * (std::abs(weighted.z_sb - z_sb) + std::abs(weighted.w_sb - w_sb)));
+  std::printf("weighted z_sb %.2f w_sb %.2f, unweighted %.2f %.2f (true %.2f %.2f) [voxel]\n", weighted.z_sb,
+              weighted.w_sb, plain.z_sb, plain.w_sb, z_sb, w_sb);
+  // Weights that are all equal change nothing; a wrong count of them is refused.
+  EXPECT_NEAR(fit_erf(z, v, std::vector<double>(z.size(), 3.0)).z_sb, plain.z_sb, 1e-5 * kD);  // LM tolerance
+  EXPECT_THROW(fit_erf(z, v, std::vector<double>(3, 1.0)), std::invalid_argument);
 }
 
 // Frames of a packing turned by `field`, detections with localisation noise 0.01 d.

@@ -45,10 +45,10 @@ analysis::Links links_by_id(const analysis::ParticleTable& a, const analysis::Pa
 // truth, where the beads from one d out give 30.4 / 82.7 against 27.7 / 83.8 um.
 struct Pooled {
   double min_radius = 0;
-  std::vector<double> z, v;
+  std::vector<double> z, v, weight;
   void add(const analysis::AngularDisplacement& d) {
     for (std::size_t i = 0; i < d.z.size(); ++i)
-      if (d.r[i] >= min_radius) z.push_back(d.z[i]), v.push_back(d.v[i]);
+      if (d.r[i] >= min_radius) z.push_back(d.z[i]), v.push_back(d.v[i]), weight.push_back(d.weight[i]);
   }
 };
 
@@ -130,7 +130,8 @@ RoundTrip analyze_session(const std::string& path, bool with_truth) {
   std::vector<analysis::Links> links, true_links;
   std::vector<double> step_angles;
   analysis::Volume previous;
-  Pooled pooled{.min_radius = d, .z = {}, .v = {}}, pooled_true{.min_radius = d, .z = {}, .v = {}};
+  Pooled pooled{.min_radius = d, .z = {}, .v = {}, .weight = {}},
+      pooled_true{.min_radius = d, .z = {}, .v = {}, .weight = {}};
   std::vector<std::int64_t> previous_truth_id;
   double previous_angle = 0;
   for (const StepSummary& s : info.steps) {
@@ -191,8 +192,8 @@ RoundTrip analyze_session(const std::string& path, bool with_truth) {
   if (frames.empty()) throw SessionError(path + ": the session holds no tomogram");
   result.tracks = analysis::build_tracks(frames, links);
   analysis::write_tracks_csv(out + "tracks.csv", result.tracks);
-  if (!pooled.z.empty()) result.band = analysis::fit_erf(pooled.z, pooled.v);
-  if (!pooled_true.z.empty()) result.true_band = analysis::fit_erf(pooled_true.z, pooled_true.v);
+  if (!pooled.z.empty()) result.band = analysis::fit_erf(pooled.z, pooled.v, pooled.weight);
+  if (!pooled_true.z.empty()) result.true_band = analysis::fit_erf(pooled_true.z, pooled_true.v, pooled_true.weight);
 
   // Density of the last tomogram's particles, phi-averaged.
   analysis::DensityParams density;

@@ -41,6 +41,9 @@ AxisFit fit_axis(std::span<const StepPairs> steps, double bin_height, double min
 // Rows: the linked rows of a. Radius and height from the mean of both positions.
 struct AngularDisplacement {
   std::vector<double> r, z, v;  // [m], [m], [-]
+  // Relative inverse variance of v, (r (upper - lower))^2: a bead's position error moves v by
+  // about error / (r |upper - lower|), so near the axis and in small steps v is noisy.
+  std::vector<double> weight;
   std::vector<std::int64_t> row;
 };
 AngularDisplacement normalized_angular_displacement(const ParticleTable& a, const ParticleTable& b,
@@ -54,8 +57,10 @@ struct ErfFit {
   std::size_t n = 0;
   bool converged = false;
 };
-// Levenberg-Marquardt fit of eq. 13 to (z, v).
-ErfFit fit_erf(std::span<const double> z, std::span<const double> v);
+// Levenberg-Marquardt fit of eq. 13 to (z, v), weighted least squares when `weight` (relative
+// inverse variances, one per point) is given. Pooling steps of different sizes needs the
+// weights: a 0.5 deg step's v is ten times noisier than a 5 deg step's.
+ErfFit fit_erf(std::span<const double> z, std::span<const double> v, std::span<const double> weight = {});
 
 struct ShearBandProfile {
   std::vector<double> r;  // bin centres [m]
