@@ -19,11 +19,14 @@ double soft_modulus(double stress, double x50, double fraction) {
 // pair's for d_b = q d_s, at most 1.5757 (q = 2.79), whatever the size distribution.
 constexpr double kUnequalPairFactor = 1.5757;
 
+// Reduced mass of two x50 beads [kg].
+double x50_pair_mass(double density, double x50) { return 0.5 * density * M_PI / 6 * x50 * x50 * x50; }
+
 // Hertz modulus at which no pair of beads meeting head-on at `speed` overlaps by more than
 // `fraction` of the smaller diameter: for two x50 beads xi_max^(5/2) = 15/16 m_eff v^2 / (E
 // sqrt(r_eff)), m_eff = m(x50)/2, r_eff = x50/4; the unequal pair's factor on top.
 double impact_modulus(double speed, double density, double x50, double fraction) {
-  const double m_eff = 0.5 * density * M_PI / 6 * x50 * x50 * x50, xi = fraction * x50;
+  const double m_eff = x50_pair_mass(density, x50), xi = fraction * x50;
   return kUnequalPairFactor * 15.0 / 16.0 * m_eff * speed * speed / (std::sqrt(0.25 * x50) * std::pow(xi, 2.5));
 }
 
@@ -73,7 +76,7 @@ MaterialLaws material_laws(const Material& material, const SampleModel& model, c
   // contact stiffness; elastic unloading 3x stiffer at that overlap; adhesion F_c at first contact
   // turning into cement 10 F_c on the caking time, compressed with the clock (DESIGN.md 3).
   const double r_eff = 0.25 * x50, xi = in.overlap_fraction * x50;
-  const double m_eff = 0.5 * material.density * M_PI / 6 * x50 * x50 * x50;
+  const double m_eff = x50_pair_mass(material.density, x50);
   const double k1 = std::min(material.contact_stiffness,
                              std::max(stress * x50 * x50 / xi, m_eff * std::pow(in.impact_speed / (kKclImpactOverlap * x50), 2)));
   dem::contact::MaterialParams<dem::contact::ElastoplasticCementParams> kcl;
