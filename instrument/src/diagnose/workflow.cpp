@@ -216,6 +216,12 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
   // Discrepant: fit the best few (every one the calibrated score test finds significant, up to
   // fit_top) by LM, each evaluation the ensemble mean at that value, cached. The linear refit
   // of decide() only ranks; whether the winner explains the data is judged on its simulation.
+  // While no fit closes the gap, the next significant candidate is fitted too: a probe's noise can
+  // lift a wrong candidate's linear score above the right one's (an axis offset's did, over beam
+  // hardening's, on the sanitizer build's beds), and a score is not a reason to stop looking.
+  const auto closes_the_gap = [&](const FittedEffect& f) {
+    return f.aic < report.base_aic && !is_discrepant(f.after, report.thresholds);
+  };
   if (is_discrepant(report.decision.before, report.thresholds)) {
     report.decision.verdict = analysis::Verdict::unexplained;
     const double per_candidate = o.false_alarm / static_cast<double>(candidates.size());
@@ -230,7 +236,8 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
     };
     for (const analysis::CandidateScore& score : report.ranking.scores) {
       if (score.p_value >= per_candidate) break;
-      if (static_cast<int>(report.fits.size()) >= o.fit_top && !is_ambiguous_with_a_fit(score.name)) break;
+      const bool one_closes = std::any_of(report.fits.begin(), report.fits.end(), closes_the_gap);
+      if (static_cast<int>(report.fits.size()) >= o.fit_top && one_closes && !is_ambiguous_with_a_fit(score.name)) break;
       const Candidate& c = *std::find_if(candidates.begin(), candidates.end(),
                                          [&](const Candidate& k) { return k.type->name == score.name; });
       const analysis::CandidateSignature& signature = *std::find_if(
@@ -281,7 +288,7 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
       report.decision.effect = winner.name;
       report.decision.after = winner.after;
       // Added when it lowers AIC and leaves no discrepancy behind: never forced onto a residual.
-      if (winner.aic < report.base_aic && !is_discrepant(winner.after, report.thresholds)) {
+      if (closes_the_gap(winner)) {
         report.decision.verdict = analysis::Verdict::add_effect;
         report.fitted = ensemble(simulator, {setting_of(*find_effect_type(winner.name), winner.value)}, o, n)
                             .colwise()
