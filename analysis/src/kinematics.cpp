@@ -156,17 +156,22 @@ ErfFit fit_erf(std::span<const double> z, std::span<const double> v, std::span<c
 
 ShearBandProfile fit_shear_band(const AngularDisplacement& d, double bin_width, std::size_t min_points) {
   if (!(bin_width > 0)) throw std::invalid_argument("fit_shear_band: bin_width must be > 0 [m]");
-  std::map<long, std::pair<std::vector<double>, std::vector<double>>> bins;
+  struct Points {
+    std::vector<double> z, v, weight;
+  };
+  std::map<long, Points> bins;
+  const bool is_weighted = d.weight.size() == d.r.size();
   for (std::size_t i = 0; i < d.r.size(); ++i) {
-    auto& [z, v] = bins[long(std::floor(d.r[i] / bin_width))];
-    z.push_back(d.z[i]);
-    v.push_back(d.v[i]);
+    Points& points = bins[long(std::floor(d.r[i] / bin_width))];
+    points.z.push_back(d.z[i]);
+    points.v.push_back(d.v[i]);
+    if (is_weighted) points.weight.push_back(d.weight[i]);
   }
   ShearBandProfile out;
   for (const auto& [bin, points] : bins) {
-    if (points.first.size() < min_points) continue;
+    if (points.z.size() < min_points) continue;
     out.r.push_back((double(bin) + 0.5) * bin_width);
-    out.fit.push_back(fit_erf(points.first, points.second));
+    out.fit.push_back(fit_erf(points.z, points.v, points.weight));
   }
   return out;
 }

@@ -202,6 +202,10 @@ Observables compute_observables(const SessionView& view, const ObservableParams&
         for (std::size_t i = 0; i < v.r.size(); ++i)
           if (v.r[i] >= r0 && v.r[i] < r1 && v.z[i] >= p.z_low && v.z[i] <= p.z_high && std::isfinite(v.v[i]))
             z.push_back(v.z[i]), value.push_back(v.v[i]);
+        // Unweighted, unlike the pooled fit: an observable need only be the same statistic in model
+        // and measurement. Weighted by (r x step)^2, these per-step fits of a few dozen beads made
+        // the diagnosis worse on the tiny cell (the nulls' chi^2 threshold 5.1 -> 12.3, a band_width
+        // misfit of 119 per observable, two of five centre-of-rotation sessions unexplained).
         ErfFit fit;
         if (z.size() >= 8) fit = fit_erf(z, value);
         const bool usable = fit.converged && std::isfinite(fit.z_sb) && std::isfinite(fit.w_sb);

@@ -146,7 +146,8 @@ int run_diagnose(std::span<const std::string> args) {
   const long null_first_seed =
       options.integer_or("null-first-seed", 5000, "their seeds are null-first-seed, +1, ... (not the ensemble's)");
   const double false_alarm = options.number_or("false-alarm", 0.01, "family-wise false-alarm rate");
-  const long fit_top = options.integer_or("fit-top", 2, "candidates fitted fully by Levenberg-Marquardt");
+  const long fit_top = options.integer_or(
+      "fit-top", 2, "candidates fitted fully by Levenberg-Marquardt (more while none closes the gap)");
   const bool no_refit = options.flag("no-refit", "do not refit the added effect together with the beads' friction");
   const long iterations = options.integer_or("max-iterations", 4, "of each Levenberg-Marquardt fit");
   const long threads = options.integer_or("threads", 0, "DEM threads (0: automatic)");

@@ -306,11 +306,12 @@ ReportSummary write_report(const std::string& session, const ReportParams& param
           frames.tables[frame - 1], frames.tables[frame], links, axis, 0, f.step_angle);
       // The fit takes the outer half of the radius, where a turn is the longest arc and the
       // angle is best resolved (near the axis centre noise alone gives |v| >> 1); all are plotted.
-      std::vector<double> outer_z, outer_v;
+      std::vector<double> outer_z, outer_v, outer_weight;
       for (std::size_t i = 0; i < v.z.size(); ++i)
-        if (v.r[i] >= 0.5 * cell_radius) outer_z.push_back(v.z[i]), outer_v.push_back(v.v[i]);
+        if (v.r[i] >= 0.5 * cell_radius)
+          outer_z.push_back(v.z[i]), outer_v.push_back(v.v[i]), outer_weight.push_back(v.weight[i]);
       if (outer_z.size() >= 10 && std::abs(f.step_angle) > 0) {
-        f.fit = analysis::fit_erf(outer_z, outer_v);
+        f.fit = analysis::fit_erf(outer_z, outer_v, outer_weight);
         f.has_fit = f.fit.converged;
         analysis::Series points{"tracked particles, r >= R/2 (fitted)", {}, {}, true, {}};
         analysis::Series inner{"r < R/2", {}, {}, true, {}};

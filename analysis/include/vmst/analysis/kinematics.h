@@ -66,7 +66,9 @@ struct ShearBandProfile {
   std::vector<double> r;  // bin centres [m]
   std::vector<ErfFit> fit;
 };
-// Eq. 13 per radial bin of width `bin_width` (bins with fewer than min_points are skipped).
+// Eq. 13 per radial bin of width `bin_width` (bins with fewer than min_points are skipped),
+// weighted by d.weight when it has one per point (within a bin r still varies: the inner
+// beads' v is the noisier).
 ShearBandProfile fit_shear_band(const AngularDisplacement& d, double bin_width, std::size_t min_points = 30);
 
 }  // namespace vmst::analysis

@@ -134,7 +134,8 @@ struct DiagnoseOptions {
   // so well below it the signature is second order and a small probe sees noise. Beam hardening
   // at half the tube's spectral variance: its grey-value errors are small against the noise.
   std::map<std::string, double> probe = {{"detector_blur", 4e-6}, {"centre_of_rotation", 4e-6}, {"beam_hardening", 0.5}};
-  int fit_top = 2;                     // candidates fitted fully by LM, and any ambiguous with one of them
+  int fit_top = 2;                     // candidates fitted fully by LM at least (more while no fit closes
+                                       // the gap), and any ambiguous with one of them
   // Base-model parameters (effects that are not candidates, from their off values) refitted
   // together with an added effect (step 6), each with a difference step of this fraction of its
   // range above the off value. Empty: the winner alone.
