@@ -84,8 +84,11 @@ QuickCell quick_cell() {
 // With flat tips most columns lock, whichever rolling arm: measured over 21 starts, 11 faults
 // with vmst's arm sqrt(2 r_eff xi) on the softened overlap and 8 with it scaled to real glass's
 // (E_el/E)^(1/3) (so the arm is not what locks them). With pointed tips none of the 21 faulted
-// with either arm (largest overlap 0.6 % and 2.6 % of a diameter). vmst's cell has pointed tips
-// since session 6 (join::cell_geometry); the test sets the tip shape itself for both cases.
+// with either arm (largest overlap 0.6 % and 2.6 % of a diameter). vmst's cell keeps flat tips
+// (join::cell_geometry says why); the test sets the tip shape itself for both cases. (A lower
+// piston held by a slip clutch instead of fixed, at the torque of a fully yielded plane with
+// friction 1 at 500 Pa, was tried in session 10: no column faulted, but the locked columns
+// dragged the piston 3.8 deg of the wall's 6.9, a jam that turns the lower piston, not a cure.)
 TEST(VaneNip, ColumnsLockAtAFlatVaneTipAndPassAPointedOne) {
   const QuickCell q = quick_cell();
   for (const bool pointed : {false, true}) {
