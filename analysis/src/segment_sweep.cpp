@@ -173,12 +173,14 @@ void flood_markers(std::span<std::int32_t> labels, std::span<const std::uint16_t
   };
   // Claims p's neighbours for p's label. A claimed voxel of this level or a lower one (higher
   // distance, not reached in its own) goes to `next`, this level's next front; one of a later
-  // level keeps its label and is found in that level's list.
+  // level keeps its label and is found in that level's list. (The visits are inlined by force
+  // here and in grow_band: GCC called each neighbour's visit as a function, five registers saved
+  // and restored per neighbour, and the flood took a quarter longer.)
   std::vector<std::vector<std::uint32_t>> claimed(static_cast<std::size_t>(threads));
   auto flood_from = [&](std::uint32_t p, std::size_t level, std::vector<std::uint32_t>& mine,
-                        std::vector<std::uint32_t>& next) {
+                        std::vector<std::uint32_t>& next) __attribute__((always_inline)) {
     const std::int32_t claim = kClaimBase + labels[p];  // p's label is final
-    for_each_face_neighbour(p, grid, [&](std::uint32_t q) {
+    for_each_face_neighbour(p, grid, [&](std::uint32_t q) __attribute__((always_inline)) {
       std::atomic_ref<std::int32_t> word(labels[q]);
       std::int32_t w = word.load(std::memory_order_relaxed);
       for (;;) {
@@ -270,7 +272,10 @@ void flood_markers(std::span<std::int32_t> labels, std::span<const std::uint16_t
             sync->arrive_and_wait();
             break;
           }
-          front.sweep(labels.data(), grid, t, team, *sync, [&](std::uint32_t p) { flood_from(p, level, mine, next.lists[t]); });
+          front.sweep(labels.data(), grid, t, team, *sync,
+                      [&](std::uint32_t p) __attribute__((always_inline)) {
+                        flood_from(p, level, mine, next.lists[t]);
+                      });
           settle(mine);
           front.lists[t].clear();
           front.lists[t].swap(next.lists[t]);
@@ -422,11 +427,11 @@ void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> ma
     for (int layer = 0; layer < layers; ++layer) {
       sync->arrive_and_wait();
       const int range = layer % 3;
-      front.sweep(labels.data(), grid, t, team, *sync, [&](std::uint32_t p) {
+      front.sweep(labels.data(), grid, t, team, *sync, [&](std::uint32_t p) __attribute__((always_inline)) {
         const std::int32_t own = labels[p];
         if (own == kContested) return;  // contested after it was reached
         const std::int32_t l = band_label(own), claim = band_word(range, l);
-        for_each_face_neighbour(p, grid, [&](std::uint32_t q) {
+        for_each_face_neighbour(p, grid, [&](std::uint32_t q) __attribute__((always_inline)) {
           std::atomic_ref<std::int32_t> word(labels[q]);
           std::int32_t w = word.load(std::memory_order_relaxed);
           for (;;) {
