@@ -70,6 +70,13 @@ TEST(ErfFit, WeightsPoolStepsOfDifferentPrecisionAndKeepABandAtTheBoundary) {
   EXPECT_GT(std::abs(plain.z_sb - z_sb) + std::abs(plain.w_sb - w_sb), 2 * (std::abs(weighted.z_sb - z_sb) + std::abs(weighted.w_sb - w_sb)));
   std::printf("weighted z_sb %.2f w_sb %.2f, unweighted %.2f %.2f (true %.2f %.2f) [voxel]\n", weighted.z_sb,
               weighted.w_sb, plain.z_sb, plain.w_sb, z_sb, w_sb);
+  // The radial profile fits each bin with the weights its points carry.
+  AngularDisplacement d;
+  d.z = z, d.v = v, d.weight = weight, d.r.assign(z.size(), 3 * kD);
+  const ShearBandProfile profile = fit_shear_band(d, 10 * kD);
+  ASSERT_EQ(profile.fit.size(), 1u);
+  EXPECT_NEAR(profile.fit[0].z_sb, weighted.z_sb, 1e-9 * kD);
+  EXPECT_NEAR(profile.fit[0].w_sb, weighted.w_sb, 1e-9 * kD);
   // Weights that are all equal change nothing; a wrong count of them is refused.
   EXPECT_NEAR(fit_erf(z, v, std::vector<double>(z.size(), 3.0)).z_sb, plain.z_sb, 1e-5 * kD);  // LM tolerance
   EXPECT_THROW(fit_erf(z, v, std::vector<double>(3, 1.0)), std::invalid_argument);

@@ -282,7 +282,13 @@ DiagnoseReport diagnose(Simulator& simulator, const analysis::Observables& measu
       f.after = analysis::misfit_statistics(layout, whitener.whiten(VectorXd(select(y, fitted) - model(fit.parameters))), 1);
       report.fits.push_back(f);
     }
-    std::sort(report.fits.begin(), report.fits.end(), [](const FittedEffect& a, const FittedEffect& b) { return a.aic < b.aic; });
+    // A fit that closes the gap ranks before one that does not, then by AIC: the search went on
+    // to find the one that explains the data, and a lower AIC that leaves a discrepancy must
+    // not hide it.
+    std::sort(report.fits.begin(), report.fits.end(), [&](const FittedEffect& a, const FittedEffect& b) {
+      const bool a_closes = closes_the_gap(a), b_closes = closes_the_gap(b);
+      return a_closes != b_closes ? a_closes : a.aic < b.aic;
+    });
     if (!report.fits.empty()) {
       const FittedEffect& winner = report.fits.front();
       report.decision.effect = winner.name;
