@@ -60,6 +60,7 @@ dem::RunReport squeeze(const GlassLaws& laws, const dem::TorsionCellGeometry& g,
 struct QuickCell {
   dem::TorsionCellGeometry geometry;
   GlassLaws laws;
+  double largest_bead = 0;  // the protocol's largest bead (x90) [m]
 };
 
 QuickCell quick_cell() {
@@ -72,6 +73,7 @@ QuickCell quick_cell() {
   q.geometry = join::cell_geometry(protocol, plan.scaled);
   const Sample& sample = protocol.sample;
   const double x50 = sample.size.median();
+  q.largest_bead = sample.size.largest();
   join::MaterialLawsInput input;
   input.x50 = x50;
   input.highest_stress = 500;  // the protocol's one load
@@ -81,18 +83,22 @@ QuickCell quick_cell() {
   return q;
 }
 
-// With flat tips most columns lock, whichever rolling arm: measured over 21 starts, 11 faults
-// with vmst's arm sqrt(2 r_eff xi) on the softened overlap and 8 with it scaled to real glass's
-// (E_el/E)^(1/3) (so the arm is not what locks them). With pointed tips none of the 21 faulted
-// with either arm (largest overlap 0.6 % and 2.6 % of a diameter). vmst's cell keeps flat tips
-// (join::cell_geometry says why); the test sets the tip shape itself for both cases. (A lower
+// Across a gap of one largest bead (vmst's cell until session 10) and flat tips most columns
+// lock, whichever rolling arm: measured over 21 starts, 11 faults with vmst's arm sqrt(2 r_eff xi)
+// on the softened overlap and 8 with it scaled to real glass's (E_el/E)^(1/3) (so the arm is not
+// what locks them). With pointed tips none of the 21 faulted with either arm (largest overlap
+// 0.6 % and 2.6 % of a diameter). vmst's cell now has flat tips and a gap of two largest beads,
+// which no two beads span (join::cell_geometry); the test sets tip shape and gap itself. (A lower
 // piston held by a slip clutch instead of fixed, at the torque of a fully yielded plane with
 // friction 1 at 500 Pa, was tried in session 10: no column faulted, but the locked columns
 // dragged the piston 3.8 deg of the wall's 6.9, a jam that turns the lower piston, not a cure.)
 TEST(VaneNip, ColumnsLockAtAFlatVaneTipAndPassAPointedOne) {
   const QuickCell q = quick_cell();
+  // The cell's gap: no two beads span it, so no such column can form there.
+  EXPECT_GE(q.geometry.gap, 2 * q.largest_bead);
   for (const bool pointed : {false, true}) {
     dem::TorsionCellGeometry g = q.geometry;
+    g.gap = q.largest_bead;
     g.pointed_vane_tips = pointed;
     int faults = 0;
     double largest = 0;
@@ -110,6 +116,32 @@ TEST(VaneNip, ColumnsLockAtAFlatVaneTipAndPassAPointedOne) {
     if (!pointed) {
       EXPECT_GE(faults, 4) << "the flat tip locks columns (the test's premise)";
     }
+  }
+}
+
+// join::cell_geometry's gap on each preset: the chapter's 0.1 mm in its own cell; two x90 in the
+// quick cell, where the vanes still reach 2/3 of the radius; in the tiny cell, a few beads across,
+// one largest bead, so that the vanes keep their reach.
+TEST(CellGeometry, TheGapIsOneNoTwoBeadsSpanWhereTheVanesStillGripTheBed) {
+  const auto geometry = [](const std::string& file, const char* preset) {
+    const ProtocolResult loaded = load_protocol(kProtocols + file);
+    EXPECT_TRUE(loaded.is_valid());
+    const Preset& p = *find_preset(preset);
+    const PlanSummary plan = summarize(loaded.protocol, expand_for(loaded.protocol, p), p, time_compression_for(p));
+    return std::pair(join::cell_geometry(loaded.protocol, plan.scaled), loaded.protocol.sample.size.largest());
+  };
+  const auto [full, full_largest] = geometry("reference.yaml", "full");
+  EXPECT_DOUBLE_EQ(full.gap, 0.1e-3);
+  EXPECT_GT(full.gap, 2 * full_largest);
+  const auto [quick, quick_largest] = geometry("reference.yaml", "quick");
+  EXPECT_DOUBLE_EQ(quick.gap, 2 * quick_largest);
+  EXPECT_GE(quick.cylinder_radius - quick.gap, 2.0 / 3 * quick.cylinder_radius);
+  for (const char* file : {"short.yaml", "diagnose_tiny.yaml"}) {
+    SCOPED_TRACE(file);
+    const auto [tiny, tiny_largest] = geometry(file, "tiny");
+    EXPECT_DOUBLE_EQ(tiny.gap, tiny_largest);
+    EXPECT_GT(tiny.cylinder_radius - 2 * tiny_largest, 0.0);  // two would fit, but leave short vanes
+    EXPECT_LT(tiny.cylinder_radius - 2 * tiny_largest, 2.0 / 3 * tiny.cylinder_radius);
   }
 }
 

@@ -119,19 +119,24 @@ dem::TorsionCellGeometry cell_geometry(const Protocol& protocol, const ScaledExp
   const double x50 = sample.size.median();
   dem::TorsionCellGeometry g;
   g.cylinder_radius = 0.5 * scaled.cell_diameter;
-  // The chapter's 0.1 mm gap and 60 um vanes scaled with the cell, but never below the
-  // largest bead (a narrower gap jams) and one x50 of vane. (Two of the largest beads, as the
-  // chapter's gap is, shortens the scaled cell's vanes so much that the band drops onto the lower
-  // piston: the round-trip test's band fell from the bulk to 13 um.)
-  g.gap = std::max(0.1e-3 * scaled.cell_scale, sample.size.largest());
+  // The chapter's 0.1 mm gap (~2.5 x90) and 60 um vanes scaled with the cell, but the vanes never
+  // below one x50 and the gap never below two of the largest beads (the protocol's bound: x90, or
+  // a sieve cut's top). Two beads whose diameters add up to more than the gap can lock across it
+  // between a vane tip and the turning capillary (vane_nip_test): with a gap of one largest bead
+  // the quick reference run faulted at 12.8 deg (20.3 with pointed tips); with two it runs to
+  // 39.5 deg (session 10). In cells a few beads wide (the tests' tiny preset, the round trip's 600
+  // beads) two beads of gap would leave vanes too short to grip the bed (0.43 of the radius: a
+  // sparse bed fell two diameters past them), so where the vanes would not reach 2/3 of the radius
+  // the gap is one largest bead (a narrower one jams). Nothing between buys freedom from columns:
+  // most pairs of beads still span a gap of 1.2 largest.
+  const double largest = sample.size.largest();
+  const double free_of_columns = 2 * largest <= g.cylinder_radius / 3 ? 2 * largest : largest;
+  g.gap = std::max(0.1e-3 * scaled.cell_scale, free_of_columns);
   g.vane_height = std::max(60e-6 * scaled.cell_scale, x50);
   g.vane_thickness = std::max(40e-6 * scaled.cell_scale, x50);
   g.upper_z = scaled.fill_height;
-  // Flat tips, though a flat tip face can lock a bead column against the turning wall
-  // (vane_nip_test; the quick reference run's fault at 12.8 deg). Pointed tips free those columns
-  // and carry that run to 20.3 deg, but with them the 4 g pour of the effects test still faults
-  // (5.01 % overlap, flat tips 4.2 %, with the contacts stiffened for the pour's impacts): not yet
-  // the default.
+  // Flat tips: across the gap above no column locks at them, and with pointed tips the 4 g pour of
+  // the effects test faults (5.01 % overlap, flat tips 4.2 %).
   g.pointed_vane_tips = false;
   return g;
 }
