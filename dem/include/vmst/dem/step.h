@@ -43,9 +43,12 @@ struct StepReport {
 // Scratch space of step(), sized at construction for the State's particle count and a
 // thread count; step() allocates nothing unless particles were added.
 // threads = 0 chooses min(omp_get_max_threads(), one per kParticlesPerThread particles):
-// small systems run on one thread, where fork/join would cost more than the work.
+// small systems run on one thread, where fork/join would cost more than the work. (Session 1
+// chose 4000 on a machine busy with other jobs; on a quiet one a settled bed of 2500 steps 1.4x
+// faster on two threads, bench/dem_bench, and the quick preset's 3000 beads ran
+// protocols/short.yaml in 367 s wall against 593 s on one.)
 struct Workspace {
-  static constexpr std::size_t kParticlesPerThread = 4000;
+  static constexpr std::size_t kParticlesPerThread = 2500;
   Workspace(const Model& model, const State& state, int threads = 0);
 
   int threads = 1;
