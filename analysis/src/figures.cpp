@@ -147,7 +147,9 @@ cv::Scalar colour(double t) {
   return {double(v[0]), double(v[1]), double(v[2])};
 }
 
-void colour_bar(cv::Mat& img, cv::Rect bar, double lo, double hi, const std::string& label) {
+// The bar's label sits above it, clear of the plot frame that ends at `frame_right`; a label too
+// wide for the margin is broken at its middle space onto two lines.
+void colour_bar(cv::Mat& img, cv::Rect bar, int frame_right, double lo, double hi, const std::string& label) {
   for (int r = 0; r < bar.height; ++r)
     cv::line(img, {bar.x, bar.y + r}, {bar.x + bar.width, bar.y + r},
              colour(1.0 - double(r) / (bar.height - 1)));
@@ -157,9 +159,24 @@ void colour_bar(cv::Mat& img, cv::Rect bar, double lo, double hi, const std::str
     cv::line(img, {bar.x + bar.width, y}, {bar.x + bar.width + 5, y}, kBlack);
     text(img, number(t), {bar.x + bar.width + 8, y + 5});
   }
-  int base = 0;
-  const int half = cv::getTextSize(label, kFont, kScale, 1, &base).width / 2;
-  text(img, label, {std::min(bar.x + bar.width / 2, img.cols - 4 - half), bar.y - 10}, kScale, 1);
+  const int room = img.cols - 4 - (frame_right + 6);
+  const auto width = [](const std::string& s) {
+    int base = 0;
+    return cv::getTextSize(s, kFont, kScale, 1, &base).width;
+  };
+  std::vector<std::string> lines{label};
+  if (width(label) > room) {
+    std::size_t cut = std::string::npos;
+    for (std::size_t i = label.find(' '); i != std::string::npos; i = label.find(' ', i + 1))
+      if (cut == std::string::npos || std::abs(int(i) - int(label.size() / 2)) < std::abs(int(cut) - int(label.size() / 2)))
+        cut = i;
+    if (cut != std::string::npos) lines = {label.substr(0, cut), label.substr(cut + 1)};
+  }
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    const int half = width(lines[k]) / 2;
+    const int centre = std::clamp(bar.x + bar.width / 2, frame_right + 6 + half, std::max(frame_right + 6 + half, img.cols - 4 - half));
+    text(img, lines[k], {centre, bar.y - 10 - 22 * int(lines.size() - 1 - k)}, kScale, 1);
+  }
 }
 
 void save(const std::string& path, const cv::Mat& img) {
@@ -267,7 +284,7 @@ void plot_map(const std::string& path, const Axes& axes, std::span<const double>
     }
   draw_axes(img, f, axes);
   draw_series(img, f, curves);
-  colour_bar(img, cv::Rect(axes.width - 100, top + 30, 22, axes.height - 120 - top), lo, hi, colour_label);
+  colour_bar(img, cv::Rect(axes.width - 100, top + 30, 22, axes.height - 120 - top), f.area.br().x, lo, hi, colour_label);
   save(path, img);
 }
 
@@ -307,7 +324,7 @@ void plot_slice_values(const std::string& path, const Axes& axes, const Volume& 
   cv::resize(slice, scaled, f.area.size(), 0, 0, cv::INTER_NEAREST);
   scaled.copyTo(img(f.area));
   draw_axes(img, f, axes);
-  colour_bar(img, cv::Rect(axes.width - 100, 80, 22, axes.height - 170), lo, hi, colour_label);
+  colour_bar(img, cv::Rect(axes.width - 100, 80, 22, axes.height - 170), f.area.br().x, lo, hi, colour_label);
   save(path, img);
 }
 

@@ -188,6 +188,12 @@ struct StepFigures {
   std::vector<std::string> html;  // figures
   bool has_fit = false;
   analysis::ErfFit fit;
+  double fitted_z_low = 0, fitted_z_high = 0;  // the fitted beads' heights [m]
+  // A band inside the bed: its centre among the fitted beads and its width less than their span
+  // (before a band forms, the first small step's fit is a ramp across the whole bed).
+  bool band_inside() const {
+    return has_fit && fit.z_sb >= fitted_z_low && fit.z_sb <= fitted_z_high && fit.w_sb < fitted_z_high - fitted_z_low;
+  }
 };
 
 }  // namespace
@@ -313,6 +319,8 @@ ReportSummary write_report(const std::string& session, const ReportParams& param
       if (outer_z.size() >= 10 && std::abs(f.step_angle) > 0) {
         f.fit = analysis::fit_erf(outer_z, outer_v, outer_weight);
         f.has_fit = f.fit.converged;
+        const auto [low, high] = std::minmax_element(outer_z.begin(), outer_z.end());
+        f.fitted_z_low = *low, f.fitted_z_high = *high;
         analysis::Series points{"tracked particles, r >= R/2 (fitted)", {}, {}, true, {}};
         analysis::Series inner{"r < R/2", {}, {}, true, {}};
         for (std::size_t i = 0; i < v.z.size(); ++i) {
@@ -399,8 +407,14 @@ ReportSummary write_report(const std::string& session, const ReportParams& param
   std::string band_html;
   {
     analysis::Series z_sb{"z_sb", {}, {}, true, {}}, w_sb{"w_sb", {}, {}, true, {}};
+    std::string outside;
     for (const StepFigures& f : steps) {
-      if (!f.has_fit) continue;
+      if (f.has_fit && !f.band_inside()) {
+        char angle[32];
+        std::snprintf(angle, sizeof angle, "%s%.2f deg", outside.empty() ? "" : ", ", f.angle / kDeg);
+        outside += angle;
+      }
+      if (!f.band_inside()) continue;
       z_sb.x.push_back(f.angle / kDeg), z_sb.y.push_back(f.fit.z_sb * 1e6), z_sb.y_error.push_back(f.fit.sigma_z_sb * 1e6);
       w_sb.x.push_back(f.angle / kDeg), w_sb.y.push_back(f.fit.w_sb * 1e6), w_sb.y_error.push_back(f.fit.sigma_w_sb * 1e6);
     }
@@ -408,7 +422,9 @@ ReportSummary write_report(const std::string& session, const ReportParams& param
       const analysis::Series series[] = {z_sb, w_sb};
       analysis::plot_lines(out + "band_vs_angle.png", {"shear band over the shear angle", "shear angle [deg]", "[um]"},
                            series);
-      band_html += figure("band_vs_angle.png", "z_sb and w_sb per step (one-sigma error bars)");
+      band_html += figure("band_vs_angle.png", "z_sb and w_sb per step (one-sigma error bars)" +
+                                                   (outside.empty() ? std::string()
+                                                                    : "; no band inside the bed, not drawn: " + outside));
       ++summary.images;
     }
   }
