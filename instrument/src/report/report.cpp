@@ -189,10 +189,12 @@ struct StepFigures {
   bool has_fit = false;
   analysis::ErfFit fit;
   double fitted_z_low = 0, fitted_z_high = 0;  // the fitted beads' heights [m]
-  // A band inside the bed: its centre among the fitted beads and its width less than their span
-  // (before a band forms, the first small step's fit is a ramp across the whole bed).
+  // A band in the bed: narrower than the fitted beads' span and centred within one width of them
+  // (a band on the lower piston centres below its lowest bead; before a band forms, the first
+  // small step's fit is a ramp wider than the bed, centred far below it).
   bool band_inside() const {
-    return has_fit && fit.z_sb >= fitted_z_low && fit.z_sb <= fitted_z_high && fit.w_sb < fitted_z_high - fitted_z_low;
+    const double span = fitted_z_high - fitted_z_low;
+    return has_fit && fit.w_sb < span && fit.z_sb > fitted_z_low - fit.w_sb && fit.z_sb < fitted_z_high + fit.w_sb;
   }
 };
 
