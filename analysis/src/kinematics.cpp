@@ -78,6 +78,10 @@ AngularDisplacement normalized_angular_displacement(const ParticleTable& a, cons
   return d;
 }
 
+bool is_band_in_bed(const ErfFit& fit, double z_low, double z_high) {
+  return fit.converged && fit.w_sb < z_high - z_low && fit.z_sb > z_low - fit.w_sb && fit.z_sb < z_high + fit.w_sb;
+}
+
 ErfFit fit_erf(std::span<const double> z, std::span<const double> v, std::span<const double> weight) {
   ErfFit fit;
   fit.n = z.size();

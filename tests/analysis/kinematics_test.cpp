@@ -2,6 +2,7 @@
 // against synthetic torsion with known axis, z_sb and w_sb.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -77,6 +78,18 @@ TEST(ErfFit, WeightsPoolStepsOfDifferentPrecisionAndKeepABandAtTheBoundary) {
   ASSERT_EQ(profile.fit.size(), 1u);
   EXPECT_NEAR(profile.fit[0].z_sb, weighted.z_sb, 1e-9 * kD);
   EXPECT_NEAR(profile.fit[0].w_sb, weighted.w_sb, 1e-9 * kD);
+  // The band fitted here is one; the quick reference run's first 0.5 deg step fitted a ramp wider
+  // than its bed (z_sb -770 um, w_sb 1430 um over beads at 10-520 um), which is not.
+  const auto [lowest, highest] = std::minmax_element(z.begin(), z.end());
+  EXPECT_TRUE(is_band_in_bed(weighted, *lowest, *highest));
+  ErfFit ramp{.z_sb = -770e-6, .w_sb = 1430e-6, .converged = true};
+  EXPECT_FALSE(is_band_in_bed(ramp, 10e-6, 520e-6));
+  ErfFit on_piston{.z_sb = -15e-6, .w_sb = 120e-6, .converged = true};  // centred below the lowest bead
+  EXPECT_TRUE(is_band_in_bed(on_piston, 10e-6, 520e-6));
+  ErfFit below{.z_sb = -200e-6, .w_sb = 120e-6, .converged = true};  // more than a width below
+  EXPECT_FALSE(is_band_in_bed(below, 10e-6, 520e-6));
+  on_piston.converged = false;
+  EXPECT_FALSE(is_band_in_bed(on_piston, 10e-6, 520e-6));
   // Weights that are all equal change nothing; a wrong count of them is refused.
   EXPECT_NEAR(fit_erf(z, v, std::vector<double>(z.size(), 3.0)).z_sb, plain.z_sb, 1e-5 * kD);  // LM tolerance
   EXPECT_THROW(fit_erf(z, v, std::vector<double>(3, 1.0)), std::invalid_argument);

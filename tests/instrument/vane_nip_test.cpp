@@ -93,9 +93,7 @@ QuickCell quick_cell() {
 // friction 1 at 500 Pa, was tried in session 10: no column faulted, but the locked columns
 // dragged the piston 3.8 deg of the wall's 6.9, a jam that turns the lower piston, not a cure.)
 TEST(VaneNip, ColumnsLockAtAFlatVaneTipAndPassAPointedOne) {
-  const QuickCell q = quick_cell();
-  // The cell's gap: no two beads span it, so no such column can form there.
-  EXPECT_GE(q.geometry.gap, 2 * q.largest_bead);
+  const QuickCell q = quick_cell();  // (its own gap, two beads, is CellGeometry's test)
   for (const bool pointed : {false, true}) {
     dem::TorsionCellGeometry g = q.geometry;
     g.gap = q.largest_bead;

@@ -130,8 +130,8 @@ dem::TorsionCellGeometry cell_geometry(const Protocol& protocol, const ScaledExp
   // the gap is one largest bead (a narrower one jams). Nothing between buys freedom from columns:
   // most pairs of beads still span a gap of 1.2 largest.
   const double largest = sample.size.largest();
-  const double free_of_columns = 2 * largest <= g.cylinder_radius / 3 ? 2 * largest : largest;
-  g.gap = std::max(0.1e-3 * scaled.cell_scale, free_of_columns);
+  const double least_gap = 2 * largest <= g.cylinder_radius / 3 ? 2 * largest : largest;
+  g.gap = std::max(0.1e-3 * scaled.cell_scale, least_gap);
   g.vane_height = std::max(60e-6 * scaled.cell_scale, x50);
   g.vane_thickness = std::max(40e-6 * scaled.cell_scale, x50);
   g.upper_z = scaled.fill_height;

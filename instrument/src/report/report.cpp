@@ -188,14 +188,7 @@ struct StepFigures {
   std::vector<std::string> html;  // figures
   bool has_fit = false;
   analysis::ErfFit fit;
-  double fitted_z_low = 0, fitted_z_high = 0;  // the fitted beads' heights [m]
-  // A band in the bed: narrower than the fitted beads' span and centred within one width of them
-  // (a band on the lower piston centres below its lowest bead; before a band forms, the first
-  // small step's fit is a ramp wider than the bed, centred far below it).
-  bool band_inside() const {
-    const double span = fitted_z_high - fitted_z_low;
-    return has_fit && fit.w_sb < span && fit.z_sb > fitted_z_low - fit.w_sb && fit.z_sb < fitted_z_high + fit.w_sb;
-  }
+  bool is_band = false;  // the fit is a band in the bed (analysis::is_band_in_bed)
 };
 
 }  // namespace
@@ -322,7 +315,7 @@ ReportSummary write_report(const std::string& session, const ReportParams& param
         f.fit = analysis::fit_erf(outer_z, outer_v, outer_weight);
         f.has_fit = f.fit.converged;
         const auto [low, high] = std::minmax_element(outer_z.begin(), outer_z.end());
-        f.fitted_z_low = *low, f.fitted_z_high = *high;
+        f.is_band = analysis::is_band_in_bed(f.fit, *low, *high);
         analysis::Series points{"tracked particles, r >= R/2 (fitted)", {}, {}, true, {}};
         analysis::Series inner{"r < R/2", {}, {}, true, {}};
         for (std::size_t i = 0; i < v.z.size(); ++i) {
@@ -411,12 +404,12 @@ ReportSummary write_report(const std::string& session, const ReportParams& param
     analysis::Series z_sb{"z_sb", {}, {}, true, {}}, w_sb{"w_sb", {}, {}, true, {}};
     std::string outside;
     for (const StepFigures& f : steps) {
-      if (f.has_fit && !f.band_inside()) {
+      if (f.has_fit && !f.is_band) {
         char angle[32];
         std::snprintf(angle, sizeof angle, "%s%.2f deg", outside.empty() ? "" : ", ", f.angle / kDeg);
         outside += angle;
       }
-      if (!f.band_inside()) continue;
+      if (!f.is_band) continue;
       z_sb.x.push_back(f.angle / kDeg), z_sb.y.push_back(f.fit.z_sb * 1e6), z_sb.y_error.push_back(f.fit.sigma_z_sb * 1e6);
       w_sb.x.push_back(f.angle / kDeg), w_sb.y.push_back(f.fit.w_sb * 1e6), w_sb.y_error.push_back(f.fit.sigma_w_sb * 1e6);
     }

@@ -61,6 +61,10 @@ struct ErfFit {
 // inverse variances, one per point) is given. Pooling steps of different sizes needs the
 // weights: a 0.5 deg step's v is ten times noisier than a 5 deg step's.
 ErfFit fit_erf(std::span<const double> z, std::span<const double> v, std::span<const double> weight = {});
+// Whether a fit describes a band in a bed whose fitted points span [z_low, z_high]: converged,
+// narrower than that span and centred within one width of it. A band on the lower piston centres
+// below its lowest bead; before a band forms, a small step's fit is a ramp wider than the bed.
+bool is_band_in_bed(const ErfFit& fit, double z_low, double z_high);
 
 struct ShearBandProfile {
   std::vector<double> r;  // bin centres [m]
