@@ -892,29 +892,11 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   for (std::size_t m = 0; m < markers.size(); ++m) seeds[m] = markers[m].p, seed_centres[m] = markers[m].centre;
   clock.mark("markers");
   // While flooding, a voxel's label word holds what the flood asks of it, so each neighbour
-  // costs one random read: 0 on the background, -1 - level on foreground not yet reached, the
-  // label once reached. Levels are the squared distances, highest first.
+  // costs one random read (sweep::flood_markers).
   const std::span<std::int32_t> labels(::new (scratch.get()) std::int32_t[n], n);
-  std::uint16_t max_d2 = 0;
-#pragma omp parallel for schedule(static) reduction(max : max_d2)
-  for (std::size_t p = 0; p < n; ++p) max_d2 = std::max(max_d2, map[p]);
-  std::vector<std::size_t> level_count(std::size_t(max_d2) + 1, 0);
-#pragma omp parallel
-  {
-    std::vector<std::size_t> count(level_count.size(), 0);
-#pragma omp for schedule(static) nowait
-    for (std::size_t p = 0; p < n; ++p) {
-      const std::int32_t level = std::int32_t(max_d2) - std::int32_t(map[p]);
-      labels[p] = map[p] ? -1 - level : 0;
-      count[std::size_t(level)] += map[p] != 0;
-    }
-#pragma omp critical
-    for (std::size_t b = 0; b < count.size(); ++b) level_count[b] += count[b];
-  }
   auto is_unreached = [](std::int32_t l) { return l < 0; };
   if (markers.size() >= std::size_t(sweep::kMaxLabel)) throw std::runtime_error("segment: too many markers");
-  clock.mark("flood levels");
-  sweep::flood_markers(labels, map, grid, seeds, seed_centres, 1, level_count);
+  sweep::flood_markers(labels, map, grid, seeds, seed_centres, 1);
   clock.mark("flood");
   std::int32_t next_label = std::int32_t(markers.size());
   {
@@ -952,7 +934,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
   //    the label surfaces. A voxel reached by two labels in the same layer is contested and
   //    given to neither: any tie rule would shift both centres the same way.
   clock.mark("unmarked components");
-  sweep::grow_band(labels, map, grid, params.band_voxels);
+  sweep::grow_band(labels, grid, params.band_voxels);
   clock.mark("grey band");
   for (auto p : hole_voxels) labels[p] = -labels[p];  // negative: a filled hole of |label|
 

@@ -13,6 +13,9 @@
 #ifdef __linux__
 #include <sys/mman.h>
 #endif
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -106,6 +109,58 @@ struct Front {
   }
 };
 
+// count[v] += the voxels p in [begin, end) with d[p] = v (v >= 1; count sized above the largest).
+// Four interleaved tallies: a run of equal values would otherwise chain every increment on
+// the one before.
+void count_values(const std::uint16_t* d, std::size_t begin, std::size_t end, std::vector<std::size_t>& count) {
+  std::vector<std::uint32_t> tally(4 * count.size(), 0);
+  const std::size_t m = count.size();
+  std::size_t p = begin;
+  for (; p + 4 <= end; p += 4)
+    ++tally[d[p]], ++tally[m + d[p + 1]], ++tally[2 * m + d[p + 2]], ++tally[3 * m + d[p + 3]];
+  for (; p < end; ++p) ++tally[d[p]];
+  for (std::size_t v = 1; v < m; ++v) count[v] += std::size_t(tally[v]) + tally[m + v] + tally[2 * m + v] + tally[3 * m + v];
+}
+
+// The bits of the 64 voxels from d whose d - lo <= span (wrapping: lo <= d <= lo + span).
+inline std::uint64_t in_range_mask(const std::uint16_t* d, std::uint16_t lo, std::uint16_t span) {
+#ifdef __SSE2__
+  // Unsigned 16-bit compare by saturating subtraction (SSE2 has none): x <= span iff x -sat span
+  // is 0. GCC built this mask a voxel at a time, 7 instructions each.
+  const __m128i low = _mm_set1_epi16(std::int16_t(lo)), top = _mm_set1_epi16(std::int16_t(span));
+  const __m128i zero = _mm_setzero_si128();
+  std::uint64_t mask = 0;
+  for (unsigned b = 0; b < 64; b += 16) {
+    auto in_range = [&](unsigned o) {
+      const __m128i x = _mm_sub_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(d + b + o)), low);
+      return _mm_cmpeq_epi16(_mm_subs_epu16(x, top), zero);
+    };
+    const std::uint32_t bits = std::uint32_t(_mm_movemask_epi8(_mm_packs_epi16(in_range(0), in_range(8))));
+    mask |= std::uint64_t(bits) << b;
+  }
+  return mask;
+#else
+  std::uint64_t mask = 0;
+  for (unsigned b = 0; b < 64; ++b) mask |= std::uint64_t(std::uint16_t(d[b] - lo) <= span) << b;
+  return mask;
+#endif
+}
+
+// Writes each p in [begin, end) with lo <= d[p] <= hi, in index order, to out[next[d[p] - lo]++]:
+// 64 voxels at a time, a mask of the ones in range and then its set bits, where a branch per
+// voxel mispredicted at every shell a row crosses.
+void scatter_values(const std::uint16_t* d, std::size_t begin, std::size_t end, std::uint16_t lo, std::uint16_t hi,
+                    std::size_t* next, std::uint32_t* out) {
+  const std::uint16_t span = std::uint16_t(hi - lo);
+  auto put = [&](std::size_t p) { out[next[d[p] - lo]++] = std::uint32_t(p); };
+  std::size_t p = begin;
+  for (; p + 64 <= end; p += 64)
+    for (std::uint64_t bits = in_range_mask(d + p, lo, span); bits; bits &= bits - 1)
+      put(p + unsigned(__builtin_ctzll(bits)));
+  for (; p < end; ++p)
+    if (std::uint16_t(d[p] - lo) <= span) put(p);
+}
+
 }  // namespace
 
 std::unique_ptr<void, BlockFree> huge_block(std::size_t bytes) {
@@ -121,15 +176,20 @@ std::unique_ptr<void, BlockFree> huge_block(std::size_t bytes) {
 
 void flood_markers(std::span<std::int32_t> labels, std::span<const std::uint16_t> distance2, Grid grid,
                    std::span<const std::uint32_t> seeds, std::span<const Centre> seed_centres,
-                   std::int32_t first_label, std::span<const std::size_t> level_count) {
+                   std::int32_t first_label) {
   if (seed_centres.size() != seeds.size()) throw std::invalid_argument("segment: one centre per seed");
-  const std::size_t levels = level_count.size(), n = grid.size();
+  const std::size_t n = grid.size();
+  if (distance2.size() != n || labels.size() != n) throw std::invalid_argument("segment: flood needs the distance map");
   // Claimed in the current front: kClaimBase + label, below every word of a voxel not yet
   // reached (-1 - level >= -65536), so the smallest label is the smallest word.
   constexpr std::int32_t kClaimBase = kContested + 2;
   constexpr std::int32_t kClaimTop = kClaimBase + kMaxLabel;
   auto is_unreached = [](std::int32_t w) { return w < 0 && w > kClaimTop; };
   auto is_claim = [](std::int32_t w) { return w >= kClaimBase && w <= kClaimTop; };
+  std::uint16_t max_d2 = 0;
+#pragma omp parallel for schedule(static) reduction(max : max_d2)
+  for (std::size_t p = 0; p < n; ++p) max_d2 = std::max(max_d2, distance2[p]);
+  const std::size_t levels = std::size_t(max_d2) + 1;  // level = max_d2 - distance2
 
   const int threads = thread_count();  // at most; the team may be smaller
   // Every level's voxels in index order, by a counting sort of the distance map. A level's
@@ -138,24 +198,29 @@ void flood_markers(std::span<std::int32_t> labels, std::span<const std::uint16_t
   // it jumped all over the volume and waited on memory for every voxel. The lists are sorted
   // out window by window, consecutive levels holding at most a third of the foreground each,
   // so they take 4/3 bytes per foreground voxel, not 4 (512^3 stays under 8 bytes a voxel).
-  auto level_of = [&](std::size_t p) { return levels - 1 - std::size_t(distance2[p]); };
-  std::size_t total = 0, largest = 0;
-  for (std::size_t b = 0; b < levels; ++b) total += level_count[b], largest = std::max(largest, level_count[b]);
-  const std::size_t budget = std::max(total / 3 + 1, largest);
-  std::vector<std::size_t> window_first{0}, start(levels + 1, 0);  // start: within the level's window
-  std::size_t window_size = 0, largest_window = 0;
-  for (std::size_t b = 0; b < levels; ++b) {
-    if (window_size > 0 && window_size + level_count[b] > budget) window_first.push_back(b), window_size = 0;
-    start[b] = window_size;
-    window_size += level_count[b];
-    largest_window = std::max(largest_window, window_size);
-  }
-  window_first.push_back(levels);
-  const auto by_level_block = huge_block(largest_window * sizeof(std::uint32_t));
-  const std::span<std::uint32_t> by_level(::new (by_level_block.get()) std::uint32_t[largest_window], largest_window);
-  std::vector<std::vector<std::size_t>> block_count(static_cast<std::size_t>(threads));  // per thread, per level
-  if (distance2.size() != n) throw std::invalid_argument("segment: flood needs the distance map");
-  for (std::size_t s = 0; s < seeds.size(); ++s) labels[seeds[s]] = first_label + std::int32_t(s);
+  // Counted per thread block (in distance values, level_count.size() - 1 - level), then planned
+  // on one thread.
+  std::vector<std::vector<std::size_t>> block_count(static_cast<std::size_t>(threads));  // per thread, per distance
+  std::vector<std::size_t> level_count(levels, 0), window_first{0}, start(levels + 1, 0);  // start: within the level's window
+  std::unique_ptr<void, BlockFree> by_level_block;
+  std::span<std::uint32_t> by_level;
+  auto plan_windows = [&](std::size_t team) {
+    for (std::size_t u = 0; u < team; ++u)
+      for (std::size_t v = 1; v < levels; ++v) level_count[levels - 1 - v] += block_count[u][v];
+    std::size_t total = 0, largest = 0;
+    for (std::size_t b = 0; b < levels; ++b) total += level_count[b], largest = std::max(largest, level_count[b]);
+    const std::size_t budget = std::max(total / 3 + 1, largest);
+    std::size_t window_size = 0, largest_window = 0;
+    for (std::size_t b = 0; b < levels; ++b) {
+      if (window_size > 0 && window_size + level_count[b] > budget) window_first.push_back(b), window_size = 0;
+      start[b] = window_size;
+      window_size += level_count[b];
+      largest_window = std::max(largest_window, window_size);
+    }
+    window_first.push_back(levels);
+    by_level_block = huge_block(largest_window * sizeof(std::uint32_t));
+    by_level = std::span<std::uint32_t>(::new (by_level_block.get()) std::uint32_t[largest_window], largest_window);
+  };
   // The tie rule: of two labels reaching q in the same front, the one whose seed centre is
   // nearer to q (then the smaller). Nearest seed splits a neck between two beads at its middle;
   // the smaller label alone gave every tie to the bead below (labels follow the scan), and the
@@ -213,26 +278,34 @@ void flood_markers(std::span<std::int32_t> labels, std::span<const std::uint16_t
     sync.emplace(static_cast<std::ptrdiff_t>(team));
     std::vector<std::uint32_t>& mine = claimed[t];
     std::vector<std::uint32_t> current, following;  // a level's small fronts, on thread 0 (kept across levels)
-    // This thread's block of voxels: counted once, sorted out for each window.
+    // This thread's block of voxels: its words set, counted once, sorted out for each window.
+    // A foreground voxel not yet reached holds -1 - level, the background 0.
     const std::size_t block_begin = n * t / team, block_end = n * (t + 1) / team;
-    std::vector<std::size_t>& counted = block_count[t];
-    counted.assign(levels, 0);
+    const std::int32_t unreached_offset = std::int32_t(levels);
     for (std::size_t p = block_begin; p < block_end; ++p)
-      if (distance2[p]) ++counted[level_of(p)];
+      labels[p] = distance2[p] ? std::int32_t(distance2[p]) - unreached_offset : 0;
+    block_count[t].assign(levels, 0);
+    count_values(distance2.data(), block_begin, block_end, block_count[t]);
     sync->arrive_and_wait();
+#pragma omp single
+    {
+      plan_windows(team);
+      for (std::size_t s = 0; s < seeds.size(); ++s) labels[seeds[s]] = first_label + std::int32_t(s);
+    }
     std::vector<std::size_t> next_entry(levels);
     for (std::size_t w = 0; w + 1 < window_first.size(); ++w) {
       // (All threads are done with the last window's lists: its last level ended on a barrier.)
       const std::size_t first_level = window_first[w], end_level = window_first[w + 1];
-      for (std::size_t b = first_level; b < end_level; ++b) {
-        next_entry[b] = start[b];  // this block's voxels of each level follow the blocks before it
-        for (std::size_t u = 0; u < t; ++u) next_entry[b] += block_count[u][b];
+      // This block's voxels of each level follow the blocks before it; next_entry by distance.
+      // (Distance 0, the background, is no level's.)
+      const std::size_t low = std::max<std::size_t>(1, levels - end_level), high = levels - 1 - first_level;
+      for (std::size_t v = low; v <= high; ++v) {
+        next_entry[v - low] = start[levels - 1 - v];
+        for (std::size_t u = 0; u < t; ++u) next_entry[v - low] += block_count[u][v];
       }
-      for (std::size_t p = block_begin; p < block_end; ++p)
-        if (distance2[p]) {
-          const std::size_t b = level_of(p);
-          if (b >= first_level && b < end_level) by_level[next_entry[b]++] = std::uint32_t(p);
-        }
+      if (low <= high)
+        scatter_values(distance2.data(), block_begin, block_end, std::uint16_t(low), std::uint16_t(high),
+                       next_entry.data(), by_level.data());
       for (std::size_t level = first_level; level < end_level; ++level) {
         if (level_count[level] == 0) continue;  // (the same for all threads)
         sync->arrive_and_wait();
@@ -380,75 +453,94 @@ std::vector<std::uint32_t> holes(std::span<const std::uint16_t> map, Grid grid) 
 
 namespace {
 
-// The grey band's words: label l of a voxel reached in a layer of word range 0, 1 or 2, and back.
-std::int32_t band_word(int range, std::int32_t l) {
-  return range == 0 ? -l : range == 1 ? -(l + kMaxLabel) : l + kMaxLabel;
-}
-bool is_in_range(int range, std::int32_t w) {
-  if (range == 0) return w < 0 && w > -kMaxLabel;
-  if (range == 1) return w < -kMaxLabel && w != kContested;
-  return w > kMaxLabel;
-}
+// The grey band's words hold label l of a voxel reached in a layer of word range 0, 1 or 2 as
+// -l, -(l + kMaxLabel) or l + kMaxLabel. Back to the label:
 std::int32_t band_label(std::int32_t w) {  // also the identity on 0 and foreground labels
   const std::int32_t m = w < 0 ? -w : w;
   return m > kMaxLabel ? m - kMaxLabel : m;
 }
+constexpr int kForegroundRange = 3;  // the foreground's labels, which the first layer grows from
+
+// The label a word of `range` passes on, 0 for a word of any other (kContested included).
+// Branch-free in unsigned arithmetic, so a row's words vectorize.
+template <int range>
+inline std::uint32_t passed_on(std::int32_t w) {
+  const std::uint32_t u = std::uint32_t(w), top = std::uint32_t(kMaxLabel);
+  if constexpr (range == kForegroundRange) return (w > 0 && w < kMaxLabel) ? u : 0u;
+  else if constexpr (range == 0) return (w < 0 && w > -kMaxLabel) ? 0u - u : 0u;
+  else if constexpr (range == 1) return (w < -kMaxLabel && w != kContested) ? 0u - u - top : 0u;
+  else return w > kMaxLabel ? u - top : 0u;
+}
+
+// One layer of the band on row `row` (its neighbour rows beside it; rows beyond the grid read
+// as background): each unreached voxel takes the one label its neighbours of range `before`
+// pass on, or kContested for two. Written to `out`, so the row's own words are read unchanged.
+template <int before>
+void grow_row(const std::int32_t* row, const std::int32_t* const (&beside)[4], std::uint32_t nx, int range,
+              std::int32_t* out) {
+  const std::int32_t offset = range == 0 ? 0 : kMaxLabel;
+  const std::int32_t sign = range == 2 ? 1 : -1;
+  auto grow = [&](std::uint32_t i, std::int32_t left, std::int32_t right) __attribute__((always_inline)) {
+    const std::uint32_t l[6] = {passed_on<before>(left),         passed_on<before>(right),
+                                passed_on<before>(beside[0][i]), passed_on<before>(beside[1][i]),
+                                passed_on<before>(beside[2][i]), passed_on<before>(beside[3][i])};
+    std::uint32_t high = 0, low_less_one = std::numeric_limits<std::uint32_t>::max();  // over the nonzero
+    for (std::uint32_t v : l) high = std::max(high, v), low_less_one = std::min(low_less_one, v - 1u);
+    const std::int32_t reached = high == 0                 ? 0
+                                 : low_less_one + 1u == high ? sign * (std::int32_t(high) + offset)
+                                                             : kContested;
+    out[i] = row[i] == 0 ? reached : row[i];
+  };
+  if (nx == 1) return grow(0, 0, 0);
+  grow(0, 0, row[1]);
+  for (std::uint32_t i = 1; i + 1 < nx; ++i) grow(i, row[i - 1], row[i + 1]);
+  grow(nx - 1, row[nx - 2], 0);
+}
 
 }  // namespace
 
-void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> map, Grid grid, int layers) {
-  const int threads = thread_count();  // at most; the team may be smaller
-  Front front(threads), next(threads);
-  std::optional<std::barrier<>> sync;
-#pragma omp parallel num_threads(threads)
-  {
-    const std::size_t t = std::size_t(thread_id()), team = team_now();
-#pragma omp single
-    sync.emplace(static_cast<std::ptrdiff_t>(team));
-    const std::uint32_t row = grid.nx, plane = grid.nx * grid.ny;
-    // The labels' surfaces: foreground voxels with a background face neighbour.
-#pragma omp for schedule(static)
-    for (std::uint32_t k = 0; k < grid.nz; ++k)
-      for (std::uint32_t j = 0; j < grid.ny; ++j)
-        for (std::uint32_t i = 0, p = k * plane + j * row; i < grid.nx; ++i, ++p) {
-          if (!map[p]) continue;
-          const bool surface = (i > 0 && !map[p - 1]) || (i + 1 < grid.nx && !map[p + 1]) ||
-                               (j > 0 && !map[p - row]) || (j + 1 < grid.ny && !map[p + row]) ||
-                               (k > 0 && !map[p - plane]) || (k + 1 < grid.nz && !map[p + plane]);
-          if (surface) front.lists[t].push_back(p);
+void grow_band(std::span<std::int32_t> labels, Grid grid, int layers) {
+  // Layer by layer, one sweep over the whole grid: an unreached background voxel (word 0) takes
+  // the label of its face neighbours reached in the layer before (for the first layer, the
+  // foreground's labels), or becomes contested if they hold two. A sweep reads memory in order
+  // and its rows vectorize, where the fronts it replaced waited on memory at every voxel of the
+  // band's thin shells.
+  // Within a layer a newly reached voxel holds its label in the layer's own word range:
+  // -l, -(l + kMaxLabel) and l + kMaxLabel in turn, beside the foreground's l. A word of the
+  // layer before is in the range before; one of three layers earlier is in that range too, but
+  // it never neighbours an unreached voxel (it reached all its neighbours in the next layer).
+  // So a sweep may write in place: what it writes is in no range it reads.
+  const std::uint32_t nx = grid.nx, ny = grid.ny, nz = grid.nz;
+  const std::size_t plane = std::size_t(nx) * ny;
+  const std::vector<std::int32_t> outside(nx, 0);  // the rows beyond the grid: background
+  // Each thread sweeps a slab of slices, its first slice last (after a barrier): a slice being
+  // written never neighbours one another thread is writing.
+  const std::size_t team_size = std::max<std::size_t>(1, std::min(std::size_t(thread_count()), std::size_t(nz) / 2));
+  for (int layer = 0; layer < layers; ++layer) {
+    const int range = layer % 3, before = layer == 0 ? kForegroundRange : (layer + 2) % 3;
+    auto sweep_slice = [&](std::size_t k, std::vector<std::int32_t>& row_out) {
+      for (std::size_t j = 0; j < ny; ++j) {
+        std::int32_t* const row = labels.data() + k * plane + j * nx;
+        const std::int32_t* const beside[4] = {
+            j > 0 ? row - nx : outside.data(), j + 1 < ny ? row + nx : outside.data(),
+            k > 0 ? row - plane : outside.data(), k + 1 < nz ? row + plane : outside.data()};
+        switch (before) {
+          case 0: grow_row<0>(row, beside, nx, range, row_out.data()); break;
+          case 1: grow_row<1>(row, beside, nx, range, row_out.data()); break;
+          case 2: grow_row<2>(row, beside, nx, range, row_out.data()); break;
+          default: grow_row<kForegroundRange>(row, beside, nx, range, row_out.data()); break;
         }
-    // Within a layer a newly reached voxel holds its label in the layer's own word range, and a
-    // second, different label makes it contested. Three ranges in turn, -l, -(l + kMaxLabel)
-    // and l + kMaxLabel, beside the foreground's l: a front voxel's neighbours lie in its own
-    // layer, the one before or the one after (or in the foreground), so a word in the current
-    // layer's range was claimed in this layer, and no layer's words need rewriting before the
-    // next (rewriting them, voxel by voxel, waited on memory for each). One pass at the end
-    // turns them all into labels.
-    for (int layer = 0; layer < layers; ++layer) {
-      sync->arrive_and_wait();
-      const int range = layer % 3;
-      front.sweep(labels.data(), grid, t, team, *sync, [&](std::uint32_t p) __attribute__((always_inline)) {
-        const std::int32_t own = labels[p];
-        if (own == kContested) return;  // contested after it was reached
-        const std::int32_t l = band_label(own), claim = band_word(range, l);
-        for_each_face_neighbour(p, grid, [&](std::uint32_t q) __attribute__((always_inline)) {
-          std::atomic_ref<std::int32_t> word(labels[q]);
-          std::int32_t w = word.load(std::memory_order_relaxed);
-          for (;;) {
-            if (w == 0) {
-              if (!word.compare_exchange_weak(w, claim, std::memory_order_relaxed)) continue;
-              next.lists[t].push_back(q);
-              return;
-            }
-            if (w != claim && is_in_range(range, w)) {
-              if (!word.compare_exchange_weak(w, kContested, std::memory_order_relaxed)) continue;
-            }
-            return;
-          }
-        });
-      });
-      front.lists[t].clear();
-      front.lists[t].swap(next.lists[t]);
+        std::copy(row_out.begin(), row_out.end(), row);
+      }
+    };
+#pragma omp parallel num_threads(int(team_size))
+    {
+      const std::size_t t = std::size_t(thread_id()), team = team_now();
+      const std::size_t k0 = nz * t / team, k1 = nz * (t + 1) / team;
+      std::vector<std::int32_t> row_out(nx);
+      for (std::size_t k = k0 + 1; k < k1; ++k) sweep_slice(k, row_out);
+#pragma omp barrier
+      if (k1 > k0) sweep_slice(k0, row_out);
     }
   }
 #pragma omp parallel for schedule(static)

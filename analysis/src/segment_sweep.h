@@ -1,10 +1,11 @@
 // The segmentation's sweeps over a voxel grid (6-connected), parallel and deterministic: the
 // marker flood of the watershed, the hole fill (background not connected to the border) and
-// the grey band grown around the labels. The flood and the band run front by front; within a
-// front the threads claim voxels with atomic compare-exchange, and a voxel claimed twice in one
-// front is decided by a rule that does not depend on the order of the claims; the hole fill
-// joins sets. So the result is the same for any number of threads (test:
-// segment_details_test, labels for 1, 2 and 3 threads).
+// the grey band grown around the labels. The flood runs front by front; within a front the
+// threads claim voxels with atomic compare-exchange, and a voxel claimed twice in one front is
+// decided by a rule that does not depend on the order of the claims. The band sweeps the whole
+// grid once per layer, each voxel decided from the layer before; the hole fill joins sets. So
+// the result is the same for any number of threads (test: segment_details_test, labels for 1,
+// 2 and 3 threads).
 #pragma once
 
 #include <array>
@@ -38,27 +39,28 @@ struct BlockFree {
 };
 std::unique_ptr<void, BlockFree> huge_block(std::size_t bytes);
 
-// Marker-based priority flood (the watershed). On entry a foreground voxel not yet reached holds
-// -1 - level (level 0 is flooded first), the background 0, and nothing else is touched;
-// distance2 is the map the levels come from (level = level_count.size() - 1 - distance2, 0 on
-// the background). Seed s (a foreground voxel) gets label first_label + s and starts at its
-// own level. Levels are flooded in order; within a level, front by front from the voxels
-// already reached: a voxel goes to the first front that reaches it, and among the labels
-// reaching it in that front to the one whose seed centre (seed_centres[s], sub-voxel) is
-// nearest (then the smallest label). A voxel reached from a higher level waits for its own;
-// one of a lower (or the same) level is flooded in the current one.
+// Marker-based priority flood (the watershed) on the levels of distance2, the squared
+// distance to the background: level = max(distance2) - distance2, 0 flooded first. labels is
+// written whole: 0 on the background (distance 0), a label on every foreground voxel a seed
+// reaches, and -1 - level on the foreground no seed reaches. Seed s (a foreground voxel) gets
+// label first_label + s and starts at its own level. Levels are flooded in order; within a
+// level, front by front from the voxels already reached: a voxel goes to the first front that
+// reaches it, and among the labels reaching it in that front to the one whose seed centre
+// (seed_centres[s], sub-voxel) is nearest (then the smallest label). A voxel reached from a
+// higher level waits for its own; one of a lower (or the same) level is flooded in the current
+// one.
 void flood_markers(std::span<std::int32_t> labels, std::span<const std::uint16_t> distance2, Grid grid,
                    std::span<const std::uint32_t> seeds, std::span<const Centre> seed_centres,
-                   std::int32_t first_label, std::span<const std::size_t> level_count);
+                   std::int32_t first_label);
 
 // The hole fill: the background voxels (map 0) not 6-connected through background to the
 // grid's border, in increasing index order.
 std::vector<std::uint32_t> holes(std::span<const std::uint16_t> map, Grid grid);
 
-// Grey band: each positive label grows `layers` voxels into the background (label 0, where
-// map is 0), one layer at a time from the label surfaces; a voxel reached by two labels in the
-// same layer becomes kContested, given to neither. On entry the only negative word is
-// kContested (left alone).
-void grow_band(std::span<std::int32_t> labels, std::span<const std::uint16_t> map, Grid grid, int layers);
+// Grey band: each positive label grows `layers` voxels into the background (label 0), one
+// layer at a time from the label surfaces; a voxel reached by two labels in the same layer
+// becomes kContested, given to neither. On entry the only negative word is kContested (left
+// alone).
+void grow_band(std::span<std::int32_t> labels, Grid grid, int layers);
 
 }  // namespace vmst::analysis::sweep
