@@ -337,6 +337,65 @@ bool is_window_max(long i, long j, long k, int window, std::array<std::size_t, 3
   return true;
 }
 
+// Calls f(i, j, k, p) for each voxel p of value >= min_value that no voxel within Chebyshev
+// distance `window` exceeds (in increasing i, then j, for each k; slices on all threads): the
+// voxels equal to the maximum of their window, by separable maximum filters along x and y per
+// slice, then along z over a ring of the slices' results. Each filter is a maximum over
+// 2 window + 1 shifted rows, which vectorizes; testing each voxel's window shell by shell had
+// cost 32 ms of 200^3.
+template <class F>
+void for_each_window_max(std::span<const std::uint16_t> map, std::array<std::size_t, 3> dims, int window,
+                         std::uint16_t min_value, F f) {
+  const std::size_t nx = dims[0], ny = dims[1], nz = dims[2], plane = nx * ny, w = std::size_t(window);
+  const std::size_t span = 2 * w + 1;
+  // Beyond the grid reads 0, which exceeds no voxel of value >= min_value >= 1.
+  const std::uint16_t floor_value = std::max<std::uint16_t>(min_value, 1);
+#pragma omp parallel
+  {
+#ifdef _OPENMP
+    const std::size_t t = std::size_t(omp_get_thread_num()), team = std::size_t(omp_get_num_threads());
+#else
+    const std::size_t t = 0, team = 1;
+#endif
+    const std::size_t k0 = nz * t / team, k1 = nz * (t + 1) / team;
+    std::vector<std::uint16_t> ring(span * plane), padded(nx + 2 * w, 0), column(plane), zmax(plane);
+    // The slice's maximum over x, then y, into its ring slot.
+    auto filter_slice = [&](std::size_t k) {
+      const std::uint16_t* in = map.data() + k * plane;
+      for (std::size_t j = 0; j < ny; ++j) {
+        std::copy_n(in + j * nx, nx, padded.begin() + std::ptrdiff_t(w));
+        std::uint16_t* out = column.data() + j * nx;
+        std::copy_n(padded.begin(), nx, out);
+        for (std::size_t o = 1; o < span; ++o)
+          for (std::size_t i = 0; i < nx; ++i) out[i] = std::max(out[i], padded[i + o]);
+      }
+      std::uint16_t* out = ring.data() + (k % span) * plane;
+      for (std::size_t j = 0; j < ny; ++j) {
+        std::uint16_t* row = out + j * nx;
+        const std::size_t lo = j >= w ? j - w : 0, hi = std::min(ny - 1, j + w);
+        std::copy_n(column.data() + lo * nx, nx, row);
+        for (std::size_t b = lo + 1; b <= hi; ++b)
+          for (std::size_t i = 0; i < nx; ++i) row[i] = std::max(row[i], column[b * nx + i]);
+      }
+    };
+    if (k1 > k0) {
+      for (std::size_t k = k0 >= w ? k0 - w : 0; k < std::min(nz, k0 + w); ++k) filter_slice(k);
+      for (std::size_t k = k0; k < k1; ++k) {
+        if (k + w < nz) filter_slice(k + w);
+        const std::size_t lo = k >= w ? k - w : 0, hi = std::min(nz - 1, k + w);
+        std::copy_n(ring.data() + (lo % span) * plane, plane, zmax.begin());
+        for (std::size_t c = lo + 1; c <= hi; ++c) {
+          const std::uint16_t* slot = ring.data() + (c % span) * plane;
+          for (std::size_t q = 0; q < plane; ++q) zmax[q] = std::max(zmax[q], slot[q]);
+        }
+        const std::uint16_t* in = map.data() + k * plane;
+        for (std::size_t q = 0; q < plane; ++q)
+          if (in[q] >= floor_value && in[q] >= zmax[q]) f(q % nx, q / nx, k, k * plane + q);
+      }
+    }
+  }
+}
+
 // Mean of the ideal blurred ball over the ball itself: the noiseless correlation peak.
 double ideal_peak(double radius, double sigma) {
   constexpr int kSteps = 400;
@@ -799,24 +858,13 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     // within the window, so an index tie rule could leave a plateau without a winner: every
     // voxel of a plateau is a candidate, and the rule below keeps one per particle.
     for (auto& slice : per_slice) slice.clear();
-#pragma omp parallel for schedule(dynamic, 1)
-    for (std::size_t k = 0; k < nz; ++k) {
-      for (std::size_t j = 0; j < ny; ++j)
-        for (std::size_t i = 0; i < nx; ++i) {
-          const std::size_t p = volume.index(i, j, k);
-          const std::uint16_t value = map[p];
-          if (value < min_depth2) continue;
-          auto beats = [&](long a, long b, long q) {
-            return map[volume.index(std::size_t(a), std::size_t(b), std::size_t(q))] > value;
-          };
-          if (!is_window_max(long(i), long(j), long(k), window, volume.dims, beats)) continue;
-          const float correlation = c.at(i, j, k);  // (interpolated: only for the few maxima)
-          if (correlation > mt)
-            per_slice[k].push_back({correlation, static_cast<std::uint32_t>(p),
-                                    {std::int32_t(i) * sweep::kSubvoxel, std::int32_t(j) * sweep::kSubvoxel,
-                                     std::int32_t(k) * sweep::kSubvoxel}});
-        }
-    }
+    for_each_window_max(map, volume.dims, window, min_depth2, [&](std::size_t i, std::size_t j, std::size_t k, std::size_t p) {
+      const float correlation = c.at(i, j, k);  // (interpolated: only for the few maxima)
+      if (correlation > mt)
+        per_slice[k].push_back({correlation, static_cast<std::uint32_t>(p),
+                                {std::int32_t(i) * sweep::kSubvoxel, std::int32_t(j) * sweep::kSubvoxel,
+                                 std::int32_t(k) * sweep::kSubvoxel}});
+    });
     for (auto& s : per_slice) candidates.insert(candidates.end(), s.begin(), s.end());
     clock.mark("distance maxima");
   }
@@ -1083,7 +1131,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
           }
           const std::int32_t l = std::abs(raw);
           double w_sum = 0, wi_sum = 0;
-          std::int64_t count = 0, faces = 0;
+          std::int64_t count = 0, pairs = 0;  // binary voxels, and their pairs of face neighbours of label l
           std::size_t first_fore = nx, last_fore = 0;
           std::size_t e = i;
           for (; e < nx && lab[e] == raw; ++e) {
@@ -1094,12 +1142,13 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
             if (!fore[e]) continue;  // band voxels: grey only
             ++count;
             first_fore = std::min(first_fore, e), last_fore = e;
+            // Exposed faces = 6 count - 2 pairs; each pair counted once, from its lower voxel.
             const std::size_t p = row + e;
-            auto exposed = [&](std::size_t q) { return !map[q] || std::abs(labels[q]) != l; };  // fg labels are never kContested
-            faces += (e == 0 || exposed(p - 1)) + (e + 1 == nx || exposed(p + 1)) + (j == 0 || exposed(p - nx)) +
-                     (j + 1 == ny || exposed(p + nx)) + (k == 0 || exposed(p - nx * ny)) +
-                     (k + 1 == nz || exposed(p + nx * ny));
+            auto is_paired = [&](std::size_t q) { return map[q] && std::abs(labels[q]) == l; };  // fg labels are never kContested
+            pairs += (e + 1 < nx && is_paired(p + 1)) + (j + 1 < ny && is_paired(p + nx)) +
+                     (k + 1 < nz && is_paired(p + nx * ny));
           }
+          const std::int64_t faces = 6 * count - 2 * pairs;
           Sums& s = local[std::size_t(l)];
           s.w += w_sum, s.wx += wi_sum, s.wy += w_sum * double(j), s.wz += w_sum * double(k);
           if (count > 0) {
