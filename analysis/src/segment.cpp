@@ -262,32 +262,45 @@ std::pair<double, double> estimate_levels(const float* image, std::array<std::si
                                           const SampleRows& rows) {
   float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
   const auto [nx, ny, nz] = dims;
+  // Sixteen running extremes, one per lane: a single one chained each voxel on the last (GCC
+  // does not vectorize a float min reduction without -ffast-math).
+  constexpr std::size_t kLanes = 16;
 #pragma omp parallel for schedule(static) reduction(min : lo) reduction(max : hi)
   for (std::size_t k = rows.k_begin; k < rows.k_end; ++k)
     for (std::size_t j = 0; j < ny; ++j) {
       const float* row = image + (k * ny + j) * nx;
       rows.for_each_run(k, j, [&](std::size_t first, std::size_t last) {
-        for (std::size_t i = first; i < last; ++i) lo = std::min(lo, row[i]), hi = std::max(hi, row[i]);
+        std::array<float, kLanes> low, high;
+        low.fill(lo), high.fill(hi);
+        std::size_t i = first;
+        for (; i + kLanes <= last; i += kLanes)
+          for (std::size_t a = 0; a < kLanes; ++a) low[a] = std::min(low[a], row[i + a]), high[a] = std::max(high[a], row[i + a]);
+        for (; i < last; ++i) lo = std::min(lo, row[i]), hi = std::max(hi, row[i]);
+        for (std::size_t a = 0; a < kLanes; ++a) lo = std::min(lo, low[a]), hi = std::max(hi, high[a]);
       });
     }
   if (!(lo < hi)) throw std::invalid_argument("segment: the sample region holds no contrast");
   constexpr int kBins = 1024;
   std::vector<double> hist(kBins, 0.0);
   const double scale = (kBins - 1) / std::max(1e-30, double(hi - lo));
-  // Counts, so the sum over threads is exact in any order.
+  // Counts, so the sum over threads is exact in any order. Neighbouring voxels of the smooth
+  // image fall in the same bin, so the voxels count in four tallies in turn: with one, each
+  // increment waited on the last.
 #pragma omp parallel
   {
-    std::vector<double> own(kBins, 0.0);
+    std::vector<std::uint32_t> own(4 * kBins, 0);
 #pragma omp for schedule(static) nowait
     for (std::size_t k = rows.k_begin; k < rows.k_end; ++k)
       for (std::size_t j = 0; j < ny; ++j) {
         const float* row = image + (k * ny + j) * nx;
         rows.for_each_run(k, j, [&](std::size_t first, std::size_t last) {
-          for (std::size_t i = first; i < last; ++i) own[static_cast<int>((row[i] - lo) * scale)] += 1.0;
+          for (std::size_t i = first; i < last; ++i)
+            ++own[(i & 3) * kBins + std::size_t(static_cast<int>((row[i] - lo) * scale))];
         });
       }
 #pragma omp critical
-    for (int b = 0; b < kBins; ++b) hist[b] += own[b];
+    for (int b = 0; b < kBins; ++b)
+      for (int tally = 0; tally < 4; ++tally) hist[b] += own[std::size_t(tally * kBins + b)];
   }
   double total = 0, sum_all = 0;
   for (int b = 0; b < kBins; ++b) total += hist[b], sum_all += b * hist[b];
