@@ -631,20 +631,24 @@ void distance_pass(const std::uint16_t* in, std::uint16_t* out, std::size_t out_
 // (per xz block of one row index j), each on a contiguous copy.
 void distance_transform(std::span<std::uint16_t> map, std::array<std::size_t, 3> dims) {
   const auto [nx, ny, nz] = dims;
-  // x: 1D distance by two scans.
+  // x: 1D distance run by run, to the nearer end of the voxel's foreground run (a voxel at the
+  // row's end is one from the outside). Two scans, each counting on from the last voxel, had
+  // chained every voxel on the one before.
 #pragma omp parallel for schedule(static)
   for (std::size_t line = 0; line < ny * nz; ++line) {
     std::uint16_t* row = map.data() + line * nx;
-    std::uint32_t d = 0;
-    for (std::size_t i = 0; i < nx; ++i) {
-      d = row[i] ? d + 1 : 0;
-      row[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(d, 255));
-    }
-    d = 0;
-    for (std::size_t i = nx; i-- > 0;) {
-      d = row[i] ? d + 1 : 0;
-      const std::uint32_t m = std::min<std::uint32_t>(row[i], d);
-      row[i] = static_cast<std::uint16_t>(std::min<std::uint32_t>(m * m, kMaxDistance2));
+    for (std::size_t i = 0; i < nx;) {
+      if (!row[i]) {
+        ++i;
+        continue;
+      }
+      const std::size_t first = i;
+      while (i < nx && row[i]) ++i;
+      const std::uint32_t begin = std::uint32_t(first), end = std::uint32_t(i);
+      for (std::uint32_t q = begin; q < end; ++q) {
+        const std::uint32_t d = std::min<std::uint32_t>(std::min(q - begin + 1, end - q), 255);
+        row[q] = static_cast<std::uint16_t>(std::min<std::uint32_t>(d * d, kMaxDistance2));
+      }
     }
   }
 #pragma omp parallel
