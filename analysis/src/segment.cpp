@@ -350,62 +350,67 @@ bool is_window_max(long i, long j, long k, int window, std::array<std::size_t, 3
   return true;
 }
 
-// Calls f(i, j, k, p) for each voxel p of value >= min_value that no voxel within Chebyshev
-// distance `window` exceeds (in increasing i, then j, for each k; slices on all threads): the
-// voxels equal to the maximum of their window, by separable maximum filters along x and y per
-// slice, then along z over a ring of the slices' results. Each filter is a maximum over
-// 2 window + 1 shifted rows, which vectorizes; testing each voxel's window shell by shell had
-// cost 32 ms of 200^3.
-template <class F>
-void for_each_window_max(std::span<const std::uint16_t> map, std::array<std::size_t, 3> dims, int window,
-                         std::uint16_t min_value, F f) {
-  const std::size_t nx = dims[0], ny = dims[1], nz = dims[2], plane = nx * ny, w = std::size_t(window);
-  const std::size_t span = 2 * w + 1;
-  // Beyond the grid reads 0, which exceeds no voxel of value >= min_value >= 1.
-  const std::uint16_t floor_value = std::max<std::uint16_t>(min_value, 1);
+// The maxima of a grid (values at (k * plane + j * row + i) of `data`, the logical size
+// `dims`) over windows of Chebyshev radius `window`: f(i, j, k, value) for each voxel with
+// is_deep(value) that no voxel of its window beats, in increasing i, then j, for each k (slices
+// on all threads). A voxel beats one of the same value too if `ties_to_lower_index` and it
+// comes first in the grid, so one voxel of a plateau wins; otherwise every voxel of a top
+// plateau is a maximum. Only a voxel its six face neighbours do not beat can be one: those are
+// found a row at a time by compares that vectorize (a few per particle, at its top), and only
+// they are tested shell by shell. Testing every voxel's first shell had cost 32 ms of the
+// distance map of 200^3 and 12 of the binned correlation.
+template <class T, class Deep, class F>
+void for_each_window_max(const T* data, std::array<std::size_t, 3> dims, std::size_t row, std::size_t plane,
+                         int window, bool ties_to_lower_index, Deep is_deep, F f) {
+  const std::size_t nx = dims[0], ny = dims[1], nz = dims[2];
+  const std::vector<T> outside(nx, std::numeric_limits<T>::lowest());  // beyond the grid: beats nothing deep
 #pragma omp parallel
   {
-#ifdef _OPENMP
-    const std::size_t t = std::size_t(omp_get_thread_num()), team = std::size_t(omp_get_num_threads());
-#else
-    const std::size_t t = 0, team = 1;
-#endif
-    const std::size_t k0 = nz * t / team, k1 = nz * (t + 1) / team;
-    std::vector<std::uint16_t> ring(span * plane), padded(nx + 2 * w, 0), column(plane), zmax(plane);
-    // The slice's maximum over x, then y, into its ring slot.
-    auto filter_slice = [&](std::size_t k) {
-      const std::uint16_t* in = map.data() + k * plane;
+    std::vector<std::uint8_t> is_face_max(nx + 8, 0);  // (8 more: the scan reads 8 at a time)
+#pragma omp for schedule(static)
+    for (std::size_t k = 0; k < nz; ++k)
       for (std::size_t j = 0; j < ny; ++j) {
-        std::copy_n(in + j * nx, nx, padded.begin() + std::ptrdiff_t(w));
-        std::uint16_t* out = column.data() + j * nx;
-        std::copy_n(padded.begin(), nx, out);
-        for (std::size_t o = 1; o < span; ++o)
-          for (std::size_t i = 0; i < nx; ++i) out[i] = std::max(out[i], padded[i + o]);
-      }
-      std::uint16_t* out = ring.data() + (k % span) * plane;
-      for (std::size_t j = 0; j < ny; ++j) {
-        std::uint16_t* row = out + j * nx;
-        const std::size_t lo = j >= w ? j - w : 0, hi = std::min(ny - 1, j + w);
-        std::copy_n(column.data() + lo * nx, nx, row);
-        for (std::size_t b = lo + 1; b <= hi; ++b)
-          for (std::size_t i = 0; i < nx; ++i) row[i] = std::max(row[i], column[b * nx + i]);
-      }
-    };
-    if (k1 > k0) {
-      for (std::size_t k = k0 >= w ? k0 - w : 0; k < std::min(nz, k0 + w); ++k) filter_slice(k);
-      for (std::size_t k = k0; k < k1; ++k) {
-        if (k + w < nz) filter_slice(k + w);
-        const std::size_t lo = k >= w ? k - w : 0, hi = std::min(nz - 1, k + w);
-        std::copy_n(ring.data() + (lo % span) * plane, plane, zmax.begin());
-        for (std::size_t c = lo + 1; c <= hi; ++c) {
-          const std::uint16_t* slot = ring.data() + (c % span) * plane;
-          for (std::size_t q = 0; q < plane; ++q) zmax[q] = std::max(zmax[q], slot[q]);
+        const T* line = data + k * plane + j * row;
+        const T* up = j > 0 ? line - row : outside.data();
+        const T* down = j + 1 < ny ? line + row : outside.data();
+        const T* below = k > 0 ? line - plane : outside.data();
+        const T* above = k + 1 < nz ? line + plane : outside.data();
+        const T none = std::numeric_limits<T>::lowest();
+        // Neighbours before the voxel in the grid (left, up, below) beat it at equal value too
+        // with the tie rule; the ones after it only when greater.
+        auto test = [&](std::size_t i, T left, T right) __attribute__((always_inline)) {
+          const T v = line[i];
+          const bool before_ok = ties_to_lower_index ? (v > left) & (v > up[i]) & (v > below[i])
+                                                     : (v >= left) & (v >= up[i]) & (v >= below[i]);
+          is_face_max[i] = is_deep(v) & before_ok & (v >= right) & (v >= down[i]) & (v >= above[i]);
+        };
+        if (nx == 1) {
+          test(0, none, none);
+        } else {
+          test(0, none, line[1]);
+          for (std::size_t i = 1; i + 1 < nx; ++i) test(i, line[i - 1], line[i + 1]);
+          test(nx - 1, line[nx - 2], none);
         }
-        const std::uint16_t* in = map.data() + k * plane;
-        for (std::size_t q = 0; q < plane; ++q)
-          if (in[q] >= floor_value && in[q] >= zmax[q]) f(q % nx, q / nx, k, k * plane + q);
+        for (std::size_t i = 0; i < nx;) {
+          std::uint64_t eight;
+          std::memcpy(&eight, is_face_max.data() + i, 8);
+          if (!eight) {
+            i += 8;
+            continue;
+          }
+          for (const std::size_t stop = std::min(nx, i + 8); i < stop; ++i) {
+            if (!is_face_max[i]) continue;
+            const T value = line[i];
+            const std::size_t own = (k * ny + j) * nx + i;
+            auto beats = [&](long a, long b, long c) {
+              const T w = data[std::size_t(c) * plane + std::size_t(b) * row + std::size_t(a)];
+              return w > value ||
+                     (ties_to_lower_index && w == value && (std::size_t(c) * ny + std::size_t(b)) * nx + std::size_t(a) < own);
+            };
+            if (is_window_max(long(i), long(j), long(k), window, dims, beats)) f(i, j, k, value);
+          }
+        }
       }
-    }
   }
 }
 
@@ -843,22 +848,13 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
       return volume.index(at[0], at[1], at[2]);
     };
     std::vector<std::vector<Candidate>> per_slice(std::max(nz, bz));
-#pragma omp parallel for schedule(dynamic, 1)
-    for (std::size_t k = 0; k < bz; ++k)
-      for (std::size_t j = 0; j < by; ++j)
-        for (std::size_t i = 0; i < bx; ++i) {
-          const float value = c.binned(i, j, k);
-          if (value <= mt) continue;
-          const std::size_t own = (k * by + j) * bx + i;
-          auto beats = [&](long a, long b, long q) {
-            const float w = c.binned(std::size_t(a), std::size_t(b), std::size_t(q));
-            return w > value || (w == value && (std::size_t(q) * by + std::size_t(b)) * bx + std::size_t(a) < own);
-          };
-          if (!is_window_max(long(i), long(j), long(k), binned_window, {bx, by, bz}, beats)) continue;
+    for_each_window_max(
+        c.data, {bx, by, bz}, c.row, c.row * c.nyp, binned_window, true, [&](float value) { return value > mt; },
+        [&](std::size_t i, std::size_t j, std::size_t k, float value) {
           sweep::Centre centre;
           const std::size_t p = refine(i, j, k, centre);
           if (map[p] != 0) per_slice[k].push_back({value, static_cast<std::uint32_t>(p), centre});
-        }
+        });
     for (auto& s : per_slice) candidates.insert(candidates.end(), s.begin(), s.end());
     clock.mark("correlation maxima");
 
@@ -875,13 +871,15 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
     // within the window, so an index tie rule could leave a plateau without a winner: every
     // voxel of a plateau is a candidate, and the rule below keeps one per particle.
     for (auto& slice : per_slice) slice.clear();
-    for_each_window_max(map, volume.dims, window, min_depth2, [&](std::size_t i, std::size_t j, std::size_t k, std::size_t p) {
-      const float correlation = c.at(i, j, k);  // (interpolated: only for the few maxima)
-      if (correlation > mt)
-        per_slice[k].push_back({correlation, static_cast<std::uint32_t>(p),
-                                {std::int32_t(i) * sweep::kSubvoxel, std::int32_t(j) * sweep::kSubvoxel,
-                                 std::int32_t(k) * sweep::kSubvoxel}});
-    });
+    for_each_window_max(
+        map.data(), volume.dims, nx, nx * ny, window, false, [&](std::uint16_t value) { return value >= min_depth2; },
+        [&](std::size_t i, std::size_t j, std::size_t k, std::uint16_t) {
+          const float correlation = c.at(i, j, k);  // (interpolated: only for the few maxima)
+          if (correlation > mt)
+            per_slice[k].push_back({correlation, static_cast<std::uint32_t>(volume.index(i, j, k)),
+                                    {std::int32_t(i) * sweep::kSubvoxel, std::int32_t(j) * sweep::kSubvoxel,
+                                     std::int32_t(k) * sweep::kSubvoxel}});
+        });
     for (auto& s : per_slice) candidates.insert(candidates.end(), s.begin(), s.end());
     clock.mark("distance maxima");
   }
