@@ -637,24 +637,24 @@ void distance_pass(const std::uint16_t* in, std::uint16_t* out, std::size_t out_
 void distance_transform(std::span<std::uint16_t> map, std::array<std::size_t, 3> dims) {
   const auto [nx, ny, nz] = dims;
   // x: 1D distance run by run, to the nearer end of the voxel's foreground run (a voxel at the
-  // row's end is one from the outside). Two scans, each counting on from the last voxel, had
-  // chained every voxel on the one before.
+  // row's end is one from the outside); the runs lie between the background's. Two scans, each
+  // counting on from the last voxel, had chained every voxel on the one before.
 #pragma omp parallel for schedule(static)
   for (std::size_t line = 0; line < ny * nz; ++line) {
     std::uint16_t* row = map.data() + line * nx;
-    for (std::size_t i = 0; i < nx;) {
-      if (!row[i]) {
-        ++i;
-        continue;
-      }
-      const std::size_t first = i;
-      while (i < nx && row[i]) ++i;
-      const std::uint32_t begin = std::uint32_t(first), end = std::uint32_t(i);
+    auto fill_run = [&](std::size_t first, std::size_t last) {
+      const std::uint32_t begin = std::uint32_t(first), end = std::uint32_t(last);
       for (std::uint32_t q = begin; q < end; ++q) {
         const std::uint32_t d = std::min<std::uint32_t>(std::min(q - begin + 1, end - q), 255);
         row[q] = static_cast<std::uint16_t>(std::min<std::uint32_t>(d * d, kMaxDistance2));
       }
-    }
+    };
+    std::size_t foreground_from = 0;
+    sweep::for_each_zero_run(row, nx, [&](std::size_t first, std::size_t last) {
+      fill_run(foreground_from, first);
+      foreground_from = last;
+    });
+    fill_run(foreground_from, nx);
   }
 #pragma omp parallel
   {

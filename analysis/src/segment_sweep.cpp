@@ -13,9 +13,6 @@
 #ifdef __linux__
 #include <sys/mman.h>
 #endif
-#ifdef __SSE2__
-#include <emmintrin.h>
-#endif
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -371,16 +368,8 @@ std::vector<std::uint32_t> holes(std::span<const std::uint16_t> map, Grid grid) 
   };
   std::vector<std::size_t> row_start(rows + 1, 0);
   auto for_each_run = [&](std::size_t row, auto&& f) {
-    const std::uint16_t* line = map.data() + row * nx;
-    for (std::uint32_t i = 0; i < nx;) {
-      if (line[i]) {
-        ++i;
-        continue;
-      }
-      const std::uint32_t first = i;
-      while (i < nx && !line[i]) ++i;
-      f(Run{first, i});
-    }
+    for_each_zero_run(map.data() + row * nx, nx,
+                      [&](std::size_t first, std::size_t last) { f(Run{std::uint32_t(first), std::uint32_t(last)}); });
   };
 #pragma omp parallel for schedule(static)
   for (std::size_t row = 0; row < rows; ++row) {

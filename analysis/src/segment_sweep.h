@@ -8,6 +8,7 @@
 // 2 and 3 threads).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -16,6 +17,10 @@
 #include <memory>
 #include <span>
 #include <vector>
+
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 namespace vmst::analysis::sweep {
 
@@ -52,6 +57,46 @@ std::unique_ptr<void, BlockFree> huge_block(std::size_t bytes);
 void flood_markers(std::span<std::int32_t> labels, std::span<const std::uint16_t> distance2, Grid grid,
                    std::span<const std::uint32_t> seeds, std::span<const Centre> seed_centres,
                    std::int32_t first_label);
+
+// Bit b of the result: whether line[b] == 0, for the min(count, 64) voxels from line.
+inline std::uint64_t zero_mask(const std::uint16_t* line, std::size_t count) {
+  std::uint64_t mask = 0;
+  std::size_t b = 0;
+#ifdef __SSE2__
+  const __m128i zero = _mm_setzero_si128();
+  for (; b + 16 <= count && b < 64; b += 16) {
+    const __m128i lo = _mm_cmpeq_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(line + b)), zero);
+    const __m128i hi = _mm_cmpeq_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(line + b + 8)), zero);
+    mask |= std::uint64_t(std::uint32_t(_mm_movemask_epi8(_mm_packs_epi16(lo, hi)))) << b;
+  }
+#endif
+  for (; b < count && b < 64; ++b) mask |= std::uint64_t(line[b] == 0) << b;
+  return mask;
+}
+
+// f(first, last) for each run [first, last) of zeros of line[0, n), in order: from the bit
+// masks of 64 voxels at a time, so a run costs two bit scans instead of a branch per voxel.
+template <class F>
+inline void for_each_zero_run(const std::uint16_t* line, std::size_t n, F&& f) {
+  std::size_t first = 0;
+  bool in_run = false;
+  for (std::size_t c = 0; c < n; c += 64) {
+    const std::size_t count = std::min<std::size_t>(64, n - c);
+    const std::uint64_t valid = count == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << count) - 1;
+    const std::uint64_t zeros = zero_mask(line + c, count);
+    std::size_t b = 0;
+    while (b < count) {
+      // The next change: the first nonzero (inside a run) or the first zero (outside) from b.
+      const std::uint64_t wanted = (in_run ? ~zeros & valid : zeros) >> b;
+      if (!wanted) break;
+      b += std::size_t(__builtin_ctzll(wanted));
+      if (in_run) f(first, c + b);
+      else first = c + b;
+      in_run = !in_run;
+    }
+  }
+  if (in_run) f(first, n);
+}
 
 // The hole fill: the background voxels (map 0) not 6-connected through background to the
 // grid's border, in increasing index order.
