@@ -84,8 +84,12 @@ inline void for_each_face_neighbour(std::uint32_t p, const Grid& g, F&& visit) {
 // return together. The fronts' barriers are std::barrier's, which sleep: OpenMP's spin for
 // milliseconds first, and on the shared machine a waiting thread spun away as much CPU as the
 // flood's work (one barrier per front, hundreds per volume).
+// (Each thread's list on a cache line of its own: the threads append at every claim, and two
+// lists' ends on one line made each append wait for the other thread's; two threads flooded
+// no faster than one.)
+struct alignas(64) ThreadList : std::vector<std::uint32_t> {};
 struct Front {
-  std::vector<std::vector<std::uint32_t>> lists;
+  std::vector<ThreadList> lists;
   explicit Front(int threads) : lists(static_cast<std::size_t>(threads)) {}
   // Shared total, read by all threads between two barriers.
   std::size_t size() const {
@@ -238,7 +242,6 @@ void flood_markers(std::span<std::int32_t> labels, std::span<const std::uint16_t
   // level keeps its label and is found in that level's list. (The visits are inlined by force
   // here and in grow_band: GCC called each neighbour's visit as a function, five registers saved
   // and restored per neighbour, and the flood took a quarter longer.)
-  std::vector<std::vector<std::uint32_t>> claimed(static_cast<std::size_t>(threads));
   auto flood_from = [&](std::uint32_t p, std::size_t level, std::vector<std::uint32_t>& mine,
                         std::vector<std::uint32_t>& next) __attribute__((always_inline)) {
     const std::int32_t claim = kClaimBase + labels[p];  // p's label is final
@@ -273,7 +276,7 @@ void flood_markers(std::span<std::int32_t> labels, std::span<const std::uint16_t
     const std::size_t t = std::size_t(thread_id()), team = team_now();
 #pragma omp single
     sync.emplace(static_cast<std::ptrdiff_t>(team));
-    std::vector<std::uint32_t>& mine = claimed[t];
+    std::vector<std::uint32_t> mine;  // this front's claims of this thread
     std::vector<std::uint32_t> current, following;  // a level's small fronts, on thread 0 (kept across levels)
     // This thread's block of voxels: its words set, counted once, sorted out for each window.
     // A foreground voxel not yet reached holds -1 - level, the background 0.
@@ -303,10 +306,12 @@ void flood_markers(std::span<std::int32_t> labels, std::span<const std::uint16_t
       if (low <= high)
         scatter_values(distance2.data(), block_begin, block_end, std::uint16_t(low), std::uint16_t(high),
                        next_entry.data(), by_level.data());
+      bool is_sorted_out = false;  // all threads' lists of the window written
       for (std::size_t level = first_level; level < end_level; ++level) {
         if (level_count[level] == 0) continue;  // (the same for all threads)
-        sync->arrive_and_wait();
-        // (Every thread has read the last front's size before any front list changes.)
+        if (!is_sorted_out) sync->arrive_and_wait(), is_sorted_out = true;
+        // (A level ends on a barrier after its last settle, and no front list changes before
+        // the next barrier, so the next level needs none of its own.)
         // First front: the level's labelled voxels, this thread's share of its list. (A voxel
         // claimed meanwhile holds a claim word, not a label: it is in the next front.)
         {
