@@ -1129,6 +1129,19 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
 #pragma omp parallel
   {
     std::vector<Sums> local(nl);
+    // Exposed faces = 6 count - 2 pairs, each pair of binary face neighbours of one label
+    // counted once, from its lower voxel. The pairs of each voxel of a row first, from the
+    // binary's labels (0 off it) of the row, the next row and the next slice: compares that
+    // vectorize, where testing each neighbour in the runs below branched on every one.
+    std::vector<std::uint32_t> key_here(nx), key_down(nx), key_above(nx);
+    std::vector<std::uint8_t> pairs_of(nx);
+    auto binary_labels = [&](std::size_t row, std::vector<std::uint32_t>& key) {
+      for (std::size_t i = 0; i < nx; ++i) {
+        const std::int32_t l = labels[row + i];  // (never kContested on the binary)
+        const std::uint32_t magnitude = l < 0 ? 0u - std::uint32_t(l) : std::uint32_t(l);
+        key[i] = map[row + i] ? magnitude : 0u;
+      }
+    };
     // Row by row, in runs of one label word: the sums of a run are added to its label once.
 #pragma omp for schedule(static) nowait
     for (std::size_t k = 0; k < nz; ++k)
@@ -1138,6 +1151,15 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
         const float* grey = volume.data.data() + row;
         const std::uint16_t* fore = map.data() + row;
         const double base = bg + face_background[k];
+        binary_labels(row, key_here);
+        if (j + 1 < ny) binary_labels(row + nx, key_down);
+        else std::fill(key_down.begin(), key_down.end(), 0u);
+        if (k + 1 < nz) binary_labels(row + nx * ny, key_above);
+        else std::fill(key_above.begin(), key_above.end(), 0u);
+        for (std::size_t i = 0; i + 1 < nx; ++i)
+          pairs_of[i] = std::uint8_t((key_here[i] == key_here[i + 1]) + (key_here[i] == key_down[i]) +
+                                     (key_here[i] == key_above[i]));
+        pairs_of[nx - 1] = std::uint8_t((key_here[nx - 1] == key_down[nx - 1]) + (key_here[nx - 1] == key_above[nx - 1]));
         for (std::size_t i = 0; i < nx;) {
           const std::int32_t raw = lab[i];
           if (!raw || raw == kContested) {
@@ -1146,7 +1168,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
           }
           const std::int32_t l = std::abs(raw);
           double w_sum = 0, wi_sum = 0;
-          std::int64_t count = 0, pairs = 0;  // binary voxels, and their pairs of face neighbours of label l
+          std::int64_t count = 0, pairs = 0;  // binary voxels, and their pairs
           std::size_t first_fore = nx, last_fore = 0;
           std::size_t e = i;
           for (; e < nx && lab[e] == raw; ++e) {
@@ -1157,11 +1179,7 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
             if (!fore[e]) continue;  // band voxels: grey only
             ++count;
             first_fore = std::min(first_fore, e), last_fore = e;
-            // Exposed faces = 6 count - 2 pairs; each pair counted once, from its lower voxel.
-            const std::size_t p = row + e;
-            auto is_paired = [&](std::size_t q) { return map[q] && std::abs(labels[q]) == l; };  // fg labels are never kContested
-            pairs += (e + 1 < nx && is_paired(p + 1)) + (j + 1 < ny && is_paired(p + nx)) +
-                     (k + 1 < nz && is_paired(p + nx * ny));
+            pairs += pairs_of[e];
           }
           const std::int64_t faces = 6 * count - 2 * pairs;
           Sums& s = local[std::size_t(l)];
