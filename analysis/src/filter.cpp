@@ -5,34 +5,15 @@
 #include <span>
 #include <vector>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace vmst::analysis {
 
 void gaussian_blur(Volume& volume, double sigma_voxels) {
   gaussian_blur(std::span<float>(volume.data), volume.dims, sigma_voxels);
 }
-
-namespace {
-
-// Blur across rows: `in` holds n rows of nx values, one step apart along the blurred axis;
-// row r of the result goes to out + r * out_stride. Whole rows are weighted and summed, so the
-// inner loop runs along x, contiguous and vectorized (line by line along a strided axis, each
-// voxel was a cache miss).
-void blur_rows(const float* in, float* out, std::size_t out_stride, std::size_t n, std::size_t nx,
-               std::span<const float> kernel, float* acc) {
-  const long radius = long(kernel.size() / 2);
-  for (std::size_t r = 0; r < n; ++r) {
-    std::fill(acc, acc + nx, 0.0f);
-    for (long u = -radius; u <= radius; ++u) {
-      const long s = std::clamp(long(r) + u, 0L, long(n) - 1);  // edges replicated
-      const float w = kernel[std::size_t(u + radius)];
-      const float* row = in + std::size_t(s) * nx;
-      for (std::size_t i = 0; i < nx; ++i) acc[i] += w * row[i];
-    }
-    std::copy(acc, acc + nx, out + r * out_stride);
-  }
-}
-
-}  // namespace
 
 void gaussian_blur(std::span<float> voxels, std::array<std::size_t, 3> dims, double sigma_voxels) {
   if (!(sigma_voxels > 0.0)) return;
@@ -44,40 +25,74 @@ void gaussian_blur(std::span<float> voxels, std::array<std::size_t, 3> dims, dou
   for (float& w : kernel) w = static_cast<float>(w / sum);
 
   const auto [nx, ny, nz] = dims;
+  if (nx == 0 || ny == 0 || nz == 0) return;
+  const std::size_t plane = nx * ny, r = std::size_t(radius), taps = kernel.size();
   float* data = voxels.data();
+  // One pass through memory: each slice blurred along x and y into a ring of the 2 r + 1
+  // slices the z blur of a slice needs, the z blur written back in place. Three passes over
+  // the volume, the z pass on gathered rows, had cost 23-26 ms of 200^3, most of it memory.
+  // Each thread blurs a slab of slices; the r slices beyond each end of its slab, which other
+  // threads overwrite, it blurs first, before any thread writes (a barrier between).
 #pragma omp parallel
   {
-    std::vector<float> block(std::max(ny, nz) * nx), acc(nx);
-    // x: each row on a padded copy, tap by tap over the whole row (vectorized along x).
-    std::vector<float> line(nx + 2 * radius);
-#pragma omp for schedule(static)
-    for (std::size_t l = 0; l < ny * nz; ++l) {
-      float* row = data + l * nx;
-      std::copy(row, row + nx, line.begin() + radius);
-      for (int t = 0; t < radius; ++t) {
-        line[t] = line[radius];
-        line[nx + radius + t] = line[nx + radius - 1];
+#ifdef _OPENMP
+    const std::size_t t = std::size_t(omp_get_thread_num()), team = std::size_t(omp_get_num_threads());
+#else
+    const std::size_t t = 0, team = 1;
+#endif
+    const std::size_t k0 = nz * t / team, k1 = nz * (t + 1) / team;
+    std::vector<float> line(nx + 2 * r), along_x(plane), ring(taps * plane), beyond(2 * r * plane);
+    // Slice k blurred along x (each row on a padded copy, tap by tap over the whole row), then
+    // along y (whole rows weighted and summed), edges replicated; into dst.
+    auto blur_xy = [&](std::size_t k, float* dst) {
+      const float* in = data + k * plane;
+      for (std::size_t j = 0; j < ny; ++j) {
+        const float* row = in + j * nx;
+        std::copy(row, row + nx, line.begin() + std::ptrdiff_t(r));
+        std::fill(line.begin(), line.begin() + std::ptrdiff_t(r), row[0]);
+        std::fill(line.end() - std::ptrdiff_t(r), line.end(), row[nx - 1]);
+        float* acc = along_x.data() + j * nx;
+        std::fill(acc, acc + nx, 0.0f);
+        for (std::size_t u = 0; u < taps; ++u) {
+          const float w = kernel[u], *src = line.data() + u;
+          for (std::size_t i = 0; i < nx; ++i) acc[i] += w * src[i];
+        }
       }
-      std::fill(acc.begin(), acc.end(), 0.0f);
-      for (int u = 0; u <= 2 * radius; ++u) {
-        const float w = kernel[u], *src = line.data() + u;
-        for (std::size_t t = 0; t < nx; ++t) acc[t] += w * src[t];
+      for (std::size_t j = 0; j < ny; ++j) {
+        float* acc = dst + j * nx;
+        std::fill(acc, acc + nx, 0.0f);
+        for (std::size_t u = 0; u < taps; ++u) {
+          const std::size_t s = std::size_t(std::clamp(long(j) + long(u) - long(r), 0L, long(ny) - 1));
+          const float w = kernel[u], *src = along_x.data() + s * nx;
+          for (std::size_t i = 0; i < nx; ++i) acc[i] += w * src[i];
+        }
       }
-      std::copy(acc.begin(), acc.end(), row);
+    };
+    // Where slice k (clamped into the volume) blurred along x and y is: the ring for the
+    // slab's own slices, `beyond` for the r below it and the r above it.
+    auto blurred = [&](long k) -> const float* {
+      const std::size_t c = std::size_t(std::clamp(k, 0L, long(nz) - 1));
+      if (c >= k0 && c < k1) return ring.data() + (c % taps) * plane;
+      return beyond.data() + (c < k0 ? k0 - 1 - c : r + c - k1) * plane;
+    };
+    if (k1 > k0) {
+      for (std::size_t c = k0 > r ? k0 - r : 0; c < k0; ++c) blur_xy(c, beyond.data() + (k0 - 1 - c) * plane);
+      for (std::size_t c = k1; c < std::min(nz, k1 + r); ++c) blur_xy(c, beyond.data() + (r + c - k1) * plane);
     }
-    // y: a slice's rows, on a copy of the slice.
-#pragma omp for schedule(static)
-    for (std::size_t k = 0; k < nz; ++k) {
-      float* slice = data + k * nx * ny;
-      std::copy(slice, slice + nx * ny, block.begin());
-      blur_rows(block.data(), slice, nx, ny, nx, kernel, acc.data());
-    }
-    // z: the rows of index j of every slice, gathered.
-#pragma omp for schedule(static)
-    for (std::size_t j = 0; j < ny; ++j) {
-      for (std::size_t k = 0; k < nz; ++k)
-        std::copy_n(data + (k * ny + j) * nx, nx, block.begin() + std::ptrdiff_t(k * nx));
-      blur_rows(block.data(), data + j * nx, nx * ny, nz, nx, kernel, acc.data());
+#pragma omp barrier
+    constexpr std::size_t kChunk = 4096;  // of a slice's output, kept in L1 over the taps
+    for (std::size_t c = k0; c < std::min(k1, k0 + r); ++c) blur_xy(c, ring.data() + (c % taps) * plane);
+    for (std::size_t k = k0; k < k1; ++k) {
+      if (k + r < k1) blur_xy(k + r, ring.data() + ((k + r) % taps) * plane);  // (slice k - r - 1's slot)
+      float* out = data + k * plane;
+      for (std::size_t q0 = 0; q0 < plane; q0 += kChunk) {
+        const std::size_t q1 = std::min(plane, q0 + kChunk);
+        std::fill(out + q0, out + q1, 0.0f);
+        for (std::size_t u = 0; u < taps; ++u) {
+          const float w = kernel[u], *src = blurred(long(k) + long(u) - long(r));
+          for (std::size_t q = q0; q < q1; ++q) out[q] += w * src[q];
+        }
+      }
     }
   }
 }

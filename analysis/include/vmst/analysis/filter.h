@@ -10,7 +10,7 @@
 namespace vmst::analysis {
 
 // Separable Gaussian blur in place, standard deviation in voxels, edges replicated.
-// Needs one slice of scratch per thread; no volume-sized temporary.
+// Needs 4 r + 2 slices of scratch per thread (r = ceil(3.5 sigma)); no volume-sized temporary.
 void gaussian_blur(Volume& volume, double sigma_voxels);
 // The same on bare voxels (x fastest, nx * ny * nz of them), e.g. a scratch buffer.
 void gaussian_blur(std::span<float> voxels, std::array<std::size_t, 3> dims, double sigma_voxels);
