@@ -1151,7 +1151,8 @@ Segmentation segment(const Volume& volume, const SegmentParams& params) {
         const float* grey = volume.data.data() + row;
         const std::uint16_t* fore = map.data() + row;
         const double base = bg + face_background[k];
-        binary_labels(row, key_here);
+        if (j == 0) binary_labels(row, key_here);
+        else std::swap(key_here, key_down);  // the last row's next row
         if (j + 1 < ny) binary_labels(row + nx, key_down);
         else std::fill(key_down.begin(), key_down.end(), 0u);
         if (k + 1 < nz) binary_labels(row + nx * ny, key_above);

@@ -123,30 +123,6 @@ void count_values(const std::uint16_t* d, std::size_t begin, std::size_t end, st
   for (std::size_t v = 1; v < m; ++v) count[v] += std::size_t(tally[v]) + tally[m + v] + tally[2 * m + v] + tally[3 * m + v];
 }
 
-// The bits of the 64 voxels from d whose d - lo <= span (wrapping: lo <= d <= lo + span).
-inline std::uint64_t in_range_mask(const std::uint16_t* d, std::uint16_t lo, std::uint16_t span) {
-#ifdef __SSE2__
-  // Unsigned 16-bit compare by saturating subtraction (SSE2 has none): x <= span iff x -sat span
-  // is 0. GCC built this mask a voxel at a time, 7 instructions each.
-  const __m128i low = _mm_set1_epi16(std::int16_t(lo)), top = _mm_set1_epi16(std::int16_t(span));
-  const __m128i zero = _mm_setzero_si128();
-  std::uint64_t mask = 0;
-  for (unsigned b = 0; b < 64; b += 16) {
-    auto in_range = [&](unsigned o) {
-      const __m128i x = _mm_sub_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(d + b + o)), low);
-      return _mm_cmpeq_epi16(_mm_subs_epu16(x, top), zero);
-    };
-    const std::uint32_t bits = std::uint32_t(_mm_movemask_epi8(_mm_packs_epi16(in_range(0), in_range(8))));
-    mask |= std::uint64_t(bits) << b;
-  }
-  return mask;
-#else
-  std::uint64_t mask = 0;
-  for (unsigned b = 0; b < 64; ++b) mask |= std::uint64_t(std::uint16_t(d[b] - lo) <= span) << b;
-  return mask;
-#endif
-}
-
 // Writes each p in [begin, end) with lo <= d[p] <= hi, in index order, to out[next[d[p] - lo]++]:
 // 64 voxels at a time, a mask of the ones in range and then its set bits, where a branch per
 // voxel mispredicted at every shell a row crosses.
@@ -156,7 +132,7 @@ void scatter_values(const std::uint16_t* d, std::size_t begin, std::size_t end, 
   auto put = [&](std::size_t p) { out[next[d[p] - lo]++] = std::uint32_t(p); };
   std::size_t p = begin;
   for (; p + 64 <= end; p += 64)
-    for (std::uint64_t bits = in_range_mask(d + p, lo, span); bits; bits &= bits - 1)
+    for (std::uint64_t bits = in_range_mask(d + p, 64, lo, span); bits; bits &= bits - 1)
       put(p + unsigned(__builtin_ctzll(bits)));
   for (; p < end; ++p)
     if (std::uint16_t(d[p] - lo) <= span) put(p);

@@ -58,19 +58,23 @@ void flood_markers(std::span<std::int32_t> labels, std::span<const std::uint16_t
                    std::span<const std::uint32_t> seeds, std::span<const Centre> seed_centres,
                    std::int32_t first_label);
 
-// Bit b of the result: whether line[b] == 0, for the min(count, 64) voxels from line.
-inline std::uint64_t zero_mask(const std::uint16_t* line, std::size_t count) {
+// Bit b of the result: whether lo <= d[b] <= lo + span, for the min(count, 64) voxels from d
+// (an unsigned compare, d - lo <= span, by saturating subtraction: SSE2 has none; GCC built such a
+// mask a voxel at a time, 7 instructions each).
+inline std::uint64_t in_range_mask(const std::uint16_t* d, std::size_t count, std::uint16_t lo, std::uint16_t span) {
   std::uint64_t mask = 0;
   std::size_t b = 0;
 #ifdef __SSE2__
+  const __m128i low = _mm_set1_epi16(std::int16_t(lo)), top = _mm_set1_epi16(std::int16_t(span));
   const __m128i zero = _mm_setzero_si128();
-  for (; b + 16 <= count && b < 64; b += 16) {
-    const __m128i lo = _mm_cmpeq_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(line + b)), zero);
-    const __m128i hi = _mm_cmpeq_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(line + b + 8)), zero);
-    mask |= std::uint64_t(std::uint32_t(_mm_movemask_epi8(_mm_packs_epi16(lo, hi)))) << b;
-  }
+  auto in_range = [&](std::size_t o) {
+    const __m128i x = _mm_sub_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(d + o)), low);
+    return _mm_cmpeq_epi16(_mm_subs_epu16(x, top), zero);
+  };
+  for (; b + 16 <= count && b < 64; b += 16)
+    mask |= std::uint64_t(std::uint32_t(_mm_movemask_epi8(_mm_packs_epi16(in_range(b), in_range(b + 8))))) << b;
 #endif
-  for (; b < count && b < 64; ++b) mask |= std::uint64_t(line[b] == 0) << b;
+  for (; b < count && b < 64; ++b) mask |= std::uint64_t(std::uint16_t(d[b] - lo) <= span) << b;
   return mask;
 }
 
@@ -83,7 +87,7 @@ inline void for_each_zero_run(const std::uint16_t* line, std::size_t n, F&& f) {
   for (std::size_t c = 0; c < n; c += 64) {
     const std::size_t count = std::min<std::size_t>(64, n - c);
     const std::uint64_t valid = count == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << count) - 1;
-    const std::uint64_t zeros = zero_mask(line + c, count);
+    const std::uint64_t zeros = in_range_mask(line + c, count, 0, 0);
     std::size_t b = 0;
     while (b < count) {
       // The next change: the first nonzero (inside a run) or the first zero (outside) from b.
