@@ -1,9 +1,13 @@
 #include "vmst/instrument/caking_study.h"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <limits>
+#include <mutex>
 #include <stdexcept>
 
 #include "vmst/core/progress.h"
@@ -33,6 +37,108 @@ double mean_of_second_half(const std::vector<double>& v) {
   return s / static_cast<double>(v.size() - from);
 }
 
+// One progress line for runs that go in parallel, counted in strain (thousandths).
+class SharedProgress {
+ public:
+  SharedProgress(std::string label, double total_strain)
+      : bar_(std::move(label), std::llround(1000 * total_strain), "strain/1000") {}
+  void add(double strain) {
+    const std::lock_guard lock(mutex_);
+    done_ += strain;
+    bar_.update(std::llround(1000 * done_));
+  }
+
+ private:
+  std::mutex mutex_;
+  Progress bar_;
+  double done_ = 0;
+};
+
+// Runs task(k, dem_threads) for k in [0, count): up to `threads` at once (0: every core), one
+// DEM thread each, as the runs of the study are small and independent; a lone task gets every
+// thread (0: the DEM's choice). Each task writes only its own slots, so the results do not
+// depend on the order the tasks finish in. An exception escaping a task is rethrown after all.
+void run_independent(std::size_t count, int threads, const std::function<void(std::size_t, int)>& task) {
+  const std::size_t cores = static_cast<std::size_t>(threads > 0 ? threads : std::max(1, omp_get_max_threads()));
+  const int at_once = static_cast<int>(std::clamp<std::size_t>(count, 1, cores));
+  const int dem_threads = at_once > 1 ? 1 : threads;
+  std::exception_ptr error;
+  std::mutex error_mutex;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(at_once)
+  for (std::size_t k = 0; k < count; ++k) {
+    try {
+      task(k, dem_threads);
+    } catch (...) {
+      const std::lock_guard lock(error_mutex);
+      if (!error) error = std::current_exception();
+    }
+  }
+  if (error) std::rethrow_exception(error);
+}
+
+// Shears a fresh cell at its current laws for params.preparation_strain, sampling the load;
+// the steady stress and height are the means over the second half.
+CakingPreparation prepare_caking_cell(dem::CakingCell& cell, const CakingStudyParams& params, int dem_threads,
+                                      SharedProgress& progress) {
+  dem::Workspace ws(cell.model, cell.state, dem_threads);
+  dem::refresh(cell.model, cell.state, ws);
+  CakingPreparation prep;
+  prep.nominal_height = cell.params.height;
+  prep.seed = cell.params.seed;
+  prep.particles = cell.state.particles.size();
+  const std::int64_t sample_steps = std::max<std::int64_t>(1, steps_for(cell, ws, params.sample_strain));
+  double strain = 0;
+  try {
+    shear_caking_cell(cell, ws, params.preparation_strain, sample_steps,
+                      [&](const dem::CakingCell& c, const dem::CakingStepReport& r) {
+                        const double step_strain = sample_steps * c.shear_rate * ws.time_step;
+                        strain += step_strain;
+                        progress.add(step_strain);
+                        prep.strain.push_back(strain);
+                        prep.sigma_yy.push_back(r.load.sigma_yy);
+                        prep.tau.push_back(r.load.tau);
+                        prep.cell_height.push_back(r.height);
+                        prep.max_overlap = std::max(prep.max_overlap, r.step.max_overlap_fraction);
+                      });
+  } catch (const std::runtime_error& e) {
+    prep.failure = e.what();
+  }
+  prep.shear_stress = mean_of_second_half(prep.tau);
+  prep.height = mean_of_second_half(prep.cell_height);
+  return prep;
+}
+
+// Fig. 8 right and the Fig. 7 inset over the seeds: per height and gamma_dot t_c, the steady
+// windows of every finished run together, and the spread of their final caked fractions.
+std::vector<CakingPooled> pool_over_seeds(const CakingStudy& study) {
+  const CakingStudyParams& params = study.params;
+  std::vector<CakingPooled> pooled;
+  for (const double nominal : params.heights)
+    for (const double rate_time : params.rate_times) {
+      std::vector<const CakingSeries*> runs;
+      for (const CakingSeries& r : study.series)
+        if (r.nominal_height == nominal && r.rate_time == rate_time && r.failure.empty()) runs.push_back(&r);
+      CakingPooled p;
+      p.nominal_height = nominal;
+      p.rate_time = rate_time;
+      p.runs = runs.size();
+      p.bands = band_statistics(runs, params.steady_from * params.total_strain);
+      if (runs.empty()) {
+        p.height = p.caked_mean = p.caked_min = p.caked_max = std::numeric_limits<double>::quiet_NaN();
+      } else {
+        p.caked_min = p.caked_max = runs.front()->final_caked_fraction;
+        for (const CakingSeries* r : runs) {
+          p.height += r->height / static_cast<double>(runs.size());
+          p.caked_mean += r->final_caked_fraction / static_cast<double>(runs.size());
+          p.caked_min = std::min(p.caked_min, r->final_caked_fraction);
+          p.caked_max = std::max(p.caked_max, r->final_caked_fraction);
+        }
+      }
+      pooled.push_back(p);
+    }
+  return pooled;
+}
+
 }  // namespace
 
 std::vector<std::string> CakingStudyParams::validate() const {
@@ -41,6 +147,11 @@ std::vector<std::string> CakingStudyParams::validate() const {
   if (heights.empty()) problems.push_back("heights: at least one");
   for (double h : heights)
     if (!(h >= 3 * (cell.max_diameter + 0.1))) problems.push_back("heights: each must hold 3 of the largest disks");
+  if (seeds.empty()) problems.push_back("seeds: at least one");
+  for (std::size_t k = 0; k < seeds.size(); ++k)
+    if (std::find(seeds.begin(), seeds.begin() + static_cast<std::ptrdiff_t>(k), seeds[k]) != seeds.begin() + static_cast<std::ptrdiff_t>(k))
+      problems.push_back("seeds: " + std::to_string(seeds[k]) + " twice (a repeated seed repeats its runs exactly)");
+  if (threads < 0) problems.push_back("threads must be >= 0 (0: every core)");
   if (rate_times.empty()) problems.push_back("rate_times: at least one gamma_dot t_c");
   for (double r : rate_times)
     if (!(r > 0)) problems.push_back("rate_times: gamma_dot t_c must be positive");
@@ -64,13 +175,34 @@ void shear_caking_cell(dem::CakingCell& cell, dem::Workspace& ws, double strain,
   }
 }
 
+BandStatistics band_statistics(const std::vector<const CakingSeries*>& runs, double steady_strain) {
+  BandStatistics b;
+  std::vector<double> widths;
+  std::size_t homogeneous = 0;
+  for (const CakingSeries* r : runs)
+    for (std::size_t k = 0; k < r->window_end.size(); ++k) {
+      if (!(r->window_end[k] > steady_strain)) continue;
+      ++b.windows;
+      if (r->window_homogeneous[k]) ++homogeneous;
+      else widths.push_back(r->window_w[k]);
+    }
+  b.homogeneous_fraction = b.windows ? static_cast<double>(homogeneous) / static_cast<double>(b.windows) : 0;
+  b.is_homogeneous = 2 * homogeneous > b.windows;
+  b.w_median = analysis::quantile(widths, 0.5);
+  b.w_q10 = analysis::quantile(widths, 0.1);
+  b.w_q90 = analysis::quantile(widths, 0.9);
+  return b;
+}
+
 CakingSeries run_caking_series(const dem::CakingCell& prepared, double prepared_height, double rate_time,
-                               const CakingStudyParams& params) {
+                               const CakingStudyParams& params, int dem_threads,
+                               const std::function<void(double)>& on_progress) {
   dem::CakingCell run = prepared;
   dem::set_accommodation_time(run, rate_time / run.shear_rate, true);
-  dem::Workspace ws(run.model, run.state, params.threads);
+  dem::Workspace ws(run.model, run.state, dem_threads);
   dem::refresh(run.model, run.state, ws);
   CakingSeries series;
+  series.seed = run.params.seed;
   series.rate_time = rate_time;
   series.particles = run.state.particles.size();
   const auto bins = static_cast<std::size_t>(std::max(4.0, std::round(prepared_height / params.slab)));
@@ -81,13 +213,9 @@ CakingSeries run_caking_series(const dem::CakingCell& prepared, double prepared_
   // Velocities are sampled 10 times per caked-fraction sample for a smoother profile.
   const std::int64_t profile_steps = std::max<std::int64_t>(1, sample_steps / 10);
   const double steady_strain = params.steady_from * params.total_strain;
-  std::vector<double> taus, heights, steady_w, steady_peak_i;
-  std::size_t steady_windows = 0, homogeneous = 0;
+  std::vector<double> taus, heights, steady_peak_i;
   std::int64_t samples = 0, done = 0;
   double strain = 0;
-  Progress progress("caking: L_y=" + std::to_string(static_cast<int>(std::lround(prepared_height))) +
-                        " gamma_dot t_c=" + std::to_string(rate_time),
-                    steps_for(run, ws, params.total_strain));
   try {
     shear_caking_cell(run, ws, params.total_strain, profile_steps,
                       [&](const dem::CakingCell& c, const dem::CakingStepReport& r) {
@@ -95,7 +223,7 @@ CakingSeries run_caking_series(const dem::CakingCell& prepared, double prepared_
                         profile.add(p.y, p.vx, p.mass, dem::cell_height(c));
                         series.max_overlap = std::max(series.max_overlap, r.step.max_overlap_fraction);
                         done += profile_steps;
-                        progress.update(done);
+                        if (on_progress) on_progress(profile_steps * c.shear_rate * ws.time_step);
                         if (done % (profile_steps * 10) != 0) return;
                         strain += 10 * profile_steps * c.shear_rate * ws.time_step;
                         ++samples;
@@ -118,13 +246,9 @@ CakingSeries run_caking_series(const dem::CakingCell& prepared, double prepared_
                         series.window_homogeneous.push_back(fit.is_homogeneous);
                         series.last_profile = rate;
                         series.last_fit = fit;
-                        if (strain > steady_strain) {
-                          ++steady_windows;
-                          homogeneous += fit.is_homogeneous;
-                          if (!fit.is_homogeneous) steady_w.push_back(fit.w_sb);
-                          // Natural units: <d> = P = rho = 1.
+                        // Natural units: <d> = P = rho = 1.
+                        if (strain > steady_strain)
                           steady_peak_i.push_back(analysis::peak_inertial_number(fit, rate.height, c.shear_rate, 1, 1, 1));
-                        }
                         profile.clear();
                       });
   } catch (const std::runtime_error& e) {
@@ -132,12 +256,7 @@ CakingSeries run_caking_series(const dem::CakingCell& prepared, double prepared_
   }
   series.final_caked_fraction = series.caked_fraction.empty() ? 0 : series.caked_fraction.back();
   series.caked_decay = analysis::fit_exponential_decay(series.strain, series.caked_fraction);
-  series.homogeneous_fraction =
-      steady_windows ? static_cast<double>(homogeneous) / static_cast<double>(steady_windows) : 0;
-  series.is_homogeneous = 2 * homogeneous > steady_windows;
-  series.w_median = analysis::quantile(steady_w, 0.5);
-  series.w_q10 = analysis::quantile(steady_w, 0.1);
-  series.w_q90 = analysis::quantile(steady_w, 0.9);
+  series.bands = band_statistics({&series}, steady_strain);
   series.peak_inertial_number = analysis::quantile(steady_peak_i, 0.5);
   double tau_sum = 0, height_sum = 0;
   for (std::size_t k = 0; k < taus.size(); ++k) tau_sum += taus[k], height_sum += heights[k];
@@ -155,99 +274,88 @@ CakingStudy run_caking_study(const CakingStudyParams& params, const std::functio
   const auto start = std::chrono::steady_clock::now();
   CakingStudy study;
   study.params = params;
+  std::mutex report_mutex;
   auto say = [&](const std::string& line) {
+    const std::lock_guard lock(report_mutex);
     if (report) report(line);
   };
 
-  for (std::size_t h = 0; h < params.heights.size(); ++h) {
-    dem::CakingCellParams cp = params.cell;
-    cp.height = params.heights[h];
-    dem::CakingCell cell = dem::make_caking_cell(cp);
-    dem::Workspace ws(cell.model, cell.state, params.threads);
-    dem::refresh(cell.model, cell.state, ws);
-    study.shear_rate = cell.shear_rate;
-    study.mean_mass = cell.mean_mass;
-    study.inertial_number = dem::inertial_number(cell.shear_rate, 1, cell.pressure, 1);
-    const std::int64_t sample_steps = std::max<std::int64_t>(1, steps_for(cell, ws, params.sample_strain));
-
-    // 1. Steady shear at t_c = 0 (compaction to P first happens within it).
-    CakingPreparation prep;
-    prep.particles = cell.state.particles.size();
-    {
-      Progress progress("caking: prepare L_y=" + std::to_string(static_cast<int>(cp.height)),
-                        steps_for(cell, ws, params.preparation_strain));
-      std::int64_t done = 0;
-      double strain = 0;
-      try {
-        shear_caking_cell(cell, ws, params.preparation_strain, sample_steps,
-                          [&](const dem::CakingCell& c, const dem::CakingStepReport& r) {
-                            done += sample_steps;
-                            strain += sample_steps * c.shear_rate * ws.time_step;
-                            progress.update(done);
-                            prep.strain.push_back(strain);
-                            prep.sigma_yy.push_back(r.load.sigma_yy);
-                            prep.tau.push_back(r.load.tau);
-                            prep.cell_height.push_back(r.height);
-                            prep.max_overlap = std::max(prep.max_overlap, r.step.max_overlap_fraction);
-                          });
-      } catch (const std::runtime_error& e) {
-        prep.failure = e.what();
-      }
-    }
-    prep.shear_stress = mean_of_second_half(prep.tau);
-    prep.height = mean_of_second_half(prep.cell_height);
-    study.preparations.push_back(prep);
-    if (!prep.failure.empty()) {
-      say("preparing L_y = " + std::to_string(cp.height) + " stopped by " + prep.failure + ": its runs are left out");
-      continue;
-    }
-    say("prepared L_y = " + std::to_string(prep.height) + " (" + std::to_string(prep.particles) +
-        " disks): tau/P = " + std::to_string(prep.shear_stress));
-
-    // 2. Each gamma_dot t_c from the same accommodated state.
-    for (const double rate_time : params.rate_times) {
-      CakingSeries series = run_caking_series(cell, prep.height, rate_time, params);
-      if (!series.failure.empty())
-        say("L_y = " + std::to_string(series.height) + ", gamma_dot t_c = " + std::to_string(rate_time) +
-            ": stopped at strain " + std::to_string(series.strain.empty() ? 0.0 : series.strain.back()) + " by " +
-            series.failure);
-      say("L_y = " + std::to_string(series.height) + ", gamma_dot t_c = " + std::to_string(rate_time) +
-          ": caked fraction " + std::to_string(series.final_caked_fraction) + " (decay rate " +
-          std::to_string(series.caked_decay.rate) + " per strain, R^2 " + std::to_string(series.caked_decay.r_squared) +
-          "), " + (series.is_homogeneous ? "homogeneous flow" : "band, median w_sb " + std::to_string(series.w_median)) +
-          " (homogeneous in " + std::to_string(series.homogeneous_fraction) + " of the steady windows), peak I " +
-          std::to_string(series.peak_inertial_number));
-      study.series.push_back(std::move(series));
-    }
-  }
-
-  // 3. The cohesionless limit (tau_0): the smallest cell without adhesion, from its prepared state.
+  // 1. Per seed and height, steady shear at t_c = 0 (compaction to P first happens within it).
+  const std::size_t heights = params.heights.size();
+  const std::size_t jobs = params.seeds.size() * heights;
+  std::vector<dem::CakingCell> cells(jobs);
+  study.preparations.resize(jobs);
   {
-    dem::CakingCellParams cp = params.cell;
-    cp.height = params.heights.front();
-    cp.max_adhesion = 0;
-    dem::CakingCell cell = dem::make_caking_cell(cp);
-    dem::Workspace ws(cell.model, cell.state, params.threads);
-    dem::refresh(cell.model, cell.state, ws);
-    std::vector<double> taus;
-    Progress progress("caking: cohesionless", steps_for(cell, ws, params.preparation_strain));
-    std::int64_t done = 0;
-    const std::int64_t sample_steps = std::max<std::int64_t>(1, steps_for(cell, ws, params.sample_strain));
-    try {
-      shear_caking_cell(cell, ws, params.preparation_strain, sample_steps,
-                        [&](const dem::CakingCell&, const dem::CakingStepReport& r) {
-                          done += sample_steps;
-                          progress.update(done);
-                          taus.push_back(r.load.tau);
-                        });
-      study.tau_cohesionless = mean_of_second_half(taus);
-    } catch (const std::runtime_error& e) {
-      // Without tau_0 there is no theory; the measured runs stand.
-      study.cohesionless_failure = e.what();
-      study.tau_cohesionless = std::numeric_limits<double>::quiet_NaN();
-      say("the cohesionless run stopped by " + study.cohesionless_failure + ": no theory");
-    }
+    SharedProgress progress("caking: prepare", static_cast<double>(jobs) * params.preparation_strain);
+    run_independent(jobs, params.threads, [&](std::size_t j, int dem_threads) {
+      dem::CakingCellParams cp = params.cell;
+      cp.seed = params.seeds[j / heights];
+      cp.height = params.heights[j % heights];
+      cells[j] = dem::make_caking_cell(cp);
+      study.preparations[j] = prepare_caking_cell(cells[j], params, dem_threads, progress);
+      const CakingPreparation& prep = study.preparations[j];
+      if (!prep.failure.empty())
+        say("preparing L_y = " + std::to_string(cp.height) + " (seed " + std::to_string(cp.seed) + ") stopped by " +
+            prep.failure + ": its runs are left out");
+      else
+        say("prepared L_y = " + std::to_string(prep.height) + " (seed " + std::to_string(cp.seed) + ", " +
+            std::to_string(prep.particles) + " disks): tau/P = " + std::to_string(prep.shear_stress));
+    });
   }
+  const dem::CakingCell& last = cells.back();
+  study.shear_rate = last.shear_rate;
+  study.mean_mass = last.mean_mass;
+  study.inertial_number = dem::inertial_number(last.shear_rate, 1, last.pressure, 1);
+
+  // 2. Each gamma_dot t_c from its prepared, accommodated state, and the cohesionless limit
+  //    (tau_0): the first seed's smallest cell without adhesion, sheared from loose rows.
+  std::vector<std::size_t> series_job;  // the preparation each series starts from
+  for (std::size_t j = 0; j < jobs; ++j)
+    if (study.preparations[j].failure.empty()) series_job.insert(series_job.end(), params.rate_times.size(), j);
+  study.series.resize(series_job.size());
+  std::vector<double> cohesionless_taus;
+  {
+    SharedProgress progress("caking: runs", static_cast<double>(series_job.size()) * params.total_strain +
+                                                params.preparation_strain);
+    run_independent(series_job.size() + 1, params.threads, [&](std::size_t k, int dem_threads) {
+      if (k == series_job.size()) {
+        dem::CakingCellParams cp = params.cell;
+        cp.seed = params.seeds.front();
+        cp.height = params.heights.front();
+        cp.max_adhesion = 0;
+        dem::CakingCell cell = dem::make_caking_cell(cp);
+        const CakingPreparation run = prepare_caking_cell(cell, params, dem_threads, progress);
+        if (run.failure.empty()) {
+          study.tau_cohesionless = run.shear_stress;
+        } else {
+          // Without tau_0 there is no theory; the measured runs stand.
+          study.cohesionless_failure = run.failure;
+          study.tau_cohesionless = std::numeric_limits<double>::quiet_NaN();
+          say("the cohesionless run stopped by " + run.failure + ": no theory");
+        }
+        return;
+      }
+      const std::size_t j = series_job[k];
+      const CakingPreparation& prep = study.preparations[j];
+      const double rate_time = params.rate_times[k % params.rate_times.size()];
+      CakingSeries& series = study.series[k];
+      series = run_caking_series(cells[j], prep.height, rate_time, params, dem_threads,
+                                 [&](double strain) { progress.add(strain); });
+      series.nominal_height = prep.nominal_height;
+      const std::string run = "L_y = " + std::to_string(series.height) + " (seed " + std::to_string(series.seed) +
+                              "), gamma_dot t_c = " + std::to_string(rate_time);
+      if (!series.failure.empty())
+        say(run + ": stopped at strain " + std::to_string(series.strain.empty() ? 0.0 : series.strain.back()) + " by " +
+            series.failure);
+      say(run + ": caked fraction " + std::to_string(series.final_caked_fraction) + " (decay rate " +
+          std::to_string(series.caked_decay.rate) + " per strain, R^2 " + std::to_string(series.caked_decay.r_squared) +
+          "), " + (series.bands.is_homogeneous ? "homogeneous flow" : "band, median w_sb " + std::to_string(series.bands.w_median)) +
+          " (homogeneous in " + std::to_string(series.bands.homogeneous_fraction) + " of the steady windows), peak I " +
+          std::to_string(series.peak_inertial_number));
+    });
+  }
+  study.pooled = pool_over_seeds(study);
+
   double tau_adhesive = 0;
   std::size_t prepared = 0;
   for (const auto& p : study.preparations)

@@ -1,6 +1,7 @@
 // The caking study's runs are isolated (issue 8): a DEM fault in one gamma_dot t_c run ends
 // that run, named, and the runs sheared from the same prepared cell before and after it
-// complete with their measurements.
+// complete with their measurements. Runs in parallel give the numbers of runs in series, and
+// the statistics over seeds pool the steady windows of every seed.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -40,7 +41,7 @@ TEST(CakingStudy, AFaultingRunEndsOnlyItselfAndIsNamed) {
 
   std::vector<CakingSeries> sweep;
   for (const double rate_time : p.rate_times)
-    sweep.push_back(run_caking_series(rate_time == 10 ? broken : cell, height, rate_time, p));
+    sweep.push_back(run_caking_series(rate_time == 10 ? broken : cell, height, rate_time, p, p.threads));
 
   ASSERT_EQ(sweep.size(), 3u);
   const CakingSeries& faulted = sweep[1];
@@ -59,6 +60,101 @@ TEST(CakingStudy, AFaultingRunEndsOnlyItselfAndIsNamed) {
     EXPECT_GT(s.shear_stress, 0);
     EXPECT_LT(s.max_overlap, 0.05);
   }
+}
+
+CakingSeries windows(std::vector<double> end, std::vector<double> w, std::vector<bool> homogeneous) {
+  CakingSeries s;
+  s.window_end = std::move(end);
+  s.window_w = std::move(w);
+  s.window_homogeneous = std::move(homogeneous);
+  return s;
+}
+
+TEST(CakingStudy, BandStatisticsPoolTheSteadyWindowsOfEveryRun) {
+  // Steady from strain 1: the first window of each run is left out, whatever it holds.
+  const CakingSeries a = windows({0.5, 1.5, 2.5, 3.5}, {100, 2, 4, 9}, {false, false, false, true});
+  const CakingSeries b = windows({0.5, 1.5, 2.5}, {100, 6, 8}, {true, false, true});
+  const BandStatistics one = band_statistics({&a}, 1);
+  EXPECT_EQ(one.windows, 3u);
+  EXPECT_DOUBLE_EQ(one.homogeneous_fraction, 1.0 / 3);
+  EXPECT_FALSE(one.is_homogeneous);
+  EXPECT_DOUBLE_EQ(one.w_median, 3);  // of the band windows 2 and 4
+  const BandStatistics both = band_statistics({&a, &b}, 1);
+  EXPECT_EQ(both.windows, 5u);
+  EXPECT_DOUBLE_EQ(both.homogeneous_fraction, 2.0 / 5);
+  EXPECT_FALSE(both.is_homogeneous);
+  EXPECT_DOUBLE_EQ(both.w_median, 4);  // of 2, 4, 6
+  EXPECT_DOUBLE_EQ(both.w_q10, 2.4);
+  EXPECT_DOUBLE_EQ(both.w_q90, 5.6);
+  // Half homogeneous is not "more than half": a band; three of four are homogeneous.
+  const CakingSeries c = windows({2, 3}, {5, 7}, {true, false});
+  EXPECT_FALSE(band_statistics({&c}, 1).is_homogeneous);
+  const CakingSeries d = windows({2, 3, 4, 5}, {5, 7, 1, 1}, {true, true, false, true});
+  EXPECT_TRUE(band_statistics({&d}, 1).is_homogeneous);
+  EXPECT_TRUE(std::isnan(band_statistics({&b}, 2).w_median));  // its one steady window has no band
+}
+
+TEST(CakingStudy, ParallelRunsOverSeedsGiveTheNumbersOfSerialRuns) {
+  CakingStudyParams p;
+  p.cell.width = 16;
+  p.cell.stiffness = 1e4;
+  p.cell.shear_rate = 1e-2;
+  p.heights = {5};
+  p.seeds = {1, 2};
+  p.rate_times = {1, 80};
+  p.preparation_strain = 0.1;
+  p.total_strain = 0.2;
+  p.sample_strain = 0.02;
+  p.window_strain = 0.05;
+  p.steady_from = 0.4;
+  ASSERT_TRUE(p.validate().empty());
+  p.threads = 1;
+  const CakingStudy serial = run_caking_study(p);
+  p.threads = 2;
+  const CakingStudy parallel = run_caking_study(p);
+
+  ASSERT_EQ(serial.series.size(), 4u);
+  ASSERT_EQ(parallel.series.size(), 4u);
+  for (std::size_t k = 0; k < 4; ++k) {
+    const CakingSeries& a = serial.series[k];
+    const CakingSeries& b = parallel.series[k];
+    EXPECT_TRUE(a.failure.empty()) << a.failure;
+    EXPECT_EQ(a.seed, p.seeds[k / 2]);
+    EXPECT_EQ(a.rate_time, p.rate_times[k % 2]);
+    EXPECT_EQ(a.nominal_height, 5);
+    EXPECT_EQ(a.seed, b.seed);
+    EXPECT_EQ(a.rate_time, b.rate_time);
+    EXPECT_EQ(a.caked_fraction, b.caked_fraction);  // to the bit
+    EXPECT_EQ(a.window_w, b.window_w);
+    EXPECT_EQ(a.shear_stress, b.shear_stress);
+  }
+  EXPECT_EQ(serial.tau_cohesionless, parallel.tau_cohesionless);
+  EXPECT_GT(serial.tau_cohesionless, 0);
+  // The two seeds are different cells.
+  EXPECT_NE(serial.series[0].caked_fraction, serial.series[2].caked_fraction);
+
+  // Pooled: one entry per gamma_dot t_c with both seeds' steady windows.
+  ASSERT_EQ(serial.pooled.size(), 2u);
+  for (std::size_t r = 0; r < 2; ++r) {
+    const CakingPooled& pooled = serial.pooled[r];
+    const CakingSeries& s1 = serial.series[r];
+    const CakingSeries& s2 = serial.series[r + 2];
+    EXPECT_EQ(pooled.rate_time, p.rate_times[r]);
+    EXPECT_EQ(pooled.runs, 2u);
+    EXPECT_EQ(pooled.bands.windows, s1.bands.windows + s2.bands.windows);
+    EXPECT_GT(pooled.bands.windows, 0u);
+    EXPECT_DOUBLE_EQ(pooled.caked_mean, 0.5 * (s1.final_caked_fraction + s2.final_caked_fraction));
+    EXPECT_EQ(pooled.caked_min, std::min(s1.final_caked_fraction, s2.final_caked_fraction));
+    EXPECT_EQ(pooled.caked_max, std::max(s1.final_caked_fraction, s2.final_caked_fraction));
+  }
+}
+
+TEST(CakingStudy, RejectsARepeatedSeed) {
+  CakingStudyParams p;
+  p.seeds = {3, 1, 3};
+  const auto problems = p.validate();
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].find("seeds: 3 twice"), std::string::npos) << problems[0];
 }
 
 }  // namespace

@@ -92,6 +92,12 @@ TEST(Cli, ListOptionsReachTheSubcommands) {
   EXPECT_EQ(run_with({"caking", "--heights", "6,twelve"}), kExitUsage);
   EXPECT_NE(testing::internal::GetCapturedStderr().find("--heights: item 2 'twelve'"), std::string::npos);
   testing::internal::CaptureStderr();
+  EXPECT_EQ(run_with({"caking", "--seeds", "1,2.5"}), kExitUsage);
+  EXPECT_NE(testing::internal::GetCapturedStderr().find("--seeds: '2.5' is not a whole number >= 0"), std::string::npos);
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(run_with({"caking", "--seeds", "4,4"}), kExitUsage);
+  EXPECT_NE(testing::internal::GetCapturedStderr().find("seeds: 4 twice"), std::string::npos);
+  testing::internal::CaptureStderr();
   EXPECT_EQ(run_with({"calibrate", "yield-locus", "--failure-fractions", "0.25,,0.75"}), kExitUsage);
   EXPECT_NE(testing::internal::GetCapturedStderr().find("--failure-fractions: item 2 of '0.25,,0.75' is empty"),
             std::string::npos);

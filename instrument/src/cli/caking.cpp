@@ -19,6 +19,12 @@ namespace {
 
 using instrument::CakingStudy;
 
+void write_bands(JsonWriter& json, const instrument::BandStatistics& b) {
+  json.field("flow", b.is_homogeneous ? "homogeneous" : "band").field("steady_windows", static_cast<std::int64_t>(b.windows));
+  json.field("w_median", b.w_median).field("w_q10", b.w_q10).field("w_q90", b.w_q90);
+  json.field("homogeneous_fraction", b.homogeneous_fraction);
+}
+
 void write_json(const std::filesystem::path& path, const CakingStudy& s) {
   JsonWriter json;
   json.begin_object();
@@ -33,19 +39,20 @@ void write_json(const std::filesystem::path& path, const CakingStudy& s) {
   json.field("b_0", s.rheology.b_0).field("b_1", s.rheology.b_1).end_object();
   json.key("preparations").begin_array();
   for (const auto& p : s.preparations) {
-    json.begin_object().field("height", p.height).field("particles", static_cast<std::int64_t>(p.particles));
+    json.begin_object().field("nominal_height", p.nominal_height).field("seed", static_cast<std::int64_t>(p.seed));
+    json.field("height", p.height).field("particles", static_cast<std::int64_t>(p.particles));
     json.field("shear_stress", p.shear_stress).field("max_overlap", p.max_overlap);
     json.field("final_sigma_yy", p.sigma_yy.empty() ? 0.0 : p.sigma_yy.back()).field("failure", p.failure).end_object();
   }
   json.end_array();
   json.key("series").begin_array();
   for (const auto& r : s.series) {
-    json.begin_object().field("height", r.height).field("rate_time", r.rate_time);
+    json.begin_object().field("nominal_height", r.nominal_height).field("seed", static_cast<std::int64_t>(r.seed));
+    json.field("height", r.height).field("rate_time", r.rate_time);
     json.field("particles", static_cast<std::int64_t>(r.particles));
     json.field("final_caked_fraction", r.final_caked_fraction).field("shear_stress", r.shear_stress);
-    json.field("flow", r.is_homogeneous ? "homogeneous" : "band");
-    json.field("w_median", r.w_median).field("w_q10", r.w_q10).field("w_q90", r.w_q90);
-    json.field("homogeneous_fraction", r.homogeneous_fraction).field("peak_inertial_number", r.peak_inertial_number);
+    write_bands(json, r.bands);
+    json.field("peak_inertial_number", r.peak_inertial_number);
     json.field("max_overlap", r.max_overlap).field("failure", r.failure);
     json.key("caked_decay").begin_object().field("amplitude", r.caked_decay.amplitude).field("rate", r.caked_decay.rate);
     json.field("r_squared", r.caked_decay.r_squared).field("points", static_cast<std::int64_t>(r.caked_decay.points)).end_object();
@@ -56,6 +63,14 @@ void write_json(const std::filesystem::path& path, const CakingStudy& s) {
           .end_object();
     json.end_array().end_object();
   }
+  json.end_array();
+  json.key("pooled").begin_array();
+  for (const auto& p : s.pooled) {
+    json.begin_object().field("nominal_height", p.nominal_height).field("height", p.height);
+    json.field("rate_time", p.rate_time).field("runs", static_cast<std::int64_t>(p.runs));
+    write_bands(json, p.bands);
+    json.field("caked_mean", p.caked_mean).field("caked_min", p.caked_min).field("caked_max", p.caked_max).end_object();
+  }
   json.end_array().end_object();
   std::ofstream(path) << json.str() << "\n";
 }
@@ -63,17 +78,26 @@ void write_json(const std::filesystem::path& path, const CakingStudy& s) {
 void write_csv(const std::filesystem::path& dir, const CakingStudy& s) {
   std::ofstream runs(dir / "caking_runs.csv");
   runs << "height,rate_time,particles,final_caked_fraction,caked_decay_rate,caked_decay_r2,flow,w_median,w_q10,w_q90,"
-          "homogeneous_fraction,peak_inertial_number,shear_stress,failed\n";
+          "homogeneous_fraction,peak_inertial_number,shear_stress,failed,seed,nominal_height\n";
   for (const auto& r : s.series)
     runs << r.height << ',' << r.rate_time << ',' << r.particles << ',' << r.final_caked_fraction << ','
-         << r.caked_decay.rate << ',' << r.caked_decay.r_squared << ',' << (r.is_homogeneous ? "homogeneous" : "band")
-         << ',' << r.w_median << ',' << r.w_q10 << ',' << r.w_q90 << ',' << r.homogeneous_fraction << ','
-         << r.peak_inertial_number << ',' << r.shear_stress << ',' << (r.failure.empty() ? 0 : 1) << '\n';
+         << r.caked_decay.rate << ',' << r.caked_decay.r_squared << ',' << (r.bands.is_homogeneous ? "homogeneous" : "band")
+         << ',' << r.bands.w_median << ',' << r.bands.w_q10 << ',' << r.bands.w_q90 << ',' << r.bands.homogeneous_fraction
+         << ',' << r.peak_inertial_number << ',' << r.shear_stress << ',' << (r.failure.empty() ? 0 : 1) << ',' << r.seed
+         << ',' << r.nominal_height << '\n';
+  std::ofstream pooled(dir / "caking_pooled.csv");
+  pooled << "nominal_height,height,rate_time,runs,steady_windows,flow,w_median,w_q10,w_q90,homogeneous_fraction,"
+            "caked_mean,caked_min,caked_max\n";
+  for (const auto& p : s.pooled)
+    pooled << p.nominal_height << ',' << p.height << ',' << p.rate_time << ',' << p.runs << ',' << p.bands.windows << ','
+           << (p.bands.is_homogeneous ? "homogeneous" : "band") << ',' << p.bands.w_median << ',' << p.bands.w_q10 << ','
+           << p.bands.w_q90 << ',' << p.bands.homogeneous_fraction << ',' << p.caked_mean << ',' << p.caked_min << ','
+           << p.caked_max << '\n';
   std::ofstream caked(dir / "caked_fraction.csv");
-  caked << "height,rate_time,strain,caked_fraction\n";
+  caked << "height,rate_time,strain,caked_fraction,seed\n";
   for (const auto& r : s.series)
     for (std::size_t k = 0; k < r.strain.size(); ++k)
-      caked << r.height << ',' << r.rate_time << ',' << r.strain[k] << ',' << r.caked_fraction[k] << '\n';
+      caked << r.height << ',' << r.rate_time << ',' << r.strain[k] << ',' << r.caked_fraction[k] << ',' << r.seed << '\n';
 }
 
 analysis::Series named(std::string name, bool points = false) {
@@ -93,15 +117,25 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
   using analysis::Series;
   const double gamma_dot = s.shear_rate;
   const double width = s.params.cell.width;
-  // The heights whose preparation finished; the theory only if tau_0 and tau_1 were measured.
-  std::vector<instrument::CakingPreparation> preparations;
-  for (const auto& p : s.preparations)
-    if (p.failure.empty()) preparations.push_back(p);
-  if (preparations.empty()) return;
+  // The heights with a finished preparation (L_y the mean over the seeds); the theory only if
+  // tau_0 and tau_1 were measured.
+  struct Height {
+    double nominal = 0, mean = 0;
+  };
+  std::vector<Height> heights;
+  for (const double nominal : s.params.heights) {
+    double sum = 0;
+    int count = 0;
+    for (const auto& p : s.preparations)
+      if (p.nominal_height == nominal && p.failure.empty()) sum += p.height, ++count;
+    if (count > 0) heights.push_back({nominal, sum / count});
+  }
+  if (heights.empty()) return;
+  const bool several_seeds = s.params.seeds.size() > 1;
   const bool has_theory = std::isfinite(s.rheology.tau_0) && std::isfinite(s.rheology.tau_1);
   // Fig. 8 left: E_dis(w) / E_homogeneous at the largest height, for several gamma_dot t_c.
   if (has_theory) {
-    const double height = preparations.back().height;
+    const double height = heights.back().mean;
     std::vector<Series> curves;
     for (const double rt : {0.1, 1.0, 3.0, 10.0, 100.0}) {
       analysis::CakingRheologyParams rh = s.rheology;
@@ -122,33 +156,35 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
                           .y_label = "E_dis / E_dis(homogeneous)"},
                          curves);
   }
-  // Fig. 8 right: measured median w_sb with the 0.1-0.9 quantiles, and the predicted width.
+  // Fig. 8 right: measured median w_sb with the 0.1-0.9 quantiles over the steady band
+  // windows of all seeds, and the predicted width.
   {
     std::vector<Series> curves;
-    for (const auto& prep : preparations) {
-      Series median = named(label("measured, L_y = %.0f", prep.height), true);
-      Series q10 = named(label("q0.1, L_y = %.0f", prep.height)), q90 = named(label("q0.9, L_y = %.0f", prep.height));
-      for (const auto& r : s.series) {
-        if (std::abs(r.height - prep.height) > 0.2 * prep.height || r.is_homogeneous || !std::isfinite(r.w_median))
-          continue;
-        median.x.push_back(std::log10(r.rate_time)), median.y.push_back(std::log10(r.w_median));
-        q10.x.push_back(std::log10(r.rate_time)), q10.y.push_back(std::log10(r.w_q10));
-        q90.x.push_back(std::log10(r.rate_time)), q90.y.push_back(std::log10(r.w_q90));
+    for (const Height& h : heights) {
+      Series median = named(label("measured, L_y = %.0f", h.mean), true);
+      Series q10 = named(label("q0.1, L_y = %.0f", h.mean)), q90 = named(label("q0.9, L_y = %.0f", h.mean));
+      for (const auto& p : s.pooled) {
+        if (p.nominal_height != h.nominal || p.bands.is_homogeneous || !std::isfinite(p.bands.w_median)) continue;
+        median.x.push_back(std::log10(p.rate_time)), median.y.push_back(std::log10(p.bands.w_median));
+        q10.x.push_back(std::log10(p.rate_time)), q10.y.push_back(std::log10(p.bands.w_q10));
+        q90.x.push_back(std::log10(p.rate_time)), q90.y.push_back(std::log10(p.bands.w_q90));
       }
-      Series theory = named(label("theory, L_y = %.0f", prep.height));
+      Series theory = named(label("theory, L_y = %.0f", h.mean));
       for (int k = 0; k <= 40 && has_theory; ++k) {
         const double rt = std::pow(10.0, -1.5 + 4.0 * k / 40);
         analysis::CakingRheologyParams rh = s.rheology;
         rh.t_c = rt / gamma_dot;
         const analysis::BandMinimum m = analysis::predicted_band_width(
-            rh, {.l_x = width, .l_y = prep.height, .gamma_dot = gamma_dot, .y_sb = 0});
+            rh, {.l_x = width, .l_y = h.mean, .gamma_dot = gamma_dot, .y_sb = 0});
         if (m.has_finite_minimum) theory.x.push_back(std::log10(rt)), theory.y.push_back(std::log10(m.w_sb));
       }
       for (Series* c : {&median, &q10, &q90, &theory})
         if (!c->x.empty()) curves.push_back(std::move(*c));
     }
     analysis::plot_lines((dir / "fig8_band_width.png").string(),
-                         {.title = "Band width of the runs with a band: median, 0.1-0.9 quantiles; eq. 12 minimum",
+                         {.title = several_seeds ? label("Band width over %g seeds: median, 0.1-0.9 quantiles; eq. 12 minimum",
+                                                         static_cast<double>(s.params.seeds.size()))
+                                                 : std::string("Band width: median, 0.1-0.9 quantiles; eq. 12 minimum"),
                           .x_label = "log10 gamma_dot t_c",
                           .y_label = "log10 w_sb [<d>]"},
                          curves);
@@ -161,7 +197,8 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
     // caked contact ends where its curve stops. The fit is y = A exp(-rate strain).
     for (const auto& r : s.series)
       if (r.rate_time == largest) {
-        Series c = named(label("L_y = %.0f", r.height));
+        Series c = named(several_seeds ? label("L_y = %.0f", r.height) + " seed " + std::to_string(r.seed)
+                                       : label("L_y = %.0f", r.height));
         for (std::size_t k = 0; k < r.strain.size(); ++k)
           if (r.caked_fraction[k] > 0) c.x.push_back(r.strain[k]), c.y.push_back(std::log10(r.caked_fraction[k]));
         if (c.x.empty()) continue;
@@ -178,15 +215,22 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
                           .y_label = "log10 caked fraction"},
                          curves);
   }
-  // Fig. 7 inset: caked fraction after the total strain against gamma_dot t_c.
+  // Fig. 7 inset: caked fraction after the total strain against gamma_dot t_c (the mean over
+  // the seeds' finished runs, with the smallest and largest when there are several).
   {
     std::vector<Series> curves;
-    for (const auto& prep : preparations) {
-      Series c = named(label("L_y = %.0f", prep.height), true);
-      for (const auto& r : s.series)
-        if (std::abs(r.height - prep.height) <= 0.2 * prep.height && r.failure.empty())  // a faulted run ended early
-          c.x.push_back(std::log10(r.rate_time)), c.y.push_back(r.final_caked_fraction);
-      curves.push_back(std::move(c));
+    for (const Height& h : heights) {
+      Series mean = named(label(several_seeds ? "L_y = %.0f, mean" : "L_y = %.0f", h.mean), true);
+      Series low = named(label("min, L_y = %.0f", h.mean)), high = named(label("max, L_y = %.0f", h.mean));
+      for (const auto& p : s.pooled)
+        if (p.nominal_height == h.nominal && p.runs > 0) {
+          const double x = std::log10(p.rate_time);
+          mean.x.push_back(x), mean.y.push_back(p.caked_mean);
+          low.x.push_back(x), low.y.push_back(p.caked_min);
+          high.x.push_back(x), high.y.push_back(p.caked_max);
+        }
+      curves.push_back(std::move(mean));
+      if (several_seeds) curves.push_back(std::move(low)), curves.push_back(std::move(high));
     }
     analysis::plot_lines((dir / "fig7_caked_after_strain.png").string(),
                          {.title = label("Caked fraction after strain %g", s.params.total_strain),
@@ -194,12 +238,13 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
                           .y_label = "caked fraction"},
                          curves);
   }
-  // Fig. 7 right: the last local shear-rate profile of each run at the largest height, with its fit.
+  // Fig. 7 right: the last local shear-rate profile of each run of the first seed at the
+  // largest height, with its fit.
   {
     std::vector<Series> curves;
-    const double height = preparations.back().height;
     for (const auto& r : s.series) {
-      if (std::abs(r.height - height) > 0.2 * height || r.last_profile.y.empty()) continue;
+      if (r.nominal_height != heights.back().nominal || r.seed != s.params.seeds.front() || r.last_profile.y.empty())
+        continue;
       Series m = named(label("gamma_dot t_c = %g", r.rate_time), true);
       Series f = named(r.last_fit.is_homogeneous ? std::string("eq. 8: homogeneous")
                                                  : label("eq. 8, w_sb = %.2f", r.last_fit.w_sb));
@@ -256,9 +301,19 @@ int run_caking(std::span<const std::string> args) {
   p.total_strain = options.number_or("strain", p.total_strain, "strain per gamma_dot t_c");
   p.preparation_strain = options.number_or("prepare-strain", p.preparation_strain, "steady shear at t_c = 0 first");
   p.window_strain = options.number_or("window-strain", p.window_strain, "strain per shear-rate profile");
-  p.threads = static_cast<int>(options.integer_or("threads", 0, "DEM threads (0: automatic)"));
-  p.cell.seed = static_cast<std::uint64_t>(options.integer_or("seed", 1, "seed of sizes and order"));
+  p.threads = static_cast<int>(options.integer_or(
+      "threads", 0, "threads in all (0: every core); independent runs go in parallel, one DEM thread each"));
+  const std::vector<double> seeds = options.numbers_or(
+      "seeds", std::vector<double>{1}, "seeds of sizes and order, one replicate of every run each");
   if (!options.finish()) return 0;
+  p.seeds.clear();
+  for (const double seed : seeds) {
+    if (!(seed >= 0 && seed == std::floor(seed) && seed < 9007199254740992.0)) {
+      std::fprintf(stderr, "vmst caking: --seeds: '%g' is not a whole number >= 0\n", seed);
+      return kExitUsage;
+    }
+    p.seeds.push_back(static_cast<std::uint64_t>(seed));
+  }
   if (const auto problems = p.validate(); !problems.empty()) {
     for (const auto& q : problems) std::fprintf(stderr, "vmst caking: %s\n", q.c_str());
     return kExitUsage;
