@@ -182,9 +182,9 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
         if (!c->x.empty()) curves.push_back(std::move(*c));
     }
     analysis::plot_lines((dir / "fig8_band_width.png").string(),
-                         {.title = several_seeds ? label("Band width over %g seeds: median, 0.1-0.9 quantiles; eq. 12 minimum",
+                         {.title = several_seeds ? label("w_sb over %g seeds: median, q0.1-q0.9; eq. 12 minimum",
                                                          static_cast<double>(s.params.seeds.size()))
-                                                 : std::string("Band width: median, 0.1-0.9 quantiles; eq. 12 minimum"),
+                                                 : std::string("w_sb: median, q0.1-q0.9; eq. 12 minimum"),
                           .x_label = "log10 gamma_dot t_c",
                           .y_label = "log10 w_sb [<d>]"},
                          curves);
