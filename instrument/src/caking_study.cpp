@@ -8,6 +8,7 @@
 #include <exception>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 
 #include "vmst/core/progress.h"
@@ -76,8 +77,63 @@ void run_independent(std::size_t count, int threads, const std::function<void(st
   if (error) std::rethrow_exception(error);
 }
 
-// Shears a fresh cell at its current laws for params.preparation_strain, sampling the load;
-// the steady stress and height are the means over the second half.
+std::string describe_flow(const BandStatistics& b, const std::string& windows) {
+  return (b.is_homogeneous ? std::string("homogeneous flow") : "band, median w_sb " + std::to_string(b.w_median)) +
+         " (homogeneous in " + std::to_string(b.homogeneous_fraction) + " of the " + windows + " windows)";
+}
+
+// The sampling of a sheared cell shared by the preparation and the runs: velocities every
+// `profile_steps` (10 per load sample, for a smoother profile), a load sample every
+// params.sample_strain, and every params.window_strain the window's local shear rate fitted by
+// eq. 8 into `windows`.
+class FlowSampler {
+ public:
+  FlowSampler(const dem::CakingCell& cell, const dem::Workspace& ws, double height, const CakingStudyParams& params)
+      : profile_(static_cast<std::size_t>(std::max(4.0, std::round(height / params.slab)))),
+        sample_steps_(std::max<std::int64_t>(1, steps_for(cell, ws, params.sample_strain))),
+        profile_steps_(std::max<std::int64_t>(1, sample_steps_ / 10)),
+        window_samples_(std::max<std::int64_t>(
+            1, static_cast<std::int64_t>(std::lround(params.window_strain / params.sample_strain)))),
+        strain_per_profile_(static_cast<double>(profile_steps_) * cell.shear_rate * ws.time_step) {}
+
+  std::int64_t profile_steps() const { return profile_steps_; }
+  double strain_per_profile() const { return strain_per_profile_; }
+  double strain() const { return strain_; }
+
+  // Takes the cell's velocities; true when a load sample is due (strain() is then its strain).
+  bool add(const dem::CakingCell& c) {
+    const dem::ParticleState& p = c.state.particles;
+    profile_.add(p.y, p.vx, p.mass, dem::cell_height(c));
+    if (++profiles_ % 10 != 0) return false;
+    strain_ += 10 * strain_per_profile_;
+    ++samples_;
+    return true;
+  }
+
+  // After a load sample: closes the window if one is due, returning its fit.
+  std::optional<analysis::BandFit> close_window(const dem::CakingCell& c, FlowWindows& windows) {
+    if (samples_ % window_samples_ != 0) return std::nullopt;
+    windows.last_profile = analysis::shear_rate_profile(profile_, c.shear_rate * profile_.mean_height());
+    windows.last_fit = analysis::fit_band(windows.last_profile, c.shear_rate);
+    windows.end.push_back(strain_);
+    windows.w_sb.push_back(windows.last_fit.w_sb);
+    windows.y_sb.push_back(windows.last_fit.y_sb);
+    windows.delta_bic.push_back(windows.last_fit.delta_bic);
+    windows.homogeneous.push_back(windows.last_fit.is_homogeneous);
+    profile_.clear();
+    return windows.last_fit;
+  }
+
+ private:
+  analysis::VelocityProfile profile_;
+  std::int64_t sample_steps_, profile_steps_, window_samples_;
+  double strain_per_profile_;
+  std::int64_t profiles_ = 0, samples_ = 0;
+  double strain_ = 0;
+};
+
+// Shears a fresh cell at its current laws for params.preparation_strain, sampling the load and
+// the flow; the steady stress, height and flow are those of the second half.
 CakingPreparation prepare_caking_cell(dem::CakingCell& cell, const CakingStudyParams& params, int dem_threads,
                                       SharedProgress& progress) {
   dem::Workspace ws(cell.model, cell.state, dem_threads);
@@ -86,25 +142,25 @@ CakingPreparation prepare_caking_cell(dem::CakingCell& cell, const CakingStudyPa
   prep.nominal_height = cell.params.height;
   prep.seed = cell.params.seed;
   prep.particles = cell.state.particles.size();
-  const std::int64_t sample_steps = std::max<std::int64_t>(1, steps_for(cell, ws, params.sample_strain));
-  double strain = 0;
+  FlowSampler sampler(cell, ws, cell.params.height, params);
   try {
-    shear_caking_cell(cell, ws, params.preparation_strain, sample_steps,
+    shear_caking_cell(cell, ws, params.preparation_strain, sampler.profile_steps(),
                       [&](const dem::CakingCell& c, const dem::CakingStepReport& r) {
-                        const double step_strain = sample_steps * c.shear_rate * ws.time_step;
-                        strain += step_strain;
-                        progress.add(step_strain);
-                        prep.strain.push_back(strain);
+                        progress.add(sampler.strain_per_profile());
+                        prep.max_overlap = std::max(prep.max_overlap, r.step.max_overlap_fraction);
+                        if (!sampler.add(c)) return;
+                        prep.strain.push_back(sampler.strain());
                         prep.sigma_yy.push_back(r.load.sigma_yy);
                         prep.tau.push_back(r.load.tau);
                         prep.cell_height.push_back(r.height);
-                        prep.max_overlap = std::max(prep.max_overlap, r.step.max_overlap_fraction);
+                        sampler.close_window(c, prep.windows);
                       });
   } catch (const std::runtime_error& e) {
     prep.failure = e.what();
   }
   prep.shear_stress = mean_of_second_half(prep.tau);
   prep.height = mean_of_second_half(prep.cell_height);
+  prep.bands = band_statistics({&prep.windows}, params.preparation_strain / 2);
   return prep;
 }
 
@@ -122,7 +178,9 @@ std::vector<CakingPooled> pool_over_seeds(const CakingStudy& study) {
       p.nominal_height = nominal;
       p.rate_time = rate_time;
       p.runs = runs.size();
-      p.bands = band_statistics(runs, params.steady_from * params.total_strain);
+      std::vector<const FlowWindows*> windows;
+      for (const CakingSeries* r : runs) windows.push_back(&r->windows);
+      p.bands = band_statistics(windows, params.steady_from * params.total_strain);
       if (runs.empty()) {
         p.height = p.caked_mean = p.caked_min = p.caked_max = std::numeric_limits<double>::quiet_NaN();
       } else {
@@ -175,16 +233,16 @@ void shear_caking_cell(dem::CakingCell& cell, dem::Workspace& ws, double strain,
   }
 }
 
-BandStatistics band_statistics(const std::vector<const CakingSeries*>& runs, double steady_strain) {
+BandStatistics band_statistics(const std::vector<const FlowWindows*>& runs, double steady_strain) {
   BandStatistics b;
   std::vector<double> widths;
   std::size_t homogeneous = 0;
-  for (const CakingSeries* r : runs)
-    for (std::size_t k = 0; k < r->window_end.size(); ++k) {
-      if (!(r->window_end[k] > steady_strain)) continue;
+  for (const FlowWindows* r : runs)
+    for (std::size_t k = 0; k < r->end.size(); ++k) {
+      if (!(r->end[k] > steady_strain)) continue;
       ++b.windows;
-      if (r->window_homogeneous[k]) ++homogeneous;
-      else widths.push_back(r->window_w[k]);
+      if (r->homogeneous[k]) ++homogeneous;
+      else widths.push_back(r->w_sb[k]);
     }
   b.homogeneous_fraction = b.windows ? static_cast<double>(homogeneous) / static_cast<double>(b.windows) : 0;
   b.is_homogeneous = 2 * homogeneous > b.windows;
@@ -202,31 +260,20 @@ CakingSeries run_caking_series(const dem::CakingCell& prepared, double prepared_
   dem::Workspace ws(run.model, run.state, dem_threads);
   dem::refresh(run.model, run.state, ws);
   CakingSeries series;
+  series.nominal_height = run.params.height;
   series.seed = run.params.seed;
   series.rate_time = rate_time;
   series.particles = run.state.particles.size();
-  const auto bins = static_cast<std::size_t>(std::max(4.0, std::round(prepared_height / params.slab)));
-  analysis::VelocityProfile profile(bins);
-  const std::int64_t sample_steps = std::max<std::int64_t>(1, steps_for(run, ws, params.sample_strain));
-  const std::int64_t window_samples =
-      std::max<std::int64_t>(1, static_cast<std::int64_t>(std::lround(params.window_strain / params.sample_strain)));
-  // Velocities are sampled 10 times per caked-fraction sample for a smoother profile.
-  const std::int64_t profile_steps = std::max<std::int64_t>(1, sample_steps / 10);
+  FlowSampler sampler(run, ws, prepared_height, params);
   const double steady_strain = params.steady_from * params.total_strain;
   std::vector<double> taus, heights, steady_peak_i;
-  std::int64_t samples = 0, done = 0;
-  double strain = 0;
   try {
-    shear_caking_cell(run, ws, params.total_strain, profile_steps,
+    shear_caking_cell(run, ws, params.total_strain, sampler.profile_steps(),
                       [&](const dem::CakingCell& c, const dem::CakingStepReport& r) {
-                        const dem::ParticleState& p = c.state.particles;
-                        profile.add(p.y, p.vx, p.mass, dem::cell_height(c));
                         series.max_overlap = std::max(series.max_overlap, r.step.max_overlap_fraction);
-                        done += profile_steps;
-                        if (on_progress) on_progress(profile_steps * c.shear_rate * ws.time_step);
-                        if (done % (profile_steps * 10) != 0) return;
-                        strain += 10 * profile_steps * c.shear_rate * ws.time_step;
-                        ++samples;
+                        if (on_progress) on_progress(sampler.strain_per_profile());
+                        if (!sampler.add(c)) return;
+                        const double strain = sampler.strain();
                         dem::DiagnosticsOptions options;
                         options.caking_time = c.t_c;
                         series.strain.push_back(strain);
@@ -235,28 +282,18 @@ CakingSeries run_caking_series(const dem::CakingCell& prepared, double prepared_
                           taus.push_back(r.load.tau);
                           heights.push_back(r.height);
                         }
-                        if (samples % window_samples != 0) return;
-                        const analysis::ShearRateProfile rate =
-                            analysis::shear_rate_profile(profile, c.shear_rate * profile.mean_height());
-                        const analysis::BandFit fit = analysis::fit_band(rate, c.shear_rate);
-                        series.window_end.push_back(strain);
-                        series.window_w.push_back(fit.w_sb);
-                        series.window_y.push_back(fit.y_sb);
-                        series.window_delta_bic.push_back(fit.delta_bic);
-                        series.window_homogeneous.push_back(fit.is_homogeneous);
-                        series.last_profile = rate;
-                        series.last_fit = fit;
+                        const std::optional<analysis::BandFit> fit = sampler.close_window(c, series.windows);
                         // Natural units: <d> = P = rho = 1.
-                        if (strain > steady_strain)
-                          steady_peak_i.push_back(analysis::peak_inertial_number(fit, rate.height, c.shear_rate, 1, 1, 1));
-                        profile.clear();
+                        if (fit && strain > steady_strain)
+                          steady_peak_i.push_back(analysis::peak_inertial_number(
+                              *fit, series.windows.last_profile.height, c.shear_rate, 1, 1, 1));
                       });
   } catch (const std::runtime_error& e) {
     series.failure = e.what();
   }
   series.final_caked_fraction = series.caked_fraction.empty() ? 0 : series.caked_fraction.back();
   series.caked_decay = analysis::fit_exponential_decay(series.strain, series.caked_fraction);
-  series.bands = band_statistics({&series}, steady_strain);
+  series.bands = band_statistics({&series.windows}, steady_strain);
   series.peak_inertial_number = analysis::quantile(steady_peak_i, 0.5);
   double tau_sum = 0, height_sum = 0;
   for (std::size_t k = 0; k < taus.size(); ++k) tau_sum += taus[k], height_sum += heights[k];
@@ -299,7 +336,8 @@ CakingStudy run_caking_study(const CakingStudyParams& params, const std::functio
             prep.failure + ": its runs are left out");
       else
         say("prepared L_y = " + std::to_string(prep.height) + " (seed " + std::to_string(cp.seed) + ", " +
-            std::to_string(prep.particles) + " disks): tau/P = " + std::to_string(prep.shear_stress));
+            std::to_string(prep.particles) + " disks): tau/P = " + std::to_string(prep.shear_stress) + ", " +
+            describe_flow(prep.bands, "second half"));
     });
   }
   const dem::CakingCell& last = cells.back();
@@ -341,7 +379,6 @@ CakingStudy run_caking_study(const CakingStudyParams& params, const std::functio
       CakingSeries& series = study.series[k];
       series = run_caking_series(cells[j], prep.height, rate_time, params, dem_threads,
                                  [&](double strain) { progress.add(strain); });
-      series.nominal_height = prep.nominal_height;
       const std::string run = "L_y = " + std::to_string(series.height) + " (seed " + std::to_string(series.seed) +
                               "), gamma_dot t_c = " + std::to_string(rate_time);
       if (!series.failure.empty())
@@ -349,9 +386,7 @@ CakingStudy run_caking_study(const CakingStudyParams& params, const std::functio
             series.failure);
       say(run + ": caked fraction " + std::to_string(series.final_caked_fraction) + " (decay rate " +
           std::to_string(series.caked_decay.rate) + " per strain, R^2 " + std::to_string(series.caked_decay.r_squared) +
-          "), " + (series.bands.is_homogeneous ? "homogeneous flow" : "band, median w_sb " + std::to_string(series.bands.w_median)) +
-          " (homogeneous in " + std::to_string(series.bands.homogeneous_fraction) + " of the steady windows), peak I " +
-          std::to_string(series.peak_inertial_number));
+          "), " + describe_flow(series.bands, "steady") + ", peak I " + std::to_string(series.peak_inertial_number));
     });
   }
   study.pooled = pool_over_seeds(study);

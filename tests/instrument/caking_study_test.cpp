@@ -56,24 +56,24 @@ TEST(CakingStudy, AFaultingRunEndsOnlyItselfAndIsNamed) {
     EXPECT_NEAR(s.strain.back(), p.total_strain, 0.02);
     EXPECT_GT(s.final_caked_fraction, 0);
     EXPECT_LE(s.final_caked_fraction, 1);
-    EXPECT_EQ(s.window_end.size(), 2u);
+    EXPECT_EQ(s.windows.end.size(), 2u);
     EXPECT_GT(s.shear_stress, 0);
     EXPECT_LT(s.max_overlap, 0.05);
   }
 }
 
-CakingSeries windows(std::vector<double> end, std::vector<double> w, std::vector<bool> homogeneous) {
-  CakingSeries s;
-  s.window_end = std::move(end);
-  s.window_w = std::move(w);
-  s.window_homogeneous = std::move(homogeneous);
+FlowWindows windows(std::vector<double> end, std::vector<double> w, std::vector<bool> homogeneous) {
+  FlowWindows s;
+  s.end = std::move(end);
+  s.w_sb = std::move(w);
+  s.homogeneous = std::move(homogeneous);
   return s;
 }
 
 TEST(CakingStudy, BandStatisticsPoolTheSteadyWindowsOfEveryRun) {
   // Steady from strain 1: the first window of each run is left out, whatever it holds.
-  const CakingSeries a = windows({0.5, 1.5, 2.5, 3.5}, {100, 2, 4, 9}, {false, false, false, true});
-  const CakingSeries b = windows({0.5, 1.5, 2.5}, {100, 6, 8}, {true, false, true});
+  const FlowWindows a = windows({0.5, 1.5, 2.5, 3.5}, {100, 2, 4, 9}, {false, false, false, true});
+  const FlowWindows b = windows({0.5, 1.5, 2.5}, {100, 6, 8}, {true, false, true});
   const BandStatistics one = band_statistics({&a}, 1);
   EXPECT_EQ(one.windows, 3u);
   EXPECT_DOUBLE_EQ(one.homogeneous_fraction, 1.0 / 3);
@@ -87,9 +87,9 @@ TEST(CakingStudy, BandStatisticsPoolTheSteadyWindowsOfEveryRun) {
   EXPECT_DOUBLE_EQ(both.w_q10, 2.4);
   EXPECT_DOUBLE_EQ(both.w_q90, 5.6);
   // Half homogeneous is not "more than half": a band; three of four are homogeneous.
-  const CakingSeries c = windows({2, 3}, {5, 7}, {true, false});
+  const FlowWindows c = windows({2, 3}, {5, 7}, {true, false});
   EXPECT_FALSE(band_statistics({&c}, 1).is_homogeneous);
-  const CakingSeries d = windows({2, 3, 4, 5}, {5, 7, 1, 1}, {true, true, false, true});
+  const FlowWindows d = windows({2, 3, 4, 5}, {5, 7, 1, 1}, {true, true, false, true});
   EXPECT_TRUE(band_statistics({&d}, 1).is_homogeneous);
   EXPECT_TRUE(std::isnan(band_statistics({&b}, 2).w_median));  // its one steady window has no band
 }
@@ -102,10 +102,10 @@ TEST(CakingStudy, ParallelRunsOverSeedsGiveTheNumbersOfSerialRuns) {
   p.heights = {5};
   p.seeds = {1, 2};
   p.rate_times = {1, 80};
-  p.preparation_strain = 0.1;
+  p.preparation_strain = 0.12;
   p.total_strain = 0.2;
   p.sample_strain = 0.02;
-  p.window_strain = 0.05;
+  p.window_strain = 0.04;
   p.steady_from = 0.4;
   ASSERT_TRUE(p.validate().empty());
   p.threads = 1;
@@ -125,8 +125,19 @@ TEST(CakingStudy, ParallelRunsOverSeedsGiveTheNumbersOfSerialRuns) {
     EXPECT_EQ(a.seed, b.seed);
     EXPECT_EQ(a.rate_time, b.rate_time);
     EXPECT_EQ(a.caked_fraction, b.caked_fraction);  // to the bit
-    EXPECT_EQ(a.window_w, b.window_w);
+    EXPECT_EQ(a.windows.w_sb, b.windows.w_sb);
     EXPECT_EQ(a.shear_stress, b.shear_stress);
+  }
+  // The preparations measure the flow the runs start from: a window per window_strain, the
+  // second half's windows in its statistics.
+  ASSERT_EQ(serial.preparations.size(), 2u);
+  for (std::size_t j = 0; j < 2; ++j) {
+    const CakingPreparation& a = serial.preparations[j];
+    EXPECT_EQ(a.windows.end.size(), 3u);
+    EXPECT_NEAR(a.windows.end.back(), p.preparation_strain, 1e-3);
+    EXPECT_EQ(a.bands.windows, 2u);
+    EXPECT_EQ(a.windows.w_sb, parallel.preparations[j].windows.w_sb);
+    EXPECT_EQ(a.shear_stress, parallel.preparations[j].shear_stress);
   }
   EXPECT_EQ(serial.tau_cohesionless, parallel.tau_cohesionless);
   EXPECT_GT(serial.tau_cohesionless, 0);

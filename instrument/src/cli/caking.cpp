@@ -25,6 +25,14 @@ void write_bands(JsonWriter& json, const instrument::BandStatistics& b) {
   json.field("homogeneous_fraction", b.homogeneous_fraction);
 }
 
+void write_windows(JsonWriter& json, const instrument::FlowWindows& w) {
+  json.key("windows").begin_array();
+  for (std::size_t k = 0; k < w.end.size(); ++k)
+    json.begin_object().field("strain", w.end[k]).field("w_sb", w.w_sb[k]).field("y_sb", w.y_sb[k])
+        .field("delta_bic", w.delta_bic[k]).field("homogeneous", static_cast<bool>(w.homogeneous[k])).end_object();
+  json.end_array();
+}
+
 void write_json(const std::filesystem::path& path, const CakingStudy& s) {
   JsonWriter json;
   json.begin_object();
@@ -42,7 +50,10 @@ void write_json(const std::filesystem::path& path, const CakingStudy& s) {
     json.begin_object().field("nominal_height", p.nominal_height).field("seed", static_cast<std::int64_t>(p.seed));
     json.field("height", p.height).field("particles", static_cast<std::int64_t>(p.particles));
     json.field("shear_stress", p.shear_stress).field("max_overlap", p.max_overlap);
-    json.field("final_sigma_yy", p.sigma_yy.empty() ? 0.0 : p.sigma_yy.back()).field("failure", p.failure).end_object();
+    json.field("final_sigma_yy", p.sigma_yy.empty() ? 0.0 : p.sigma_yy.back()).field("failure", p.failure);
+    write_bands(json, p.bands);
+    write_windows(json, p.windows);
+    json.end_object();
   }
   json.end_array();
   json.key("series").begin_array();
@@ -56,12 +67,8 @@ void write_json(const std::filesystem::path& path, const CakingStudy& s) {
     json.field("max_overlap", r.max_overlap).field("failure", r.failure);
     json.key("caked_decay").begin_object().field("amplitude", r.caked_decay.amplitude).field("rate", r.caked_decay.rate);
     json.field("r_squared", r.caked_decay.r_squared).field("points", static_cast<std::int64_t>(r.caked_decay.points)).end_object();
-    json.key("windows").begin_array();
-    for (std::size_t k = 0; k < r.window_end.size(); ++k)
-      json.begin_object().field("strain", r.window_end[k]).field("w_sb", r.window_w[k]).field("y_sb", r.window_y[k])
-          .field("delta_bic", r.window_delta_bic[k]).field("homogeneous", static_cast<bool>(r.window_homogeneous[k]))
-          .end_object();
-    json.end_array().end_object();
+    write_windows(json, r.windows);
+    json.end_object();
   }
   json.end_array();
   json.key("pooled").begin_array();
@@ -243,18 +250,18 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
   {
     std::vector<Series> curves;
     for (const auto& r : s.series) {
-      if (r.nominal_height != heights.back().nominal || r.seed != s.params.seeds.front() || r.last_profile.y.empty())
+      if (r.nominal_height != heights.back().nominal || r.seed != s.params.seeds.front() || r.windows.last_profile.y.empty())
         continue;
       Series m = named(label("gamma_dot t_c = %g", r.rate_time), true);
-      Series f = named(r.last_fit.is_homogeneous ? std::string("eq. 8: homogeneous")
-                                                 : label("eq. 8, w_sb = %.2f", r.last_fit.w_sb));
-      for (std::size_t k = 0; k < r.last_profile.y.size(); ++k) {
-        m.x.push_back(r.last_profile.y[k]), m.y.push_back(r.last_profile.rate[k] / gamma_dot);
+      Series f = named(r.windows.last_fit.is_homogeneous ? std::string("eq. 8: homogeneous")
+                                                 : label("eq. 8, w_sb = %.2f", r.windows.last_fit.w_sb));
+      for (std::size_t k = 0; k < r.windows.last_profile.y.size(); ++k) {
+        m.x.push_back(r.windows.last_profile.y[k]), m.y.push_back(r.windows.last_profile.rate[k] / gamma_dot);
       }
       for (int k = 0; k <= 200; ++k) {
-        const double y = r.last_profile.height * k / 200;
+        const double y = r.windows.last_profile.height * k / 200;
         f.x.push_back(y);
-        f.y.push_back(analysis::band_profile(y, r.last_fit.y_sb, r.last_fit.w_sb, r.last_profile.height, gamma_dot) / gamma_dot);
+        f.y.push_back(analysis::band_profile(y, r.windows.last_fit.y_sb, r.windows.last_fit.w_sb, r.windows.last_profile.height, gamma_dot) / gamma_dot);
       }
       curves.push_back(std::move(m));
       curves.push_back(std::move(f));

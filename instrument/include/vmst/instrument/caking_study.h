@@ -42,6 +42,15 @@ struct CakingStudyParams {
   std::vector<std::string> validate() const;
 };
 
+// Eq. 8 fitted to the local shear rate of each strain window of a sheared cell.
+struct FlowWindows {
+  std::vector<double> end, w_sb, y_sb;  // the window's end strain, the fit
+  std::vector<double> delta_bic;        // BIC(eq. 8) - BIC(homogeneous)
+  std::vector<bool> homogeneous;
+  analysis::ShearRateProfile last_profile;  // Fig. 7 right
+  analysis::BandFit last_fit;
+};
+
 // The band statistics of Fig. 8 over the steady windows (window end beyond `steady_strain`)
 // of one or several runs: windows fitted without a band count as homogeneous, the widths are
 // those of the windows with a band, and the flow is homogeneous when more than half of the
@@ -60,11 +69,7 @@ struct CakingSeries {
   double rate_time = 0;   // gamma_dot t_c
   std::size_t particles = 0;
   std::vector<double> strain, caked_fraction;         // Fig. 7 left
-  std::vector<double> window_end, window_w, window_y;  // fits of eq. 8 per window
-  std::vector<double> window_delta_bic;               // BIC(eq. 8) - BIC(homogeneous) per window
-  std::vector<bool> window_homogeneous;
-  analysis::ShearRateProfile last_profile;            // Fig. 7 right
-  analysis::BandFit last_fit;
+  FlowWindows windows;
   double final_caked_fraction = 0;                    // Fig. 7 inset
   analysis::ExponentialDecay caked_decay;             // of caked_fraction over strain
   BandStatistics bands;                               // of this run's steady windows (Fig. 8 right)
@@ -74,7 +79,7 @@ struct CakingSeries {
   std::string failure;                                // the DEM fault that ended the run early ("" none)
 };
 
-BandStatistics band_statistics(const std::vector<const CakingSeries*>& runs, double steady_strain);
+BandStatistics band_statistics(const std::vector<const FlowWindows*>& runs, double steady_strain);
 
 struct CakingPreparation {
   double nominal_height = 0;         // L_y asked for [<d>]
@@ -82,6 +87,8 @@ struct CakingPreparation {
   double height = 0;                 // mean L_y over the second half [<d>]
   std::size_t particles = 0;
   std::vector<double> strain, sigma_yy, tau, cell_height;  // sampled over the preparation
+  FlowWindows windows;
+  BandStatistics bands;              // of the second half's windows: the flow the runs start from
   double shear_stress = 0;           // mean tau over the second half [P]
   double max_overlap = 0;            // of a diameter
   std::string failure;               // the DEM fault that stopped it ("" none): the height's runs are left out
