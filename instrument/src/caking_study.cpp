@@ -82,6 +82,14 @@ std::string describe_flow(const BandStatistics& b, const std::string& windows) {
          " (homogeneous in " + std::to_string(b.homogeneous_fraction) + " of the " + windows + " windows)";
 }
 
+// ", x of the contacts older than 1/gamma_dot" when the preparation was long enough to say.
+std::string older_than_one(const CakingPreparation& prep) {
+  for (std::size_t k = 0; k < prep.age_strain.size(); ++k)
+    if (std::abs(prep.age_strain[k] - 1) < 1e-9)
+      return ", " + std::to_string(prep.older_fraction[k]) + " of the contacts older than 1/gamma_dot";
+  return "";
+}
+
 // The sampling of a sheared cell shared by the preparation and the runs: velocities every
 // `profile_steps` (10 per load sample, for a smoother profile), a load sample every
 // params.sample_strain, and every params.window_strain the window's local shear rate fitted by
@@ -143,6 +151,13 @@ CakingPreparation prepare_caking_cell(dem::CakingCell& cell, const CakingStudyPa
   prep.seed = cell.params.seed;
   prep.particles = cell.state.particles.size();
   FlowSampler sampler(cell, ws, cell.params.height, params);
+  constexpr double age_step = 0.1;  // [strain]
+  const double steady_strain = params.preparation_strain / 2;
+  dem::DiagnosticsOptions ages;
+  ages.age_bin_width = age_step / cell.shear_rate;
+  ages.age_bins = static_cast<int>(std::floor(steady_strain / age_step + 1e-9));
+  std::vector<std::size_t> younger(static_cast<std::size_t>(ages.age_bins), 0);
+  std::size_t touching = 0;
   try {
     shear_caking_cell(cell, ws, params.preparation_strain, sampler.profile_steps(),
                       [&](const dem::CakingCell& c, const dem::CakingStepReport& r) {
@@ -154,13 +169,23 @@ CakingPreparation prepare_caking_cell(dem::CakingCell& cell, const CakingStudyPa
                         prep.tau.push_back(r.load.tau);
                         prep.cell_height.push_back(r.height);
                         sampler.close_window(c, prep.windows);
+                        if (younger.empty() || sampler.strain() < steady_strain) return;
+                        const dem::Diagnostics d = dem::diagnose(c.model, c.state, ages);
+                        touching += d.touching_pairs;
+                        for (std::size_t k = 0; k < younger.size(); ++k) younger[k] += d.age_histogram[k];
                       });
   } catch (const std::runtime_error& e) {
     prep.failure = e.what();
   }
   prep.shear_stress = mean_of_second_half(prep.tau);
   prep.height = mean_of_second_half(prep.cell_height);
-  prep.bands = band_statistics({&prep.windows}, params.preparation_strain / 2);
+  prep.bands = band_statistics({&prep.windows}, steady_strain);
+  std::size_t below = 0;
+  for (std::size_t k = 0; k < younger.size() && touching > 0; ++k) {
+    below += younger[k];
+    prep.age_strain.push_back(age_step * static_cast<double>(k + 1));
+    prep.older_fraction.push_back(1 - static_cast<double>(below) / static_cast<double>(touching));
+  }
   return prep;
 }
 
@@ -337,7 +362,7 @@ CakingStudy run_caking_study(const CakingStudyParams& params, const std::functio
       else
         say("prepared L_y = " + std::to_string(prep.height) + " (seed " + std::to_string(cp.seed) + ", " +
             std::to_string(prep.particles) + " disks): tau/P = " + std::to_string(prep.shear_stress) + ", " +
-            describe_flow(prep.bands, "second half"));
+            describe_flow(prep.bands, "second half") + older_than_one(prep));
     });
   }
   const dem::CakingCell& last = cells.back();

@@ -4,6 +4,7 @@
 // the statistics over seeds pool the steady windows of every seed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "vmst/dem/caking_cell.h"
@@ -102,7 +103,7 @@ TEST(CakingStudy, ParallelRunsOverSeedsGiveTheNumbersOfSerialRuns) {
   p.heights = {5};
   p.seeds = {1, 2};
   p.rate_times = {1, 80};
-  p.preparation_strain = 0.12;
+  p.preparation_strain = 0.24;
   p.total_strain = 0.2;
   p.sample_strain = 0.02;
   p.window_strain = 0.04;
@@ -133,11 +134,18 @@ TEST(CakingStudy, ParallelRunsOverSeedsGiveTheNumbersOfSerialRuns) {
   ASSERT_EQ(serial.preparations.size(), 2u);
   for (std::size_t j = 0; j < 2; ++j) {
     const CakingPreparation& a = serial.preparations[j];
-    EXPECT_EQ(a.windows.end.size(), 3u);
+    EXPECT_EQ(a.windows.end.size(), 6u);
     EXPECT_NEAR(a.windows.end.back(), p.preparation_strain, 1e-3);
-    EXPECT_EQ(a.bands.windows, 2u);
+    EXPECT_EQ(a.bands.windows, static_cast<std::size_t>(std::count_if(
+                                   a.windows.end.begin(), a.windows.end.end(), [&](double e) { return e > 0.12; })));
+    EXPECT_GE(a.bands.windows, 3u);
     EXPECT_EQ(a.windows.w_sb, parallel.preparations[j].windows.w_sb);
     EXPECT_EQ(a.shear_stress, parallel.preparations[j].shear_stress);
+    // Contact ages over the second half: older than 0.1 / gamma_dot, the one step within it.
+    ASSERT_EQ(a.age_strain, std::vector<double>{0.1});
+    EXPECT_GT(a.older_fraction[0], 0);
+    EXPECT_LE(a.older_fraction[0], 1);
+    EXPECT_EQ(a.older_fraction, parallel.preparations[j].older_fraction);
   }
   EXPECT_EQ(serial.tau_cohesionless, parallel.tau_cohesionless);
   EXPECT_GT(serial.tau_cohesionless, 0);

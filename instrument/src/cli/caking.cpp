@@ -53,6 +53,10 @@ void write_json(const std::filesystem::path& path, const CakingStudy& s) {
     json.field("final_sigma_yy", p.sigma_yy.empty() ? 0.0 : p.sigma_yy.back()).field("failure", p.failure);
     write_bands(json, p.bands);
     write_windows(json, p.windows);
+    json.key("contact_ages").begin_array();
+    for (std::size_t k = 0; k < p.age_strain.size(); ++k)
+      json.begin_object().field("strain", p.age_strain[k]).field("older_fraction", p.older_fraction[k]).end_object();
+    json.end_array();
     json.end_object();
   }
   json.end_array();

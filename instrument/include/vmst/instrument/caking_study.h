@@ -89,6 +89,10 @@ struct CakingPreparation {
   std::vector<double> strain, sigma_yy, tau, cell_height;  // sampled over the preparation
   FlowWindows windows;
   BandStatistics bands;              // of the second half's windows: the flow the runs start from
+  // Share of the touching contacts older than age_strain[k] / gamma_dot (0.1, 0.2, ... up to
+  // half the preparation), over the second half's samples: the contact ages of the steady
+  // t_c = 0 flow, where the chapter takes the mean contact life to be 1/gamma_dot.
+  std::vector<double> age_strain, older_fraction;
   double shear_stress = 0;           // mean tau over the second half [P]
   double max_overlap = 0;            // of a diameter
   std::string failure;               // the DEM fault that stopped it ("" none): the height's runs are left out
