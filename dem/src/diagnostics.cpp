@@ -23,7 +23,6 @@ Diagnostics diagnose(const Model& model, const State& state, const DiagnosticsOp
   std::vector<Eigen::Vector3d> shift, image_velocity;
   image_offsets(model, state, shift, image_velocity);
   if (options.age_bin_width > 0) d.age_histogram.assign(options.age_bins, 0);
-  std::size_t caked = 0;
   std::visit([&](const auto& laws) {
     for (std::size_t i = 0; i + 1 < list.offsets.size(); ++i)
       for (std::uint32_t k = list.offsets[i]; k < list.offsets[i + 1]; ++k) {
@@ -37,7 +36,7 @@ Diagnostics diagnose(const Model& model, const State& state, const DiagnosticsOp
         d.elastic_energy += contact::elastic_energy(laws.pair(p.material[i], p.material[j]), kin, h);
         d.stress += dv * list.force[k].transpose();
         ++d.touching_pairs;
-        if (options.caking_time > 0 && h.age > options.caking_time) ++caked;
+        if (options.caking_time > 0 && h.age > options.caking_time) ++d.caked_pairs;
         if (options.age_bin_width > 0) {
           const auto bin = static_cast<std::size_t>(h.age / options.age_bin_width);
           if (bin < d.age_histogram.size()) ++d.age_histogram[bin];
@@ -62,7 +61,7 @@ Diagnostics diagnose(const Model& model, const State& state, const DiagnosticsOp
   d.stress /= volume;
   d.pressure = d.stress.trace() / model.domain.dimension;
   d.coordination = p.size() ? 2.0 * static_cast<double>(d.touching_pairs) / static_cast<double>(p.size()) : 0;
-  d.caked_fraction = d.touching_pairs ? static_cast<double>(caked) / static_cast<double>(d.touching_pairs) : 0;
+  d.caked_fraction = d.touching_pairs ? static_cast<double>(d.caked_pairs) / static_cast<double>(d.touching_pairs) : 0;
   return d;
 }
 

@@ -82,13 +82,46 @@ std::string describe_flow(const BandStatistics& b, const std::string& windows) {
          " (homogeneous in " + std::to_string(b.homogeneous_fraction) + " of the " + windows + " windows)";
 }
 
-// ", x of the contacts older than 1/gamma_dot" when the preparation was long enough to say.
-std::string older_than_one(const CakingPreparation& prep) {
-  for (std::size_t k = 0; k < prep.age_strain.size(); ++k)
-    if (std::abs(prep.age_strain[k] - 1) < 1e-9)
-      return ", " + std::to_string(prep.older_fraction[k]) + " of the contacts older than 1/gamma_dot";
-  return "";
+// ", x of the <whose> contacts older than 1/gamma_dot" when the ages reach that far.
+std::string older_than_one(const ContactSurvival& ages, const std::string& whose) {
+  const double share = ages.older_than_one();
+  return std::isfinite(share) ? ", " + std::to_string(share) + " of " + whose + " contacts older than 1/gamma_dot" : "";
 }
+
+// The age histogram of a cell's uncaked contacts, pooled over samples into a ContactSurvival:
+// ages in steps of 0.1 / gamma_dot up to `reach_strain` and short of t_c (older ones are caked).
+// Its options also count the caked contacts, so one diagnose() serves both.
+class AgeSampler {
+ public:
+  AgeSampler(const dem::CakingCell& cell, double reach_strain) {
+    const double reach = cell.t_c > 0 ? std::min(reach_strain, cell.t_c * cell.shear_rate) : reach_strain;
+    options_.caking_time = cell.t_c;
+    options_.age_bin_width = step / cell.shear_rate;
+    options_.age_bins = static_cast<int>(std::floor(reach / step + 1e-9));
+    younger_.assign(static_cast<std::size_t>(options_.age_bins), 0);
+  }
+  const dem::DiagnosticsOptions& options() const { return options_; }
+  void add(const dem::Diagnostics& d) {
+    uncaked_ += d.touching_pairs - d.caked_pairs;
+    for (std::size_t k = 0; k < younger_.size(); ++k) younger_[k] += d.age_histogram[k];
+  }
+  ContactSurvival survival() const {
+    ContactSurvival s;
+    std::size_t below = 0;
+    for (std::size_t k = 0; k < younger_.size() && uncaked_ > 0; ++k) {
+      below += younger_[k];
+      s.age_strain.push_back(step * static_cast<double>(k + 1));
+      s.older_fraction.push_back(1 - static_cast<double>(below) / static_cast<double>(uncaked_));
+    }
+    return s;
+  }
+
+ private:
+  static constexpr double step = 0.1;  // [strain]
+  dem::DiagnosticsOptions options_;
+  std::vector<std::size_t> younger_;
+  std::size_t uncaked_ = 0;
+};
 
 // The sampling of a sheared cell shared by the preparation and the runs: velocities every
 // `profile_steps` (10 per load sample, for a smoother profile), a load sample every
@@ -151,13 +184,8 @@ CakingPreparation prepare_caking_cell(dem::CakingCell& cell, const CakingStudyPa
   prep.seed = cell.params.seed;
   prep.particles = cell.state.particles.size();
   FlowSampler sampler(cell, ws, cell.params.height, params);
-  constexpr double age_step = 0.1;  // [strain]
   const double steady_strain = params.preparation_strain / 2;
-  dem::DiagnosticsOptions ages;
-  ages.age_bin_width = age_step / cell.shear_rate;
-  ages.age_bins = static_cast<int>(std::floor(steady_strain / age_step + 1e-9));
-  std::vector<std::size_t> younger(static_cast<std::size_t>(ages.age_bins), 0);
-  std::size_t touching = 0;
+  AgeSampler ages(cell, steady_strain);
   try {
     shear_caking_cell(cell, ws, params.preparation_strain, sampler.profile_steps(),
                       [&](const dem::CakingCell& c, const dem::CakingStepReport& r) {
@@ -169,10 +197,7 @@ CakingPreparation prepare_caking_cell(dem::CakingCell& cell, const CakingStudyPa
                         prep.tau.push_back(r.load.tau);
                         prep.cell_height.push_back(r.height);
                         sampler.close_window(c, prep.windows);
-                        if (younger.empty() || sampler.strain() < steady_strain) return;
-                        const dem::Diagnostics d = dem::diagnose(c.model, c.state, ages);
-                        touching += d.touching_pairs;
-                        for (std::size_t k = 0; k < younger.size(); ++k) younger[k] += d.age_histogram[k];
+                        if (sampler.strain() >= steady_strain) ages.add(dem::diagnose(c.model, c.state, ages.options()));
                       });
   } catch (const std::runtime_error& e) {
     prep.failure = e.what();
@@ -180,12 +205,7 @@ CakingPreparation prepare_caking_cell(dem::CakingCell& cell, const CakingStudyPa
   prep.shear_stress = mean_of_second_half(prep.tau);
   prep.height = mean_of_second_half(prep.cell_height);
   prep.bands = band_statistics({&prep.windows}, steady_strain);
-  std::size_t below = 0;
-  for (std::size_t k = 0; k < younger.size() && touching > 0; ++k) {
-    below += younger[k];
-    prep.age_strain.push_back(age_step * static_cast<double>(k + 1));
-    prep.older_fraction.push_back(1 - static_cast<double>(below) / static_cast<double>(touching));
-  }
+  prep.ages = ages.survival();
   return prep;
 }
 
@@ -258,6 +278,12 @@ void shear_caking_cell(dem::CakingCell& cell, dem::Workspace& ws, double strain,
   }
 }
 
+double ContactSurvival::older_than_one() const {
+  for (std::size_t k = 0; k < age_strain.size(); ++k)
+    if (std::abs(age_strain[k] - 1) < 1e-9) return older_fraction[k];
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
 BandStatistics band_statistics(const std::vector<const FlowWindows*>& runs, double steady_strain) {
   BandStatistics b;
   std::vector<double> widths;
@@ -291,6 +317,7 @@ CakingSeries run_caking_series(const dem::CakingCell& prepared, double prepared_
   series.particles = run.state.particles.size();
   FlowSampler sampler(run, ws, prepared_height, params);
   const double steady_strain = params.steady_from * params.total_strain;
+  AgeSampler ages(run, steady_strain);
   std::vector<double> taus, heights, steady_peak_i;
   try {
     shear_caking_cell(run, ws, params.total_strain, sampler.profile_steps(),
@@ -299,11 +326,11 @@ CakingSeries run_caking_series(const dem::CakingCell& prepared, double prepared_
                         if (on_progress) on_progress(sampler.strain_per_profile());
                         if (!sampler.add(c)) return;
                         const double strain = sampler.strain();
-                        dem::DiagnosticsOptions options;
-                        options.caking_time = c.t_c;
+                        const dem::Diagnostics d = dem::diagnose(c.model, c.state, ages.options());
                         series.strain.push_back(strain);
-                        series.caked_fraction.push_back(dem::diagnose(c.model, c.state, options).caked_fraction);
+                        series.caked_fraction.push_back(d.caked_fraction);
                         if (strain >= steady_strain) {
+                          ages.add(d);
                           taus.push_back(r.load.tau);
                           heights.push_back(r.height);
                         }
@@ -319,6 +346,7 @@ CakingSeries run_caking_series(const dem::CakingCell& prepared, double prepared_
   series.final_caked_fraction = series.caked_fraction.empty() ? 0 : series.caked_fraction.back();
   series.caked_decay = analysis::fit_exponential_decay(series.strain, series.caked_fraction);
   series.bands = band_statistics({&series.windows}, steady_strain);
+  series.uncaked_ages = ages.survival();
   series.peak_inertial_number = analysis::quantile(steady_peak_i, 0.5);
   double tau_sum = 0, height_sum = 0;
   for (std::size_t k = 0; k < taus.size(); ++k) tau_sum += taus[k], height_sum += heights[k];
@@ -362,7 +390,7 @@ CakingStudy run_caking_study(const CakingStudyParams& params, const std::functio
       else
         say("prepared L_y = " + std::to_string(prep.height) + " (seed " + std::to_string(cp.seed) + ", " +
             std::to_string(prep.particles) + " disks): tau/P = " + std::to_string(prep.shear_stress) + ", " +
-            describe_flow(prep.bands, "second half") + older_than_one(prep));
+            describe_flow(prep.bands, "second half") + older_than_one(prep.ages, "the"));
     });
   }
   const dem::CakingCell& last = cells.back();
@@ -411,7 +439,8 @@ CakingStudy run_caking_study(const CakingStudyParams& params, const std::functio
             series.failure);
       say(run + ": caked fraction " + std::to_string(series.final_caked_fraction) + " (decay rate " +
           std::to_string(series.caked_decay.rate) + " per strain, R^2 " + std::to_string(series.caked_decay.r_squared) +
-          "), " + describe_flow(series.bands, "steady") + ", peak I " + std::to_string(series.peak_inertial_number));
+          "), " + describe_flow(series.bands, "steady") + ", peak I " + std::to_string(series.peak_inertial_number) +
+          older_than_one(series.uncaked_ages, "its uncaked"));
     });
   }
   study.pooled = pool_over_seeds(study);

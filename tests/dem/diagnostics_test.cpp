@@ -42,8 +42,11 @@ TEST(Diagnostics, StressEnergyCoordinationAndAgesOfOneContact) {
   ASSERT_EQ(d.age_histogram.size(), 20u);
   EXPECT_EQ(d.age_histogram[9] + d.age_histogram[10], 1u);
   EXPECT_DOUBLE_EQ(d.caked_fraction, 1.0);
+  EXPECT_EQ(d.caked_pairs, 1u);
   options.caking_time = 200 * dt;
-  EXPECT_DOUBLE_EQ(diagnose(model, state, options).caked_fraction, 0.0);
+  const Diagnostics young = diagnose(model, state, options);
+  EXPECT_DOUBLE_EQ(young.caked_fraction, 0.0);
+  EXPECT_EQ(young.caked_pairs, 0u);
 }
 
 TEST(Diagnostics, InertialNumber) {

@@ -107,7 +107,7 @@ TEST(CakingStudy, ParallelRunsOverSeedsGiveTheNumbersOfSerialRuns) {
   p.total_strain = 0.2;
   p.sample_strain = 0.02;
   p.window_strain = 0.04;
-  p.steady_from = 0.4;
+  p.steady_from = 0.5;
   ASSERT_TRUE(p.validate().empty());
   p.threads = 1;
   const CakingStudy serial = run_caking_study(p);
@@ -128,6 +128,11 @@ TEST(CakingStudy, ParallelRunsOverSeedsGiveTheNumbersOfSerialRuns) {
     EXPECT_EQ(a.caked_fraction, b.caked_fraction);  // to the bit
     EXPECT_EQ(a.windows.w_sb, b.windows.w_sb);
     EXPECT_EQ(a.shear_stress, b.shear_stress);
+    // The run's own contacts over its steady part (from strain 0.1): one age step.
+    ASSERT_EQ(a.uncaked_ages.age_strain, std::vector<double>{0.1});
+    EXPECT_GE(a.uncaked_ages.older_fraction[0], 0);
+    EXPECT_LE(a.uncaked_ages.older_fraction[0], 1);
+    EXPECT_EQ(a.uncaked_ages.older_fraction, b.uncaked_ages.older_fraction);
   }
   // The preparations measure the flow the runs start from: a window per window_strain, the
   // second half's windows in its statistics.
@@ -142,10 +147,11 @@ TEST(CakingStudy, ParallelRunsOverSeedsGiveTheNumbersOfSerialRuns) {
     EXPECT_EQ(a.windows.w_sb, parallel.preparations[j].windows.w_sb);
     EXPECT_EQ(a.shear_stress, parallel.preparations[j].shear_stress);
     // Contact ages over the second half: older than 0.1 / gamma_dot, the one step within it.
-    ASSERT_EQ(a.age_strain, std::vector<double>{0.1});
-    EXPECT_GT(a.older_fraction[0], 0);
-    EXPECT_LE(a.older_fraction[0], 1);
-    EXPECT_EQ(a.older_fraction, parallel.preparations[j].older_fraction);
+    ASSERT_EQ(a.ages.age_strain, std::vector<double>{0.1});
+    EXPECT_GT(a.ages.older_fraction[0], 0);
+    EXPECT_LE(a.ages.older_fraction[0], 1);
+    EXPECT_EQ(a.ages.older_fraction, parallel.preparations[j].ages.older_fraction);
+    EXPECT_TRUE(std::isnan(a.ages.older_than_one()));
   }
   EXPECT_EQ(serial.tau_cohesionless, parallel.tau_cohesionless);
   EXPECT_GT(serial.tau_cohesionless, 0);

@@ -25,6 +25,13 @@ void write_bands(JsonWriter& json, const instrument::BandStatistics& b) {
   json.field("homogeneous_fraction", b.homogeneous_fraction);
 }
 
+void write_ages(JsonWriter& json, const char* name, const instrument::ContactSurvival& ages) {
+  json.key(name).begin_array();
+  for (std::size_t k = 0; k < ages.age_strain.size(); ++k)
+    json.begin_object().field("strain", ages.age_strain[k]).field("older_fraction", ages.older_fraction[k]).end_object();
+  json.end_array();
+}
+
 void write_windows(JsonWriter& json, const instrument::FlowWindows& w) {
   json.key("windows").begin_array();
   for (std::size_t k = 0; k < w.end.size(); ++k)
@@ -53,10 +60,7 @@ void write_json(const std::filesystem::path& path, const CakingStudy& s) {
     json.field("final_sigma_yy", p.sigma_yy.empty() ? 0.0 : p.sigma_yy.back()).field("failure", p.failure);
     write_bands(json, p.bands);
     write_windows(json, p.windows);
-    json.key("contact_ages").begin_array();
-    for (std::size_t k = 0; k < p.age_strain.size(); ++k)
-      json.begin_object().field("strain", p.age_strain[k]).field("older_fraction", p.older_fraction[k]).end_object();
-    json.end_array();
+    write_ages(json, "contact_ages", p.ages);
     json.end_object();
   }
   json.end_array();
@@ -72,6 +76,7 @@ void write_json(const std::filesystem::path& path, const CakingStudy& s) {
     json.key("caked_decay").begin_object().field("amplitude", r.caked_decay.amplitude).field("rate", r.caked_decay.rate);
     json.field("r_squared", r.caked_decay.r_squared).field("points", static_cast<std::int64_t>(r.caked_decay.points)).end_object();
     write_windows(json, r.windows);
+    write_ages(json, "uncaked_contact_ages", r.uncaked_ages);
     json.end_object();
   }
   json.end_array();

@@ -26,6 +26,7 @@ struct Diagnostics {
   double gravity_energy = 0;     // -sum m g . x [J], so the sum of the four is conserved without damping
   std::size_t particles = 0;
   std::size_t touching_pairs = 0, touching_walls = 0;
+  std::size_t caked_pairs = 0;   // touching pairs older than t_c
   double coordination = 0;       // Z = 2 touching pairs / particles (walls not counted)
   Eigen::Matrix3d stress = Eigen::Matrix3d::Zero();  // Love-Weber, compression positive [Pa]
   std::vector<std::size_t> age_histogram;  // touching pairs by age, bins of age_bin_width

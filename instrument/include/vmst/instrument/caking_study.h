@@ -62,6 +62,15 @@ struct BandStatistics {
   double w_median = 0, w_q10 = 0, w_q90 = 0;
 };
 
+// How long the contacts of a sheared cell live: the share of its uncaked touching contacts
+// older than age_strain[k] / gamma_dot (0.1, 0.2, ...), pooled over the samples of the steady
+// part. The ages reach only as far as the sampling starts from, so every sample can hold a
+// contact of every age. The chapter takes the mean contact life to be 1/gamma_dot.
+struct ContactSurvival {
+  std::vector<double> age_strain, older_fraction;
+  double older_than_one() const;  // the share older than 1/gamma_dot; NaN when the ages stop short of it
+};
+
 struct CakingSeries {
   double nominal_height = 0;  // L_y asked for (an entry of `heights`) [<d>]
   std::uint64_t seed = 0;
@@ -73,6 +82,7 @@ struct CakingSeries {
   double final_caked_fraction = 0;                    // Fig. 7 inset
   analysis::ExponentialDecay caked_decay;             // of caked_fraction over strain
   BandStatistics bands;                               // of this run's steady windows (Fig. 8 right)
+  ContactSurvival uncaked_ages;                       // the run's own contacts, younger than t_c
   double peak_inertial_number = 0;                    // median over the steady windows of the profile's peak I
   double shear_stress = 0;                            // mean tau over the steady part [P]
   double max_overlap = 0;                             // largest overlap at the profile samples [of a diameter]
@@ -89,10 +99,7 @@ struct CakingPreparation {
   std::vector<double> strain, sigma_yy, tau, cell_height;  // sampled over the preparation
   FlowWindows windows;
   BandStatistics bands;              // of the second half's windows: the flow the runs start from
-  // Share of the touching contacts older than age_strain[k] / gamma_dot (0.1, 0.2, ... up to
-  // half the preparation), over the second half's samples: the contact ages of the steady
-  // t_c = 0 flow, where the chapter takes the mean contact life to be 1/gamma_dot.
-  std::vector<double> age_strain, older_fraction;
+  ContactSurvival ages;              // of the second half, t_c = 0: every contact counts
   double shear_stress = 0;           // mean tau over the second half [P]
   double max_overlap = 0;            // of a diameter
   std::string failure;               // the DEM fault that stopped it ("" none): the height's runs are left out
