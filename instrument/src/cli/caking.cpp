@@ -254,6 +254,36 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
                           .y_label = "caked fraction"},
                          curves);
   }
+  // How long contacts live, first seed, on a log scale (an exponential survival is a straight
+  // line): the t_c = 0 preparation's contacts and, at the largest gamma_dot t_c, the run's own
+  // (uncaked) contacts by age, against the caked contacts by strain (the caked fraction).
+  {
+    std::vector<Series> curves;
+    auto add_survival = [&](const std::string& name, const instrument::ContactSurvival& ages) {
+      Series c = named(name);
+      for (std::size_t k = 0; k < ages.age_strain.size(); ++k)
+        if (ages.older_fraction[k] > 0) c.x.push_back(ages.age_strain[k]), c.y.push_back(std::log10(ages.older_fraction[k]));
+      if (!c.x.empty()) curves.push_back(std::move(c));
+    };
+    const double largest = s.params.rate_times.back();
+    for (const auto& p : s.preparations)
+      if (p.seed == s.params.seeds.front() && p.failure.empty())
+        add_survival(label("t_c = 0 flow, L_y = %.0f: older than", p.height), p.ages);
+    for (const auto& r : s.series) {
+      if (r.seed != s.params.seeds.front() || r.rate_time != largest) continue;
+      add_survival(label("gamma_dot t_c = %g", largest) + label(", L_y = %.0f: uncaked older than", r.height), r.uncaked_ages);
+      Series caked = named(label("caked, L_y = %.0f: caked fraction at strain", r.height), true);
+      for (std::size_t k = 0; k < r.strain.size(); ++k)
+        if (r.caked_fraction[k] > 0) caked.x.push_back(r.strain[k]), caked.y.push_back(std::log10(r.caked_fraction[k]));
+      if (!caked.x.empty()) curves.push_back(std::move(caked));
+    }
+    if (!curves.empty())
+      analysis::plot_lines((dir / "contact_life.png").string(),
+                           {.title = "Share of contacts older than an age (or caked after a strain)",
+                            .x_label = "age or strain [1/gamma_dot]",
+                            .y_label = "log10 share"},
+                           curves);
+  }
   // Fig. 7 right: the last local shear-rate profile of each run of the first seed at the
   // largest height, with its fit.
   {
@@ -343,7 +373,7 @@ int run_caking(std::span<const std::string> args) {
   write_json(dir / "caking.json", study);
   write_csv(dir, study);
   write_figures(dir, study);
-  std::printf("inertial number I = %.3g (gamma_dot = %.3g sqrt(P/(rho <d>^2))), %.0f s; wrote %s/{caking.json, *.csv, fig7_*.png, fig8_*.png}\n",
+  std::printf("inertial number I = %.3g (gamma_dot = %.3g sqrt(P/(rho <d>^2))), %.0f s; wrote %s/{caking.json, *.csv, fig7_*.png, fig8_*.png, contact_life.png}\n",
               study.inertial_number, study.shear_rate, study.seconds, out.c_str());
   return 0;
 }
