@@ -418,6 +418,9 @@ CakingStudy run_caking_study(const CakingStudyParams& params, const std::functio
         const CakingPreparation run = prepare_caking_cell(cell, params, dem_threads, progress);
         if (run.failure.empty()) {
           study.tau_cohesionless = run.shear_stress;
+          study.cohesionless_ages = run.ages;
+          say("cohesionless L_y = " + std::to_string(run.height) + ": tau/P = " + std::to_string(run.shear_stress) +
+              older_than_one(run.ages, "the"));
         } else {
           // Without tau_0 there is no theory; the measured runs stand.
           study.cohesionless_failure = run.failure;

@@ -155,6 +155,8 @@ TEST(CakingStudy, ParallelRunsOverSeedsGiveTheNumbersOfSerialRuns) {
   }
   EXPECT_EQ(serial.tau_cohesionless, parallel.tau_cohesionless);
   EXPECT_GT(serial.tau_cohesionless, 0);
+  ASSERT_EQ(serial.cohesionless_ages.age_strain, std::vector<double>{0.1});
+  EXPECT_EQ(serial.cohesionless_ages.older_fraction, parallel.cohesionless_ages.older_fraction);
   // The two seeds are different cells.
   EXPECT_NE(serial.series[0].caked_fraction, serial.series[2].caked_fraction);
 

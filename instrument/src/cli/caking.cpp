@@ -49,6 +49,7 @@ void write_json(const std::filesystem::path& path, const CakingStudy& s) {
   json.field("preparation_strain", s.params.preparation_strain).field("seconds", s.seconds);
   json.field("tau_adhesive", s.tau_adhesive).field("tau_cohesionless", s.tau_cohesionless);
   json.field("cohesionless_failure", s.cohesionless_failure);
+  write_ages(json, "cohesionless_contact_ages", s.cohesionless_ages);
   json.key("rheology").begin_object();
   json.field("tau_0", s.rheology.tau_0).field("tau_1", s.rheology.tau_1);
   json.field("b_0", s.rheology.b_0).field("b_1", s.rheology.b_1).end_object();
@@ -255,7 +256,7 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
                          curves);
   }
   // How long contacts live, first seed, on a log scale (an exponential survival is a straight
-  // line): the t_c = 0 preparation's contacts and, at the largest gamma_dot t_c, the run's own
+  // line): the cohesionless run's contacts, the t_c = 0 preparation's and, at the largest gamma_dot t_c, the run's own
   // (uncaked) contacts by age, against the caked contacts by strain (the caked fraction).
   {
     std::vector<Series> curves;
@@ -266,6 +267,7 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
       if (!c.x.empty()) curves.push_back(std::move(c));
     };
     const double largest = s.params.rate_times.back();
+    add_survival("no adhesion: older than", s.cohesionless_ages);
     for (const auto& p : s.preparations)
       if (p.seed == s.params.seeds.front() && p.failure.empty())
         add_survival(label("t_c = 0 flow, L_y = %.0f: older than", p.height), p.ages);

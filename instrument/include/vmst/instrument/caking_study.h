@@ -124,6 +124,7 @@ struct CakingStudy {
   std::vector<CakingPooled> pooled;             // per height and gamma_dot t_c, over the seeds
   double tau_adhesive = 0, tau_cohesionless = 0;  // steady shear stress at t_c = 0 / without adhesion [P] (NaN: not measured)
   std::string cohesionless_failure;             // the DEM fault that stopped the cohesionless run ("" none)
+  ContactSurvival cohesionless_ages;            // of that run's second half: contacts without adhesion
   analysis::CakingRheologyParams rheology;      // tau_0, tau_1 filled from them
   double seconds = 0;                           // wall clock
 };
