@@ -183,8 +183,9 @@ void save(const std::string& path, const cv::Mat& img) {
   if (!cv::imwrite(path, img)) throw std::runtime_error(path + ": cannot write PNG");
 }
 
-void draw_series(cv::Mat& img, const Frame& f, std::span<const Series> series) {
+void draw_series(cv::Mat& img, const Frame& f, std::span<const Series> series, bool legend_bottom_right = false) {
   int legend = 0;
+  const auto named_count = static_cast<int>(std::count_if(series.begin(), series.end(), [](const Series& se) { return !se.name.empty(); }));
   for (std::size_t s = 0; s < series.size(); ++s) {
     const Series& se = series[s];
     const cv::Scalar c =
@@ -203,9 +204,15 @@ void draw_series(cv::Mat& img, const Frame& f, std::span<const Series> series) {
     }
     if (line.size() > 1) cv::polylines(img, line, false, c, 2, cv::LINE_AA);
     if (!se.name.empty()) {
-      const cv::Point p(f.area.x + 15, f.area.y + 20 + 20 * legend++);  // top left: empty for rising profiles
-      cv::line(img, p, p + cv::Point(25, 0), c, 2);
-      text(img, se.name, p + cv::Point(32, 5));
+      if (legend_bottom_right) {
+        const cv::Point p(f.area.x + f.area.width - 40, f.area.y + f.area.height - 20 * (named_count - legend++));
+        cv::line(img, p, p + cv::Point(25, 0), c, 2);
+        text(img, se.name, p + cv::Point(-7, 5), kScale, 2);
+      } else {
+        const cv::Point p(f.area.x + 15, f.area.y + 20 + 20 * legend++);  // top left: empty for rising profiles
+        cv::line(img, p, p + cv::Point(25, 0), c, 2);
+        text(img, se.name, p + cv::Point(32, 5));
+      }
     }
   }
 }
@@ -247,7 +254,7 @@ void plot_lines(const std::string& path, const Axes& axes, std::span<const Serie
     vertical_text(img, name, f.at(x, f.y0) + cv::Point(2, -4), 0.45);  // at the bottom: the legend is top left
   }
   draw_axes(img, f, axes, {}, y_ticks);
-  draw_series(img, f, shown);
+  draw_series(img, f, shown, axes.legend_bottom_right);
   save(path, img);
 }
 

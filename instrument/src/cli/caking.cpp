@@ -267,14 +267,14 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
       if (!c.x.empty()) curves.push_back(std::move(c));
     };
     const double largest = s.params.rate_times.back();
-    add_survival("no adhesion: older than", s.cohesionless_ages);
+    add_survival("no adhesion: contacts older than the age", s.cohesionless_ages);
     for (const auto& p : s.preparations)
       if (p.seed == s.params.seeds.front() && p.failure.empty())
-        add_survival(label("t_c = 0 flow, L_y = %.0f: older than", p.height), p.ages);
+        add_survival(label("t_c = 0, L_y = %.0f: contacts older than the age", p.height), p.ages);
     for (const auto& r : s.series) {
       if (r.seed != s.params.seeds.front() || r.rate_time != largest) continue;
-      add_survival(label("gamma_dot t_c = %g", largest) + label(", L_y = %.0f: uncaked older than", r.height), r.uncaked_ages);
-      Series caked = named(label("caked, L_y = %.0f: caked fraction at strain", r.height), true);
+      add_survival(label("gamma_dot t_c = %g", largest) + label(", L_y = %.0f: uncaked contacts older than the age", r.height), r.uncaked_ages);
+      Series caked = named(label("gamma_dot t_c = %g", largest) + label(", L_y = %.0f: caked fraction at the strain", r.height), true);
       for (std::size_t k = 0; k < r.strain.size(); ++k)
         if (r.caked_fraction[k] > 0) caked.x.push_back(r.strain[k]), caked.y.push_back(std::log10(r.caked_fraction[k]));
       if (!caked.x.empty()) curves.push_back(std::move(caked));
@@ -283,7 +283,8 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
       analysis::plot_lines((dir / "contact_life.png").string(),
                            {.title = "Share of contacts older than an age (or caked after a strain)",
                             .x_label = "age or strain [1/gamma_dot]",
-                            .y_label = "log10 share"},
+                            .y_label = "log10 share",
+                            .legend_bottom_right = true},
                            curves);
   }
   // Fig. 7 right: the last local shear-rate profile of each run of the first seed at the

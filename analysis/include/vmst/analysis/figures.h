@@ -32,6 +32,8 @@ struct Axes {
   bool y_symmetric_log = false;
   // plot_lines: grey vertical lines at x, each named along it (where a block of the data starts).
   std::vector<std::pair<double, std::string>> x_marks = {};
+  // plot_lines: the legend bottom right instead of top left (data falling from the top left).
+  bool legend_bottom_right = false;
 };
 
 void plot_lines(const std::string& path, const Axes& axes, std::span<const Series> series);
