@@ -204,15 +204,14 @@ void draw_series(cv::Mat& img, const Frame& f, std::span<const Series> series, b
     }
     if (line.size() > 1) cv::polylines(img, line, false, c, 2, cv::LINE_AA);
     if (!se.name.empty()) {
-      if (legend_bottom_right) {
-        const cv::Point p(f.area.x + f.area.width - 40, f.area.y + f.area.height - 20 * (named_count - legend++));
-        cv::line(img, p, p + cv::Point(25, 0), c, 2);
-        text(img, se.name, p + cv::Point(-7, 5), kScale, 2);
-      } else {
-        const cv::Point p(f.area.x + 15, f.area.y + 20 + 20 * legend++);  // top left: empty for rising profiles
-        cv::line(img, p, p + cv::Point(25, 0), c, 2);
-        text(img, se.name, p + cv::Point(32, 5));
-      }
+      // Top left by default: empty for rising profiles. Bottom right, the text ends at the line.
+      const int row = legend++;
+      const cv::Point p = legend_bottom_right
+                              ? cv::Point(f.area.x + f.area.width - 40, f.area.y + f.area.height - 20 * (named_count - row))
+                              : cv::Point(f.area.x + 15, f.area.y + 20 + 20 * row);
+      cv::line(img, p, p + cv::Point(25, 0), c, 2);
+      if (legend_bottom_right) text(img, se.name, p + cv::Point(-7, 5), kScale, 2);
+      else text(img, se.name, p + cv::Point(32, 5));
     }
   }
 }

@@ -83,21 +83,22 @@ std::string describe_flow(const BandStatistics& b, const std::string& windows) {
 }
 
 // ", x of the <whose> contacts older than 1/gamma_dot" when the ages reach that far.
-std::string older_than_one(const ContactSurvival& ages, const std::string& whose) {
+std::string describe_older_than_one(const ContactSurvival& ages, const std::string& whose) {
   const double share = ages.older_than_one();
   return std::isfinite(share) ? ", " + std::to_string(share) + " of " + whose + " contacts older than 1/gamma_dot" : "";
 }
 
 // The age histogram of a cell's uncaked contacts, pooled over samples into a ContactSurvival:
-// ages in steps of 0.1 / gamma_dot up to `reach_strain` and short of t_c (older ones are caked).
+// ages in steps of ContactSurvival::age_step / gamma_dot up to `reach_strain` and short of t_c
+// (older ones are caked).
 // Its options also count the caked contacts, so one diagnose() serves both.
 class AgeSampler {
  public:
   AgeSampler(const dem::CakingCell& cell, double reach_strain) {
     const double reach = cell.t_c > 0 ? std::min(reach_strain, cell.t_c * cell.shear_rate) : reach_strain;
     options_.caking_time = cell.t_c;
-    options_.age_bin_width = step / cell.shear_rate;
-    options_.age_bins = static_cast<int>(std::floor(reach / step + 1e-9));
+    options_.age_bin_width = ContactSurvival::age_step / cell.shear_rate;
+    options_.age_bins = static_cast<int>(std::floor(reach / ContactSurvival::age_step + 1e-9));
     younger_.assign(static_cast<std::size_t>(options_.age_bins), 0);
   }
   const dem::DiagnosticsOptions& options() const { return options_; }
@@ -110,14 +111,12 @@ class AgeSampler {
     std::size_t below = 0;
     for (std::size_t k = 0; k < younger_.size() && uncaked_ > 0; ++k) {
       below += younger_[k];
-      s.age_strain.push_back(step * static_cast<double>(k + 1));
       s.older_fraction.push_back(1 - static_cast<double>(below) / static_cast<double>(uncaked_));
     }
     return s;
   }
 
  private:
-  static constexpr double step = 0.1;  // [strain]
   dem::DiagnosticsOptions options_;
   std::vector<std::size_t> younger_;
   std::size_t uncaked_ = 0;
@@ -279,9 +278,8 @@ void shear_caking_cell(dem::CakingCell& cell, dem::Workspace& ws, double strain,
 }
 
 double ContactSurvival::older_than_one() const {
-  for (std::size_t k = 0; k < age_strain.size(); ++k)
-    if (std::abs(age_strain[k] - 1) < 1e-9) return older_fraction[k];
-  return std::numeric_limits<double>::quiet_NaN();
+  const auto one = static_cast<std::size_t>(std::lround(1 / age_step)) - 1;
+  return one < older_fraction.size() ? older_fraction[one] : std::numeric_limits<double>::quiet_NaN();
 }
 
 BandStatistics band_statistics(const std::vector<const FlowWindows*>& runs, double steady_strain) {
@@ -390,7 +388,7 @@ CakingStudy run_caking_study(const CakingStudyParams& params, const std::functio
       else
         say("prepared L_y = " + std::to_string(prep.height) + " (seed " + std::to_string(cp.seed) + ", " +
             std::to_string(prep.particles) + " disks): tau/P = " + std::to_string(prep.shear_stress) + ", " +
-            describe_flow(prep.bands, "second half") + older_than_one(prep.ages, "the"));
+            describe_flow(prep.bands, "second half") + describe_older_than_one(prep.ages, "the"));
     });
   }
   const dem::CakingCell& last = cells.back();
@@ -420,7 +418,7 @@ CakingStudy run_caking_study(const CakingStudyParams& params, const std::functio
           study.tau_cohesionless = run.shear_stress;
           study.cohesionless_ages = run.ages;
           say("cohesionless L_y = " + std::to_string(run.height) + ": tau/P = " + std::to_string(run.shear_stress) +
-              older_than_one(run.ages, "the"));
+              describe_older_than_one(run.ages, "the"));
         } else {
           // Without tau_0 there is no theory; the measured runs stand.
           study.cohesionless_failure = run.failure;
@@ -443,7 +441,7 @@ CakingStudy run_caking_study(const CakingStudyParams& params, const std::functio
       say(run + ": caked fraction " + std::to_string(series.final_caked_fraction) + " (decay rate " +
           std::to_string(series.caked_decay.rate) + " per strain, R^2 " + std::to_string(series.caked_decay.r_squared) +
           "), " + describe_flow(series.bands, "steady") + ", peak I " + std::to_string(series.peak_inertial_number) +
-          older_than_one(series.uncaked_ages, "its uncaked"));
+          describe_older_than_one(series.uncaked_ages, "its uncaked"));
     });
   }
   study.pooled = pool_over_seeds(study);

@@ -129,9 +129,10 @@ TEST(CakingStudy, ParallelRunsOverSeedsGiveTheNumbersOfSerialRuns) {
     EXPECT_EQ(a.windows.w_sb, b.windows.w_sb);
     EXPECT_EQ(a.shear_stress, b.shear_stress);
     // The run's own contacts over its steady part (from strain 0.1): one age step.
-    ASSERT_EQ(a.uncaked_ages.age_strain, std::vector<double>{0.1});
-    EXPECT_GE(a.uncaked_ages.older_fraction[0], 0);
-    EXPECT_LE(a.uncaked_ages.older_fraction[0], 1);
+    // Formed in the run with next to no adhesion, they break as soon as the flow pulls (0.15-0.23
+    // here), where the t_c = 0 flow's adhesive contacts last (0.73-0.78 below).
+    ASSERT_EQ(a.uncaked_ages.older_fraction.size(), 1u);
+    EXPECT_LT(a.uncaked_ages.older_fraction[0], 0.4);
     EXPECT_EQ(a.uncaked_ages.older_fraction, b.uncaked_ages.older_fraction);
   }
   // The preparations measure the flow the runs start from: a window per window_strain, the
@@ -146,16 +147,19 @@ TEST(CakingStudy, ParallelRunsOverSeedsGiveTheNumbersOfSerialRuns) {
     EXPECT_GE(a.bands.windows, 3u);
     EXPECT_EQ(a.windows.w_sb, parallel.preparations[j].windows.w_sb);
     EXPECT_EQ(a.shear_stress, parallel.preparations[j].shear_stress);
-    // Contact ages over the second half: older than 0.1 / gamma_dot, the one step within it.
-    ASSERT_EQ(a.ages.age_strain, std::vector<double>{0.1});
-    EXPECT_GT(a.ages.older_fraction[0], 0);
+    // Contact ages over the second half: older than 0.1 / gamma_dot, the one step within it; at
+    // full adhesion most contacts last it.
+    ASSERT_EQ(a.ages.older_fraction.size(), 1u);
+    EXPECT_GT(a.ages.older_fraction[0], 0.6);
     EXPECT_LE(a.ages.older_fraction[0], 1);
     EXPECT_EQ(a.ages.older_fraction, parallel.preparations[j].ages.older_fraction);
     EXPECT_TRUE(std::isnan(a.ages.older_than_one()));
   }
   EXPECT_EQ(serial.tau_cohesionless, parallel.tau_cohesionless);
   EXPECT_GT(serial.tau_cohesionless, 0);
-  ASSERT_EQ(serial.cohesionless_ages.age_strain, std::vector<double>{0.1});
+  // Without adhesion contacts are brief (0.13 older than 0.1/gamma_dot).
+  ASSERT_EQ(serial.cohesionless_ages.older_fraction.size(), 1u);
+  EXPECT_LT(serial.cohesionless_ages.older_fraction[0], 0.4);
   EXPECT_EQ(serial.cohesionless_ages.older_fraction, parallel.cohesionless_ages.older_fraction);
   // The two seeds are different cells.
   EXPECT_NE(serial.series[0].caked_fraction, serial.series[2].caked_fraction);
@@ -174,6 +178,16 @@ TEST(CakingStudy, ParallelRunsOverSeedsGiveTheNumbersOfSerialRuns) {
     EXPECT_EQ(pooled.caked_min, std::min(s1.final_caked_fraction, s2.final_caked_fraction));
     EXPECT_EQ(pooled.caked_max, std::max(s1.final_caked_fraction, s2.final_caked_fraction));
   }
+}
+
+TEST(CakingStudy, ContactSurvivalReadsTheShareOlderThanOneOverGammaDot) {
+  ContactSurvival s;
+  for (int k = 0; k < 9; ++k) s.older_fraction.push_back(1 - 0.05 * k);
+  EXPECT_TRUE(std::isnan(s.older_than_one()));  // the ages stop at 0.9 / gamma_dot
+  s.older_fraction.push_back(0.37);
+  s.older_fraction.push_back(0.2);
+  EXPECT_DOUBLE_EQ(ContactSurvival::age_strain(9), 1.0);
+  EXPECT_EQ(s.older_than_one(), 0.37);
 }
 
 TEST(CakingStudy, RejectsARepeatedSeed) {

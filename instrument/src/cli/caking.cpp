@@ -27,8 +27,8 @@ void write_bands(JsonWriter& json, const instrument::BandStatistics& b) {
 
 void write_ages(JsonWriter& json, const char* name, const instrument::ContactSurvival& ages) {
   json.key(name).begin_array();
-  for (std::size_t k = 0; k < ages.age_strain.size(); ++k)
-    json.begin_object().field("strain", ages.age_strain[k]).field("older_fraction", ages.older_fraction[k]).end_object();
+  for (std::size_t k = 0; k < ages.older_fraction.size(); ++k)
+    json.begin_object().field("strain", ages.age_strain(k)).field("older_fraction", ages.older_fraction[k]).end_object();
   json.end_array();
 }
 
@@ -262,8 +262,8 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
     std::vector<Series> curves;
     auto add_survival = [&](const std::string& name, const instrument::ContactSurvival& ages) {
       Series c = named(name);
-      for (std::size_t k = 0; k < ages.age_strain.size(); ++k)
-        if (ages.older_fraction[k] > 0) c.x.push_back(ages.age_strain[k]), c.y.push_back(std::log10(ages.older_fraction[k]));
+      for (std::size_t k = 0; k < ages.older_fraction.size(); ++k)
+        if (ages.older_fraction[k] > 0) c.x.push_back(ages.age_strain(k)), c.y.push_back(std::log10(ages.older_fraction[k]));
       if (!c.x.empty()) curves.push_back(std::move(c));
     };
     const double largest = s.params.rate_times.back();

@@ -62,12 +62,15 @@ struct BandStatistics {
   double w_median = 0, w_q10 = 0, w_q90 = 0;
 };
 
-// How long the contacts of a sheared cell live: the share of its uncaked touching contacts
-// older than age_strain[k] / gamma_dot (0.1, 0.2, ...), pooled over the samples of the steady
-// part. The ages reach only as far as the sampling starts from, so every sample can hold a
-// contact of every age. The chapter takes the mean contact life to be 1/gamma_dot.
+// How long the contacts of a sheared cell live: older_fraction[k] is the share of its uncaked
+// touching contacts older than age_strain(k) / gamma_dot = (k + 1) age_step / gamma_dot, pooled
+// over the samples of the steady part. The ages reach only as far as the sampling starts from,
+// so every sample can hold a contact of every age. The chapter takes the mean contact life to
+// be 1/gamma_dot.
 struct ContactSurvival {
-  std::vector<double> age_strain, older_fraction;
+  static constexpr double age_step = 0.1;  // [strain]
+  std::vector<double> older_fraction;
+  static double age_strain(std::size_t k) { return age_step * static_cast<double>(k + 1); }
   double older_than_one() const;  // the share older than 1/gamma_dot; NaN when the ages stop short of it
 };
 
