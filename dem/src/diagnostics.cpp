@@ -1,5 +1,6 @@
 #include "vmst/dem/diagnostics.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "engine.h"
@@ -23,6 +24,10 @@ Diagnostics diagnose(const Model& model, const State& state, const DiagnosticsOp
   std::vector<Eigen::Vector3d> shift, image_velocity;
   image_offsets(model, state, shift, image_velocity);
   if (options.age_bin_width > 0) d.age_histogram.assign(options.age_bins, 0);
+  const auto slabs = static_cast<std::size_t>(std::max(options.slabs, 0));
+  d.touching_by_slab.assign(slabs, 0);
+  d.caked_by_slab.assign(slabs, 0);
+  const double bottom = model.domain.lo.y(), height = length.y();
   std::visit([&](const auto& laws) {
     for (std::size_t i = 0; i + 1 < list.offsets.size(); ++i)
       for (std::uint32_t k = list.offsets[i]; k < list.offsets[i + 1]; ++k) {
@@ -36,7 +41,15 @@ Diagnostics diagnose(const Model& model, const State& state, const DiagnosticsOp
         d.elastic_energy += contact::elastic_energy(laws.pair(p.material[i], p.material[j]), kin, h);
         d.stress += dv * list.force[k].transpose();
         ++d.touching_pairs;
-        if (options.caking_time > 0 && h.age > options.caking_time) ++d.caked_pairs;
+        const bool caked = options.caking_time > 0 && h.age > options.caking_time;
+        if (caked) ++d.caked_pairs;
+        if (slabs > 0) {
+          const double y = p.y[i] - 0.5 * dv.y() - bottom;
+          const double wrapped = y - height * std::floor(y / height);
+          const std::size_t slab = std::min(slabs - 1, static_cast<std::size_t>(wrapped / height * static_cast<double>(slabs)));
+          ++d.touching_by_slab[slab];
+          if (caked) ++d.caked_by_slab[slab];
+        }
         if (options.age_bin_width > 0) {
           const auto bin = static_cast<std::size_t>(h.age / options.age_bin_width);
           if (bin < d.age_histogram.size()) ++d.age_histogram[bin];

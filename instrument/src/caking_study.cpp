@@ -122,6 +122,37 @@ class AgeSampler {
   std::size_t uncaked_ = 0;
 };
 
+// Slabs of the profiles over a cell of height L_y: about params.slab high, at least 4.
+std::size_t slab_count(double height, const CakingStudyParams& params) {
+  return static_cast<std::size_t>(std::max(4.0, std::round(height / params.slab)));
+}
+
+// The caked and touching contacts by slab, pooled over the samples of a strain window.
+class CakedProfileSampler {
+ public:
+  explicit CakedProfileSampler(std::size_t slabs) : touching_(slabs, 0), caked_(slabs, 0) {}
+  void add(const dem::Diagnostics& d) {
+    for (std::size_t k = 0; k < touching_.size(); ++k) touching_[k] += d.touching_by_slab[k], caked_[k] += d.caked_by_slab[k];
+    ++samples_;
+  }
+  void close_window(CakedProfile& profile) {
+    std::vector<double>& contacts = profile.contacts.emplace_back(touching_.size());
+    std::vector<double>& fraction = profile.fraction.emplace_back(touching_.size());
+    for (std::size_t k = 0; k < touching_.size(); ++k) {
+      contacts[k] = static_cast<double>(touching_[k]) / static_cast<double>(samples_);
+      fraction[k] = touching_[k] ? static_cast<double>(caked_[k]) / static_cast<double>(touching_[k])
+                                 : std::numeric_limits<double>::quiet_NaN();
+    }
+    std::fill(touching_.begin(), touching_.end(), 0);
+    std::fill(caked_.begin(), caked_.end(), 0);
+    samples_ = 0;
+  }
+
+ private:
+  std::vector<std::size_t> touching_, caked_;
+  std::size_t samples_ = 0;
+};
+
 // The sampling of a sheared cell shared by the preparation and the runs: velocities every
 // `profile_steps` (10 per load sample, for a smoother profile), a load sample every
 // params.sample_strain, and every params.window_strain the window's local shear rate fitted by
@@ -129,7 +160,7 @@ class AgeSampler {
 class FlowSampler {
  public:
   FlowSampler(const dem::CakingCell& cell, const dem::Workspace& ws, double height, const CakingStudyParams& params)
-      : profile_(static_cast<std::size_t>(std::max(4.0, std::round(height / params.slab)))),
+      : profile_(slab_count(height, params)),
         sample_steps_(std::max<std::int64_t>(1, steps_for(cell, ws, params.sample_strain))),
         profile_steps_(std::max<std::int64_t>(1, sample_steps_ / 10)),
         window_samples_(std::max<std::int64_t>(
@@ -316,6 +347,10 @@ CakingSeries run_caking_series(const dem::CakingCell& prepared, double prepared_
   FlowSampler sampler(run, ws, prepared_height, params);
   const double steady_strain = params.steady_from * params.total_strain;
   AgeSampler ages(run, steady_strain);
+  const std::size_t slabs = slab_count(prepared_height, params);
+  dem::DiagnosticsOptions diagnostics = ages.options();
+  diagnostics.slabs = static_cast<int>(slabs);
+  CakedProfileSampler caked_by_height(slabs);
   std::vector<double> taus, heights, steady_peak_i;
   try {
     shear_caking_cell(run, ws, params.total_strain, sampler.profile_steps(),
@@ -324,7 +359,8 @@ CakingSeries run_caking_series(const dem::CakingCell& prepared, double prepared_
                         if (on_progress) on_progress(sampler.strain_per_profile());
                         if (!sampler.add(c)) return;
                         const double strain = sampler.strain();
-                        const dem::Diagnostics d = dem::diagnose(c.model, c.state, ages.options());
+                        const dem::Diagnostics d = dem::diagnose(c.model, c.state, diagnostics);
+                        caked_by_height.add(d);
                         series.strain.push_back(strain);
                         series.caked_fraction.push_back(d.caked_fraction);
                         if (strain >= steady_strain) {
@@ -333,6 +369,7 @@ CakingSeries run_caking_series(const dem::CakingCell& prepared, double prepared_
                           heights.push_back(r.height);
                         }
                         const std::optional<analysis::BandFit> fit = sampler.close_window(c, series.windows);
+                        if (fit) caked_by_height.close_window(series.caked_profile);
                         // Natural units: <d> = P = rho = 1.
                         if (fit && strain > steady_strain)
                           steady_peak_i.push_back(analysis::peak_inertial_number(
@@ -350,6 +387,8 @@ CakingSeries run_caking_series(const dem::CakingCell& prepared, double prepared_
   for (std::size_t k = 0; k < taus.size(); ++k) tau_sum += taus[k], height_sum += heights[k];
   series.shear_stress = taus.empty() ? 0 : tau_sum / static_cast<double>(taus.size());
   series.height = heights.empty() ? prepared_height : height_sum / static_cast<double>(heights.size());
+  for (std::size_t k = 0; k < slabs; ++k)
+    series.caked_profile.y.push_back((static_cast<double>(k) + 0.5) * series.height / static_cast<double>(slabs));
   return series;
 }
 

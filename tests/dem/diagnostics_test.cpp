@@ -49,6 +49,41 @@ TEST(Diagnostics, StressEnergyCoordinationAndAgesOfOneContact) {
   EXPECT_EQ(young.caked_pairs, 0u);
 }
 
+// Three resting pairs in a periodic box of four slabs in y: one straddling the boundary at
+// y = 0 with its midpoint 3 um below it (so the last slab, after wrapping), two in slab 2, one
+// of them young. Counts follow by hand.
+TEST(Diagnostics, CountsTouchingAndCakedPairsBySlabOfTheirMidpoint) {
+  const double r = 15e-6, xi = 0.3e-6, length = 200e-6, dt = 1e-9, half = r - 0.5 * xi;
+  Model model = testing::box_model(testing::hertz_laws(1e7, 0, testing::frictionless()), length, true, dt);
+  State state;
+  std::uint64_t id = 0;
+  auto add_pair = [&](double x, double y_mid) {
+    state.particles.add_sphere(id++, Eigen::Vector3d(x, y_mid + half, 100e-6), r, 2500);
+    state.particles.add_sphere(id++, Eigen::Vector3d(x, y_mid - half + (y_mid - half < 0 ? length : 0), 100e-6), r, 2500);
+  };
+  add_pair(30e-6, -3e-6);
+  add_pair(100e-6, 110e-6);
+  const std::size_t old_pairs = state.particles.size();
+  for (std::size_t i = 0; i < old_pairs; ++i) state.particles.mass[i] = 1e30, state.particles.inv_inertia[i] = 1e-30;
+  Workspace ws(model, state);
+  refresh(model, state, ws);
+  for (int s = 0; s < 100; ++s) step(model, state, ws);
+  add_pair(170e-6, 140e-6);  // formed after the others: younger than the caking time below
+  for (std::size_t i = old_pairs; i < state.particles.size(); ++i) state.particles.mass[i] = 1e30, state.particles.inv_inertia[i] = 1e-30;
+  refresh(model, state, ws);
+  for (int s = 0; s < 10; ++s) step(model, state, ws);
+
+  DiagnosticsOptions options;
+  options.caking_time = 50 * dt;
+  options.slabs = 4;
+  const Diagnostics d = diagnose(model, state, options);
+  ASSERT_EQ(d.touching_pairs, 3u);
+  EXPECT_EQ(d.caked_pairs, 2u);
+  EXPECT_EQ(d.touching_by_slab, (std::vector<std::size_t>{0, 0, 2, 1}));
+  EXPECT_EQ(d.caked_by_slab, (std::vector<std::size_t>{0, 0, 1, 1}));
+  EXPECT_TRUE(diagnose(model, state).touching_by_slab.empty());
+}
+
 TEST(Diagnostics, InertialNumber) {
   // I = gamma_dot d / sqrt(P / rho): 1 /s, 30 um, 500 Pa, 2500 kg/m^3.
   EXPECT_NEAR(inertial_number(1.0, 30e-6, 500, 2500), 30e-6 / std::sqrt(0.2), 1e-18);

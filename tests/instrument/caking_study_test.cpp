@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "vmst/dem/caking_cell.h"
 #include "vmst/instrument/caking_study.h"
@@ -13,25 +14,36 @@
 namespace vmst::instrument {
 namespace {
 
-TEST(CakingStudy, AFaultingRunEndsOnlyItselfAndIsNamed) {
+// A 16 x 5 <d> cell, soft and fast (k_n/P 1e4, gamma_dot 1e-2), sheared for 0.2 on one thread.
+CakingStudyParams small_fast_cell() {
   CakingStudyParams p;
   p.cell.width = 16;
   p.cell.height = 5;
   p.cell.stiffness = 1e4;
   p.cell.shear_rate = 1e-2;
   p.heights = {5};
-  p.rate_times = {1, 10, 80};
   p.total_strain = 0.2;
-  p.sample_strain = 0.02;
-  p.window_strain = 0.1;
-  p.steady_from = 0.4;
   p.threads = 1;
-  ASSERT_TRUE(p.validate().empty());
+  return p;
+}
 
+// That cell made and sheared at t_c = 0 for a strain of 0.1: the start of a run.
+dem::CakingCell sheared_cell(const CakingStudyParams& p) {
   dem::CakingCell cell = dem::make_caking_cell(p.cell);
   dem::Workspace ws(cell.model, cell.state, p.threads);
   dem::refresh(cell.model, cell.state, ws);
   shear_caking_cell(cell, ws, 0.1, 1000, {});
+  return cell;
+}
+
+TEST(CakingStudy, AFaultingRunEndsOnlyItselfAndIsNamed) {
+  CakingStudyParams p = small_fast_cell();
+  p.rate_times = {1, 10, 80};
+  p.sample_strain = 0.02;
+  p.window_strain = 0.1;
+  p.steady_from = 0.4;
+  ASSERT_TRUE(p.validate().empty());
+  const dem::CakingCell cell = sheared_cell(p);
   const double height = dem::cell_height(cell);
 
   // The middle run's cell has disk 1 placed a hundredth of a diameter from disk 0: an overlap
@@ -60,6 +72,38 @@ TEST(CakingStudy, AFaultingRunEndsOnlyItselfAndIsNamed) {
     EXPECT_EQ(s.windows.end.size(), 2u);
     EXPECT_GT(s.shear_stress, 0);
     EXPECT_LT(s.max_overlap, 0.05);
+  }
+}
+
+// With one sample per window the by-height profile must hold that sample's contacts: its
+// slabs' caked shares, weighted by their contacts, give the caked fraction sampled.
+TEST(CakingStudy, CakedProfilePartitionsTheContactsOfEachWindowByHeight) {
+  CakingStudyParams p = small_fast_cell();
+  p.sample_strain = 0.05;
+  p.window_strain = 0.05;
+  ASSERT_TRUE(p.validate().empty());
+  const dem::CakingCell cell = sheared_cell(p);
+  const CakingSeries s = run_caking_series(cell, dem::cell_height(cell), 80, p, p.threads);
+
+  ASSERT_TRUE(s.failure.empty()) << s.failure;
+  ASSERT_EQ(s.caked_fraction.size(), 4u);
+  ASSERT_EQ(s.caked_profile.fraction.size(), 4u);
+  ASSERT_EQ(s.caked_profile.contacts.size(), 4u);
+  ASSERT_EQ(s.caked_profile.y.size(), 5u);  // slabs of about 1 <d> over L_y ~ 5
+  EXPECT_NEAR(s.caked_profile.y.front(), s.height / 10, 1e-12);
+  EXPECT_NEAR(s.caked_profile.y.back(), s.height * 0.9, 1e-12);
+  double caked_before = std::numeric_limits<double>::infinity();
+  for (std::size_t w = 0; w < 4; ++w) {
+    double contacts = 0, caked = 0;
+    for (std::size_t k = 0; k < 5; ++k) {
+      EXPECT_GT(s.caked_profile.contacts[w][k], 0) << "window " << w << ", slab " << k;
+      contacts += s.caked_profile.contacts[w][k];
+      caked += s.caked_profile.contacts[w][k] * s.caked_profile.fraction[w][k];
+    }
+    EXPECT_NEAR(caked / contacts, s.caked_fraction[w], 1e-12) << "window " << w;
+    // No contact formed in the run reaches the age t_c = 80 / gamma_dot: caked ones are only lost.
+    EXPECT_LE(caked, caked_before + 1e-9) << "window " << w;
+    caked_before = caked;
   }
 }
 
@@ -96,15 +140,10 @@ TEST(CakingStudy, BandStatisticsPoolTheSteadyWindowsOfEveryRun) {
 }
 
 TEST(CakingStudy, ParallelRunsOverSeedsGiveTheNumbersOfSerialRuns) {
-  CakingStudyParams p;
-  p.cell.width = 16;
-  p.cell.stiffness = 1e4;
-  p.cell.shear_rate = 1e-2;
-  p.heights = {5};
+  CakingStudyParams p = small_fast_cell();
   p.seeds = {1, 2};
   p.rate_times = {1, 80};
   p.preparation_strain = 0.24;
-  p.total_strain = 0.2;
   p.sample_strain = 0.02;
   p.window_strain = 0.04;
   p.steady_from = 0.5;

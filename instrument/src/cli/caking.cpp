@@ -40,6 +40,22 @@ void write_windows(JsonWriter& json, const instrument::FlowWindows& w) {
   json.end_array();
 }
 
+void write_caked_profile(JsonWriter& json, const instrument::CakedProfile& profile) {
+  json.key("caked_profile").begin_object().key("y").begin_array();
+  for (double y : profile.y) json.value(y);
+  json.end_array();
+  for (const auto& [name, windows] : {std::pair{"contacts", &profile.contacts}, std::pair{"caked_fraction", &profile.fraction}}) {
+    json.key(name).begin_array();
+    for (const auto& window : *windows) {
+      json.begin_array();
+      for (double v : window) json.value(v);
+      json.end_array();
+    }
+    json.end_array();
+  }
+  json.end_object();
+}
+
 void write_json(const std::filesystem::path& path, const CakingStudy& s) {
   JsonWriter json;
   json.begin_object();
@@ -77,6 +93,7 @@ void write_json(const std::filesystem::path& path, const CakingStudy& s) {
     json.key("caked_decay").begin_object().field("amplitude", r.caked_decay.amplitude).field("rate", r.caked_decay.rate);
     json.field("r_squared", r.caked_decay.r_squared).field("points", static_cast<std::int64_t>(r.caked_decay.points)).end_object();
     write_windows(json, r.windows);
+    write_caked_profile(json, r.caked_profile);
     write_ages(json, "uncaked_contact_ages", r.uncaked_ages);
     json.end_object();
   }
@@ -115,6 +132,13 @@ void write_csv(const std::filesystem::path& dir, const CakingStudy& s) {
   for (const auto& r : s.series)
     for (std::size_t k = 0; k < r.strain.size(); ++k)
       caked << r.height << ',' << r.rate_time << ',' << r.strain[k] << ',' << r.caked_fraction[k] << ',' << r.seed << '\n';
+  std::ofstream profile(dir / "caked_profile.csv");
+  profile << "height,rate_time,seed,window_strain,y,contacts,caked_fraction\n";
+  for (const auto& r : s.series)
+    for (std::size_t w = 0; w < r.caked_profile.fraction.size(); ++w)
+      for (std::size_t k = 0; k < r.caked_profile.y.size(); ++k)
+        profile << r.height << ',' << r.rate_time << ',' << r.seed << ',' << r.windows.end[w] << ',' << r.caked_profile.y[k]
+                << ',' << r.caked_profile.contacts[w][k] << ',' << r.caked_profile.fraction[w][k] << '\n';
 }
 
 analysis::Series named(std::string name, bool points = false) {
@@ -313,6 +337,34 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
                           .x_label = "y [<d>]",
                           .y_label = "Gamma(y) / gamma_dot"},
                          curves);
+  }
+  // Where the caked contacts break: the caked fraction by height over strain for the first
+  // seed's run at the largest height and gamma_dot t_c, with the fitted band (centre and
+  // centre +- w_sb, wrapped into the periodic cell) of the windows that have one.
+  for (const auto& r : s.series) {
+    if (r.nominal_height != heights.back().nominal || r.seed != s.params.seeds.front() ||
+        r.rate_time != s.params.rate_times.back() || r.caked_profile.fraction.size() < 2)
+      continue;
+    const std::vector<double>& y = r.caked_profile.y;
+    const std::size_t windows = r.caked_profile.fraction.size();
+    std::vector<double> values(windows * y.size());
+    for (std::size_t w = 0; w < windows; ++w)
+      for (std::size_t k = 0; k < y.size(); ++k) values[k * windows + w] = r.caked_profile.fraction[w][k];
+    Series centre = named("band centre y_sb", true), edges = named("y_sb +- w_sb", true);
+    auto wrapped = [&](double v) { return v - r.height * std::floor(v / r.height); };
+    for (std::size_t w = 0; w < windows; ++w) {
+      if (r.windows.homogeneous[w]) continue;
+      centre.x.push_back(r.windows.end[w]), centre.y.push_back(wrapped(r.windows.y_sb[w]));
+      for (const double side : {-1.0, 1.0})
+        edges.x.push_back(r.windows.end[w]), edges.y.push_back(wrapped(r.windows.y_sb[w] + side * r.windows.w_sb[w]));
+    }
+    const std::vector<Series> band{centre, edges};
+    analysis::plot_map((dir / "fig7_caked_map.png").string(),
+                       {.title = label("Caked fraction by height, gamma_dot t_c = %g", r.rate_time) +
+                                 label(", L_y = %.1f <d>", r.height),
+                        .x_label = "strain at the window's end",
+                        .y_label = "y [<d>]"},
+                       std::span<const double>(r.windows.end.data(), windows), y, values, "caked fraction", band);
   }
 }
 

@@ -17,6 +17,7 @@ struct DiagnosticsOptions {
   double caking_time = 0;   // t_c [s]: contacts older than this are caked; 0: none counted
   double age_bin_width = 0; // [s]; 0: no histogram
   int age_bins = 20;
+  int slabs = 0;            // touching and caked pairs counted per slab of equal height in y; 0: none
 };
 
 struct Diagnostics {
@@ -30,6 +31,8 @@ struct Diagnostics {
   double coordination = 0;       // Z = 2 touching pairs / particles (walls not counted)
   Eigen::Matrix3d stress = Eigen::Matrix3d::Zero();  // Love-Weber, compression positive [Pa]
   std::vector<std::size_t> age_histogram;  // touching pairs by age, bins of age_bin_width
+  // By the slab (from the domain's bottom) holding the pair's midpoint, wrapped into the domain.
+  std::vector<std::size_t> touching_by_slab, caked_by_slab;
   double caked_fraction = 0;     // touching pairs older than t_c / touching pairs
   double pressure = 0;           // trace of the stress / dimension [Pa]
 

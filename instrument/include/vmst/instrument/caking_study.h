@@ -74,6 +74,15 @@ struct ContactSurvival {
   double older_than_one() const;  // the share older than 1/gamma_dot; NaN when the ages stop short of it
 };
 
+// Where the caked contacts are: the touching contacts by height, per strain window (its
+// samples pooled), in the slabs of the shear-rate profile, and the share of them caked (NaN
+// where a slab held no contact).
+struct CakedProfile {
+  std::vector<double> y;                       // slab centres over the run's mean height [<d>]
+  std::vector<std::vector<double>> contacts;   // [window][slab]: touching pairs, mean per sample
+  std::vector<std::vector<double>> fraction;   // [window][slab]: caked / touching; windows of FlowWindows
+};
+
 struct CakingSeries {
   double nominal_height = 0;  // L_y asked for (an entry of `heights`) [<d>]
   std::uint64_t seed = 0;
@@ -82,6 +91,7 @@ struct CakingSeries {
   std::size_t particles = 0;
   std::vector<double> strain, caked_fraction;         // Fig. 7 left
   FlowWindows windows;
+  CakedProfile caked_profile;                         // the caked fraction by height, per window
   double final_caked_fraction = 0;                    // Fig. 7 inset
   analysis::ExponentialDecay caked_decay;             // of caked_fraction over strain
   BandStatistics bands;                               // of this run's steady windows (Fig. 8 right)
