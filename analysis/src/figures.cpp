@@ -183,7 +183,13 @@ void save(const std::string& path, const cv::Mat& img) {
   if (!cv::imwrite(path, img)) throw std::runtime_error(path + ": cannot write PNG");
 }
 
-void draw_series(cv::Mat& img, const Frame& f, std::span<const Series> series, bool legend_bottom_right = false) {
+// Over a map the data are clipped to the plot area (curves may reach beyond its grid), and as
+// they share its colours, markers get a black ring and lines a black edge. A line plot's frame
+// holds its data, and markers at its edges are drawn whole.
+void draw_series(cv::Mat& img, const Frame& f, std::span<const Series> series, bool legend_bottom_right = false,
+                 bool over_map = false) {
+  cv::Mat plot = over_map ? img(f.area) : img;
+  const cv::Point origin = over_map ? f.area.tl() : cv::Point(0, 0);
   int legend = 0;
   const auto named_count = static_cast<int>(std::count_if(series.begin(), series.end(), [](const Series& se) { return !se.name.empty(); }));
   for (std::size_t s = 0; s < series.size(); ++s) {
@@ -195,14 +201,18 @@ void draw_series(cv::Mat& img, const Frame& f, std::span<const Series> series, b
       if (!std::isfinite(se.x[i]) || !std::isfinite(se.y[i])) continue;
       const cv::Point p = f.at(se.x[i], se.y[i]);
       if (se.points) {
-        cv::circle(img, p, 3, c, cv::FILLED, cv::LINE_AA);
+        if (over_map) cv::circle(plot, p - origin, 4, kBlack, cv::FILLED, cv::LINE_AA);
+        cv::circle(plot, p - origin, 3, c, cv::FILLED, cv::LINE_AA);
         if (i < se.y_error.size())
-          cv::line(img, f.at(se.x[i], se.y[i] - se.y_error[i]), f.at(se.x[i], se.y[i] + se.y_error[i]), c);
+          cv::line(plot, f.at(se.x[i], se.y[i] - se.y_error[i]) - origin, f.at(se.x[i], se.y[i] + se.y_error[i]) - origin, c);
       } else {
-        line.push_back(p);
+        line.push_back(p - origin);
       }
     }
-    if (line.size() > 1) cv::polylines(img, line, false, c, 2, cv::LINE_AA);
+    if (line.size() > 1) {
+      if (over_map) cv::polylines(plot, line, false, kBlack, 4, cv::LINE_AA);
+      cv::polylines(plot, line, false, c, 2, cv::LINE_AA);
+    }
     if (!se.name.empty()) {
       // Top left by default: empty for rising profiles. Bottom right, the text ends at the line.
       const int row = legend++;
@@ -268,10 +278,10 @@ void plot_map(const std::string& path, const Axes& axes, std::span<const double>
     if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
   if (!(hi > lo)) hi = lo + 1;
   cv::Mat img(axes.height, axes.width, CV_8UC3, kWhite);
-  // A categorical axis shows its first and last cells whole.
+  // A categorical axis (or any, with whole_cells) shows its first and last cells whole.
   const auto half_cell = [](std::span<const double> g) { return g.size() > 1 ? 0.5 * (g[1] - g[0]) : 0.5; };
-  const double px = axes.x_categories.empty() ? 0 : half_cell(x);
-  const double py = axes.y_categories.empty() ? 0 : half_cell(y);
+  const double px = axes.x_categories.empty() && !axes.whole_cells ? 0 : half_cell(x);
+  const double py = axes.y_categories.empty() && !axes.whole_cells ? 0 : half_cell(y);
   const int left = left_margin(axes), top = title_height(axes);
   const Frame f{cv::Rect(left, top, axes.width - 140 - left, axes.height - 70 - top), x.front() - px,
                 x.back() + px, y.front() - py, y.back() + py};
@@ -289,7 +299,7 @@ void plot_map(const std::string& path, const Axes& axes, std::span<const double>
       cv::rectangle(img, a, b, colour((v - lo) / (hi - lo)), cv::FILLED);
     }
   draw_axes(img, f, axes);
-  draw_series(img, f, curves);
+  draw_series(img, f, curves, false, true);
   colour_bar(img, cv::Rect(axes.width - 100, top + 30, 22, axes.height - 120 - top), f.area.br().x, lo, hi, colour_label);
   save(path, img);
 }

@@ -50,6 +50,31 @@ TEST(Figures, LinePlotDrawsTheSeries) {
   std::filesystem::remove(path);
 }
 
+// A curve over a map is drawn where it lies on the grid and nowhere else: its point beyond
+// the grid's top would land in the title's room.
+TEST(Figures, CurvesOverAMapStayInsideThePlotArea) {
+  const std::vector<double> x{0, 1, 2, 3}, y{0, 1, 2}, v(12, 0.5);
+  Series band{"band", {1, 2}, {1, 2.1}, true, {}};  // y = 2.1 is above the grid's last row
+  const std::string path = temp("map_curve.png");
+  const Series curves[] = {band};
+  plot_map(path, Axes{"map", "x", "y"}, x, y, v, "v", curves);
+  const cv::Mat img = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(img.empty());
+  // Plot area y 50..550 spans y = 0..2, so y = 2.1 maps to row 25, 0.05 * 500 px above it,
+  // at the column of x = 2 (90 + 2/3 of 670).
+  const int column = 90 + 2 * 670 / 3;
+  int dark = 0;
+  for (int r = 5; r < 48; ++r)
+    for (int c = column - 6; c <= column + 6; ++c) dark += img.at<unsigned char>(r, c) < 200;
+  EXPECT_EQ(dark, 0);
+  // The point at y = 1 is drawn: a black-ringed marker at row 300.
+  int ring = 0;
+  for (int r = 294; r <= 306; ++r)
+    for (int c = 90 + 670 / 3 - 6; c <= 90 + 670 / 3 + 6; ++c) ring += img.at<unsigned char>(r, c) < 40;
+  EXPECT_GT(ring, 0);
+  std::filesystem::remove(path);
+}
+
 // A categorical axis of one column draws its cells whole: the plot area (left margin widened
 // for the row names) is painted from edge to edge.
 TEST(Figures, ACategoricalMapOfOneColumnFillsThePlotArea) {

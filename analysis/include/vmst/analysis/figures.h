@@ -28,6 +28,9 @@ struct Axes {
   int width = 900, height = 620;        // [pixels]
   // Categorical axes (plot_map): ticks at 0, 1, ... named by these instead of numbers.
   std::vector<std::string> x_categories = {}, y_categories = {};
+  // plot_map: the outer cells drawn whole (the frame half a cell beyond the outer grid points),
+  // for grids of bins such as slabs; a categorical axis always is.
+  bool whole_cells = false;
   // plot_lines: y drawn as sign(y) log10(1 + |y|), ticks labelled in y: residuals spanning decades.
   bool y_symmetric_log = false;
   // plot_lines: grey vertical lines at x, each named along it (where a block of the data starts).
