@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include "engine.h"
 
@@ -76,6 +77,37 @@ Diagnostics diagnose(const Model& model, const State& state, const DiagnosticsOp
   d.coordination = p.size() ? 2.0 * static_cast<double>(d.touching_pairs) / static_cast<double>(p.size()) : 0;
   d.caked_fraction = d.touching_pairs ? static_cast<double>(d.caked_pairs) / static_cast<double>(d.touching_pairs) : 0;
   return d;
+}
+
+std::vector<std::size_t> caked_clusters(const State& state, double caking_time) {
+  const ContactList& list = state.contacts;
+  const std::size_t n = state.particles.size();
+  // Union-find with path halving; a root's size counts its particles.
+  std::vector<std::uint32_t> parent(n);
+  std::vector<std::size_t> size(n, 1);
+  std::vector<bool> caked(n, false);
+  for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<std::uint32_t>(i);
+  const auto root = [&](std::uint32_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  for (std::size_t i = 0; i + 1 < list.offsets.size(); ++i)
+    for (std::uint32_t k = list.offsets[i]; k < list.offsets[i + 1]; ++k) {
+      const contact::History& h = list.history[k];
+      if (!h.is_touching || !(h.age > caking_time)) continue;
+      const std::uint32_t j = list.partner[k];
+      caked[i] = caked[j] = true;
+      std::uint32_t a = root(static_cast<std::uint32_t>(i)), b = root(j);
+      if (a == b) continue;
+      if (size[a] < size[b]) std::swap(a, b);
+      parent[b] = a;
+      size[a] += size[b];
+    }
+  std::vector<std::size_t> sizes;
+  for (std::size_t i = 0; i < n; ++i)
+    if (caked[i] && parent[i] == i) sizes.push_back(size[i]);
+  std::sort(sizes.begin(), sizes.end(), std::greater<>());
+  return sizes;
 }
 
 double inertial_number(double shear_rate, double diameter, double pressure, double density) {

@@ -88,6 +88,14 @@ std::string describe_older_than_one(const ContactSurvival& ages, const std::stri
   return std::isfinite(share) ? ", " + std::to_string(share) + " of " + whose + " contacts older than 1/gamma_dot" : "";
 }
 
+// ", largest caked cluster n of N disks (mean m)" at the run's last window.
+std::string describe_clusters(const CakingSeries& series) {
+  const CakedProfile& p = series.caked_profile;
+  if (p.largest_cluster.empty()) return "";
+  return ", largest caked cluster " + std::to_string(p.largest_cluster.back()) + " of " + std::to_string(series.particles) +
+         " disks (a caked disk's cluster " + std::to_string(p.cluster_size.back()) + " on average)";
+}
+
 // The age histogram of a cell's uncaked contacts, pooled over samples into a ContactSurvival:
 // ages in steps of ContactSurvival::age_step / gamma_dot up to `reach_strain` and short of t_c
 // (older ones are caked).
@@ -127,7 +135,8 @@ std::size_t slab_count(double height, const CakingStudyParams& params) {
   return static_cast<std::size_t>(std::max(4.0, std::round(height / params.slab)));
 }
 
-// The caked and touching contacts by slab, pooled over the samples of a strain window.
+// The caked and touching contacts by slab, pooled over the samples of a strain window, and
+// the caked clusters at its end.
 class CakedProfileSampler {
  public:
   explicit CakedProfileSampler(std::size_t slabs) : touching_(slabs, 0), caked_(slabs, 0) {}
@@ -135,7 +144,12 @@ class CakedProfileSampler {
     for (std::size_t k = 0; k < touching_.size(); ++k) touching_[k] += d.touching_by_slab[k], caked_[k] += d.caked_by_slab[k];
     ++samples_;
   }
-  void close_window(CakedProfile& profile) {
+  void close_window(const dem::CakingCell& cell, CakedProfile& profile) {
+    const std::vector<std::size_t> clusters = dem::caked_clusters(cell.state, cell.t_c);
+    double particles = 0, squares = 0;
+    for (const std::size_t size : clusters) particles += static_cast<double>(size), squares += static_cast<double>(size * size);
+    profile.largest_cluster.push_back(clusters.empty() ? 0 : clusters.front());
+    profile.cluster_size.push_back(clusters.empty() ? 0 : squares / particles);
     std::vector<double>& contacts = profile.contacts.emplace_back(touching_.size());
     std::vector<double>& fraction = profile.fraction.emplace_back(touching_.size());
     for (std::size_t k = 0; k < touching_.size(); ++k) {
@@ -369,7 +383,7 @@ CakingSeries run_caking_series(const dem::CakingCell& prepared, double prepared_
                           heights.push_back(r.height);
                         }
                         const std::optional<analysis::BandFit> fit = sampler.close_window(c, series.windows);
-                        if (fit) caked_by_height.close_window(series.caked_profile);
+                        if (fit) caked_by_height.close_window(c, series.caked_profile);
                         // Natural units: <d> = P = rho = 1.
                         if (fit && strain > steady_strain)
                           steady_peak_i.push_back(analysis::peak_inertial_number(
@@ -480,7 +494,7 @@ CakingStudy run_caking_study(const CakingStudyParams& params, const std::functio
       say(run + ": caked fraction " + std::to_string(series.final_caked_fraction) + " (decay rate " +
           std::to_string(series.caked_decay.rate) + " per strain, R^2 " + std::to_string(series.caked_decay.r_squared) +
           "), " + describe_flow(series.bands, "steady") + ", peak I " + std::to_string(series.peak_inertial_number) +
-          describe_older_than_one(series.uncaked_ages, "its uncaked"));
+          describe_older_than_one(series.uncaked_ages, "its uncaked") + describe_clusters(series));
     });
   }
   study.pooled = pool_over_seeds(study);

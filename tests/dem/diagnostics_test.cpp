@@ -82,6 +82,29 @@ TEST(Diagnostics, CountsTouchingAndCakedPairsBySlabOfTheirMidpoint) {
   EXPECT_EQ(d.touching_by_slab, (std::vector<std::size_t>{0, 0, 2, 1}));
   EXPECT_EQ(d.caked_by_slab, (std::vector<std::size_t>{0, 0, 1, 1}));
   EXPECT_TRUE(diagnose(model, state).touching_by_slab.empty());
+  // Three separate pairs: two caked clusters of two (the young pair joins none), or three
+  // when every contact counts.
+  EXPECT_EQ(caked_clusters(state, 50 * dt), (std::vector<std::size_t>{2, 2}));
+  EXPECT_EQ(caked_clusters(state, 0), (std::vector<std::size_t>{2, 2, 2}));
+}
+
+// A chain of four disks touching in a row plus one apart: one cluster of four, through the
+// periodic boundary as well.
+TEST(Diagnostics, CakedClustersJoinChainsAcrossThePeriodicBoundary) {
+  const double r = 15e-6, xi = 0.3e-6, length = 200e-6, dt = 1e-9, pitch = 2 * r - xi;
+  Model model = testing::box_model(testing::hertz_laws(1e7, 0, testing::frictionless()), length, true, dt);
+  State state;
+  // x = length - pitch, 0 (wrapped: length), pitch, 2 pitch: neighbours a pitch apart.
+  const double xs[] = {length - 0.5 * pitch, 0.5 * pitch, 1.5 * pitch, 2.5 * pitch, 120e-6};
+  for (std::uint64_t id = 0; id < 5; ++id) state.particles.add_sphere(id, Eigen::Vector3d(xs[id], 100e-6, 100e-6), r, 2500);
+  state.particles.mass.assign(5, 1e30);
+  state.particles.inv_inertia.assign(5, 1e-30);
+  Workspace ws(model, state);
+  refresh(model, state, ws);
+  for (int s = 0; s < 10; ++s) step(model, state, ws);
+  ASSERT_EQ(diagnose(model, state).touching_pairs, 3u);
+  EXPECT_EQ(caked_clusters(state, 0), (std::vector<std::size_t>{4}));
+  EXPECT_TRUE(caked_clusters(state, 1.0).empty());  // none older than a second
 }
 
 TEST(Diagnostics, InertialNumber) {

@@ -53,7 +53,11 @@ void write_caked_profile(JsonWriter& json, const instrument::CakedProfile& profi
     }
     json.end_array();
   }
-  json.end_object();
+  json.key("largest_cluster").begin_array();
+  for (const std::size_t n : profile.largest_cluster) json.value(static_cast<std::int64_t>(n));
+  json.end_array().key("cluster_size").begin_array();
+  for (const double n : profile.cluster_size) json.value(n);
+  json.end_array().end_object();
 }
 
 void write_json(const std::filesystem::path& path, const CakingStudy& s) {
@@ -350,21 +354,23 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
     std::vector<double> values(windows * y.size());
     for (std::size_t w = 0; w < windows; ++w)
       for (std::size_t k = 0; k < y.size(); ++k) values[k * windows + w] = r.caked_profile.fraction[w][k];
+    std::vector<double> middle(windows);  // of each window's strain
+    for (std::size_t w = 0; w < windows; ++w) middle[w] = r.windows.end[w] - 0.5 * s.params.window_strain;
     Series centre = named("band centre y_sb", true), edges = named("y_sb +- w_sb", true);
     auto wrapped = [&](double v) { return v - r.height * std::floor(v / r.height); };
     for (std::size_t w = 0; w < windows; ++w) {
       if (r.windows.homogeneous[w]) continue;
-      centre.x.push_back(r.windows.end[w]), centre.y.push_back(wrapped(r.windows.y_sb[w]));
-      for (const double side : {-1.0, 1.0})
-        edges.x.push_back(r.windows.end[w]), edges.y.push_back(wrapped(r.windows.y_sb[w] + side * r.windows.w_sb[w]));
+      centre.x.push_back(middle[w]), centre.y.push_back(wrapped(r.windows.y_sb[w]));
+      for (const double side : {-1.0, 1.0}) edges.x.push_back(middle[w]), edges.y.push_back(wrapped(r.windows.y_sb[w] + side * r.windows.w_sb[w]));
     }
     const std::vector<Series> band{centre, edges};
     analysis::plot_map((dir / "fig7_caked_map.png").string(),
                        {.title = label("Caked fraction by height, gamma_dot t_c = %g", r.rate_time) +
                                  label(", L_y = %.1f <d>", r.height),
-                        .x_label = "strain at the window's end",
-                        .y_label = "y [<d>]"},
-                       std::span<const double>(r.windows.end.data(), windows), y, values, "caked fraction", band);
+                        .x_label = "strain (window of " + label("%g", s.params.window_strain) + ")",
+                        .y_label = "y [<d>]",
+                        .whole_cells = true},
+                       middle, y, values, "caked fraction", band);
   }
 }
 

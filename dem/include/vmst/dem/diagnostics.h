@@ -41,6 +41,11 @@ struct Diagnostics {
 
 Diagnostics diagnose(const Model& model, const State& state, const DiagnosticsOptions& options = {});
 
+// The clusters of particles joined by caked contacts (touching pairs older than t_c), across
+// periodic boundaries too: their sizes in particles, largest first. A particle without a caked
+// contact belongs to none.
+std::vector<std::size_t> caked_clusters(const State& state, double caking_time);
+
 // Inertial number I = gamma_dot d / sqrt(P / rho) of a sheared packing (DESIGN.md section 3):
 // quasi-static when I < ~1e-3.
 double inertial_number(double shear_rate, double diameter, double pressure, double density);

@@ -76,11 +76,14 @@ struct ContactSurvival {
 
 // Where the caked contacts are: the touching contacts by height, per strain window (its
 // samples pooled), in the slabs of the shear-rate profile, and the share of them caked (NaN
-// where a slab held no contact).
+// where a slab held no contact); and at each window's end, the clusters the caked contacts
+// join particles into (dem::caked_clusters).
 struct CakedProfile {
   std::vector<double> y;                       // slab centres over the run's mean height [<d>]
   std::vector<std::vector<double>> contacts;   // [window][slab]: touching pairs, mean per sample
   std::vector<std::vector<double>> fraction;   // [window][slab]: caked / touching; windows of FlowWindows
+  std::vector<std::size_t> largest_cluster;    // [window]: particles in the largest caked cluster
+  std::vector<double> cluster_size;            // [window]: the mean cluster of a caked particle, sum s^2 / sum s
 };
 
 struct CakingSeries {
