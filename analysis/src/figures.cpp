@@ -183,8 +183,8 @@ void save(const std::string& path, const cv::Mat& img) {
   if (!cv::imwrite(path, img)) throw std::runtime_error(path + ": cannot write PNG");
 }
 
-// Over a map the data are clipped to the plot area (curves may reach beyond its grid), and as
-// they share its colours, markers get a black ring and lines a black edge. A line plot's frame
+// Over a map the data are clipped to the plot area (curves may reach beyond its grid), drawn in
+// colours off its scale, markers with a black ring and lines with a black edge. A line plot's frame
 // holds its data, and markers at its edges are drawn whole.
 void draw_series(cv::Mat& img, const Frame& f, std::span<const Series> series, bool legend_bottom_right = false,
                  bool over_map = false) {
@@ -194,8 +194,11 @@ void draw_series(cv::Mat& img, const Frame& f, std::span<const Series> series, b
   const auto named_count = static_cast<int>(std::count_if(series.begin(), series.end(), [](const Series& se) { return !se.name.empty(); }));
   for (std::size_t s = 0; s < series.size(); ++s) {
     const Series& se = series[s];
-    const cv::Scalar c =
-        series.size() > 1 ? colour(double(s) / double(series.size() - 1) * 0.9) : cv::Scalar(120, 60, 0);
+    // Over a map white, red, cyan, magenta (BGR), none of them on the viridis scale.
+    static const cv::Scalar kOverMap[] = {kWhite, {40, 40, 230}, {230, 230, 0}, {230, 0, 230}};
+    const cv::Scalar c = over_map            ? kOverMap[s % 4]
+                         : series.size() > 1 ? colour(double(s) / double(series.size() - 1) * 0.9)
+                                             : cv::Scalar(120, 60, 0);
     std::vector<cv::Point> line;
     for (std::size_t i = 0; i < se.x.size() && i < se.y.size(); ++i) {
       if (!std::isfinite(se.x[i]) || !std::isfinite(se.y[i])) continue;
