@@ -260,6 +260,29 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
                           .y_label = "log10 caked fraction"},
                          curves);
   }
+  // The caked structure beside the caked contacts, same runs: the share of the disks in the
+  // largest caked cluster at each window's end (one cluster spanning the cell at the start).
+  {
+    std::vector<Series> curves;
+    const double largest = s.params.rate_times.back();
+    for (const auto& r : s.series) {
+      if (r.rate_time != largest) continue;
+      Series c = named(several_seeds ? label("L_y = %.0f", r.height) + " seed " + std::to_string(r.seed)
+                                     : label("L_y = %.0f", r.height));
+      for (std::size_t w = 0; w < r.caked_profile.largest_cluster.size(); ++w)
+        if (r.caked_profile.largest_cluster[w] > 0)
+          c.x.push_back(r.windows.end[w]),
+              c.y.push_back(std::log10(static_cast<double>(r.caked_profile.largest_cluster[w]) / static_cast<double>(r.particles)));
+      if (!c.x.empty()) curves.push_back(std::move(c));
+    }
+    if (!curves.empty())
+      analysis::plot_lines((dir / "fig7_caked_clusters.png").string(),
+                           {.title = label("Largest caked cluster over strain, gamma_dot t_c = %g", largest),
+                            .x_label = "strain gamma_dot t",
+                            .y_label = "log10 (disks in it / disks)",
+                            .legend_bottom_right = true},
+                           curves);
+  }
   // Fig. 7 inset: caked fraction after the total strain against gamma_dot t_c (the mean over
   // the seeds' finished runs, with the smallest and largest when there are several).
   {
