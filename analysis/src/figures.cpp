@@ -186,7 +186,7 @@ void save(const std::string& path, const cv::Mat& img) {
 // Over a map the data are clipped to the plot area (curves may reach beyond its grid), drawn in
 // colours off its scale, markers with a black ring and lines with a black edge. A line plot's frame
 // holds its data, and markers at its edges are drawn whole.
-void draw_series(cv::Mat& img, const Frame& f, std::span<const Series> series, bool legend_bottom_right = false,
+void draw_series(cv::Mat& img, const Frame& f, std::span<const Series> series, Axes::Legend place = Axes::Legend::top_left,
                  bool over_map = false) {
   cv::Mat plot = over_map ? img(f.area) : img;
   const cv::Point origin = over_map ? f.area.tl() : cv::Point(0, 0);
@@ -217,13 +217,15 @@ void draw_series(cv::Mat& img, const Frame& f, std::span<const Series> series, b
       cv::polylines(plot, line, false, c, 2, cv::LINE_AA);
     }
     if (!se.name.empty()) {
-      // Top left by default: empty for rising profiles. Bottom right, the text ends at the line.
+      // On the right the text ends at the line.
       const int row = legend++;
-      const cv::Point p = legend_bottom_right
-                              ? cv::Point(f.area.x + f.area.width - 40, f.area.y + f.area.height - 20 * (named_count - row))
-                              : cv::Point(f.area.x + 15, f.area.y + 20 + 20 * row);
+      const bool right = place != Axes::Legend::top_left;
+      const int x = right ? f.area.x + f.area.width - 40 : f.area.x + 15;
+      const int y = place == Axes::Legend::bottom_right ? f.area.y + f.area.height - 20 * (named_count - row)
+                                                        : f.area.y + 20 + 20 * row;
+      const cv::Point p(x, y);
       cv::line(img, p, p + cv::Point(25, 0), c, 2);
-      if (legend_bottom_right) text(img, se.name, p + cv::Point(-7, 5), kScale, 2);
+      if (right) text(img, se.name, p + cv::Point(-7, 5), kScale, 2);
       else text(img, se.name, p + cv::Point(32, 5));
     }
   }
@@ -266,7 +268,7 @@ void plot_lines(const std::string& path, const Axes& axes, std::span<const Serie
     vertical_text(img, name, f.at(x, f.y0) + cv::Point(2, -4), 0.45);  // at the bottom: the legend is top left
   }
   draw_axes(img, f, axes, {}, y_ticks);
-  draw_series(img, f, shown, axes.legend_bottom_right);
+  draw_series(img, f, shown, axes.legend);
   save(path, img);
 }
 
@@ -302,7 +304,7 @@ void plot_map(const std::string& path, const Axes& axes, std::span<const double>
       cv::rectangle(img, a, b, colour((v - lo) / (hi - lo)), cv::FILLED);
     }
   draw_axes(img, f, axes);
-  draw_series(img, f, curves, false, true);
+  draw_series(img, f, curves, Axes::Legend::top_left, true);
   colour_bar(img, cv::Rect(axes.width - 100, top + 30, 22, axes.height - 120 - top), f.area.br().x, lo, hi, colour_label);
   save(path, img);
 }

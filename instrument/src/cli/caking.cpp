@@ -270,17 +270,16 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
       Series c = named(several_seeds ? label("L_y = %.0f", r.height) + " seed " + std::to_string(r.seed)
                                      : label("L_y = %.0f", r.height));
       for (std::size_t w = 0; w < r.caked_profile.largest_cluster.size(); ++w)
-        if (r.caked_profile.largest_cluster[w] > 0)
-          c.x.push_back(r.windows.end[w]),
-              c.y.push_back(std::log10(static_cast<double>(r.caked_profile.largest_cluster[w]) / static_cast<double>(r.particles)));
+        c.x.push_back(r.windows.end[w]),
+            c.y.push_back(static_cast<double>(r.caked_profile.largest_cluster[w]) / static_cast<double>(r.particles));
       if (!c.x.empty()) curves.push_back(std::move(c));
     }
     if (!curves.empty())
       analysis::plot_lines((dir / "fig7_caked_clusters.png").string(),
                            {.title = label("Largest caked cluster over strain, gamma_dot t_c = %g", largest),
                             .x_label = "strain gamma_dot t",
-                            .y_label = "log10 (disks in it / disks)",
-                            .legend_bottom_right = true},
+                            .y_label = "share of the disks in it",
+                            .legend = analysis::Axes::Legend::top_right},
                            curves);
   }
   // Fig. 7 inset: caked fraction after the total strain against gamma_dot t_c (the mean over
@@ -335,7 +334,7 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
                            {.title = "Share of contacts older than an age (or caked after a strain)",
                             .x_label = "age or strain [1/gamma_dot]",
                             .y_label = "log10 share",
-                            .legend_bottom_right = true},
+                            .legend = analysis::Axes::Legend::bottom_right},
                            curves);
   }
   // Fig. 7 right: the last local shear-rate profile of each run of the first seed at the

@@ -35,8 +35,10 @@ struct Axes {
   bool y_symmetric_log = false;
   // plot_lines: grey vertical lines at x, each named along it (where a block of the data starts).
   std::vector<std::pair<double, std::string>> x_marks = {};
-  // plot_lines: the legend bottom right instead of top left (data falling from the top left).
-  bool legend_bottom_right = false;
+  // plot_lines: where the legend goes: top left (rising data), top right (data falling from a
+  // plateau), bottom right (data falling from the top left).
+  enum class Legend { top_left, top_right, bottom_right };
+  Legend legend = Legend::top_left;
 };
 
 void plot_lines(const std::string& path, const Axes& axes, std::span<const Series> series);
