@@ -85,7 +85,6 @@ std::vector<std::size_t> caked_clusters(const State& state, double caking_time) 
   // Union-find with path halving; a root's size counts its particles.
   std::vector<std::uint32_t> parent(n);
   std::vector<std::size_t> size(n, 1);
-  std::vector<bool> caked(n, false);
   for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<std::uint32_t>(i);
   const auto root = [&](std::uint32_t i) {
     while (parent[i] != i) i = parent[i] = parent[parent[i]];
@@ -96,7 +95,6 @@ std::vector<std::size_t> caked_clusters(const State& state, double caking_time) 
       const contact::History& h = list.history[k];
       if (!h.is_touching || !(h.age > caking_time)) continue;
       const std::uint32_t j = list.partner[k];
-      caked[i] = caked[j] = true;
       std::uint32_t a = root(static_cast<std::uint32_t>(i)), b = root(j);
       if (a == b) continue;
       if (size[a] < size[b]) std::swap(a, b);
@@ -105,7 +103,7 @@ std::vector<std::size_t> caked_clusters(const State& state, double caking_time) 
     }
   std::vector<std::size_t> sizes;
   for (std::size_t i = 0; i < n; ++i)
-    if (caked[i] && parent[i] == i) sizes.push_back(size[i]);
+    if (parent[i] == i && size[i] > 1) sizes.push_back(size[i]);  // a lone disk has no caked contact
   std::sort(sizes.begin(), sizes.end(), std::greater<>());
   return sizes;
 }

@@ -88,7 +88,7 @@ std::string describe_older_than_one(const ContactSurvival& ages, const std::stri
   return std::isfinite(share) ? ", " + std::to_string(share) + " of " + whose + " contacts older than 1/gamma_dot" : "";
 }
 
-// ", largest caked cluster n of N disks (mean m)" at the run's last window.
+// ", largest caked cluster n of N disks (a caked disk's cluster m on average)" at the last window.
 std::string describe_clusters(const CakingSeries& series) {
   const CakedProfile& p = series.caked_profile;
   if (p.largest_cluster.empty()) return "";

@@ -105,14 +105,13 @@ TEST(CakingStudy, CakedProfilePartitionsTheContactsOfEachWindowByHeight) {
     EXPECT_LE(caked, caked_before + 1e-9) << "window " << w;
     caked_before = caked;
   }
-  // The cell starts fully caked, one cluster or nearly; the largest cannot outgrow the cell, and
-  // the mean cluster of a caked disk lies between the smallest (2) and the largest.
+  // The cell starts fully caked, most disks in one cluster. With caked contacts only lost, the
+  // caked graph only loses edges: clusters split and never grow.
   ASSERT_EQ(s.caked_profile.largest_cluster.size(), 4u);
   EXPECT_GT(s.caked_profile.largest_cluster[0], s.particles / 2);
-  for (std::size_t w = 0; w < 4; ++w) {
-    EXPECT_LE(s.caked_profile.largest_cluster[w], s.particles);
-    EXPECT_GE(s.caked_profile.cluster_size[w], 2);
-    EXPECT_LE(s.caked_profile.cluster_size[w], static_cast<double>(s.caked_profile.largest_cluster[w]));
+  for (std::size_t w = 1; w < 4; ++w) {
+    EXPECT_LE(s.caked_profile.largest_cluster[w], s.caked_profile.largest_cluster[w - 1]) << "window " << w;
+    EXPECT_LE(s.caked_profile.cluster_size[w], s.caked_profile.cluster_size[w - 1] + 1e-12) << "window " << w;
   }
 }
 

@@ -177,6 +177,10 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
   }
   if (heights.empty()) return;
   const bool several_seeds = s.params.seeds.size() > 1;
+  // A run's legend entry in the per-run figures: its height, and its seed when there are several.
+  const auto cell_name = [&](const instrument::CakingSeries& r) {
+    return several_seeds ? label("L_y = %.0f", r.height) + " seed " + std::to_string(r.seed) : label("L_y = %.0f", r.height);
+  };
   const bool has_theory = std::isfinite(s.rheology.tau_0) && std::isfinite(s.rheology.tau_1);
   // Fig. 8 left: E_dis(w) / E_homogeneous at the largest height, for several gamma_dot t_c.
   if (has_theory) {
@@ -242,8 +246,7 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
     // caked contact ends where its curve stops. The fit is y = A exp(-rate strain).
     for (const auto& r : s.series)
       if (r.rate_time == largest) {
-        Series c = named(several_seeds ? label("L_y = %.0f", r.height) + " seed " + std::to_string(r.seed)
-                                       : label("L_y = %.0f", r.height));
+        Series c = named(cell_name(r));
         for (std::size_t k = 0; k < r.strain.size(); ++k)
           if (r.caked_fraction[k] > 0) c.x.push_back(r.strain[k]), c.y.push_back(std::log10(r.caked_fraction[k]));
         if (c.x.empty()) continue;
@@ -267,8 +270,7 @@ void write_figures(const std::filesystem::path& dir, const CakingStudy& s) {
     const double largest = s.params.rate_times.back();
     for (const auto& r : s.series) {
       if (r.rate_time != largest) continue;
-      Series c = named(several_seeds ? label("L_y = %.0f", r.height) + " seed " + std::to_string(r.seed)
-                                     : label("L_y = %.0f", r.height));
+      Series c = named(cell_name(r));
       for (std::size_t w = 0; w < r.caked_profile.largest_cluster.size(); ++w)
         c.x.push_back(r.windows.end[w]),
             c.y.push_back(static_cast<double>(r.caked_profile.largest_cluster[w]) / static_cast<double>(r.particles));
